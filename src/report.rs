@@ -1,0 +1,114 @@
+//! The plan report: typed results that serialise to the `quadgrasp.plan/1` JSON of METHOD.md §4.
+//! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
+
+use serde::{Deserialize, Serialize};
+
+pub const PLAN_SCHEMA: &str = "quadgrasp.plan/1";
+
+/// The three classes of four-finger equilibrium grasps (Ponce et al. 1993).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum GraspType {
+    Concurrent,
+    FlatPencil,
+    Regulus,
+}
+
+impl GraspType {
+    pub const ALL: [GraspType; 3] = [GraspType::Concurrent, GraspType::FlatPencil, GraspType::Regulus];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            GraspType::Concurrent => "concurrent",
+            GraspType::FlatPencil => "flat-pencil",
+            GraspType::Regulus => "regulus",
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct FaceJson {
+    pub id: usize,
+    /// Inward unit normal.
+    pub normal: [f64; 3],
+    /// Counter-clockwise seen from outside.
+    pub vertices: Vec<[f64; 3]>,
+}
+
+/// Table 1 of the paper: N_C, N_SC, N_OC, N_PC.
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub faces: usize,
+    pub sets: u64,
+    pub orientation: u64,
+    pub position: u64,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
+pub struct Timings {
+    pub load: f64,
+    pub faces: f64,
+    pub orientation: f64,
+    pub position: f64,
+    pub ranking: f64,
+    pub contacts: f64,
+    pub total: f64,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct FaceSetJson {
+    pub rank: usize,
+    pub faces: [usize; 4],
+    pub quality: f64,
+    pub q1: f64,
+    pub q2: f64,
+    pub q3: f64,
+    /// Classes of grasp this set admits with forces along `force_directions`.
+    pub types: Vec<GraspType>,
+    /// n_f1..n_f4, unit, in the order of `faces`.
+    pub force_directions: [[f64; 3]; 4],
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ContactJson {
+    pub face: usize,
+    pub point: [f64; 3],
+    /// Inward unit normal of the face.
+    pub normal: [f64; 3],
+    /// Unit force direction n_fi.
+    pub force: [f64; 3],
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct GraspJson {
+    pub face_set_rank: usize,
+    #[serde(rename = "type")]
+    pub grasp_type: GraspType,
+    pub faces: [usize; 4],
+    pub contacts: Vec<ContactJson>,
+    /// λ_i of Σ λ_i n_fi = 0, scaled so that Σ λ_i = 4.
+    pub magnitudes: [f64; 4],
+    /// |Σ λ_i (P_i − c_m) × n_fi| / (Σ λ_i · r_max).
+    pub equilibrium_residual: f64,
+    /// The built-in force-closure decision (see `verify`), never an assumption.
+    pub force_closure: bool,
+    /// Standard grasp metrics; absent only in reports written before they existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<serde_json::Value>,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct PlanReport {
+    pub schema: String,
+    pub mesh: String,
+    pub mu: f64,
+    pub center_of_mass: [f64; 3],
+    pub torque_scale: f64,
+    pub backend: String,
+    pub position_mode: String,
+    pub faces: Vec<FaceJson>,
+    pub counts: Counts,
+    pub timings_ms: Timings,
+    pub face_sets: Vec<FaceSetJson>,
+    pub grasps: Vec<GraspJson>,
+}
