@@ -1,4 +1,8 @@
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
 
+pub mod combin;
 pub mod geom;
+pub mod lp;
+pub mod orientation;
 pub mod report;
+pub mod screen;

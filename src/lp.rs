@@ -1,0 +1,204 @@
+//! A small dense two-phase simplex for the tiny linear programs of the position phase and the contact
+//! construction (7–13 equality rows, ≤ 40 columns). A generic interior-point solve costs ~100 µs; this
+//! costs a few µs and allocates nothing once its workspace has grown, so it can run once per face set.
+//!
+//! Standard form: minimise c·x subject to A x = b, x ≥ 0. Bland's rule makes it terminate.
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LpStatus {
+    Optimal,
+    Infeasible,
+    Unbounded,
+    /// The iteration guard tripped (numerical trouble); treated as "no answer" by callers.
+    Stalled,
+}
+
+/// Reusable tableau; keep one per thread.
+#[derive(Default, Clone, Debug)]
+pub struct Simplex {
+    t: Vec<f64>,
+    basis: Vec<usize>,
+    rows: usize,
+    cols: usize,
+    width: usize,
+    phase1_residual: f64,
+}
+
+const PIVOT_TOL: f64 = 1e-11;
+
+impl Simplex {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Solves the LP. `a` is row-major `rows × cols`. With `cost = None` only feasibility is decided
+    /// (phase 1). `feas_tol` bounds the sum of infeasibilities accepted as feasible.
+    pub fn solve(&mut self, a: &[f64], b: &[f64], cost: Option<&[f64]>, rows: usize, cols: usize, feas_tol: f64) -> LpStatus {
+        debug_assert_eq!(a.len(), rows * cols);
+        debug_assert_eq!(b.len(), rows);
+        self.rows = rows;
+        self.cols = cols;
+        self.width = cols + rows + 1;
+        let w = self.width;
+        self.t.clear();
+        self.t.resize((rows + 1) * w, 0.0);
+        self.basis.clear();
+        for i in 0..rows {
+            let sign = if b[i] < 0.0 { -1.0 } else { 1.0 };
+            let row = &mut self.t[i * w..(i + 1) * w];
+            for j in 0..cols {
+                row[j] = sign * a[i * cols + j];
+            }
+            row[cols + i] = 1.0;
+            row[w - 1] = sign * b[i];
+            self.basis.push(cols + i);
+        }
+        // Phase-1 reduced costs: minimise the sum of artificials.
+        for j in 0..cols {
+            let s: f64 = (0..rows).map(|i| self.t[i * w + j]).sum();
+            self.t[rows * w + j] = -s;
+        }
+        let s: f64 = (0..rows).map(|i| self.t[i * w + w - 1]).sum();
+        self.t[rows * w + w - 1] = -s;
+        match self.iterate(cols + rows) {
+            LpStatus::Optimal => {}
+            other => return other,
+        }
+        self.phase1_residual = -self.t[rows * w + w - 1];
+        if self.phase1_residual > feas_tol {
+            return LpStatus::Infeasible;
+        }
+        self.drive_out_artificials();
+        let Some(c) = cost else { return LpStatus::Optimal };
+        for j in 0..w {
+            self.t[rows * w + j] = 0.0;
+        }
+        for j in 0..cols {
+            self.t[rows * w + j] = c[j];
+        }
+        for i in 0..rows {
+            let bj = self.basis[i];
+            if bj < cols && c[bj] != 0.0 {
+                let cb = c[bj];
+                for j in 0..w {
+                    self.t[rows * w + j] -= cb * self.t[i * w + j];
+                }
+            }
+        }
+        self.iterate(cols)
+    }
+
+    /// Sum of infeasibilities left by phase 1 (0 for an exactly feasible LP).
+    pub fn phase1_residual(&self) -> f64 {
+        self.phase1_residual
+    }
+
+    /// Writes the primal solution of the last solve into `x` (length `cols`).
+    pub fn solution(&self, x: &mut [f64]) {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for (i, &bj) in self.basis.iter().enumerate() {
+            if bj < self.cols {
+                x[bj] = self.t[i * self.width + self.width - 1].max(0.0);
+            }
+        }
+    }
+
+    /// Pivots with Bland's rule over entering columns `0..allowed`.
+    fn iterate(&mut self, allowed: usize) -> LpStatus {
+        let (rows, w) = (self.rows, self.width);
+        let guard = 50 * (rows + allowed) + 100;
+        for _ in 0..guard {
+            let obj = rows * w;
+            let Some(enter) = (0..allowed).find(|&j| self.t[obj + j] < -1e-12) else {
+                return LpStatus::Optimal;
+            };
+            let mut leave: Option<usize> = None;
+            let mut best = f64::INFINITY;
+            for i in 0..rows {
+                let aij = self.t[i * w + enter];
+                if aij > PIVOT_TOL {
+                    let ratio = self.t[i * w + w - 1] / aij;
+                    let better = match leave {
+                        None => true,
+                        Some(l) => ratio < best - 1e-15 || (ratio <= best + 1e-15 && self.basis[i] < self.basis[l]),
+                    };
+                    if better {
+                        best = ratio;
+                        leave = Some(i);
+                    }
+                }
+            }
+            let Some(leave) = leave else { return LpStatus::Unbounded };
+            self.pivot(leave, enter);
+        }
+        LpStatus::Stalled
+    }
+
+    fn pivot(&mut self, r: usize, c: usize) {
+        let w = self.width;
+        let p = self.t[r * w + c];
+        for j in 0..w {
+            self.t[r * w + j] /= p;
+        }
+        for i in 0..=self.rows {
+            if i == r {
+                continue;
+            }
+            let f = self.t[i * w + c];
+            if f != 0.0 {
+                for j in 0..w {
+                    self.t[i * w + j] -= f * self.t[r * w + j];
+                }
+            }
+        }
+        self.basis[r] = c;
+    }
+
+    /// After phase 1, replaces artificial basics (at value ~0) by original columns where possible,
+    /// so that phase 2 never lets an artificial become positive again.
+    fn drive_out_artificials(&mut self) {
+        let w = self.width;
+        for i in 0..self.rows {
+            if self.basis[i] >= self.cols {
+                if let Some(j) = (0..self.cols).find(|&j| self.t[i * w + j].abs() > 1e-9) {
+                    self.pivot(i, j);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_textbook_lp() {
+        // min -x - y  s.t. x + 2y + s1 = 4, 3x + y + s2 = 6  → x = 1.6, y = 1.2
+        let a = [1.0, 2.0, 1.0, 0.0, 3.0, 1.0, 0.0, 1.0];
+        let mut s = Simplex::new();
+        assert_eq!(s.solve(&a, &[4.0, 6.0], Some(&[-1.0, -1.0, 0.0, 0.0]), 2, 4, 1e-12), LpStatus::Optimal);
+        let mut x = [0.0; 4];
+        s.solution(&mut x);
+        assert!((x[0] - 1.6).abs() < 1e-12 && (x[1] - 1.2).abs() < 1e-12, "{x:?}");
+    }
+
+    #[test]
+    fn detects_infeasible_and_unbounded() {
+        let mut s = Simplex::new();
+        // x + y = -1 with x, y >= 0
+        assert_eq!(s.solve(&[1.0, 1.0], &[-1.0], None, 1, 2, 1e-12), LpStatus::Infeasible);
+        // min -x s.t. x - y = 1
+        assert_eq!(s.solve(&[1.0, -1.0], &[1.0], Some(&[-1.0, 0.0]), 1, 2, 1e-12), LpStatus::Unbounded);
+    }
+
+    #[test]
+    fn handles_redundant_rows() {
+        // x + y = 1 twice; min x → x = 0, y = 1
+        let mut s = Simplex::new();
+        assert_eq!(s.solve(&[1.0, 1.0, 1.0, 1.0], &[1.0, 1.0], Some(&[1.0, 0.0]), 2, 2, 1e-12), LpStatus::Optimal);
+        let mut x = [0.0; 2];
+        s.solution(&mut x);
+        assert!(x[0].abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,530 @@
+//! Orientation phase (paper §4.1): which 4-face sets admit forces f_i ∈ C_i that positively span R³,
+//! and the force directions n_fi used from then on.
+//!
+//! Two tests decide the same question (METHOD.md F1; a property test keeps them equal):
+//! - [`passes_delta`]: the exact criterion δ = dist(0, conv(n_1..n_4)) < sin α;
+//! - [`passes_proposition1`]: the paper's test (0 ∈ conv, else Proposition 1 with the face nearest to
+//!   the origin taken by Euclidean distance to the triangle, not to its plane).
+//!
+//! Force directions follow the paper (auxiliary *n_i, trihedra T_i, largest cones *C_i ⊆ T_i ∩ C_i,
+//! axes n_fi) with one change, METHOD.md F2: *n_i = n_i only when the n_i already positively span R³
+//! with margin; otherwise *n_i are chosen strictly inside C_i so that they do (see [`star_normals`]),
+//! which makes every T_i ∩ C_i non-empty.
+
+use crate::geom::{angle_between, rotate_towards, Vec3};
+use nalgebra::{Matrix3, Matrix4x3, Vector4};
+
+/// Coulomb friction: μ and the cone half-angle α = atan μ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Friction {
+    pub mu: f64,
+    pub alpha: f64,
+    pub sin_alpha: f64,
+    pub cos_alpha: f64,
+}
+
+impl Friction {
+    /// `None` unless μ is finite and positive.
+    pub fn new(mu: f64) -> Option<Friction> {
+        if !(mu.is_finite() && mu > 0.0) {
+            return None;
+        }
+        let alpha = mu.atan();
+        Some(Friction { mu, alpha, sin_alpha: alpha.sin(), cos_alpha: alpha.cos() })
+    }
+}
+
+/// The point of conv(p_1..p_4) nearest to the origin, with its convex weights.
+#[derive(Clone, Copy, Debug)]
+pub struct HullDistance {
+    pub distance: f64,
+    pub point: Vec3,
+    pub weights: [f64; 4],
+}
+
+/// Distance from the origin to the convex hull of four points, by enumerating the 15 sub-simplices
+/// (vertices, edges, triangles, the tetrahedron): the minimum over those whose affine minimiser has
+/// non-negative weights. Degenerate sub-simplices are skipped; their lower faces cover them.
+pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
+    let mut best = HullDistance { distance: f64::INFINITY, point: Vec3::zeros(), weights: [0.0; 4] };
+    for mask in 1u32..16 {
+        let idx: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
+        if let Some((w, q)) = affine_minimiser(p, &idx) {
+            let d = q.norm();
+            if d < best.distance {
+                best = HullDistance { distance: d, point: q, weights: w };
+            }
+        }
+    }
+    best
+}
+
+/// Minimiser of |Σ w_i p_i| over the affine hull of the points `idx`, if its weights are all ≥ 0.
+fn affine_minimiser(p: &[Vec3; 4], idx: &[usize]) -> Option<([f64; 4], Vec3)> {
+    let p0 = p[idx[0]];
+    let k = idx.len() - 1;
+    let mut w = [0.0; 4];
+    if k == 0 {
+        w[idx[0]] = 1.0;
+        return Some((w, p0));
+    }
+    // Gram system: minimise |p0 + D y|², D = [p_i - p0]: (DᵀD) y = -Dᵀ p0.
+    let d: Vec<Vec3> = idx[1..].iter().map(|&i| p[i] - p0).collect();
+    let scale: f64 = d.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
+    if scale == 0.0 {
+        return None;
+    }
+    let mut g = Matrix3::<f64>::identity();
+    let mut rhs = nalgebra::Vector3::<f64>::zeros();
+    for a in 0..k {
+        for b in 0..k {
+            g[(a, b)] = d[a].dot(&d[b]);
+        }
+        rhs[a] = -d[a].dot(&p0);
+    }
+    let g = g.fixed_view::<3, 3>(0, 0).clone_owned();
+    let sub = match k {
+        1 => g[(0, 0)].abs() > 1e-14 * scale,
+        2 => (g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)]).abs() > 1e-12 * scale * scale,
+        _ => g.determinant().abs() > 1e-12 * scale * scale * scale,
+    };
+    if !sub {
+        return None;
+    }
+    let y = match k {
+        1 => nalgebra::Vector3::new(rhs[0] / g[(0, 0)], 0.0, 0.0),
+        2 => {
+            let det = g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)];
+            nalgebra::Vector3::new(
+                (rhs[0] * g[(1, 1)] - g[(0, 1)] * rhs[1]) / det,
+                (g[(0, 0)] * rhs[1] - g[(1, 0)] * rhs[0]) / det,
+                0.0,
+            )
+        }
+        _ => g.lu().solve(&rhs)?,
+    };
+    let mut w0 = 1.0;
+    let mut q = p0;
+    for a in 0..k {
+        w[idx[a + 1]] = y[a];
+        w0 -= y[a];
+        q += d[a] * y[a];
+    }
+    w[idx[0]] = w0;
+    if idx.iter().any(|&i| w[i] < -1e-12) {
+        return None;
+    }
+    Some((w, q))
+}
+
+/// The exact orientation criterion (METHOD.md F1): δ < sin α.
+pub fn passes_delta(n: &[Vec3; 4], fr: &Friction) -> bool {
+    hull_distance(n).distance < fr.sin_alpha
+}
+
+/// The paper's orientation test: 0 ∈ conv(n_i), else Proposition 1 on the hull face nearest to the
+/// origin by Euclidean distance to the triangle (F1).
+pub fn passes_proposition1(n: &[Vec3; 4], fr: &Friction) -> bool {
+    let hd = hull_distance(n);
+    if hd.distance <= 1e-12 {
+        return true;
+    }
+    let m = nearest_face_normal(n, &hd);
+    // φ is the same for the three normals spanning that face: sin φ = their height over Π_l.
+    let sin_phi = n.iter().map(|v| v.dot(&m)).fold(f64::INFINITY, f64::min).max(0.0);
+    if !(sin_phi < fr.sin_alpha) {
+        return false;
+    }
+    origin_in_extreme_directions_hull(n, &m, fr)
+}
+
+/// Unit normal m of Π_l, oriented towards the normals (m·n_i ≥ 0 on the nearest face).
+fn nearest_face_normal(n: &[Vec3; 4], hd: &HullDistance) -> Vec3 {
+    const TRIANGLES: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+    // (Euclidean distance to the triangle, height of its plane, oriented plane normal)
+    let mut faces: Vec<(f64, f64, Vec3)> = Vec::with_capacity(4);
+    for t in TRIANGLES {
+        let normal = (n[t[1]] - n[t[0]]).cross(&(n[t[2]] - n[t[0]]));
+        if normal.norm() < 1e-12 {
+            continue;
+        }
+        let mut m = normal.normalize();
+        if m.dot(&n[t[0]]) < 0.0 {
+            m = -m;
+        }
+        let d = hull_distance(&[n[t[0]], n[t[1]], n[t[2]], n[t[2]]]).distance;
+        faces.push((d, m.dot(&n[t[0]]), m));
+    }
+    let Some(dmin) = faces.iter().map(|f| f.0).min_by(|a, b| a.total_cmp(b)) else {
+        // All tips collinear (at most two distinct normals): the plane orthogonal to the nearest point.
+        return hd.point / hd.distance;
+    };
+    // Faces tied at the minimum distance share the nearest point (an edge or vertex of the hull);
+    // the one whose plane is farthest from the origin is the one that supports the hull there.
+    faces
+        .iter()
+        .filter(|f| f.0 <= dmin + 1e-12)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|f| f.2)
+        .expect("non-empty")
+}
+
+/// Condition 2 of Proposition 1: 0 in the convex hull of the extreme directions v_il, v_ir of Π_l ∩ C_i.
+/// They lie in the plane Π_l, so this is "no half-plane holds them all": every angular gap < π.
+fn origin_in_extreme_directions_hull(n: &[Vec3; 4], m: &Vec3, fr: &Friction) -> bool {
+    let e1 = {
+        let a = if m.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+        m.cross(&a).normalize()
+    };
+    let e2 = m.cross(&e1);
+    let mut angles = [0.0f64; 8];
+    let mut k = 0;
+    for ni in n {
+        let a = ni.dot(m);
+        if a.abs() > fr.sin_alpha {
+            continue;
+        }
+        let b = (1.0 - a * a).sqrt();
+        let w = (ni - m * a) / b;
+        let along = fr.cos_alpha / b;
+        let across = (1.0 - along * along).max(0.0).sqrt();
+        let mw = m.cross(&w);
+        for s in [-1.0, 1.0] {
+            let v = w * along + mw * (s * across);
+            angles[k] = v.dot(&e2).atan2(v.dot(&e1));
+            k += 1;
+        }
+    }
+    if k < 2 {
+        return false;
+    }
+    let a = &mut angles[..k];
+    a.sort_by(|x, y| x.total_cmp(y));
+    let mut max_gap = a[0] + std::f64::consts::TAU - a[k - 1];
+    for i in 1..k {
+        max_gap = max_gap.max(a[i] - a[i - 1]);
+    }
+    max_gap < std::f64::consts::PI - 1e-12
+}
+
+/// Result of the force-direction construction for one set that passed orientation.
+#[derive(Clone, Copy, Debug)]
+pub struct ForceDirections {
+    /// Auxiliary directions *n_i (strictly inside C_i, positively spanning R³).
+    pub star: [Vec3; 4],
+    /// Axes n_fi of the cones *C_i: the force directions.
+    pub forces: [Vec3; 4],
+    /// Half-angles of *C_i.
+    pub half_angles: [f64; 4],
+    /// λ_i > 0 with Σ λ_i n_fi = 0, Σ λ_i = 4.
+    pub magnitudes: [f64; 4],
+}
+
+/// Chooses *n_i strictly inside C_i that positively span R³ (METHOD.md F2). Returns `None` when the
+/// set fails the exact orientation test.
+///
+/// Rule: let c be the point of conv(n_i) nearest to the origin (|c| = δ < sin α). Move it towards the
+/// centroid of the tips until every convex weight is ≥ 1/16 (giving c'), staying within half of the
+/// remaining margin sin α − δ. The vectors n_i − c' then satisfy Σ w'_i (n_i − c') = 0 with all
+/// w'_i > 0; if they also span R³ with singular values ≥ κ they are used as they are (c' = 0 and
+/// *n_i = n_i when the origin is already well inside, as in the paper). Otherwise (coplanar or
+/// nearly coplanar tips, the paper's Fig. 9b) their small singular values are raised to κ inside the
+/// subspace orthogonal to w', which keeps the positive dependency and adds the missing direction.
+/// Each *n_i moves from n_i by at most |c'| + κ < sin α, so its tilt is below α.
+pub fn star_normals(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
+    let hd = hull_distance(n);
+    let s = fr.sin_alpha;
+    if !(hd.distance < s) {
+        return None;
+    }
+    let g = (n[0] + n[1] + n[2] + n[3]) / 4.0;
+    let min_w = hd.weights.iter().cloned().fold(f64::INFINITY, f64::min);
+    const W_FLOOR: f64 = 1.0 / 16.0;
+    let tau = if min_w >= W_FLOOR {
+        0.0
+    } else {
+        // weights of c' are (1-τ) w_i + τ/4; the smallest reaches the floor at τ_needed
+        let needed = (W_FLOOR - min_w) / (0.25 - min_w);
+        let room = (s - hd.distance) / 2.0;
+        let span = (g - hd.point).norm();
+        if span > 0.0 { needed.min(room / span) } else { needed }
+    };
+    let c = hd.point * (1.0 - tau) + g * tau;
+    let w: [f64; 4] = std::array::from_fn(|i| hd.weights[i] * (1.0 - tau) + tau / 4.0);
+    if w.iter().any(|&x| x <= 0.0) {
+        return None;
+    }
+    let kappa = (s - c.norm()) / 2.0;
+    // U: rows n_i - c'. Its columns are orthogonal to w'.
+    let u = Matrix4x3::from_fn(|i, j| n[i][j] - c[j]);
+    let wv = Vector4::from_column_slice(&w).normalize();
+    let q = orthonormal_complement(&wv);
+    let b = q.transpose() * u; // 3×3
+    let svd = b.svd(true, true);
+    let (us, vt) = (svd.u?, svd.v_t?);
+    let mut sig = svd.singular_values;
+    let mut changed = false;
+    for k in 0..3 {
+        if sig[k] < kappa {
+            sig[k] = kappa;
+            changed = true;
+        }
+    }
+    let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { u };
+    let star: [Vec3; 4] = std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize());
+    Some(star)
+}
+
+/// Three orthonormal columns spanning the complement of the unit 4-vector `w`.
+fn orthonormal_complement(w: &Vector4<f64>) -> Matrix4x3<f64> {
+    let mut basis: Vec<Vector4<f64>> = Vec::with_capacity(3);
+    for e in 0..4 {
+        let mut v = Vector4::zeros();
+        v[e] = 1.0;
+        v -= w * w.dot(&v);
+        for b in &basis {
+            v -= b * b.dot(&v);
+        }
+        if v.norm() > 0.3 && basis.len() < 3 {
+            basis.push(v.normalize());
+        }
+    }
+    debug_assert_eq!(basis.len(), 3);
+    Matrix4x3::from_columns(&[basis[0], basis[1], basis[2]])
+}
+
+/// The four half-space normals bounding T_i (x ∈ T_i ⇔ g·x ≥ 0 for each), from the planes Π_jkr through
+/// the origin parallel to the triangles of tips of *n. +S_i contains *n_i.
+pub fn trihedra(star: &[Vec3; 4]) -> [[Vec3; 4]; 4] {
+    let h: [Vec3; 4] = std::array::from_fn(|i| {
+        let t: Vec<Vec3> = (0..4).filter(|&j| j != i).map(|j| star[j]).collect();
+        let mut h = (t[1] - t[0]).cross(&(t[2] - t[0])).normalize();
+        if h.dot(&star[i]) < 0.0 {
+            h = -h;
+        }
+        h
+    });
+    std::array::from_fn(|i| std::array::from_fn(|j| if j == i { h[j] } else { -h[j] }))
+}
+
+/// Largest circular cone (axis, half-angle) inside C ∩ {x : g_k·x ≥ 0}, C the cone of half-angle α about
+/// the unit axis n. The optimum is a KKT point with one to three active constraints; every such
+/// candidate is enumerated and scored by its exact clearance, so the best candidate is the optimum.
+pub fn largest_inscribed_cone(n: &Vec3, alpha: f64, g: &[Vec3; 4]) -> (Vec3, f64) {
+    let clearance = |a: &Vec3| -> f64 {
+        let mut d = alpha - angle_between(a, n);
+        for gk in g {
+            d = d.min(gk.dot(a).clamp(-1.0, 1.0).asin());
+        }
+        d
+    };
+    let mut best = (*n, clearance(n));
+    let mut consider = |a: Vec3| {
+        if a.iter().all(|x| x.is_finite()) {
+            let c = clearance(&a);
+            if c > best.1 {
+                best = (a, c);
+            }
+        }
+    };
+    for gk in g {
+        // cap and one plane: rotate the axis away from the plane by half the deficit.
+        let beta = gk.dot(n).clamp(-1.0, 1.0).asin();
+        let t = (alpha - beta) / 2.0;
+        if t > 0.0 {
+            consider(rotate_towards(n, gk, t));
+        }
+    }
+    for j in 0..4 {
+        for k in j + 1..4 {
+            // two planes (the lune's bisector) and cap with two planes
+            let sum = g[j] + g[k];
+            if sum.norm() > 1e-12 {
+                consider(sum.normalize());
+            }
+            if let Some(a) = cap_and_two_planes(n, alpha, &g[j], &g[k]) {
+                consider(a);
+            }
+            for l in k + 1..4 {
+                let m = Matrix3::from_rows(&[g[j].transpose(), g[k].transpose(), g[l].transpose()]);
+                if let Some(inv) = m.try_inverse() {
+                    let a = inv * Vec3::new(1.0, 1.0, 1.0);
+                    if a.norm() > 0.0 {
+                        let a = a.normalize();
+                        consider(if g[j].dot(&a) >= 0.0 { a } else { -a });
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+/// The axis equidistant from planes j and k whose distance to them equals its clearance inside the cap:
+/// on the bisector great circle, between the peaks of the two distances, found by bisection.
+fn cap_and_two_planes(n: &Vec3, alpha: f64, gj: &Vec3, gk: &Vec3) -> Option<Vec3> {
+    let axis = gj - gk;
+    if axis.norm() < 1e-12 {
+        return None;
+    }
+    let axis = axis.normalize();
+    let proj = |v: &Vec3| -> Option<Vec3> {
+        let p = v - axis * axis.dot(v);
+        (p.norm() > 1e-12).then(|| p.normalize())
+    };
+    let (pn, pg) = (proj(n)?, proj(gj)?);
+    let plane_d = |a: &Vec3| gj.dot(a).clamp(-1.0, 1.0).asin();
+    let cap_d = |a: &Vec3| alpha - angle_between(a, n);
+    // walk from the cap's peak pn towards the planes' peak pg
+    let span = angle_between(&pn, &pg);
+    let at = |t: f64| rotate_towards(&pn, &pg, t);
+    if plane_d(&pn) >= cap_d(&pn) {
+        return Some(pn);
+    }
+    if cap_d(&pg) >= plane_d(&pg) {
+        return Some(pg);
+    }
+    let (mut lo, mut hi) = (0.0, span);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        let a = at(mid);
+        if plane_d(&a) < cap_d(&a) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(at(0.5 * (lo + hi)))
+}
+
+/// λ with Σ λ_i v_i = 0, λ_4 = 1 before scaling to Σ λ = 4; `None` unless all λ_i > 0 (the v_i then
+/// positively span R³).
+pub fn positive_dependency(v: &[Vec3; 4]) -> Option<[f64; 4]> {
+    let m = Matrix3::from_columns(&[v[0], v[1], v[2]]);
+    let x = m.lu().solve(&(-v[3]))?;
+    let lam = [x[0], x[1], x[2], 1.0];
+    if lam.iter().any(|&l| !(l > 0.0) || !l.is_finite()) {
+        return None;
+    }
+    let sum: f64 = lam.iter().sum();
+    Some(lam.map(|l| 4.0 * l / sum))
+}
+
+/// The whole §4.1 construction for one set: `None` when the set fails orientation.
+pub fn force_directions(n: &[Vec3; 4], fr: &Friction) -> Option<ForceDirections> {
+    let star = star_normals(n, fr)?;
+    let t = trihedra(&star);
+    let mut forces = [Vec3::zeros(); 4];
+    let mut half_angles = [0.0; 4];
+    for i in 0..4 {
+        let (axis, gamma) = largest_inscribed_cone(&n[i], fr.alpha, &t[i]);
+        if !(gamma > 0.0) {
+            return None;
+        }
+        forces[i] = axis;
+        half_angles[i] = gamma;
+    }
+    let magnitudes = positive_dependency(&forces)?;
+    Some(ForceDirections { star, forces, half_angles, magnitudes })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn fr() -> Friction {
+        Friction::new(0.36).unwrap()
+    }
+
+    fn unit(v: [f64; 3]) -> Vec3 {
+        Vec3::new(v[0], v[1], v[2]).normalize()
+    }
+
+    #[test]
+    fn regular_tetrahedron_normals_contain_the_origin() {
+        let n = [unit([1., 1., 1.]), unit([1., -1., -1.]), unit([-1., 1., -1.]), unit([-1., -1., 1.])];
+        let hd = hull_distance(&n);
+        assert!(hd.distance < 1e-12);
+        let fd = force_directions(&n, &fr()).unwrap();
+        // *n_i = n_i here (paper's rule), and the forces stay inside the cones
+        for i in 0..4 {
+            assert!((fd.star[i] - n[i]).norm() < 1e-12);
+            assert!(angle_between(&fd.forces[i], &n[i]) < fr().alpha);
+        }
+    }
+
+    #[test]
+    fn cube_side_faces_need_the_coplanar_rule() {
+        // four side faces of a cube: coplanar normals through the origin (paper Fig. 9b)
+        let n = [Vec3::x(), -Vec3::x(), Vec3::y(), -Vec3::y()];
+        assert!(passes_delta(&n, &fr()) && passes_proposition1(&n, &fr()));
+        let fd = force_directions(&n, &fr()).unwrap();
+        for i in 0..4 {
+            assert!(angle_between(&fd.forces[i], &n[i]) < fr().alpha);
+        }
+        assert!(positive_dependency(&fd.forces).is_some());
+    }
+
+    #[test]
+    fn a_set_with_all_normals_in_one_hemisphere_fails() {
+        let n = [unit([0., 0., 1.]), unit([1., 0., 1.]), unit([0., 1., 1.]), unit([-1., -1., 2.])];
+        assert!(!passes_delta(&n, &fr()) && !passes_proposition1(&n, &fr()));
+        assert!(force_directions(&n, &fr()).is_none());
+    }
+
+    fn random_unit() -> impl Strategy<Value = Vec3> {
+        (0.0..std::f64::consts::TAU, -1.0f64..1.0).prop_map(|(phi, z)| {
+            let r = (1.0 - z * z).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+    }
+
+    /// Random normals, plus coplanar sets (all normals in one plane, tilted) and near-boundary sets.
+    fn normal_sets() -> impl Strategy<Value = [Vec3; 4]> {
+        let generic = [random_unit(), random_unit(), random_unit(), random_unit()];
+        let coplanar = (random_unit(), -0.5f64..0.5, proptest::array::uniform4(0.0..std::f64::consts::TAU)).prop_map(
+            |(axis, h, angles)| {
+                let e1 = axis.cross(&if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() }).normalize();
+                let e2 = axis.cross(&e1);
+                let r = (1.0 - h * h).sqrt();
+                angles.map(|a| e1 * (r * a.cos()) + e2 * (r * a.sin()) + axis * h)
+            },
+        );
+        prop_oneof![generic.prop_map(|a| a), coplanar]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        #[test]
+        fn proposition1_agrees_with_delta(n in normal_sets(), mu in 0.05f64..1.5) {
+            let fr = Friction::new(mu).unwrap();
+            let d = hull_distance(&n).distance;
+            prop_assume!((d - fr.sin_alpha).abs() > 1e-9);
+            prop_assert_eq!(passes_proposition1(&n, &fr), passes_delta(&n, &fr), "delta={} sin_alpha={}", d, fr.sin_alpha);
+        }
+
+        #[test]
+        fn force_directions_span_and_stay_inside_their_cones(n in normal_sets(), mu in 0.05f64..1.5) {
+            let fr = Friction::new(mu).unwrap();
+            let d = hull_distance(&n).distance;
+            prop_assume!(d < fr.sin_alpha - 1e-9);
+            let fd = force_directions(&n, &fr);
+            prop_assert!(fd.is_some(), "a set that passes orientation must get force directions");
+            let fd = fd.unwrap();
+            for i in 0..4 {
+                prop_assert!(angle_between(&fd.star[i], &n[i]) < fr.alpha);
+                prop_assert!(angle_between(&fd.forces[i], &n[i]) + fd.half_angles[i] <= fr.alpha + 1e-9);
+                prop_assert!(fd.half_angles[i] > 0.0);
+            }
+            prop_assert!(fd.magnitudes.iter().all(|&l| l > 0.0));
+        }
+
+        #[test]
+        fn hull_distance_is_the_minimum_over_sampled_hull_points(n in normal_sets(), w in proptest::array::uniform4(0.0f64..1.0)) {
+            let s: f64 = w.iter().sum::<f64>() + 1e-12;
+            let p = (0..4).fold(Vec3::zeros(), |acc, i| acc + n[i] * (w[i] / s));
+            prop_assert!(hull_distance(&n).distance <= p.norm() + 1e-12);
+        }
+    }
+}

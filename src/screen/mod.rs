@@ -1,0 +1,63 @@
+//! Orientation screening of every 4-face set: the heavy, embarrassingly parallel stage.
+//!
+//! A screen walks the lexicographic ranks 0..C(n,4) in chunks and hands the survivors of each chunk,
+//! in ascending order, to a sink. Backends: [`cpu::CpuScreen`] (rayon) and, with the `gpu` feature,
+//! the wgpu screen in `gpu`. Every backend's final decision is the same f64 test
+//! ([`crate::orientation::passes_delta`]), so their survivor lists are equal by construction.
+
+pub mod cpu;
+
+use crate::geom::Vec3;
+use crate::orientation::Friction;
+use std::ops::ControlFlow;
+
+/// A 4-face set, ascending face ids.
+pub type FaceSet = [u32; 4];
+
+/// What a screen reports besides its survivors.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ScreenStats {
+    /// Sets examined (C(n,4) unless the sink stopped early).
+    pub examined: u64,
+    /// Sets that passed the orientation phase.
+    pub survivors: u64,
+    /// Sets that a fast filter could not decide and that were decided again in f64.
+    pub rechecked: u64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScreenError {
+    #[error("no GPU adapter found: {0}")]
+    NoAdapter(String),
+    #[error("GPU error: {0}")]
+    Device(String),
+    #[error("interrupted")]
+    Interrupted,
+    #[error("the object has {0} faces; at least 4 are needed")]
+    TooFewFaces(usize),
+}
+
+/// Receives survivors chunk by chunk (ascending); `Break` stops the screen.
+pub type Sink<'a> = dyn FnMut(&[FaceSet]) -> ControlFlow<()> + 'a;
+
+/// One orientation-screening backend.
+pub trait OrientationScreen {
+    /// Backend name for reports, e.g. "cpu" or "gpu (NVIDIA H100)".
+    fn name(&self) -> String;
+    /// Screens all C(n,4) sets of `normals` (inward unit normals, face order).
+    fn screen(&mut self, normals: &[Vec3], friction: &Friction, sink: &mut Sink<'_>) -> Result<ScreenStats, ScreenError>;
+}
+
+/// Convenience: all survivors in one vector.
+pub fn collect_survivors(
+    screen: &mut dyn OrientationScreen,
+    normals: &[Vec3],
+    friction: &Friction,
+) -> Result<(Vec<FaceSet>, ScreenStats), ScreenError> {
+    let mut all = Vec::new();
+    let stats = screen.screen(normals, friction, &mut |chunk: &[FaceSet]| {
+        all.extend_from_slice(chunk);
+        ControlFlow::Continue(())
+    })?;
+    Ok((all, stats))
+}
