@@ -4,5 +4,6 @@ pub mod combin;
 pub mod geom;
 pub mod lp;
 pub mod orientation;
+pub mod position;
 pub mod report;
 pub mod screen;

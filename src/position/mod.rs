@@ -1,0 +1,362 @@
+//! Position phase (paper §4.2): does a set admit contacts P_i ∈ A_i whose lines of action along the
+//! force directions n_fi give a force-closure grasp?
+//!
+//! Two modes:
+//! - [`PositionMode::Exact`] (default): the equilibrium LP of METHOD.md F3 — with λ fixed by
+//!   Σ λ_i n_fi = 0, is there P_i on each inset face with Σ λ_i P_i × n_fi = 0? It covers all three
+//!   classes. The class LPs (concurrent, flat-pencil) then say which classes a set admits.
+//! - [`PositionMode::Paper`]: cases A, B, C of §4.2 with D_i the one-way sweep of A_i along n_fi,
+//!   each as an exact LP over the D_i's defining half-spaces (case C: two common perpendiculars of
+//!   equal length whose midpoints lie on a line parallel to n_l — the conditions the paper's
+//!   s_M < s_m construction decides).
+//!
+//! All LPs run in scaled coordinates (x − c_m) / r_max, so c_m is the origin and tolerances are
+//! scale-free.
+
+pub mod lp_model;
+
+use crate::geom::Vec3;
+use crate::lp::LpStatus;
+use crate::report::GraspType;
+use lp_model::{FacePoint, LpModel, Scalar, Sign};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PositionMode {
+    #[default]
+    Exact,
+    Paper,
+}
+
+impl PositionMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            PositionMode::Exact => "exact",
+            PositionMode::Paper => "paper",
+        }
+    }
+}
+
+impl std::str::FromStr for PositionMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "exact" => Ok(PositionMode::Exact),
+            "paper" => Ok(PositionMode::Paper),
+            _ => Err(format!("unknown position mode '{s}' (expected exact or paper)")),
+        }
+    }
+}
+
+/// How a line of action may sit relative to its face: the paper's D_i sweeps one way, into the object;
+/// for equilibrium only the line matters, so the exact mode allows both ways.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sweep {
+    Inward,
+    Line,
+}
+
+impl Sweep {
+    fn sign(self) -> Sign {
+        match self {
+            Sweep::Inward => Sign::NonNegative,
+            Sweep::Line => Sign::Free,
+        }
+    }
+}
+
+/// The pairings {j,k},{r,h} of four fingers.
+pub const PAIRINGS: [[usize; 4]; 3] = [[0, 1, 2, 3], [0, 2, 1, 3], [0, 3, 1, 2]];
+
+/// One face set ready for the LPs: scaled inset polygons, force directions and magnitudes.
+#[derive(Clone, Debug)]
+pub struct SetGeometry<'a> {
+    pub polygons: [&'a [Vec3]; 4],
+    pub forces: [Vec3; 4],
+    pub magnitudes: [f64; 4],
+}
+
+/// What an LP should optimise when its points are wanted, not just its feasibility.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Objective {
+    Feasibility,
+    /// The paper's "nearest to c_m" (§6), in the L1 norm so that it stays an LP.
+    NearCom,
+    /// Minimise this linear functional of the four contacts (scaled coordinates).
+    Linear([Vec3; 4]),
+}
+
+/// Contacts found by an LP (scaled coordinates), with the class of construction that produced them.
+#[derive(Clone, Copy, Debug)]
+pub struct LpContacts {
+    pub points: [Vec3; 4],
+    pub construction: GraspType,
+}
+
+/// Reusable LP workspace for one thread.
+#[derive(Default, Debug)]
+pub struct PositionSolver {
+    model: LpModel,
+}
+
+impl PositionSolver {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Does the set pass the position phase in this mode?
+    pub fn admits(&mut self, g: &SetGeometry, mode: PositionMode) -> bool {
+        match mode {
+            PositionMode::Exact => self.equilibrium(g, Objective::Feasibility).is_some(),
+            PositionMode::Paper => {
+                self.concurrent(g, Sweep::Inward, Objective::Feasibility).is_some()
+                    || (0..3).any(|p| self.flat_pencil(g, Sweep::Inward, p, Objective::Feasibility).is_some())
+                    || (0..3).any(|p| self.regulus_paper(g, p, Objective::Feasibility).is_some())
+            }
+        }
+    }
+
+    /// The classes of grasp a set admits with forces along n_fi.
+    pub fn admitted_types(&mut self, g: &SetGeometry, mode: PositionMode) -> Vec<GraspType> {
+        let sweep = match mode {
+            PositionMode::Exact => Sweep::Line,
+            PositionMode::Paper => Sweep::Inward,
+        };
+        let mut types = Vec::new();
+        let concurrent = self.concurrent(g, sweep, Objective::Feasibility).is_some();
+        if concurrent {
+            types.push(GraspType::Concurrent);
+        }
+        // A concurrent grasp strictly inside the faces always admits flat-pencil and regulus grasps
+        // with the same directions (Ponce et al. 1993); the LPs confirm it rather than assume it.
+        if (0..3).any(|p| self.flat_pencil(g, sweep, p, Objective::Feasibility).is_some()) {
+            types.push(GraspType::FlatPencil);
+        }
+        let regulus = match mode {
+            PositionMode::Exact => self.equilibrium(g, Objective::Feasibility).is_some(),
+            PositionMode::Paper => (0..3).any(|p| self.regulus_paper(g, p, Objective::Feasibility).is_some()),
+        };
+        if regulus {
+            types.push(GraspType::Regulus);
+        }
+        types
+    }
+
+    /// Exact equilibrium (F3): P_i on the inset faces with Σ λ_i P_i × n_fi = 0.
+    pub fn equilibrium(&mut self, g: &SetGeometry, objective: Objective) -> Option<LpContacts> {
+        let m = &mut self.model;
+        let with_com = matches!(objective, Objective::NearCom);
+        m.reset(1 + with_com as usize, 4);
+        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
+        for i in 0..4 {
+            let (lam, f) = (g.magnitudes[i], g.forces[i]);
+            m.add_point_mapped(0, pts[i], g.polygons[i], |v| v.cross(&f) * lam);
+        }
+        if with_com {
+            // centroid of the contacts near c_m
+            for i in 0..4 {
+                m.add_point(1, pts[i], g.polygons[i], 0.25);
+            }
+            add_l1_cost(m, 1);
+        }
+        solve_points(m, &pts, g, objective, GraspType::Regulus)
+    }
+
+    /// Concurrent (case A): one point x on all four lines (or sweeps).
+    pub fn concurrent(&mut self, g: &SetGeometry, sweep: Sweep, objective: Objective) -> Option<LpContacts> {
+        let m = &mut self.model;
+        let with_com = matches!(objective, Objective::NearCom);
+        m.reset(3 + with_com as usize, 4);
+        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
+        let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(sweep.sign()));
+        // x = P_0 + t_0 n_f0 = P_i + t_i n_fi
+        for i in 1..4 {
+            m.add_point(i - 1, pts[i], g.polygons[i], 1.0);
+            m.add_scalar(i - 1, t[i], &g.forces[i]);
+            m.add_point(i - 1, pts[0], g.polygons[0], -1.0);
+            m.add_scalar(i - 1, t[0], &(-g.forces[0]));
+        }
+        if with_com {
+            m.add_point(3, pts[0], g.polygons[0], 1.0);
+            m.add_scalar(3, t[0], &g.forces[0]);
+            add_l1_cost(m, 3);
+        }
+        solve_points(m, &pts, g, objective, GraspType::Concurrent)
+    }
+
+    /// Flat pencil (case B) for pairing `p` of [`PAIRINGS`]: x = L_j ∩ L_k, y = L_r ∩ L_h, y − x ∥ n_l.
+    pub fn flat_pencil(&mut self, g: &SetGeometry, sweep: Sweep, p: usize, objective: Objective) -> Option<LpContacts> {
+        let [j, k, r, h] = PAIRINGS[p];
+        let nl = pencil_axis(g, p)?;
+        let m = &mut self.model;
+        let with_com = matches!(objective, Objective::NearCom);
+        m.reset(3 + 2 * with_com as usize, 4);
+        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
+        let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(sweep.sign()));
+        let s = m.scalar(Sign::Free);
+        let line = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
+            m.add_point(group, pts[i], g.polygons[i], factor);
+            m.add_scalar(group, t[i], &(g.forces[i] * factor));
+        };
+        line(m, 0, j, 1.0);
+        line(m, 0, k, -1.0);
+        line(m, 1, r, 1.0);
+        line(m, 1, h, -1.0);
+        line(m, 2, r, 1.0);
+        line(m, 2, j, -1.0);
+        m.add_scalar(2, s, &(-nl));
+        if with_com {
+            line(m, 3, j, 1.0);
+            line(m, 4, r, 1.0);
+            add_l1_cost(m, 3);
+            add_l1_cost(m, 4);
+        }
+        solve_points(m, &pts, g, objective, GraspType::FlatPencil)
+    }
+
+    /// Case C as the paper states its conditions, for pairing `p`: common perpendiculars s_jk ⊥ Π_jk and
+    /// s_rh ⊥ Π_rh with endpoints in the sweeps, of equal length, whose midpoints lie on a line ∥ n_l.
+    /// Both relative orientations of the two perpendiculars are tried.
+    pub fn regulus_paper(&mut self, g: &SetGeometry, p: usize, objective: Objective) -> Option<LpContacts> {
+        let [j, k, r, h] = PAIRINGS[p];
+        let nl = pencil_axis(g, p)?;
+        let ujk = g.forces[j].cross(&g.forces[k]).try_normalize(1e-12)?;
+        let urh = g.forces[r].cross(&g.forces[h]).try_normalize(1e-12)?;
+        for orientation in [1.0, -1.0] {
+            let m = &mut self.model;
+            let with_com = matches!(objective, Objective::NearCom);
+            m.reset(3 + 2 * with_com as usize, 4);
+            let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
+            let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(Sign::NonNegative));
+            let sigma = m.scalar(Sign::Free);
+            let s = m.scalar(Sign::Free);
+            let end = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
+                m.add_point(group, pts[i], g.polygons[i], factor);
+                m.add_scalar(group, t[i], &(g.forces[i] * factor));
+            };
+            // p_k − p_j = σ u_jk ; p_h − p_r = ±σ u_rh (equal lengths)
+            end(m, 0, k, 1.0);
+            end(m, 0, j, -1.0);
+            m.add_scalar(0, sigma, &(-ujk));
+            end(m, 1, h, 1.0);
+            end(m, 1, r, -1.0);
+            m.add_scalar(1, sigma, &(-urh * orientation));
+            // midpoints on a line parallel to n_l: (p_r + p_h) − (p_j + p_k) = 2 s n_l
+            end(m, 2, r, 1.0);
+            end(m, 2, h, 1.0);
+            end(m, 2, j, -1.0);
+            end(m, 2, k, -1.0);
+            m.add_scalar(2, s, &(-nl * 2.0));
+            if with_com {
+                end(m, 3, j, 0.5);
+                end(m, 3, k, 0.5);
+                end(m, 4, r, 0.5);
+                end(m, 4, h, 0.5);
+                add_l1_cost(m, 3);
+                add_l1_cost(m, 4);
+            }
+            if let Some(c) = solve_points(m, &pts, g, objective, GraspType::Regulus) {
+                return Some(c);
+            }
+        }
+        None
+    }
+}
+
+/// n_l = (n_fj × n_fk) × (n_fr × n_fh), unit; the direction of Π_jk ∩ Π_rh.
+pub fn pencil_axis(g: &SetGeometry, p: usize) -> Option<Vec3> {
+    let [j, k, r, h] = PAIRINGS[p];
+    let a = g.forces[j].cross(&g.forces[k]);
+    let b = g.forces[r].cross(&g.forces[h]);
+    a.cross(&b).try_normalize(1e-12)
+}
+
+/// Adds |e|_1 to the cost for vector equation `group` (whose other terms equal e): e = e⁺ − e⁻.
+fn add_l1_cost(m: &mut LpModel, group: usize) {
+    for d in 0..3 {
+        let mut axis = Vec3::zeros();
+        axis[d] = 1.0;
+        for sgn in [-1.0, 1.0] {
+            let e = m.scalar(Sign::NonNegative);
+            m.add_scalar(group, e, &(axis * sgn));
+            m.cost_scalar(e, 1.0);
+        }
+    }
+}
+
+fn solve_points(m: &mut LpModel, pts: &[FacePoint; 4], g: &SetGeometry, objective: Objective, construction: GraspType) -> Option<LpContacts> {
+    if let Objective::Linear(f) = objective {
+        for i in 0..4 {
+            m.cost_point(pts[i], g.polygons[i], |v| v.dot(&f[i]));
+        }
+    }
+    let optimise = !matches!(objective, Objective::Feasibility);
+    if m.solve(optimise) != LpStatus::Optimal {
+        return None;
+    }
+    let points = std::array::from_fn(|i| m.point_value(pts[i], g.polygons[i]));
+    Some(LpContacts { points, construction })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Unit cube [-1,1]^3 scaled by r_max = √3: four side faces with inward normals, inset 10 %.
+    fn cube_sides() -> Vec<Vec<Vec3>> {
+        let s = 3f64.sqrt();
+        let sq = |c: Vec3, u: Vec3, v: Vec3| -> Vec<Vec3> {
+            [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)].iter().map(|&(a, b)| (c + u * (0.9 * a) + v * (0.9 * b)) / s).collect()
+        };
+        vec![
+            sq(Vec3::new(-1., 0., 0.), Vec3::y(), Vec3::z()),
+            sq(Vec3::new(1., 0., 0.), Vec3::y(), Vec3::z()),
+            sq(Vec3::new(0., -1., 0.), Vec3::x(), Vec3::z()),
+            sq(Vec3::new(0., 1., 0.), Vec3::x(), Vec3::z()),
+        ]
+    }
+
+    fn tilted_forces() -> [Vec3; 4] {
+        let t = 0.2;
+        [
+            Vec3::new(1., 0., t).normalize(),
+            Vec3::new(-1., 0., t).normalize(),
+            Vec3::new(0., 1., -t).normalize(),
+            Vec3::new(0., -1., -t).normalize(),
+        ]
+    }
+
+    #[test]
+    fn cube_sides_admit_every_class_and_the_points_are_in_equilibrium() {
+        let polys = cube_sides();
+        let forces = tilted_forces();
+        let magnitudes = crate::orientation::positive_dependency(&forces).unwrap();
+        let g = SetGeometry { polygons: std::array::from_fn(|i| &polys[i][..]), forces, magnitudes };
+        let mut s = PositionSolver::new();
+        assert!(s.admits(&g, PositionMode::Exact));
+        assert!(s.admits(&g, PositionMode::Paper));
+        assert_eq!(s.admitted_types(&g, PositionMode::Exact), GraspType::ALL.to_vec());
+        let c = s.equilibrium(&g, Objective::NearCom).unwrap();
+        let moment: Vec3 = (0..4).map(|i| c.points[i].cross(&forces[i]) * magnitudes[i]).sum();
+        assert!(moment.norm() < 1e-12, "{moment}");
+        let c = s.concurrent(&g, Sweep::Line, Objective::NearCom).unwrap();
+        // the lines meet at c_m (the origin) by symmetry, and the contacts are the face centres
+        for i in 0..4 {
+            assert!(c.points[i].cross(&forces[i]).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_couple_too_large_to_cancel_fails() {
+        // the ±x faces offset by ±10 in y: their force couple about z exceeds anything the ±y pair gives
+        let mut polys = cube_sides();
+        polys[0].iter_mut().for_each(|p| p.y += 10.0);
+        polys[1].iter_mut().for_each(|p| p.y -= 10.0);
+        let forces = tilted_forces();
+        let magnitudes = crate::orientation::positive_dependency(&forces).unwrap();
+        let g = SetGeometry { polygons: std::array::from_fn(|i| &polys[i][..]), forces, magnitudes };
+        let mut s = PositionSolver::new();
+        assert!(!s.admits(&g, PositionMode::Exact));
+        assert!(!s.admits(&g, PositionMode::Paper));
+        assert!(s.concurrent(&g, Sweep::Line, Objective::Feasibility).is_none());
+    }
+}
