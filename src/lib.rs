@@ -5,5 +5,7 @@ pub mod geom;
 pub mod lp;
 pub mod orientation;
 pub mod position;
+pub mod quality;
 pub mod report;
 pub mod screen;
+pub mod verify;
