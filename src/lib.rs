@@ -1,6 +1,7 @@
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
 
 pub mod combin;
+pub mod contacts;
 pub mod geom;
 pub mod lp;
 pub mod orientation;

@@ -1,0 +1,131 @@
+//! Contact points on a chosen set (paper §6), one grasp per class the set admits.
+//!
+//! - Concurrent (§6.1): the point of ∩D_i nearest to c_m, projected back onto each face along n_fi.
+//! - Flat-pencil (§6.2): points P_11 ∈ D_11, P_12 ∈ D_12 on a line ∥ n_l, nearest to c_m.
+//! - Regulus: in paper mode §6.3's equal common perpendiculars (which do not give equilibrium,
+//!   METHOD.md F3: the residual is reported); in exact mode a solution of the equilibrium LP near c_m,
+//!   moved into the relative interior of the feasible set when the nearest solution is degenerate
+//!   (its lines concurrent or a flat pencil), so that the grasp is a true regulus.
+//! "Nearest" is measured in the L1 norm so that each construction stays one small LP.
+
+use crate::geom::Vec3;
+use crate::position::{Objective, PositionMode, PositionSolver, SetGeometry, Sweep, PAIRINGS};
+use crate::report::GraspType;
+
+/// Contacts of one grasp, in the scaled coordinates of the position phase.
+#[derive(Clone, Copy, Debug)]
+pub struct ScaledGrasp {
+    pub grasp_type: GraspType,
+    pub points: [Vec3; 4],
+}
+
+/// One grasp of every class the set admits, in the order concurrent, flat-pencil, regulus.
+pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: PositionMode) -> Vec<ScaledGrasp> {
+    let sweep = match mode {
+        PositionMode::Exact => Sweep::Line,
+        PositionMode::Paper => Sweep::Inward,
+    };
+    let mut out = Vec::new();
+    if let Some(c) = solver.concurrent(g, sweep, Objective::NearCom) {
+        out.push(ScaledGrasp { grasp_type: GraspType::Concurrent, points: c.points });
+    }
+    if let Some(c) = (0..PAIRINGS.len()).find_map(|p| solver.flat_pencil(g, sweep, p, Objective::NearCom)) {
+        out.push(ScaledGrasp { grasp_type: GraspType::FlatPencil, points: c.points });
+    }
+    let regulus = match mode {
+        PositionMode::Paper => (0..PAIRINGS.len()).find_map(|p| solver.regulus_paper(g, p, Objective::NearCom)).map(|c| c.points),
+        PositionMode::Exact => exact_regulus(solver, g),
+    };
+    if let Some(points) = regulus {
+        out.push(ScaledGrasp { grasp_type: GraspType::Regulus, points });
+    }
+    out
+}
+
+/// Tolerance (scaled units) below which two lines are taken to meet.
+const MEET_TOL: f64 = 1e-7;
+
+fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 4]> {
+    let near = solver.equilibrium(g, Objective::NearCom)?.points;
+    if classify_lines(&near, &g.forces) == GraspType::Regulus {
+        return Some(near);
+    }
+    // Average vertex solutions of a few fixed objectives: a convex combination of feasible points is
+    // feasible (the constraints are linear), and a generic one is a regulus.
+    let mut sum = near.map(|p| p * 0.0);
+    let mut count = 0.0;
+    for i in 0..4 {
+        for d in 0..3 {
+            for sgn in [1.0, -1.0] {
+                let mut f = [Vec3::zeros(); 4];
+                f[i][d] = sgn;
+                if let Some(c) = solver.equilibrium(g, Objective::Linear(f)) {
+                    for k in 0..4 {
+                        sum[k] += c.points[k];
+                    }
+                    count += 1.0;
+                }
+            }
+        }
+    }
+    if count == 0.0 {
+        return Some(near);
+    }
+    // stay close to c_m: halfway between the nearest solution and the interior average
+    let mid: [Vec3; 4] = std::array::from_fn(|k| (near[k] + sum[k] / count) * 0.5);
+    Some(if classify_lines(&mid, &g.forces) == GraspType::Regulus { mid } else { near })
+}
+
+/// Distance between the lines p + s u and q + t v, and the midpoint of their common perpendicular.
+fn line_gap(p: &Vec3, u: &Vec3, q: &Vec3, v: &Vec3) -> (f64, Vec3) {
+    let w = p - q;
+    let (a, b, c, d, e) = (u.dot(u), u.dot(v), v.dot(v), u.dot(&w), v.dot(&w));
+    let den = a * c - b * b;
+    let (s, t) = if den.abs() < 1e-15 { (0.0, e / c) } else { ((b * e - c * d) / den, (a * e - b * d) / den) };
+    let (x, y) = (p + u * s, q + v * t);
+    ((x - y).norm(), (x + y) * 0.5)
+}
+
+/// Which class four lines of action form: concurrent, flat pencil or (otherwise) regulus.
+pub fn classify_lines(points: &[Vec3; 4], forces: &[Vec3; 4]) -> GraspType {
+    let meet = |a: usize, b: usize| -> Option<Vec3> {
+        let (gap, mid) = line_gap(&points[a], &forces[a], &points[b], &forces[b]);
+        (gap < MEET_TOL).then_some(mid)
+    };
+    if let Some(x) = meet(0, 1) {
+        let on = |i: usize| (points[i] - x).cross(&forces[i]).norm() < MEET_TOL;
+        if on(2) && on(3) {
+            return GraspType::Concurrent;
+        }
+    }
+    for [j, k, r, h] in PAIRINGS {
+        if let (Some(x), Some(y)) = (meet(j, k), meet(r, h)) {
+            let njk = forces[j].cross(&forces[k]).normalize();
+            let nrh = forces[r].cross(&forces[h]).normalize();
+            if (y - x).dot(&njk).abs() < MEET_TOL && (y - x).dot(&nrh).abs() < MEET_TOL {
+                return GraspType::FlatPencil;
+            }
+        }
+    }
+    GraspType::Regulus
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn classifies_the_three_classes() {
+        let f = [Vec3::new(1., 0., 0.2), Vec3::new(-1., 0., 0.2), Vec3::new(0., 1., -0.2), Vec3::new(0., -1., -0.2)].map(|v| v.normalize());
+        let through = |x: Vec3| f.map(|fi| x - fi * 0.7);
+        assert_eq!(classify_lines(&through(Vec3::zeros()), &f), GraspType::Concurrent);
+        // pairs meeting at two points on the line x = y = 0 (n_l is z here)
+        let mut p = through(Vec3::new(0., 0., 0.3));
+        let q = through(Vec3::new(0., 0., -0.3));
+        p[2] = q[2];
+        p[3] = q[3];
+        assert_eq!(classify_lines(&p, &f), GraspType::FlatPencil);
+        p[0] += Vec3::new(0., 0.1, 0.);
+        assert_eq!(classify_lines(&p, &f), GraspType::Regulus);
+    }
+}
