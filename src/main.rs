@@ -1,0 +1,240 @@
+//! `quadgrasp` command line: a thin layer over the library (METHOD.md §4).
+
+use clap::{Args, Parser, Subcommand};
+use quadgrasp::geom::Vec3;
+use quadgrasp::plan::{Object, PlanOptions, Planner};
+use quadgrasp::position::PositionMode;
+use quadgrasp::report::PlanReport;
+use quadgrasp::screen::cpu::CpuScreen;
+use quadgrasp::screen::OrientationScreen;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "quadgrasp", version, about = "Four-finger force-closure grasps on polyhedral objects (Prado & Suárez 2008)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan grasps: screen every 4-face set, rank the valid ones, build and verify contacts.
+    Plan(PlanArgs),
+    /// Run both screening phases and print the Table 1 counts and times.
+    Screen(ScreenArgs),
+    /// List the planar convex faces of a mesh.
+    Faces(FacesArgs),
+}
+
+#[derive(Args)]
+struct Common {
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
+    mesh: PathBuf,
+    /// Coulomb friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.36)]
+    mu: f64,
+    /// Screening backend: auto (a real GPU if one is found, else the CPU), cpu or gpu.
+    #[arg(long, default_value = "auto")]
+    backend: String,
+}
+
+#[derive(Args)]
+struct PlanArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Centre of mass "X,Y,Z" (default: the volume centroid).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    com: Option<Vec3>,
+    /// Fraction by which each face is shrunk about its centroid before contacts are placed on it.
+    #[arg(long, default_value_t = 0.05)]
+    inset: f64,
+    /// Number of face sets listed, best first.
+    #[arg(long, default_value_t = 10)]
+    top: usize,
+    /// Position phase: exact (equilibrium LP) or paper (cases A, B, C of §4.2).
+    #[arg(long, default_value = "exact")]
+    position: PositionMode,
+    /// Write the plan as JSON to FILE, or to stdout with "-".
+    #[arg(long)]
+    json: Option<String>,
+}
+
+#[derive(Args)]
+struct ScreenArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Position phase used for the N_PC count.
+    #[arg(long, default_value = "exact")]
+    position: PositionMode,
+    /// Write the counts and timings as JSON to FILE, or to stdout with "-".
+    #[arg(long)]
+    json: Option<String>,
+    /// Write one line "i j k l p" per orientation survivor (p = 1 if it passes the position phase).
+    #[arg(long)]
+    survivors: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct FacesArgs {
+    mesh: PathBuf,
+    /// Write the faces as JSON to FILE, or to stdout with "-".
+    #[arg(long)]
+    json: Option<String>,
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    match parts[..] {
+        [x, y, z] if parts.iter().all(|v| v.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got '{s}'")),
+    }
+}
+
+type CliResult = Result<(), String>;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 1 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = std::panic::catch_unwind(|| match cli.command {
+        Command::Plan(a) => run_plan(a),
+        Command::Screen(a) => run_screen(a),
+        Command::Faces(a) => run_faces(a),
+    });
+    match result {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(1)
+        }
+        Err(_) => {
+            eprintln!("error: internal error (a bug: please report it with the input file)");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen>, String> {
+    match name {
+        "cpu" | "auto" => Ok(Box::new(CpuScreen)),
+        other => Err(format!("unknown backend '{other}' (expected auto, cpu or gpu)")),
+    }
+}
+
+fn load(path: &Path) -> Result<Object, String> {
+    Object::load(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Writes `text` to FILE atomically (temp file + rename, so an interrupted run leaves no partial
+/// file), or to stdout for "-".
+fn write_output(target: &str, text: &str) -> CliResult {
+    if target == "-" {
+        let mut out = std::io::stdout().lock();
+        return out.write_all(text.as_bytes()).and_then(|_| out.flush()).map_err(|e| format!("stdout: {e}"));
+    }
+    let path = Path::new(target);
+    let tmp = path.with_extension(format!("{}.partial", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
+    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, path)).map_err(|e| format!("{target}: {e}"))
+}
+
+fn run_plan(a: PlanArgs) -> CliResult {
+    let object = load(&a.common.mesh)?;
+    let options = PlanOptions { mu: a.common.mu, center_of_mass: a.com, inset: a.inset, top: a.top, position: a.position };
+    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let mut screen = make_screen(&a.common.backend)?;
+    let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
+    if report.grasps.is_empty() {
+        eprintln!("{}: no 4-face set admits a force-closure grasp with mu = {}", object.name, a.common.mu);
+    }
+    match &a.json {
+        Some(target) => write_output(target, &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"))?,
+        None => print_plan_summary(&report),
+    }
+    Ok(())
+}
+
+fn print_plan_summary(r: &PlanReport) {
+    println!(
+        "{}: {} faces, {} sets, {} pass orientation, {} pass position ({} mode, backend {}), {:.1} ms",
+        r.mesh, r.counts.faces, r.counts.sets, r.counts.orientation, r.counts.position, r.position_mode, r.backend, r.timings_ms.total
+    );
+    for s in &r.face_sets {
+        let types: Vec<&str> = s.types.iter().map(|t| t.name()).collect();
+        println!("  #{:<3} faces {:?}  Q = {:.4}  (q1 {:.3}, q2 {:.3}, q3 {:.3})  {}", s.rank, s.faces, s.quality, s.q1, s.q2, s.q3, types.join(", "));
+    }
+    for g in &r.grasps {
+        println!(
+            "  grasp {:<11} on {:?}: residual {:.2e}, force closure {}",
+            g.grasp_type.name(),
+            g.faces,
+            g.equilibrium_residual,
+            if g.force_closure { "yes" } else { "NO" }
+        );
+    }
+}
+
+fn run_screen(a: ScreenArgs) -> CliResult {
+    let object = load(&a.common.mesh)?;
+    let options = PlanOptions { mu: a.common.mu, position: a.position, ..PlanOptions::default() };
+    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let mut screen = make_screen(&a.common.backend)?;
+    let out = planner.screen(screen.as_mut()).map_err(|e| e.to_string())?;
+    if let Some(path) = &a.survivors {
+        let mut text = String::with_capacity(out.survivors.len() * 16);
+        for (s, p) in &out.survivors {
+            text.push_str(&format!("{} {} {} {} {}\n", s[0], s[1], s[2], s[3], *p as u8));
+        }
+        write_output(&path.to_string_lossy(), &text)?;
+    }
+    let c = &out.counts;
+    let summary = serde_json::json!({
+        "schema": "quadgrasp.screen/1",
+        "mesh": object.name,
+        "mu": a.common.mu,
+        "backend": out.backend,
+        "position_mode": a.position.name(),
+        "counts": c,
+        "timings_ms": {"load": object.load_ms, "faces": object.faces_ms, "orientation": out.orientation_ms, "position": out.position_ms},
+    });
+    match &a.json {
+        Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"))?,
+        None => {
+            println!("{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}", "mesh", "N_C", "N_SC", "N_OC", "N_PC", "orientation ms", "position ms");
+            println!(
+                "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
+                object.name, c.faces, c.sets, c.orientation, c.position, out.orientation_ms, out.position_ms
+            );
+        }
+    }
+    Ok(())
+}
+
+fn run_faces(a: FacesArgs) -> CliResult {
+    let object = load(&a.mesh)?;
+    match &a.json {
+        Some(t) => {
+            let v = serde_json::json!({"schema": "quadgrasp.faces/1", "mesh": object.name, "faces": object.face_json()});
+            write_output(t, &(serde_json::to_string_pretty(&v).map_err(|e| e.to_string())? + "\n"))
+        }
+        None => {
+            println!("{}: {} faces", object.name, object.faces.len());
+            for f in &object.faces {
+                println!(
+                    "  {:>4}  normal [{:+.4}, {:+.4}, {:+.4}]  {} vertices  area {:.6}",
+                    f.id, f.normal.x, f.normal.y, f.normal.z, f.vertices.len(), f.area
+                );
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,310 @@
+//! The pipeline: object → orientation screen → position phase → ranking → contacts → verification,
+//! as a library call returning the typed [`PlanReport`].
+
+use crate::combin::set_count;
+use crate::contacts::{classify_lines, grasps_for_set};
+use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
+use crate::geom::{to_array, Vec3};
+use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
+use crate::orientation::{force_directions, ForceDirections, Friction};
+use crate::position::{PositionMode, PositionSolver, SetGeometry};
+use crate::quality::{qualities, set_shape, Quality, SetShape};
+use crate::report::{ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, GraspType, PlanReport, Timings, PLAN_SCHEMA};
+use crate::screen::{FaceSet, OrientationScreen, ScreenError};
+use crate::verify::{verify_grasp, WrenchFrame};
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error("{0}")]
+    Mesh(#[from] MeshError),
+    #[error("{0}")]
+    Faces(#[from] FaceError),
+    #[error("{0}")]
+    Screen(#[from] ScreenError),
+    #[error("friction coefficient must be a finite number > 0, got {0}")]
+    BadFriction(f64),
+    #[error("--inset must be in [0, 1), got {0}")]
+    BadInset(f64),
+    #[error("center of mass must be finite, got {0:?}")]
+    BadCenterOfMass([f64; 3]),
+    #[error("the object has {0} planar faces; a four-finger grasp needs at least 4")]
+    TooFewFaces(usize),
+}
+
+/// A loaded object: its mesh, planar convex faces and mass properties.
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub name: String,
+    pub mesh: TriMesh,
+    pub faces: Vec<Face>,
+    pub mass: MassProperties,
+    pub load_ms: f64,
+    pub faces_ms: f64,
+}
+
+impl Object {
+    /// Loads, validates and splits a mesh file into faces.
+    pub fn load(path: &Path) -> Result<Object, PlanError> {
+        let t = Instant::now();
+        let mesh = load_mesh(path)?;
+        let load_ms = ms(t);
+        let name = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let mut obj = Object::from_mesh(name, mesh)?;
+        obj.load_ms = load_ms;
+        Ok(obj)
+    }
+
+    /// Splits an already validated mesh into faces.
+    pub fn from_mesh(name: String, mesh: TriMesh) -> Result<Object, PlanError> {
+        let t = Instant::now();
+        let faces = extract_faces(&mesh, &FaceOptions::default())?;
+        let faces_ms = ms(t);
+        let mass = mesh.mass_properties();
+        Ok(Object { name, mesh, faces, mass, load_ms: 0.0, faces_ms })
+    }
+
+    pub fn face_json(&self) -> Vec<FaceJson> {
+        self.faces
+            .iter()
+            .map(|f| FaceJson { id: f.id, normal: to_array(&f.normal), vertices: f.vertices.iter().map(to_array).collect() })
+            .collect()
+    }
+}
+
+/// Options of `plan` and `screen` (METHOD.md §4 flags).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanOptions {
+    pub mu: f64,
+    /// User-given centre of mass; the volume centroid otherwise.
+    pub center_of_mass: Option<Vec3>,
+    /// Each face is shrunk about its centroid by this fraction before contacts are placed on it, so
+    /// contacts stay strictly inside their faces (scale-free, never empties a face).
+    pub inset: f64,
+    /// Face sets listed in the report, best first.
+    pub top: usize,
+    pub position: PositionMode,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions { mu: 0.36, center_of_mass: None, inset: 0.05, top: 10, position: PositionMode::Exact }
+    }
+}
+
+/// A set that passed both phases, with what ranking and contacts need.
+#[derive(Clone, Debug)]
+pub struct ValidSet {
+    pub faces: FaceSet,
+    pub directions: ForceDirections,
+    pub shape: SetShape,
+}
+
+/// The outcome of both screening phases.
+#[derive(Clone, Debug)]
+pub struct ScreenOutcome {
+    pub counts: Counts,
+    /// Orientation survivors, ascending, with whether each passed the position phase.
+    pub survivors: Vec<(FaceSet, bool)>,
+    pub valid: Vec<ValidSet>,
+    pub backend: String,
+    pub orientation_ms: f64,
+    pub position_ms: f64,
+}
+
+/// The per-object context shared by the phases.
+pub struct Planner<'a> {
+    pub object: &'a Object,
+    pub options: PlanOptions,
+    pub friction: Friction,
+    pub frame: WrenchFrame,
+    /// Inset face polygons in scaled coordinates (x − c_m)/r_max.
+    scaled: Vec<Vec<Vec3>>,
+    normals: Vec<Vec3>,
+}
+
+impl<'a> Planner<'a> {
+    pub fn new(object: &'a Object, options: PlanOptions) -> Result<Planner<'a>, PlanError> {
+        let friction = Friction::new(options.mu).ok_or(PlanError::BadFriction(options.mu))?;
+        if !(options.inset >= 0.0 && options.inset < 1.0) {
+            return Err(PlanError::BadInset(options.inset));
+        }
+        if object.faces.len() < 4 {
+            return Err(PlanError::TooFewFaces(object.faces.len()));
+        }
+        let com = options.center_of_mass.unwrap_or(object.mass.center_of_mass);
+        if !com.iter().all(|x| x.is_finite()) {
+            return Err(PlanError::BadCenterOfMass(to_array(&com)));
+        }
+        let r_max = object.mesh.vertices.iter().map(|v| (v - com).norm()).fold(0.0, f64::max);
+        let frame = WrenchFrame { center_of_mass: com, torque_scale: r_max };
+        let scaled = object
+            .faces
+            .iter()
+            .map(|f| f.vertices.iter().map(|v| ((f.centroid + (v - f.centroid) * (1.0 - options.inset)) - com) / r_max).collect())
+            .collect();
+        let normals = object.faces.iter().map(|f| f.normal).collect();
+        Ok(Planner { object, options, friction, frame, scaled, normals })
+    }
+
+    fn geometry(&self, set: &FaceSet, d: &ForceDirections) -> SetGeometry<'_> {
+        SetGeometry { polygons: set.map(|i| &self.scaled[i as usize][..]), forces: d.forces, magnitudes: d.magnitudes }
+    }
+
+    /// Position phase of one orientation survivor; `None` when it fails.
+    fn position(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ValidSet> {
+        let n = set.map(|i| self.normals[i as usize]);
+        let directions = force_directions(&n, &self.friction)?;
+        if !solver.admits(&self.geometry(set, &directions), self.options.position) {
+            return None;
+        }
+        let faces = set.map(|i| &self.object.faces[i as usize].vertices[..]);
+        Some(ValidSet { faces: *set, directions, shape: set_shape(faces, &directions.forces) })
+    }
+
+    /// Runs both phases. The position phase runs on all cores, chunk by chunk as the screen produces
+    /// orientation survivors.
+    pub fn screen(&self, screen: &mut dyn OrientationScreen) -> Result<ScreenOutcome, PlanError> {
+        let t = Instant::now();
+        let mut survivors: Vec<(FaceSet, bool)> = Vec::new();
+        let mut valid: Vec<ValidSet> = Vec::new();
+        let mut position_ms = 0.0;
+        let stats = screen.screen(&self.normals, &self.friction, &mut |chunk: &[FaceSet]| {
+            let tp = Instant::now();
+            let results: Vec<Option<ValidSet>> =
+                chunk.par_iter().map_init(PositionSolver::new, |solver, set| self.position(solver, set)).collect();
+            for (set, r) in chunk.iter().zip(results) {
+                survivors.push((*set, r.is_some()));
+                valid.extend(r);
+            }
+            position_ms += ms(tp);
+            ControlFlow::Continue(())
+        })?;
+        let total_ms = ms(t);
+        let counts = Counts {
+            faces: self.object.faces.len(),
+            sets: set_count(self.object.faces.len()),
+            orientation: stats.survivors,
+            position: valid.len() as u64,
+        };
+        Ok(ScreenOutcome {
+            counts,
+            survivors,
+            valid,
+            backend: screen.name(),
+            orientation_ms: total_ms - position_ms,
+            position_ms,
+        })
+    }
+
+    /// The full plan: both phases, ranking, contacts on the best set, verification of every grasp.
+    pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
+        let t_total = Instant::now();
+        let outcome = self.screen(screen)?;
+        let t = Instant::now();
+        let ranked = rank(&outcome.valid, &self.frame.center_of_mass);
+        let ranking_ms = ms(t);
+
+        let t = Instant::now();
+        let mut solver = PositionSolver::new();
+        let top: Vec<&(usize, Quality)> = ranked.iter().take(self.options.top.max(1)).collect();
+        let mut face_sets = Vec::new();
+        for (rank, (idx, q)) in top.iter().enumerate().take(self.options.top) {
+            let v = &outcome.valid[*idx];
+            let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
+            face_sets.push(self.face_set_json(rank + 1, v, q, types));
+        }
+        let mut grasps = Vec::new();
+        if let Some((idx, _)) = top.first() {
+            let v = &outcome.valid[*idx];
+            grasps = self.grasps_on(&mut solver, v, 1);
+        }
+        let contacts_ms = ms(t);
+
+        let com = self.frame.center_of_mass;
+        Ok(PlanReport {
+            schema: PLAN_SCHEMA.to_string(),
+            mesh: self.object.name.clone(),
+            mu: self.options.mu,
+            center_of_mass: to_array(&com),
+            torque_scale: self.frame.torque_scale,
+            backend: outcome.backend.clone(),
+            position_mode: self.options.position.name().to_string(),
+            faces: self.object.face_json(),
+            counts: outcome.counts.clone(),
+            timings_ms: Timings {
+                load: self.object.load_ms,
+                faces: self.object.faces_ms,
+                orientation: outcome.orientation_ms,
+                position: outcome.position_ms,
+                ranking: ranking_ms,
+                contacts: contacts_ms,
+                total: self.object.load_ms + self.object.faces_ms + ms(t_total),
+            },
+            face_sets,
+            grasps,
+        })
+    }
+
+    fn face_set_json(&self, rank: usize, v: &ValidSet, q: &Quality, types: Vec<GraspType>) -> FaceSetJson {
+        FaceSetJson {
+            rank,
+            faces: v.faces.map(|i| i as usize),
+            quality: q.q,
+            q1: q.q1,
+            q2: q.q2,
+            q3: q.q3,
+            types,
+            force_directions: v.directions.forces.map(|f| to_array(&f)),
+        }
+    }
+
+    /// One verified grasp of every class the set admits.
+    pub fn grasps_on(&self, solver: &mut PositionSolver, v: &ValidSet, face_set_rank: usize) -> Vec<GraspJson> {
+        let g = self.geometry(&v.faces, &v.directions);
+        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
+        grasps_for_set(solver, &g, self.options.position)
+            .into_iter()
+            .map(|sg| {
+                let points: [Vec3; 4] = sg.points.map(|p| com + p * r);
+                let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
+                let check = verify_grasp(&points, &normals, &v.directions.forces, &self.friction, &self.frame);
+                // the class is what the lines actually form, not what the construction aimed at
+                let grasp_type = classify_lines(&sg.points, &v.directions.forces);
+                GraspJson {
+                    face_set_rank,
+                    grasp_type,
+                    faces: v.faces.map(|i| i as usize),
+                    contacts: (0..4)
+                        .map(|k| ContactJson {
+                            face: v.faces[k] as usize,
+                            point: to_array(&points[k]),
+                            normal: to_array(&normals[k]),
+                            force: to_array(&v.directions.forces[k]),
+                        })
+                        .collect(),
+                    magnitudes: check.magnitudes,
+                    equilibrium_residual: check.equilibrium_residual,
+                    force_closure: check.force_closure,
+                    metrics: None,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic).
+pub fn rank(valid: &[ValidSet], com: &Vec3) -> Vec<(usize, Quality)> {
+    let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
+    let q = qualities(&shapes, com);
+    let mut order: Vec<(usize, Quality)> = q.into_iter().enumerate().collect();
+    order.sort_by(|a, b| b.1.q.total_cmp(&a.1.q).then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces)));
+    order
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
