@@ -1,0 +1,605 @@
+//! Loading, welding, validating and orienting closed triangle meshes (OBJ, STL, OFF, PLY).
+//!
+//! Everything downstream (faces, cones, wrenches) assumes a closed, 2-manifold, consistently and
+//! outward-wound surface, so every violation is rejected here with its own error rather than
+//! being repaired silently. Tolerances are relative to the bounding-box diagonal (METHOD.md §3).
+
+use std::collections::HashMap;
+use std::io::Cursor;
+use std::path::Path;
+
+use crate::geom::Vec3;
+
+/// Vertices closer than this fraction of the bounding-box diagonal are the same vertex.
+pub const WELD_TOLERANCE: f64 = 1e-9;
+/// A triangle whose area is below this fraction of diagonal² has no usable normal.
+pub const DEGENERATE_AREA_TOLERANCE: f64 = 1e-12;
+/// A closed surface enclosing less than this fraction of diagonal³ is flat (a double-sided sheet).
+pub const ZERO_VOLUME_TOLERANCE: f64 = 1e-10;
+
+/// A closed, manifold, outward-wound triangle mesh with welded vertices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TriMesh {
+    pub vertices: Vec<Vec3>,
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// Uniform-density mass properties of the enclosed solid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MassProperties {
+    pub volume: f64,
+    pub center_of_mass: Vec3,
+    /// Largest distance from the centre of mass to a vertex: the torque scale of METHOD.md §3.
+    pub r_max: f64,
+    pub bbox_min: Vec3,
+    pub bbox_max: Vec3,
+    pub bbox_diagonal: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error("cannot read {path}: {source}")]
+    Unreadable { path: String, source: std::io::Error },
+    #[error("{file}: unknown mesh format (expected OBJ, STL, OFF or PLY by content or extension)")]
+    UnknownFormat { file: String },
+    #[error("{file}: truncated {format} file: {detail}")]
+    Truncated { file: String, format: &'static str, detail: String },
+    #[error("{file}: cannot parse {format}: {detail}")]
+    Parse { file: String, format: &'static str, detail: String },
+    #[error("empty mesh: no triangles")]
+    Empty,
+    #[error("vertex {vertex} has a non-finite coordinate ({x}, {y}, {z})")]
+    NonFinite { vertex: usize, x: f64, y: f64, z: f64 },
+    #[error("vertex index out of range: {detail}")]
+    IndexOutOfRange { detail: String },
+    #[error("degenerate triangle {triangle} {vertices:?}: {reason}")]
+    DegenerateTriangle { triangle: usize, vertices: [usize; 3], reason: String },
+    #[error("a closed polyhedron needs at least 4 triangles, found {count}")]
+    TooFewTriangles { count: usize },
+    #[error("open mesh: edge {a}-{b} ({pa:?} to {pb:?}) belongs to one triangle only")]
+    OpenMesh { a: usize, b: usize, pa: [f64; 3], pb: [f64; 3] },
+    #[error("non-manifold mesh: edge {a}-{b} ({pa:?} to {pb:?}) is shared by {count} triangles")]
+    NonManifold { a: usize, b: usize, pa: [f64; 3], pb: [f64; 3], count: usize },
+    #[error("inconsistent orientation: directed edge {a}->{b} ({pa:?} to {pb:?}) is used by two triangles")]
+    InconsistentOrientation { a: usize, b: usize, pa: [f64; 3], pb: [f64; 3] },
+    #[error("the mesh encloses (almost) no volume: |{volume:e}| <= {tolerance:e}")]
+    ZeroVolume { volume: f64, tolerance: f64 },
+}
+
+/// Reads a mesh file and returns it welded, validated and oriented outward.
+pub fn load_mesh(path: &Path) -> Result<TriMesh, MeshError> {
+    let bytes = std::fs::read(path)
+        .map_err(|source| MeshError::Unreadable { path: path.display().to_string(), source })?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    parse_mesh(&bytes, &name)
+}
+
+/// Parses a mesh held in memory; `file_name` supplies the extension fallback and error context.
+pub fn parse_mesh(bytes: &[u8], file_name: &str) -> Result<TriMesh, MeshError> {
+    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
+        return Err(MeshError::Empty);
+    }
+    let (vertices, triangles) = match detect_format(bytes, file_name) {
+        Some(Format::BinaryStl) => read_binary_stl(bytes, file_name)?,
+        Some(Format::AsciiStl) => read_ascii_stl(bytes, file_name)?,
+        Some(Format::Obj) => read_obj(bytes, file_name)?,
+        Some(Format::Off) => read_off(bytes, file_name)?,
+        Some(Format::Ply) => read_ply(bytes, file_name)?,
+        None => return Err(MeshError::UnknownFormat { file: file_name.to_string() }),
+    };
+    TriMesh::from_raw(vertices, triangles)
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Format {
+    BinaryStl,
+    AsciiStl,
+    Obj,
+    Off,
+    Ply,
+}
+
+/// Content first (a binary STL may well start with "solid"), then the extension.
+fn detect_format(bytes: &[u8], file_name: &str) -> Option<Format> {
+    if binary_stl_count(bytes).is_some_and(|n| bytes.len() as u64 == 84 + 50 * n as u64) {
+        return Some(Format::BinaryStl);
+    }
+    let prefix = &bytes[..bytes.len().min(512)];
+    let text_start = String::from_utf8_lossy(prefix).trim_start().to_ascii_lowercase();
+    let first_token = text_start.split_whitespace().next().unwrap_or("");
+    let ext = Path::new(file_name).extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if text_start.starts_with("solid") {
+        // Binary STL headers often start with "solid" too; a damaged one must still read as binary.
+        let textual = !prefix.iter().any(|&b| matches!(b, 0..=8 | 14..=31 | 127));
+        return Some(if textual { Format::AsciiStl } else { Format::BinaryStl });
+    }
+    if first_token == "off" {
+        return Some(Format::Off);
+    }
+    if first_token == "ply" {
+        return Some(Format::Ply);
+    }
+    match ext.as_deref() {
+        Some("obj") => Some(Format::Obj),
+        Some("stl") => Some(Format::BinaryStl),
+        Some("off") => Some(Format::Off),
+        Some("ply") => Some(Format::Ply),
+        _ if looks_like_obj(bytes) => Some(Format::Obj),
+        _ => None,
+    }
+}
+
+/// An extension-less file is OBJ when it is text whose records are OBJ records and has a face.
+fn looks_like_obj(bytes: &[u8]) -> bool {
+    let Ok(text) = std::str::from_utf8(bytes) else { return false };
+    let mut has_face = false;
+    for line in text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')) {
+        match line.split_whitespace().next() {
+            Some("f") => has_face = true,
+            Some("v" | "vn" | "vt" | "o" | "g" | "s" | "usemtl" | "mtllib" | "l" | "p") => {}
+            _ => return false,
+        }
+    }
+    has_face
+}
+
+fn binary_stl_count(bytes: &[u8]) -> Option<u32> {
+    let count = bytes.get(80..84)?;
+    Some(u32::from_le_bytes([count[0], count[1], count[2], count[3]]))
+}
+
+type Raw = (Vec<Vec3>, Vec<[usize; 3]>);
+
+fn stl_triangles<'a>(
+    iter: impl Iterator<Item = std::io::Result<stl_io::Triangle>> + 'a,
+    file_name: &str,
+    format: &'static str,
+) -> Result<Raw, MeshError> {
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    for tri in iter {
+        let tri = tri.map_err(|e| {
+            let detail = e.to_string();
+            if e.kind() == std::io::ErrorKind::UnexpectedEof {
+                MeshError::Truncated { file: file_name.to_string(), format, detail }
+            } else {
+                MeshError::Parse { file: file_name.to_string(), format, detail }
+            }
+        })?;
+        let base = vertices.len();
+        vertices.extend(tri.vertices.iter().map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64)));
+        triangles.push([base, base + 1, base + 2]);
+    }
+    Ok((vertices, triangles))
+}
+
+fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
+    let format = "binary STL";
+    let count = binary_stl_count(bytes).ok_or_else(|| MeshError::Truncated {
+        file: file_name.to_string(),
+        format,
+        detail: format!("{} bytes, shorter than the 84-byte header", bytes.len()),
+    })?;
+    let expected = 84 + 50 * count as u64;
+    let actual = bytes.len() as u64;
+    if actual < expected {
+        return Err(MeshError::Truncated {
+            file: file_name.to_string(),
+            format,
+            detail: format!("header announces {count} triangles ({expected} bytes) but the file has {actual} bytes"),
+        });
+    }
+    if actual > expected {
+        return Err(MeshError::Parse {
+            file: file_name.to_string(),
+            format,
+            detail: format!("{} bytes after the {count} announced triangles", actual - expected),
+        });
+    }
+    // stl_io picks ASCII for any file starting with "solid "; the header text is free, so blank it.
+    let mut copy = bytes.to_vec();
+    copy[..80].fill(0);
+    let mut cursor = Cursor::new(copy);
+    let reader = stl_io::create_stl_reader(&mut cursor)
+        .map_err(|e| MeshError::Parse { file: file_name.to_string(), format, detail: e.to_string() })?;
+    stl_triangles(reader, file_name, format)
+}
+
+fn read_ascii_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
+    let format = "ASCII STL";
+    // stl_io insists on "solid " with a space and no leading blanks; normalise those harmless variants.
+    let text = String::from_utf8_lossy(bytes);
+    let body = text.trim_start();
+    let rest = &body[5..];
+    let normalised = format!("solid {}", rest.trim_start_matches([' ', '\t']));
+    let mut cursor = Cursor::new(normalised.into_bytes());
+    let reader = stl_io::create_stl_reader(&mut cursor)
+        .map_err(|e| MeshError::Parse { file: file_name.to_string(), format, detail: e.to_string() })?;
+    stl_triangles(reader, file_name, format)
+}
+
+fn read_obj(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
+    let format = "OBJ";
+    let options = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
+    let mut reader = std::io::BufReader::new(bytes);
+    // Materials are irrelevant to geometry; a missing .mtl must not fail the load.
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(|e| match e {
+            tobj::LoadError::FaceVertexOutOfBounds => MeshError::IndexOutOfRange {
+                detail: format!("{file_name}: an OBJ face refers to a vertex that does not exist"),
+            },
+            other => MeshError::Parse { file: file_name.to_string(), format, detail: other.to_string() },
+        })?;
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    for model in &models {
+        let mesh = &model.mesh;
+        let base = vertices.len();
+        vertices.extend(mesh.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        for t in mesh.indices.chunks_exact(3) {
+            triangles.push([base + t[0] as usize, base + t[1] as usize, base + t[2] as usize]);
+        }
+    }
+    Ok((vertices, triangles))
+}
+
+/// OFF: "OFF", counts "nv nf ne", nv vertex lines, nf polygon lines "k i1 .. ik"; `#` starts a comment.
+/// Extra values on a line (colours) are ignored; polygons are fan-triangulated.
+fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
+    let format = "OFF";
+    let parse_err = |detail: String| MeshError::Parse { file: file_name.to_string(), format, detail };
+    let truncated = |detail: String| MeshError::Truncated { file: file_name.to_string(), format, detail };
+    let text = std::str::from_utf8(bytes).map_err(|e| parse_err(format!("not UTF-8 text: {e}")))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.split('#').next().unwrap_or("").trim()))
+        .filter(|(_, l)| !l.is_empty());
+
+    let (_, header) = lines.next().ok_or_else(|| truncated("no header".into()))?;
+    let mut header_tokens = header.split_whitespace();
+    let magic = header_tokens.next().unwrap_or("");
+    if !magic.eq_ignore_ascii_case("off") {
+        return Err(parse_err(format!("header is {magic:?}, expected \"OFF\"")));
+    }
+    // The counts may follow the keyword on the same line.
+    let mut count_tokens: Vec<&str> = header_tokens.collect();
+    let mut count_line = 1;
+    if count_tokens.is_empty() {
+        let (n, l) = lines.next().ok_or_else(|| truncated("no vertex/face counts".into()))?;
+        count_tokens = l.split_whitespace().collect();
+        count_line = n;
+    }
+    let counts: Vec<usize> = count_tokens
+        .iter()
+        .take(2)
+        .map(|t| t.parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| parse_err(format!("line {count_line}: bad counts: {e}")))?;
+    if counts.len() < 2 {
+        return Err(parse_err(format!("line {count_line}: expected vertex and face counts")));
+    }
+    let (nv, nf) = (counts[0], counts[1]);
+
+    // Capacity from the data actually present, never from an untrusted header count.
+    let mut vertices = Vec::with_capacity(nv.min(bytes.len() / 6));
+    for k in 0..nv {
+        let (n, l) = lines.next().ok_or_else(|| truncated(format!("expected {nv} vertices, found {k}")))?;
+        let xyz: Vec<f64> = l
+            .split_whitespace()
+            .take(3)
+            .map(str::parse::<f64>)
+            .collect::<Result<_, _>>()
+            .map_err(|e| parse_err(format!("line {n}: bad vertex: {e}")))?;
+        if xyz.len() < 3 {
+            return Err(parse_err(format!("line {n}: a vertex needs 3 coordinates")));
+        }
+        vertices.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
+    }
+    let mut triangles = Vec::new();
+    for k in 0..nf {
+        let (n, l) = lines.next().ok_or_else(|| truncated(format!("expected {nf} faces, found {k}")))?;
+        let mut tokens = l.split_whitespace();
+        let size: usize = tokens
+            .next()
+            .unwrap_or("")
+            .parse()
+            .map_err(|e| parse_err(format!("line {n}: bad polygon size: {e}")))?;
+        if size < 3 {
+            return Err(parse_err(format!("line {n}: a polygon needs at least 3 vertices, found {size}")));
+        }
+        let idx: Vec<usize> = tokens
+            .take(size)
+            .map(str::parse::<usize>)
+            .collect::<Result<_, _>>()
+            .map_err(|e| parse_err(format!("line {n}: bad vertex index: {e}")))?;
+        if idx.len() < size {
+            return Err(parse_err(format!("line {n}: polygon announces {size} vertices, lists {}", idx.len())));
+        }
+        triangles.extend((1..size - 1).map(|j| [idx[0], idx[j], idx[j + 1]]));
+    }
+    if let Some((n, _)) = lines.next() {
+        return Err(parse_err(format!("line {n}: unexpected data after the {nf} faces")));
+    }
+    Ok((vertices, triangles))
+}
+
+fn read_ply(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
+    use ply_rs::ply::Property;
+    let format = "PLY";
+    let parse_err = |detail: String| MeshError::Parse { file: file_name.to_string(), format, detail };
+    let parser = ply_rs::parser::Parser::<ply_rs::ply::DefaultElement>::new();
+    let mut cursor = Cursor::new(bytes);
+    let ply = parser.read_ply(&mut cursor).map_err(|e| {
+        // ply-rs folds the cause of a failed element read into its message text.
+        if e.kind() == std::io::ErrorKind::UnexpectedEof || e.to_string().contains("UnexpectedEof") {
+            MeshError::Truncated { file: file_name.to_string(), format, detail: e.to_string() }
+        } else {
+            parse_err(e.to_string())
+        }
+    })?;
+
+    fn scalar(p: &Property) -> Option<f64> {
+        Some(match *p {
+            Property::Char(v) => v as f64,
+            Property::UChar(v) => v as f64,
+            Property::Short(v) => v as f64,
+            Property::UShort(v) => v as f64,
+            Property::Int(v) => v as f64,
+            Property::UInt(v) => v as f64,
+            Property::Float(v) => v as f64,
+            Property::Double(v) => v,
+            _ => return None,
+        })
+    }
+    /// Negative indices become `usize::MAX` so that validation reports them as out of range.
+    fn index_list(p: &Property) -> Option<Vec<usize>> {
+        fn conv<T: Copy + TryInto<usize>>(v: &[T]) -> Vec<usize> {
+            v.iter().map(|&x| x.try_into().unwrap_or(usize::MAX)).collect()
+        }
+        Some(match p {
+            Property::ListChar(v) => conv(v),
+            Property::ListUChar(v) => conv(v),
+            Property::ListShort(v) => conv(v),
+            Property::ListUShort(v) => conv(v),
+            Property::ListInt(v) => conv(v),
+            Property::ListUInt(v) => conv(v),
+            _ => return None,
+        })
+    }
+
+    let empty = Vec::new();
+    let vertex_elems = ply.payload.get("vertex").unwrap_or(&empty);
+    let mut vertices = Vec::with_capacity(vertex_elems.len());
+    for (i, e) in vertex_elems.iter().enumerate() {
+        let coord = |name: &str| {
+            e.get(name).and_then(scalar).ok_or_else(|| parse_err(format!("vertex {i} has no numeric {name}")))
+        };
+        vertices.push(Vec3::new(coord("x")?, coord("y")?, coord("z")?));
+    }
+    let mut triangles = Vec::new();
+    for (i, e) in ply.payload.get("face").unwrap_or(&empty).iter().enumerate() {
+        let idx = e
+            .get("vertex_indices")
+            .or_else(|| e.get("vertex_index"))
+            .and_then(index_list)
+            .ok_or_else(|| parse_err(format!("face {i} has no integer vertex_indices list")))?;
+        if idx.len() < 3 {
+            return Err(parse_err(format!("face {i} has {} vertices, needs at least 3", idx.len())));
+        }
+        triangles.extend((1..idx.len() - 1).map(|j| [idx[0], idx[j], idx[j + 1]]));
+    }
+    Ok((vertices, triangles))
+}
+
+fn arr(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn bbox(points: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        lo = lo.inf(&p);
+        hi = hi.sup(&p);
+    }
+    (lo, hi)
+}
+
+/// Six times the signed volume, with the tetrahedra apexed at `origin` to limit cancellation.
+fn signed_volume6(vertices: &[Vec3], triangles: &[[usize; 3]], origin: &Vec3) -> f64 {
+    triangles
+        .iter()
+        .map(|t| {
+            let (a, b, c) = (vertices[t[0]] - origin, vertices[t[1]] - origin, vertices[t[2]] - origin);
+            a.dot(&b.cross(&c))
+        })
+        .sum()
+}
+
+/// Merges vertices within `tol` of an earlier one, hashing on a grid of cell `tol` and checking the
+/// 27 neighbouring cells. Returns the welded vertex list and the old-to-new index map.
+fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut welded: Vec<Vec3> = Vec::new();
+    let mut map = Vec::with_capacity(vertices.len());
+    let cell = |p: &Vec3| [(p.x / tol).floor() as i64, (p.y / tol).floor() as i64, (p.z / tol).floor() as i64];
+    for p in vertices {
+        let c = cell(p);
+        let mut found: Option<usize> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        for &w in list {
+                            if (welded[w] - p).norm() <= tol && found.map_or(true, |f| w < f) {
+                                found = Some(w);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let id = found.unwrap_or_else(|| {
+            welded.push(*p);
+            grid.entry(c).or_default().push(welded.len() - 1);
+            welded.len() - 1
+        });
+        map.push(id);
+    }
+    (welded, map)
+}
+
+impl TriMesh {
+    /// Welds, validates and orients outward a raw triangle soup. Vertices no triangle uses are
+    /// dropped (they are not part of the surface and must not enlarge the bbox or r_max).
+    pub fn from_raw(vertices: Vec<Vec3>, triangles: Vec<[usize; 3]>) -> Result<TriMesh, MeshError> {
+        if triangles.is_empty() {
+            return Err(MeshError::Empty);
+        }
+        if let Some((i, v)) = vertices.iter().enumerate().find(|(_, v)| !v.iter().all(|c| c.is_finite())) {
+            return Err(MeshError::NonFinite { vertex: i, x: v.x, y: v.y, z: v.z });
+        }
+        for (t, tri) in triangles.iter().enumerate() {
+            if let Some(&i) = tri.iter().find(|&&i| i >= vertices.len()) {
+                let shown = if i == usize::MAX { "a negative index".to_string() } else { format!("vertex {i}") };
+                return Err(MeshError::IndexOutOfRange {
+                    detail: format!("triangle {t} uses {shown} but there are {} vertices", vertices.len()),
+                });
+            }
+        }
+        if triangles.len() < 4 {
+            return Err(MeshError::TooFewTriangles { count: triangles.len() });
+        }
+
+        // Keep only used vertices, in first-use order, so the result does not depend on unused data.
+        let mut remap = vec![usize::MAX; vertices.len()];
+        let mut used = Vec::new();
+        for tri in &triangles {
+            for &i in tri {
+                if remap[i] == usize::MAX {
+                    remap[i] = used.len();
+                    used.push(vertices[i]);
+                }
+            }
+        }
+        let (lo, hi) = bbox(used.iter().copied());
+        let diag = (hi - lo).norm();
+        let (welded, weld_map) = weld(&used, WELD_TOLERANCE * diag);
+        let mut tris: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| weld_map[remap[i]])).collect();
+
+        let area_tol = DEGENERATE_AREA_TOLERANCE * diag * diag;
+        for (t, tri) in tris.iter().enumerate() {
+            let reason = if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+                Some("two corners are the same vertex after welding".to_string())
+            } else {
+                let area = 0.5 * (welded[tri[1]] - welded[tri[0]]).cross(&(welded[tri[2]] - welded[tri[0]])).norm();
+                (!(area > area_tol)).then(|| format!("area {area:e} is below the tolerance {area_tol:e}"))
+            };
+            if let Some(reason) = reason {
+                return Err(MeshError::DegenerateTriangle { triangle: t, vertices: triangles[t], reason });
+            }
+        }
+
+        check_topology(&welded, &tris)?;
+
+        let volume6 = signed_volume6(&welded, &tris, &((lo + hi) * 0.5));
+        let tolerance = ZERO_VOLUME_TOLERANCE * diag.powi(3);
+        if !(volume6.abs() / 6.0 > tolerance) {
+            return Err(MeshError::ZeroVolume { volume: volume6 / 6.0, tolerance });
+        }
+        if volume6 < 0.0 {
+            for t in &mut tris {
+                t.swap(1, 2);
+            }
+        }
+        Ok(TriMesh { vertices: welded, triangles: tris })
+    }
+
+    /// Volume, centroid, r_max and bounding box of the enclosed solid (uniform density).
+    pub fn mass_properties(&self) -> MassProperties {
+        let (bbox_min, bbox_max) = bbox(self.vertices.iter().copied());
+        let origin = (bbox_min + bbox_max) * 0.5;
+        let mut volume6 = 0.0;
+        let mut moment = Vec3::zeros();
+        for t in &self.triangles {
+            let (a, b, c) = (self.vertices[t[0]] - origin, self.vertices[t[1]] - origin, self.vertices[t[2]] - origin);
+            let v6 = a.dot(&b.cross(&c));
+            volume6 += v6;
+            // Centroid of the tetrahedron (origin, a, b, c) is (a + b + c) / 4.
+            moment += (a + b + c) * (v6 / 4.0);
+        }
+        let center_of_mass = origin + moment / volume6;
+        let r_max = self.vertices.iter().map(|v| (v - center_of_mass).norm()).fold(0.0, f64::max);
+        MassProperties {
+            volume: volume6 / 6.0,
+            center_of_mass,
+            r_max,
+            bbox_min,
+            bbox_max,
+            bbox_diagonal: (bbox_max - bbox_min).norm(),
+        }
+    }
+
+    /// Applies `f` to every vertex; if `f` mirrors space the winding is flipped to stay outward.
+    /// Topology is kept as is, so `f` should be injective (a rigid motion, scaling or reflection).
+    pub fn transformed(&self, f: impl Fn(&Vec3) -> Vec3) -> TriMesh {
+        let vertices: Vec<Vec3> = self.vertices.iter().map(f).collect();
+        let mut triangles = self.triangles.clone();
+        let (lo, hi) = bbox(vertices.iter().copied());
+        if signed_volume6(&vertices, &triangles, &((lo + hi) * 0.5)) < 0.0 {
+            for t in &mut triangles {
+                t.swap(1, 2);
+            }
+        }
+        TriMesh { vertices, triangles }
+    }
+
+    /// Total surface area.
+    pub fn surface_area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]);
+                0.5 * (b - a).cross(&(c - a)).norm()
+            })
+            .sum()
+    }
+}
+
+/// Every undirected edge must have exactly two triangles that traverse it in opposite directions.
+/// Problems are reported non-manifold first, then open, then orientation, each at its smallest edge,
+/// so the message does not depend on hash order.
+fn check_topology(vertices: &[Vec3], tris: &[[usize; 3]]) -> Result<(), MeshError> {
+    // Undirected edge -> (uses a->b with a<b, uses b->a).
+    let mut edges: HashMap<(usize, usize), (u32, u32)> = HashMap::with_capacity(tris.len() * 3 / 2);
+    for t in tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let e = edges.entry((a.min(b), a.max(b))).or_default();
+            if a < b {
+                e.0 += 1;
+            } else {
+                e.1 += 1;
+            }
+        }
+    }
+    let mut sorted: Vec<_> = edges.into_iter().collect();
+    sorted.sort_unstable_by_key(|(k, _)| *k);
+    let pts = |a: usize, b: usize| (arr(&vertices[a]), arr(&vertices[b]));
+    if let Some(&((a, b), (f, r))) = sorted.iter().find(|(_, (f, r))| f + r > 2) {
+        let (pa, pb) = pts(a, b);
+        return Err(MeshError::NonManifold { a, b, pa, pb, count: (f + r) as usize });
+    }
+    if let Some(&((a, b), (f, _))) = sorted.iter().find(|(_, (f, r))| f + r == 1) {
+        let (a, b) = if f == 1 { (a, b) } else { (b, a) };
+        let (pa, pb) = pts(a, b);
+        return Err(MeshError::OpenMesh { a, b, pa, pb });
+    }
+    if let Some(&((a, b), (f, _))) = sorted.iter().find(|(_, (f, r))| *f == 2 || *r == 2) {
+        let (a, b) = if f == 2 { (a, b) } else { (b, a) };
+        let (pa, pb) = pts(a, b);
+        return Err(MeshError::InconsistentOrientation { a, b, pa, pb });
+    }
+    Ok(())
+}
