@@ -310,6 +310,36 @@ fn triangle_order_does_not_change_the_counts() {
 }
 
 #[test]
+fn regions_are_bounded_by_the_seed_plane_distance() {
+    // Two triangles folded along their shared edge by an angle below the angle tolerance: whether
+    // they merge is decided by how far the far corner lies from the seed triangle's plane.
+    let fold = |lift: f64| TriMesh {
+        vertices: vec![Vec3::zeros(), Vec3::x(), Vec3::y(), Vec3::new(1.0, 1.0, lift)],
+        triangles: vec![[0, 1, 2], [1, 3, 2]],
+    };
+    let options = FaceOptions::default();
+    assert!(5e-6 * 2f64.sqrt() < options.angle_tolerance);
+    assert_eq!(extract_faces(&fold(5e-6), &options).unwrap().len(), 2);
+    let flat = extract_faces(&fold(1e-7), &options).unwrap();
+    assert_eq!(flat.len(), 1);
+    assert_eq!(flat[0].vertices.len(), 4);
+}
+
+#[test]
+fn jitter_below_the_tolerances_keeps_the_faces() {
+    let mesh = load("cuboctahedron.obj");
+    let diag = mesh.mass_properties().bbox_diagonal;
+    // A deterministic pseudo-random offset per vertex, from its own coordinates.
+    let jittered = mesh.transformed(|v| {
+        let k = v.x * 12.9898 + v.y * 78.233 + v.z * 37.719;
+        v + Vec3::new((k * 1.1).sin(), (k * 2.3).sin(), (k * 3.7).sin()) * 1e-8 * diag
+    });
+    let faces = faces_of(&jittered);
+    assert_eq!(faces.len(), 14);
+    check_faces("jittered cuboctahedron", &jittered, &faces);
+}
+
+#[test]
 fn extraction_is_deterministic() {
     for name in ["plate_with_hole.obj", "icosphere_2.obj"] {
         let a = faces_of(&load(name));
