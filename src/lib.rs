@@ -2,9 +2,12 @@
 
 pub mod combin;
 pub mod contacts;
+pub mod faces;
 pub mod geom;
 pub mod lp;
+pub mod mesh;
 pub mod orientation;
+pub mod plan;
 pub mod position;
 pub mod quality;
 pub mod report;
