@@ -48,7 +48,10 @@ impl Default for FaceOptions {
     /// Loose enough for single-precision files (binary STL stores f32, about 6e-8 relative),
     /// tight enough to keep the 1280 faces of `icosphere_3` (dihedral angles about 0.05 rad) apart.
     fn default() -> Self {
-        FaceOptions { angle_tolerance: 1e-5, distance_tolerance: 1e-6 }
+        FaceOptions {
+            angle_tolerance: 1e-5,
+            distance_tolerance: 1e-6,
+        }
     }
 }
 
@@ -75,14 +78,25 @@ impl Face {
 pub fn extract_faces(mesh: &TriMesh, options: &FaceOptions) -> Result<Vec<Face>, FaceError> {
     let valid = |x: f64| x.is_finite() && x >= 0.0;
     if !valid(options.angle_tolerance) || !valid(options.distance_tolerance) {
-        return Err(FaceError::InvalidOptions { detail: format!("{options:?}: tolerances must be finite and >= 0") });
+        return Err(FaceError::InvalidOptions {
+            detail: format!("{options:?}: tolerances must be finite and >= 0"),
+        });
     }
     let nv = mesh.vertices.len();
     if mesh.triangles.is_empty() {
-        return Err(FaceError::InvalidMesh { detail: "no triangles".into() });
+        return Err(FaceError::InvalidMesh {
+            detail: "no triangles".into(),
+        });
     }
-    if let Some((t, _)) = mesh.triangles.iter().enumerate().find(|(_, tri)| tri.iter().any(|&i| i >= nv)) {
-        return Err(FaceError::InvalidMesh { detail: format!("triangle {t} uses a vertex beyond the {nv} vertices") });
+    if let Some((t, _)) = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, tri)| tri.iter().any(|&i| i >= nv))
+    {
+        return Err(FaceError::InvalidMesh {
+            detail: format!("triangle {t} uses a vertex beyond the {nv} vertices"),
+        });
     }
     let v = &mesh.vertices;
     let diag = mesh.mass_properties().bbox_diagonal;
@@ -96,7 +110,9 @@ pub fn extract_faces(mesh: &TriMesh, options: &FaceOptions) -> Result<Vec<Face>,
         .collect();
     let normals: Vec<Vec3> = cross.iter().map(|c| c.normalize()).collect();
     if let Some(t) = normals.iter().position(|n| !n.iter().all(|c| c.is_finite())) {
-        return Err(FaceError::InvalidMesh { detail: format!("triangle {t} has no normal (zero area)") });
+        return Err(FaceError::InvalidMesh {
+            detail: format!("triangle {t} has no normal (zero area)"),
+        });
     }
     let directed: HashMap<(usize, usize), usize> = mesh
         .triangles
@@ -124,11 +140,16 @@ pub fn extract_faces(mesh: &TriMesh, options: &FaceOptions) -> Result<Vec<Face>,
             next += 1;
             let tri = mesh.triangles[t];
             for k in 0..3 {
-                let Some(&u) = directed.get(&(tri[(k + 1) % 3], tri[k])) else { continue };
+                let Some(&u) = directed.get(&(tri[(k + 1) % 3], tri[k])) else {
+                    continue;
+                };
                 if region_of[u] != usize::MAX || angle_between(&normals[u], &n_s) > options.angle_tolerance {
                     continue;
                 }
-                if mesh.triangles[u].iter().all(|&i| (n_s.dot(&v[i]) - d_s).abs() <= dist_tol) {
+                if mesh.triangles[u]
+                    .iter()
+                    .all(|&i| (n_s.dot(&v[i]) - d_s).abs() <= dist_tol)
+                {
                     region_of[u] = r;
                     members.push(u);
                 }
@@ -164,8 +185,11 @@ pub fn extract_faces(mesh: &TriMesh, options: &FaceOptions) -> Result<Vec<Face>,
                 .unwrap_or(0);
             verts.rotate_left(start);
             let (area, centroid) = polygon_area_centroid(&verts, &outward);
-            if !(area > 0.0) {
-                return Err(FaceError::DegenerateFace { region: r, detail: format!("a piece has area {area:e}") });
+            if area.is_nan() || area <= 0.0 {
+                return Err(FaceError::DegenerateFace {
+                    region: r,
+                    detail: format!("a piece has area {area:e}"),
+                });
             }
             faces.push(Face {
                 id: faces.len(),
@@ -281,8 +305,10 @@ fn remove_spikes(poly: &mut Vec<usize>) {
 
 /// The boundary of a planar region as one closed vertex loop, if it is a single loop.
 fn single_boundary_loop(tris: &[[usize; 3]]) -> Option<Vec<usize>> {
-    let edges: HashSet<(usize, usize)> =
-        tris.iter().flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3]))).collect();
+    let edges: HashSet<(usize, usize)> = tris
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .collect();
     let mut next: HashMap<usize, usize> = HashMap::new();
     for &(a, b) in &edges {
         if !edges.contains(&(b, a)) && next.insert(a, b).is_some() {
@@ -324,8 +350,11 @@ fn convex_pieces(tris: &[[usize; 3]], v: &[Vec3], outward: &Vec3, eps: f64) -> V
             return vec![lp];
         }
     }
-    let owner_of_edge: HashMap<(usize, usize), usize> =
-        tris.iter().enumerate().flat_map(|(t, tri)| (0..3).map(move |k| ((tri[k], tri[(k + 1) % 3]), t))).collect();
+    let owner_of_edge: HashMap<(usize, usize), usize> = tris
+        .iter()
+        .enumerate()
+        .flat_map(|(t, tri)| (0..3).map(move |k| ((tri[k], tri[(k + 1) % 3]), t)))
+        .collect();
     // piece[t] = index of the polygon that triangle t currently belongs to (union-find).
     let mut parent: Vec<usize> = (0..tris.len()).collect();
     fn find(parent: &mut [usize], mut x: usize) -> usize {
@@ -381,9 +410,18 @@ mod tests {
         for p in pieces {
             assert!(is_convex(p, v, &up, 1e-9), "piece {p:?} is not convex");
         }
-        let area: f64 = pieces.iter().map(|p| polygon_area_centroid(&p.iter().map(|&i| v[i]).collect::<Vec<_>>(), &up).0).sum();
-        let tri_area: f64 = tris.iter().map(|t| 0.5 * (v[t[1]] - v[t[0]]).cross(&(v[t[2]] - v[t[0]])).z).sum();
-        assert!((area - tri_area).abs() < 1e-12, "pieces cover {area}, triangles {tri_area}");
+        let area: f64 = pieces
+            .iter()
+            .map(|p| polygon_area_centroid(&p.iter().map(|&i| v[i]).collect::<Vec<_>>(), &up).0)
+            .sum();
+        let tri_area: f64 = tris
+            .iter()
+            .map(|t| 0.5 * (v[t[1]] - v[t[0]]).cross(&(v[t[2]] - v[t[0]])).z)
+            .sum();
+        assert!(
+            (area - tri_area).abs() < 1e-12,
+            "pieces cover {area}, triangles {tri_area}"
+        );
     }
 
     #[test]
@@ -399,7 +437,16 @@ mod tests {
     #[test]
     fn square_with_square_hole_needs_four_pieces() {
         // Outer 0..3 = (0,0),(3,0),(3,3),(0,3); inner 4..7 = (1,1),(2,1),(2,2),(1,2).
-        let v = planar(&[(0.0, 0.0), (3.0, 0.0), (3.0, 3.0), (0.0, 3.0), (1.0, 1.0), (2.0, 1.0), (2.0, 2.0), (1.0, 2.0)]);
+        let v = planar(&[
+            (0.0, 0.0),
+            (3.0, 0.0),
+            (3.0, 3.0),
+            (0.0, 3.0),
+            (1.0, 1.0),
+            (2.0, 1.0),
+            (2.0, 2.0),
+            (1.0, 2.0),
+        ]);
         let mut tris = Vec::new();
         for k in 0..4 {
             let (o0, o1, i0, i1) = (k, (k + 1) % 4, 4 + k, 4 + (k + 1) % 4);

@@ -43,9 +43,17 @@ pub enum MeshError {
     #[error("{file}: unknown mesh format (expected OBJ, STL, OFF or PLY by content or extension)")]
     UnknownFormat { file: String },
     #[error("{file}: truncated {format} file: {detail}")]
-    Truncated { file: String, format: &'static str, detail: String },
+    Truncated {
+        file: String,
+        format: &'static str,
+        detail: String,
+    },
     #[error("{file}: cannot parse {format}: {detail}")]
-    Parse { file: String, format: &'static str, detail: String },
+    Parse {
+        file: String,
+        format: &'static str,
+        detail: String,
+    },
     #[error("empty mesh: no triangles")]
     Empty,
     #[error("vertex {vertex} has a non-finite coordinate ({x}, {y}, {z})")]
@@ -53,24 +61,49 @@ pub enum MeshError {
     #[error("vertex index out of range: {detail}")]
     IndexOutOfRange { detail: String },
     #[error("degenerate triangle {triangle} {vertices:?}: {reason}")]
-    DegenerateTriangle { triangle: usize, vertices: [usize; 3], reason: String },
+    DegenerateTriangle {
+        triangle: usize,
+        vertices: [usize; 3],
+        reason: String,
+    },
     #[error("a closed polyhedron needs at least 4 triangles, found {count}")]
     TooFewTriangles { count: usize },
     #[error("open mesh: edge {a}-{b} ({pa:?} to {pb:?}) belongs to one triangle only")]
-    OpenMesh { a: usize, b: usize, pa: [f64; 3], pb: [f64; 3] },
+    OpenMesh {
+        a: usize,
+        b: usize,
+        pa: [f64; 3],
+        pb: [f64; 3],
+    },
     #[error("non-manifold mesh: edge {a}-{b} ({pa:?} to {pb:?}) is shared by {count} triangles")]
-    NonManifold { a: usize, b: usize, pa: [f64; 3], pb: [f64; 3], count: usize },
+    NonManifold {
+        a: usize,
+        b: usize,
+        pa: [f64; 3],
+        pb: [f64; 3],
+        count: usize,
+    },
     #[error("inconsistent orientation: directed edge {a}->{b} ({pa:?} to {pb:?}) is used by two triangles")]
-    InconsistentOrientation { a: usize, b: usize, pa: [f64; 3], pb: [f64; 3] },
+    InconsistentOrientation {
+        a: usize,
+        b: usize,
+        pa: [f64; 3],
+        pb: [f64; 3],
+    },
     #[error("the mesh encloses (almost) no volume: |{volume:e}| <= {tolerance:e}")]
     ZeroVolume { volume: f64, tolerance: f64 },
 }
 
 /// Reads a mesh file and returns it welded, validated and oriented outward.
 pub fn load_mesh(path: &Path) -> Result<TriMesh, MeshError> {
-    let bytes = std::fs::read(path)
-        .map_err(|source| MeshError::Unreadable { path: path.display().to_string(), source })?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let bytes = std::fs::read(path).map_err(|source| MeshError::Unreadable {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     parse_mesh(&bytes, &name)
 }
 
@@ -85,7 +118,11 @@ pub fn parse_mesh(bytes: &[u8], file_name: &str) -> Result<TriMesh, MeshError> {
         Some(Format::Obj) => read_obj(bytes, file_name)?,
         Some(Format::Off) => read_off(bytes, file_name)?,
         Some(Format::Ply) => read_ply(bytes, file_name)?,
-        None => return Err(MeshError::UnknownFormat { file: file_name.to_string() }),
+        None => {
+            return Err(MeshError::UnknownFormat {
+                file: file_name.to_string(),
+            })
+        }
     };
     TriMesh::from_raw(vertices, triangles)
 }
@@ -107,7 +144,9 @@ fn detect_format(bytes: &[u8], file_name: &str) -> Option<Format> {
     let prefix = &bytes[..bytes.len().min(512)];
     let text_start = String::from_utf8_lossy(prefix).trim_start().to_ascii_lowercase();
     let first_token = text_start.split_whitespace().next().unwrap_or("");
-    let ext = Path::new(file_name).extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let ext = Path::new(file_name)
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
     if text_start.starts_with("solid") {
         // Binary STL headers often start with "solid" too; a damaged one must still read as binary.
         let textual = !prefix.iter().any(|&b| matches!(b, 0..=8 | 14..=31 | 127));
@@ -131,9 +170,15 @@ fn detect_format(bytes: &[u8], file_name: &str) -> Option<Format> {
 
 /// An extension-less file is OBJ when it is text whose records are OBJ records and has a face.
 fn looks_like_obj(bytes: &[u8]) -> bool {
-    let Ok(text) = std::str::from_utf8(bytes) else { return false };
+    let Ok(text) = std::str::from_utf8(bytes) else {
+        return false;
+    };
     let mut has_face = false;
-    for line in text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#')) {
+    for line in text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+    {
         match line.split_whitespace().next() {
             Some("f") => has_face = true,
             Some("v" | "vn" | "vt" | "o" | "g" | "s" | "usemtl" | "mtllib" | "l" | "p") => {}
@@ -161,13 +206,25 @@ fn stl_triangles<'a>(
         let tri = tri.map_err(|e| {
             let detail = e.to_string();
             if e.kind() == std::io::ErrorKind::UnexpectedEof {
-                MeshError::Truncated { file: file_name.to_string(), format, detail }
+                MeshError::Truncated {
+                    file: file_name.to_string(),
+                    format,
+                    detail,
+                }
             } else {
-                MeshError::Parse { file: file_name.to_string(), format, detail }
+                MeshError::Parse {
+                    file: file_name.to_string(),
+                    format,
+                    detail,
+                }
             }
         })?;
         let base = vertices.len();
-        vertices.extend(tri.vertices.iter().map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64)));
+        vertices.extend(
+            tri.vertices
+                .iter()
+                .map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64)),
+        );
         triangles.push([base, base + 1, base + 2]);
     }
     Ok((vertices, triangles))
@@ -200,8 +257,11 @@ fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let mut copy = bytes.to_vec();
     copy[..80].fill(0);
     let mut cursor = Cursor::new(copy);
-    let reader = stl_io::create_stl_reader(&mut cursor)
-        .map_err(|e| MeshError::Parse { file: file_name.to_string(), format, detail: e.to_string() })?;
+    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| MeshError::Parse {
+        file: file_name.to_string(),
+        format,
+        detail: e.to_string(),
+    })?;
     stl_triangles(reader, file_name, format)
 }
 
@@ -213,22 +273,33 @@ fn read_ascii_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let rest = &body[5..];
     let normalised = format!("solid {}", rest.trim_start_matches([' ', '\t']));
     let mut cursor = Cursor::new(normalised.into_bytes());
-    let reader = stl_io::create_stl_reader(&mut cursor)
-        .map_err(|e| MeshError::Parse { file: file_name.to_string(), format, detail: e.to_string() })?;
+    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| MeshError::Parse {
+        file: file_name.to_string(),
+        format,
+        detail: e.to_string(),
+    })?;
     stl_triangles(reader, file_name, format)
 }
 
 fn read_obj(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let format = "OBJ";
-    let options = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ..Default::default()
+    };
     let mut reader = std::io::BufReader::new(bytes);
     // Materials are irrelevant to geometry; a missing .mtl must not fail the load.
-    let (models, _materials) =
-        tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(|e| match e {
+    let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
+        .map_err(|e| match e {
             tobj::LoadError::FaceVertexOutOfBounds => MeshError::IndexOutOfRange {
                 detail: format!("{file_name}: an OBJ face refers to a vertex that does not exist"),
             },
-            other => MeshError::Parse { file: file_name.to_string(), format, detail: other.to_string() },
+            other => MeshError::Parse {
+                file: file_name.to_string(),
+                format,
+                detail: other.to_string(),
+            },
         })?;
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
@@ -247,8 +318,16 @@ fn read_obj(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
 /// Extra values on a line (colours) are ignored; polygons are fan-triangulated.
 fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let format = "OFF";
-    let parse_err = |detail: String| MeshError::Parse { file: file_name.to_string(), format, detail };
-    let truncated = |detail: String| MeshError::Truncated { file: file_name.to_string(), format, detail };
+    let parse_err = |detail: String| MeshError::Parse {
+        file: file_name.to_string(),
+        format,
+        detail,
+    };
+    let truncated = |detail: String| MeshError::Truncated {
+        file: file_name.to_string(),
+        format,
+        detail,
+    };
     let text = std::str::from_utf8(bytes).map_err(|e| parse_err(format!("not UTF-8 text: {e}")))?;
     let mut lines = text
         .lines()
@@ -284,7 +363,9 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     // Capacity from the data actually present, never from an untrusted header count.
     let mut vertices = Vec::with_capacity(nv.min(bytes.len() / 6));
     for k in 0..nv {
-        let (n, l) = lines.next().ok_or_else(|| truncated(format!("expected {nv} vertices, found {k}")))?;
+        let (n, l) = lines
+            .next()
+            .ok_or_else(|| truncated(format!("expected {nv} vertices, found {k}")))?;
         let xyz: Vec<f64> = l
             .split_whitespace()
             .take(3)
@@ -298,7 +379,9 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     }
     let mut triangles = Vec::new();
     for k in 0..nf {
-        let (n, l) = lines.next().ok_or_else(|| truncated(format!("expected {nf} faces, found {k}")))?;
+        let (n, l) = lines
+            .next()
+            .ok_or_else(|| truncated(format!("expected {nf} faces, found {k}")))?;
         let mut tokens = l.split_whitespace();
         let size: usize = tokens
             .next()
@@ -306,7 +389,9 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
             .parse()
             .map_err(|e| parse_err(format!("line {n}: bad polygon size: {e}")))?;
         if size < 3 {
-            return Err(parse_err(format!("line {n}: a polygon needs at least 3 vertices, found {size}")));
+            return Err(parse_err(format!(
+                "line {n}: a polygon needs at least 3 vertices, found {size}"
+            )));
         }
         let idx: Vec<usize> = tokens
             .take(size)
@@ -314,7 +399,10 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
             .collect::<Result<_, _>>()
             .map_err(|e| parse_err(format!("line {n}: bad vertex index: {e}")))?;
         if idx.len() < size {
-            return Err(parse_err(format!("line {n}: polygon announces {size} vertices, lists {}", idx.len())));
+            return Err(parse_err(format!(
+                "line {n}: polygon announces {size} vertices, lists {}",
+                idx.len()
+            )));
         }
         triangles.extend((1..size - 1).map(|j| [idx[0], idx[j], idx[j + 1]]));
     }
@@ -327,13 +415,21 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
 fn read_ply(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     use ply_rs::ply::Property;
     let format = "PLY";
-    let parse_err = |detail: String| MeshError::Parse { file: file_name.to_string(), format, detail };
+    let parse_err = |detail: String| MeshError::Parse {
+        file: file_name.to_string(),
+        format,
+        detail,
+    };
     let parser = ply_rs::parser::Parser::<ply_rs::ply::DefaultElement>::new();
     let mut cursor = Cursor::new(bytes);
     let ply = parser.read_ply(&mut cursor).map_err(|e| {
         // ply-rs folds the cause of a failed element read into its message text.
         if e.kind() == std::io::ErrorKind::UnexpectedEof || e.to_string().contains("UnexpectedEof") {
-            MeshError::Truncated { file: file_name.to_string(), format, detail: e.to_string() }
+            MeshError::Truncated {
+                file: file_name.to_string(),
+                format,
+                detail: e.to_string(),
+            }
         } else {
             parse_err(e.to_string())
         }
@@ -373,7 +469,9 @@ fn read_ply(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let mut vertices = Vec::with_capacity(vertex_elems.len());
     for (i, e) in vertex_elems.iter().enumerate() {
         let coord = |name: &str| {
-            e.get(name).and_then(scalar).ok_or_else(|| parse_err(format!("vertex {i} has no numeric {name}")))
+            e.get(name)
+                .and_then(scalar)
+                .ok_or_else(|| parse_err(format!("vertex {i} has no numeric {name}")))
         };
         vertices.push(Vec3::new(coord("x")?, coord("y")?, coord("z")?));
     }
@@ -385,7 +483,10 @@ fn read_ply(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
             .and_then(index_list)
             .ok_or_else(|| parse_err(format!("face {i} has no integer vertex_indices list")))?;
         if idx.len() < 3 {
-            return Err(parse_err(format!("face {i} has {} vertices, needs at least 3", idx.len())));
+            return Err(parse_err(format!(
+                "face {i} has {} vertices, needs at least 3",
+                idx.len()
+            )));
         }
         triangles.extend((1..idx.len() - 1).map(|j| [idx[0], idx[j], idx[j + 1]]));
     }
@@ -411,7 +512,11 @@ fn signed_volume6(vertices: &[Vec3], triangles: &[[usize; 3]], origin: &Vec3) ->
     triangles
         .iter()
         .map(|t| {
-            let (a, b, c) = (vertices[t[0]] - origin, vertices[t[1]] - origin, vertices[t[2]] - origin);
+            let (a, b, c) = (
+                vertices[t[0]] - origin,
+                vertices[t[1]] - origin,
+                vertices[t[2]] - origin,
+            );
             a.dot(&b.cross(&c))
         })
         .sum()
@@ -423,7 +528,13 @@ fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
     let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
     let mut welded: Vec<Vec3> = Vec::new();
     let mut map = Vec::with_capacity(vertices.len());
-    let cell = |p: &Vec3| [(p.x / tol).floor() as i64, (p.y / tol).floor() as i64, (p.z / tol).floor() as i64];
+    let cell = |p: &Vec3| {
+        [
+            (p.x / tol).floor() as i64,
+            (p.y / tol).floor() as i64,
+            (p.z / tol).floor() as i64,
+        ]
+    };
     for p in vertices {
         let c = cell(p);
         let mut found: Option<usize> = None;
@@ -451,18 +562,32 @@ fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
 }
 
 impl TriMesh {
-    /// Welds, validates and orients outward a raw triangle soup. Vertices no triangle uses are
-    /// dropped (they are not part of the surface and must not enlarge the bbox or r_max).
+    /// Welds, validates and orients outward a raw triangle soup. Vertices are renumbered in order
+    /// of first use; vertices no triangle uses are dropped (they are not part of the surface and
+    /// must not enlarge the bbox or r_max). Triangles keep their order.
     pub fn from_raw(vertices: Vec<Vec3>, triangles: Vec<[usize; 3]>) -> Result<TriMesh, MeshError> {
         if triangles.is_empty() {
             return Err(MeshError::Empty);
         }
-        if let Some((i, v)) = vertices.iter().enumerate().find(|(_, v)| !v.iter().all(|c| c.is_finite())) {
-            return Err(MeshError::NonFinite { vertex: i, x: v.x, y: v.y, z: v.z });
+        if let Some((i, v)) = vertices
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !v.iter().all(|c| c.is_finite()))
+        {
+            return Err(MeshError::NonFinite {
+                vertex: i,
+                x: v.x,
+                y: v.y,
+                z: v.z,
+            });
         }
         for (t, tri) in triangles.iter().enumerate() {
             if let Some(&i) = tri.iter().find(|&&i| i >= vertices.len()) {
-                let shown = if i == usize::MAX { "a negative index".to_string() } else { format!("vertex {i}") };
+                let shown = if i == usize::MAX {
+                    "a negative index".to_string()
+                } else {
+                    format!("vertex {i}")
+                };
                 return Err(MeshError::IndexOutOfRange {
                     detail: format!("triangle {t} uses {shown} but there are {} vertices", vertices.len()),
                 });
@@ -493,11 +618,19 @@ impl TriMesh {
             let reason = if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
                 Some("two corners are the same vertex after welding".to_string())
             } else {
-                let area = 0.5 * (welded[tri[1]] - welded[tri[0]]).cross(&(welded[tri[2]] - welded[tri[0]])).norm();
-                (!(area > area_tol)).then(|| format!("area {area:e} is below the tolerance {area_tol:e}"))
+                let area = 0.5
+                    * (welded[tri[1]] - welded[tri[0]])
+                        .cross(&(welded[tri[2]] - welded[tri[0]]))
+                        .norm();
+                (area.is_nan() || area <= area_tol)
+                    .then(|| format!("area {area:e} is below the tolerance {area_tol:e}"))
             };
             if let Some(reason) = reason {
-                return Err(MeshError::DegenerateTriangle { triangle: t, vertices: triangles[t], reason });
+                return Err(MeshError::DegenerateTriangle {
+                    triangle: t,
+                    vertices: triangles[t],
+                    reason,
+                });
             }
         }
 
@@ -505,15 +638,19 @@ impl TriMesh {
 
         let volume6 = signed_volume6(&welded, &tris, &((lo + hi) * 0.5));
         let tolerance = ZERO_VOLUME_TOLERANCE * diag.powi(3);
-        if !(volume6.abs() / 6.0 > tolerance) {
-            return Err(MeshError::ZeroVolume { volume: volume6 / 6.0, tolerance });
+        let volume = volume6 / 6.0;
+        if volume.is_nan() || volume.abs() <= tolerance {
+            return Err(MeshError::ZeroVolume { volume, tolerance });
         }
         if volume6 < 0.0 {
             for t in &mut tris {
                 t.swap(1, 2);
             }
         }
-        Ok(TriMesh { vertices: welded, triangles: tris })
+        Ok(TriMesh {
+            vertices: welded,
+            triangles: tris,
+        })
     }
 
     /// Volume, centroid, r_max and bounding box of the enclosed solid (uniform density).
@@ -523,14 +660,22 @@ impl TriMesh {
         let mut volume6 = 0.0;
         let mut moment = Vec3::zeros();
         for t in &self.triangles {
-            let (a, b, c) = (self.vertices[t[0]] - origin, self.vertices[t[1]] - origin, self.vertices[t[2]] - origin);
+            let (a, b, c) = (
+                self.vertices[t[0]] - origin,
+                self.vertices[t[1]] - origin,
+                self.vertices[t[2]] - origin,
+            );
             let v6 = a.dot(&b.cross(&c));
             volume6 += v6;
             // Centroid of the tetrahedron (origin, a, b, c) is (a + b + c) / 4.
             moment += (a + b + c) * (v6 / 4.0);
         }
         let center_of_mass = origin + moment / volume6;
-        let r_max = self.vertices.iter().map(|v| (v - center_of_mass).norm()).fold(0.0, f64::max);
+        let r_max = self
+            .vertices
+            .iter()
+            .map(|v| (v - center_of_mass).norm())
+            .fold(0.0, f64::max);
         MassProperties {
             volume: volume6 / 6.0,
             center_of_mass,
@@ -589,7 +734,13 @@ fn check_topology(vertices: &[Vec3], tris: &[[usize; 3]]) -> Result<(), MeshErro
     let pts = |a: usize, b: usize| (arr(&vertices[a]), arr(&vertices[b]));
     if let Some(&((a, b), (f, r))) = sorted.iter().find(|(_, (f, r))| f + r > 2) {
         let (pa, pb) = pts(a, b);
-        return Err(MeshError::NonManifold { a, b, pa, pb, count: (f + r) as usize });
+        return Err(MeshError::NonManifold {
+            a,
+            b,
+            pa,
+            pb,
+            count: (f + r) as usize,
+        });
     }
     if let Some(&((a, b), (f, _))) = sorted.iter().find(|(_, (f, r))| f + r == 1) {
         let (a, b) = if f == 1 { (a, b) } else { (b, a) };

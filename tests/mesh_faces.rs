@@ -26,7 +26,11 @@ fn region_count(faces: &[Face]) -> usize {
 fn winding_number(mesh: &TriMesh, p: &Vec3) -> f64 {
     let mut total = 0.0;
     for t in &mesh.triangles {
-        let (a, b, c) = (mesh.vertices[t[0]] - p, mesh.vertices[t[1]] - p, mesh.vertices[t[2]] - p);
+        let (a, b, c) = (
+            mesh.vertices[t[0]] - p,
+            mesh.vertices[t[1]] - p,
+            mesh.vertices[t[2]] - p,
+        );
         let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
         let num = a.dot(&b.cross(&c));
         let den = la * lb * lc + a.dot(&b) * lc + b.dot(&c) * la + c.dot(&a) * lb;
@@ -42,11 +46,17 @@ fn check_faces(name: &str, mesh: &TriMesh, faces: &[Face]) {
     let tol = FaceOptions::default().distance_tolerance * mp.bbox_diagonal;
     for (i, f) in faces.iter().enumerate() {
         assert_eq!(f.id, i, "{name}: ids are consecutive");
-        assert!((f.normal.norm() - 1.0).abs() < 1e-12, "{name}: face {i} normal is not unit");
+        assert!(
+            (f.normal.norm() - 1.0).abs() < 1e-12,
+            "{name}: face {i} normal is not unit"
+        );
         let n = f.vertices.len();
         assert!(n >= 3, "{name}: face {i} has {n} vertices");
         for (k, v) in f.vertices.iter().enumerate() {
-            assert!((f.normal.dot(v) - f.offset).abs() < tol, "{name}: face {i} vertex {k} is off the plane");
+            assert!(
+                (f.normal.dot(v) - f.offset).abs() < tol,
+                "{name}: face {i} vertex {k} is off the plane"
+            );
             for w in &f.vertices[k + 1..] {
                 assert!((v - w).norm() > tol, "{name}: face {i} repeats a vertex");
             }
@@ -54,17 +64,29 @@ fn check_faces(name: &str, mesh: &TriMesh, faces: &[Face]) {
             let (e1, e2) = (v - prev, next - v);
             // Counter-clockwise seen from outside: the turn points along -normal, strictly (no straight corners).
             let s = e1.cross(&e2).dot(&-f.normal);
-            assert!(s > 1e-7 * e1.norm() * e2.norm(), "{name}: face {i} corner {k} is not strictly convex ({s:e})");
+            assert!(
+                s > 1e-7 * e1.norm() * e2.norm(),
+                "{name}: face {i} corner {k} is not strictly convex ({s:e})"
+            );
         }
-        assert!(f.contains(&f.centroid, tol), "{name}: face {i} does not contain its centroid");
+        assert!(
+            f.contains(&f.centroid, tol),
+            "{name}: face {i} does not contain its centroid"
+        );
         let h = 1e-4 * mp.bbox_diagonal;
         let inside = winding_number(mesh, &(f.centroid + f.normal * h));
         let outside = winding_number(mesh, &(f.centroid - f.normal * h));
-        assert!((inside - 1.0).abs() < 1e-6 && outside.abs() < 1e-6, "{name}: face {i} normal is not inward");
+        assert!(
+            (inside - 1.0).abs() < 1e-6 && outside.abs() < 1e-6,
+            "{name}: face {i} normal is not inward"
+        );
     }
     let face_area: f64 = faces.iter().map(|f| f.area).sum();
     let mesh_area = mesh.surface_area();
-    assert!((face_area - mesh_area).abs() < 1e-9 * mesh_area, "{name}: faces cover {face_area}, mesh {mesh_area}");
+    assert!(
+        (face_area - mesh_area).abs() < 1e-9 * mesh_area,
+        "{name}: faces cover {face_area}, mesh {mesh_area}"
+    );
     // Exactly once: a point near each triangle's centroid lies in exactly one face.
     for t in &mesh.triangles {
         let (a, b, c) = (mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
@@ -138,7 +160,11 @@ fn mass_properties_of_known_solids() {
     assert!((l.volume - (a1 + a2) * 1.2).abs() < 1e-12);
     let cx = (a1 * 1.5 + a2 * 0.4) / (a1 + a2);
     let cy = (a1 * 0.4 + a2 * (0.8 + 0.85)) / (a1 + a2);
-    assert!((l.center_of_mass - Vec3::new(cx, cy, 0.6)).norm() < 1e-12, "{:?}", l.center_of_mass);
+    assert!(
+        (l.center_of_mass - Vec3::new(cx, cy, 0.6)).norm() < 1e-12,
+        "{:?}",
+        l.center_of_mass
+    );
 
     let plate = load("plate_with_hole.obj").mass_properties();
     assert!((plate.volume - 12.0 * 0.5).abs() < 1e-12);
@@ -249,7 +275,12 @@ fn flipped(mesh: &TriMesh) -> TriMesh {
 
 #[test]
 fn an_inverted_mesh_gives_the_same_faces() {
-    for name in ["cube.obj", "l_bracket.obj", "plate_with_hole.obj", "truncated_icosahedron.obj"] {
+    for name in [
+        "cube.obj",
+        "l_bracket.obj",
+        "plate_with_hole.obj",
+        "truncated_icosahedron.obj",
+    ] {
         let mesh = load(name);
         assert_eq!(faces_of(&flipped(&mesh)), faces_of(&mesh), "{name}");
     }
@@ -272,11 +303,18 @@ fn rigid_motions_scaling_and_mirroring_keep_the_faces() {
     let axis = nalgebra::Unit::new_normalize(Vec3::new(0.3, -0.5, 0.8));
     let rot = nalgebra::Rotation3::from_axis_angle(&axis, 0.7);
     let shift = Vec3::new(12.5, -3.0, 7.25);
-    for name in ["cuboctahedron.obj", "l_bracket.obj", "plate_with_hole.obj", "icosphere_2.obj", "truncated_icosahedron.obj"] {
+    for name in [
+        "cuboctahedron.obj",
+        "l_bracket.obj",
+        "plate_with_hole.obj",
+        "icosphere_2.obj",
+        "truncated_icosahedron.obj",
+    ] {
         let mesh = load(name);
         let base = faces_of(&mesh);
         let area: f64 = base.iter().map(|f| f.area).sum();
-        let cases: [(&str, Box<dyn Fn(&Vec3) -> Vec3>, f64); 4] = [
+        type Map<'a> = Box<dyn Fn(&Vec3) -> Vec3 + 'a>;
+        let cases: [(&str, Map, f64); 4] = [
             ("rotated+translated", Box::new(|v: &Vec3| rot * v + shift), 1.0),
             ("scaled x1000", Box::new(|v: &Vec3| v * 1000.0), 1e6),
             ("scaled x0.001", Box::new(|v: &Vec3| v * 1e-3), 1e-6),
@@ -288,7 +326,10 @@ fn rigid_motions_scaling_and_mirroring_keep_the_faces() {
             assert_eq!(faces.len(), base.len(), "{name} {what}");
             assert_eq!(region_count(&faces), region_count(&base), "{name} {what}");
             let moved_area: f64 = faces.iter().map(|f| f.area).sum();
-            assert!((moved_area - area * area_factor).abs() < 1e-9 * moved_area, "{name} {what}");
+            assert!(
+                (moved_area - area * area_factor).abs() < 1e-9 * moved_area,
+                "{name} {what}"
+            );
             check_faces(&format!("{name} {what}"), &moved, &faces);
         }
     }
@@ -296,7 +337,12 @@ fn rigid_motions_scaling_and_mirroring_keep_the_faces() {
 
 #[test]
 fn triangle_order_does_not_change_the_counts() {
-    for name in ["l_bracket.obj", "plate_with_hole.obj", "truncated_icosahedron.obj", "tetrakis_hexahedron.obj"] {
+    for name in [
+        "l_bracket.obj",
+        "plate_with_hole.obj",
+        "truncated_icosahedron.obj",
+        "tetrakis_hexahedron.obj",
+    ] {
         let mesh = load(name);
         let base = faces_of(&mesh);
         // Reverse the triangle list and rotate each triangle's corners.
@@ -349,7 +395,10 @@ fn extraction_is_deterministic() {
         assert!(a.windows(2).all(|w| w[0].region <= w[1].region));
         for f in &a {
             let first = f.vertices[0];
-            assert!(f.vertices.iter().all(|v| (v.x, v.y, v.z) >= (first.x, first.y, first.z)));
+            assert!(f
+                .vertices
+                .iter()
+                .all(|v| (v.x, v.y, v.z) >= (first.x, first.y, first.z)));
         }
     }
 }
@@ -384,7 +433,11 @@ fn contains_rejects_points_off_the_face() {
 const TETRA_OFF: &str = "OFF\n4 4 0\n1 1 1\n1 -1 -1\n-1 1 -1\n-1 -1 1\n3 1 2 0\n3 3 0 2\n3 3 2 1\n3 3 1 0\n";
 
 fn cube_obj_lines() -> Vec<String> {
-    std::fs::read_to_string(path("cube.obj")).unwrap().lines().map(str::to_string).collect()
+    std::fs::read_to_string(path("cube.obj"))
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect()
 }
 
 fn parse_lines(lines: &[String], name: &str) -> Result<TriMesh, MeshError> {
@@ -416,54 +469,133 @@ fn each_bad_input_has_its_own_error() {
 
     let stl = std::fs::read(path("truncated_octahedron.stl")).unwrap();
 
-    let cases: Vec<(&str, Result<TriMesh, MeshError>, fn(&MeshError) -> bool)> = vec![
-        ("empty file", parse_mesh(b"", "empty.obj"), |e| matches!(e, MeshError::Empty)),
-        ("blank file", parse_mesh(b"  \n\n", "blank.stl"), |e| matches!(e, MeshError::Empty)),
-        ("OBJ without faces", parse_mesh(b"v 0 0 0\nv 1 0 0\n", "points.obj"), |e| matches!(e, MeshError::Empty)),
-        ("truncated binary STL", parse_mesh(&stl[..stl.len() - 10], "t.stl"), |e| matches!(e, MeshError::Truncated { .. })),
-        ("binary STL header only", parse_mesh(&stl[..40], "t.stl"), |e| matches!(e, MeshError::Truncated { .. })),
-        ("binary STL with trailing bytes", parse_mesh(&[&stl[..], &[0u8; 3]].concat(), "t.stl"), |e| {
-            matches!(e, MeshError::Parse { .. })
+    type Case = (&'static str, Result<TriMesh, MeshError>, fn(&MeshError) -> bool);
+    let cases: Vec<Case> = vec![
+        ("empty file", parse_mesh(b"", "empty.obj"), |e| {
+            matches!(e, MeshError::Empty)
         }),
-        ("truncated OFF", parse_mesh(&TETRA_OFF.as_bytes()[..40], "t.off"), |e| matches!(e, MeshError::Truncated { .. })),
-        ("NaN coordinate (OFF)", parse_mesh(TETRA_OFF.replace("-1 1 -1", "-1 nan -1").as_bytes(), "t.off"), |e| {
-            matches!(e, MeshError::NonFinite { vertex: 2, .. })
+        ("blank file", parse_mesh(b"  \n\n", "blank.stl"), |e| {
+            matches!(e, MeshError::Empty)
         }),
-        ("infinite coordinate (OBJ)", parse_lines(&cube.iter().map(|l| l.replace("v 1 1 1", "v 1 inf 1")).collect::<Vec<_>>(), "c.obj"), |e| {
-            matches!(e, MeshError::NonFinite { .. })
+        (
+            "OBJ without faces",
+            parse_mesh(b"v 0 0 0\nv 1 0 0\n", "points.obj"),
+            |e| matches!(e, MeshError::Empty),
+        ),
+        (
+            "truncated binary STL",
+            parse_mesh(&stl[..stl.len() - 10], "t.stl"),
+            |e| matches!(e, MeshError::Truncated { .. }),
+        ),
+        ("binary STL header only", parse_mesh(&stl[..40], "t.stl"), |e| {
+            matches!(e, MeshError::Truncated { .. })
         }),
-        ("index out of range (OFF)", parse_mesh(TETRA_OFF.replace("3 3 1 0", "3 3 1 9").as_bytes(), "t.off"), |e| {
-            matches!(e, MeshError::IndexOutOfRange { .. })
+        (
+            "binary STL with trailing bytes",
+            parse_mesh(&[&stl[..], &[0u8; 3]].concat(), "t.stl"),
+            |e| matches!(e, MeshError::Parse { .. }),
+        ),
+        ("truncated OFF", parse_mesh(&TETRA_OFF.as_bytes()[..40], "t.off"), |e| {
+            matches!(e, MeshError::Truncated { .. })
         }),
-        ("index out of range (OBJ)", parse_lines(&[cube.clone(), vec!["f 1 2 99".into()]].concat(), "c.obj"), |e| {
-            matches!(e, MeshError::IndexOutOfRange { .. })
+        (
+            "NaN coordinate (OFF)",
+            parse_mesh(TETRA_OFF.replace("-1 1 -1", "-1 nan -1").as_bytes(), "t.off"),
+            |e| matches!(e, MeshError::NonFinite { vertex: 2, .. }),
+        ),
+        (
+            "infinite coordinate (OBJ)",
+            parse_lines(
+                &cube
+                    .iter()
+                    .map(|l| l.replace("v 1 1 1", "v 1 inf 1"))
+                    .collect::<Vec<_>>(),
+                "c.obj",
+            ),
+            |e| matches!(e, MeshError::NonFinite { .. }),
+        ),
+        (
+            "index out of range (OFF)",
+            parse_mesh(TETRA_OFF.replace("3 3 1 0", "3 3 1 9").as_bytes(), "t.off"),
+            |e| matches!(e, MeshError::IndexOutOfRange { .. }),
+        ),
+        (
+            "index out of range (OBJ)",
+            parse_lines(&[cube.clone(), vec!["f 1 2 99".into()]].concat(), "c.obj"),
+            |e| matches!(e, MeshError::IndexOutOfRange { .. }),
+        ),
+        ("open mesh", parse_lines(&open, "open.obj"), |e| {
+            matches!(e, MeshError::OpenMesh { .. })
         }),
-        ("open mesh", parse_lines(&open, "open.obj"), |e| matches!(e, MeshError::OpenMesh { .. })),
-        ("non-manifold edge", parse_lines(&non_manifold, "nm.obj"), |e| matches!(e, MeshError::NonManifold { count: 3, .. })),
+        ("non-manifold edge", parse_lines(&non_manifold, "nm.obj"), |e| {
+            matches!(e, MeshError::NonManifold { count: 3, .. })
+        }),
         ("inconsistent orientation", parse_lines(&misoriented, "mis.obj"), |e| {
             matches!(e, MeshError::InconsistentOrientation { .. })
         }),
-        ("degenerate triangle", parse_mesh(TETRA_OFF.replace("4 4 0", "5 5 0").replace("-1 -1 1\n", "-1 -1 1\n0 0 -1\n").replace("3 3 1 0\n", "3 3 1 0\n3 1 4 2\n").as_bytes(), "d.off"), |e| {
-            matches!(e, MeshError::DegenerateTriangle { triangle: 4, .. })
-        }),
-        ("corners welded together", parse_mesh(TETRA_OFF.replace("4 4 0", "5 5 0").replace("-1 -1 1\n", "-1 -1 1\n1 1 1.0000000000001\n").replace("3 3 1 0\n", "3 3 1 0\n3 0 4 2\n").as_bytes(), "w.off"), |e| {
-            matches!(e, MeshError::DegenerateTriangle { triangle: 4, .. })
-        }),
-        ("fewer than 4 triangles", parse_mesh(b"OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n", "three.off"), |e| {
-            matches!(e, MeshError::TooFewTriangles { count: 3 })
-        }),
-        ("flat double-sided sheet", parse_mesh(b"OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0.25 0.25 0\n3 3 0 1\n3 3 1 2\n3 3 2 0\n3 0 2 1\n", "sheet.off"), |e| {
-            matches!(e, MeshError::ZeroVolume { .. })
-        }),
-        ("garbage text", parse_mesh(b"hello, this is not a mesh\n", "notes.txt"), |e| matches!(e, MeshError::UnknownFormat { .. })),
-        ("garbage bytes", parse_mesh(&[0xff, 0x00, 0x13, 0x37, 0x42], "blob"), |e| matches!(e, MeshError::UnknownFormat { .. })),
-        ("garbage OFF", parse_mesh(b"OFF\nthree four five\n", "g.off"), |e| matches!(e, MeshError::Parse { .. })),
-        ("garbage ASCII STL", parse_mesh(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n", "g.stl"), |e| {
+        (
+            "degenerate triangle",
+            parse_mesh(
+                TETRA_OFF
+                    .replace("4 4 0", "5 5 0")
+                    .replace("-1 -1 1\n", "-1 -1 1\n0 0 -1\n")
+                    .replace("3 3 1 0\n", "3 3 1 0\n3 1 4 2\n")
+                    .as_bytes(),
+                "d.off",
+            ),
+            |e| matches!(e, MeshError::DegenerateTriangle { triangle: 4, .. }),
+        ),
+        (
+            "corners welded together",
+            parse_mesh(
+                TETRA_OFF
+                    .replace("4 4 0", "5 5 0")
+                    .replace("-1 -1 1\n", "-1 -1 1\n1 1 1.0000000000001\n")
+                    .replace("3 3 1 0\n", "3 3 1 0\n3 0 4 2\n")
+                    .as_bytes(),
+                "w.off",
+            ),
+            |e| matches!(e, MeshError::DegenerateTriangle { triangle: 4, .. }),
+        ),
+        (
+            "fewer than 4 triangles",
+            parse_mesh(
+                b"OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n",
+                "three.off",
+            ),
+            |e| matches!(e, MeshError::TooFewTriangles { count: 3 }),
+        ),
+        (
+            "flat double-sided sheet",
+            parse_mesh(
+                b"OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0.25 0.25 0\n3 3 0 1\n3 3 1 2\n3 3 2 0\n3 0 2 1\n",
+                "sheet.off",
+            ),
+            |e| matches!(e, MeshError::ZeroVolume { .. }),
+        ),
+        (
+            "garbage text",
+            parse_mesh(b"hello, this is not a mesh\n", "notes.txt"),
+            |e| matches!(e, MeshError::UnknownFormat { .. }),
+        ),
+        (
+            "garbage bytes",
+            parse_mesh(&[0xff, 0x00, 0x13, 0x37, 0x42], "blob"),
+            |e| matches!(e, MeshError::UnknownFormat { .. }),
+        ),
+        ("garbage OFF", parse_mesh(b"OFF\nthree four five\n", "g.off"), |e| {
             matches!(e, MeshError::Parse { .. })
         }),
-        ("garbage PLY", parse_mesh(b"ply\nformat ascii 1.0\nelement vertex one\nend_header\n", "g.ply"), |e| {
-            matches!(e, MeshError::Parse { .. })
-        }),
+        (
+            "garbage ASCII STL",
+            parse_mesh(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n", "g.stl"),
+            |e| matches!(e, MeshError::Parse { .. }),
+        ),
+        (
+            "garbage PLY",
+            parse_mesh(b"ply\nformat ascii 1.0\nelement vertex one\nend_header\n", "g.ply"),
+            |e| matches!(e, MeshError::Parse { .. }),
+        ),
     ];
     for (what, result, expected) in cases {
         match result {
