@@ -2,3 +2,4 @@
 
 pub mod geom;
 pub mod report;
+pub mod render;
