@@ -236,17 +236,52 @@ fn png_has_the_size_and_the_svg_colours() {
             })
             .collect()
     };
-    for (at, rgb) in fills("circle", "contact") {
+    // Contacts in front of the object are drawn over it in their own colour.
+    let visible: Vec<_> = class(&doc, "circle", "contact").into_iter().filter(|n| n.attribute("data-hidden").is_none()).collect();
+    assert_eq!(visible.len(), 2);
+    for (at, rgb) in fills("circle", "contact").into_iter().filter(|(at, _)| visible.iter().any(|n| (num(n, "cx"), num(n, "cy")) == *at)) {
         let px = pixmap.pixel(at.0 as u32, at.1 as u32).unwrap();
         assert_eq!([px.red(), px.green(), px.blue()], rgb, "contact at {at:?}");
     }
-    // A face's own colour shows at its centre, away from the grasp overlay (the top face's far corner).
+    // A face's own colour, over the white background, shows near the top face's far corner.
     let cam = Camera::fit(&report, View::Iso, 640.0, 480.0).unwrap();
     let corner = cam.project(&Vec3::new(-0.8, 0.8, 1.0));
     let top = class(&doc, "polygon", "face").into_iter().find(|n| n.attribute("data-face") == Some("1")).unwrap();
     let hex = u32::from_str_radix(&top.attribute("fill").unwrap()[1..], 16).unwrap();
+    let opacity: f64 = doc.descendants().find(|n| n.attribute("class") == Some("object")).map(|n| num(&n, "fill-opacity")).unwrap();
     let px = pixmap.pixel(corner.0 as u32, corner.1 as u32).unwrap();
-    assert_eq!([px.red(), px.green(), px.blue()], [(hex >> 16) as u8, (hex >> 8) as u8, hex as u8]);
+    for (got, want) in [px.red(), px.green(), px.blue()].into_iter().zip([(hex >> 16) as u8, (hex >> 8) as u8, hex as u8]) {
+        let want = opacity * want as f64 + (1.0 - opacity) * 255.0;
+        assert!((got as f64 - want).abs() <= 2.0, "{got} vs {want}");
+    }
+}
+
+#[test]
+fn contacts_on_faces_turned_away_are_drawn_behind_the_object() {
+    let report = cube();
+    let svg = render_svg(&report, &opts(View::Iso)).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let behind = doc.descendants().find(|n| n.attribute("class") == Some("behind")).unwrap();
+    let object = doc.descendants().find(|n| n.attribute("class") == Some("object")).unwrap();
+    assert!(behind.range().end <= object.range().start, "the hidden layer comes first");
+    // Iso looks from (+1, −1, +1): the contacts on x = −1 (finger 1) and y = +1 (finger 2) are behind.
+    for (tag, cls) in [("circle", "contact"), ("path", "cone"), ("polygon", "force-head")] {
+        let hidden: BTreeSet<&str> = behind
+            .descendants()
+            .filter(|n| n.has_tag_name(tag) && n.attribute("class") == Some(cls))
+            .map(|n| n.attribute("data-finger").unwrap())
+            .collect();
+        assert_eq!(hidden, ["1", "2"].into_iter().collect(), "{cls}");
+    }
+    // From the opposite side it is the other way round.
+    let svg = render_svg(&report, &opts(View::AzEl(225.0, -35.0))).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let hidden: BTreeSet<&str> = class(&doc, "circle", "contact")
+        .iter()
+        .filter(|n| n.attribute("data-hidden") == Some("true"))
+        .map(|n| n.attribute("data-finger").unwrap())
+        .collect();
+    assert_eq!(hidden, ["0", "3"].into_iter().collect());
 }
 
 #[test]
@@ -345,7 +380,8 @@ fn contact_sheet_has_one_panel_per_grasp_of_the_best_set() {
         offsets.insert(t.to_string());
         let circles: Vec<_> = panel.descendants().filter(|n| n.attribute("class") == Some("contact")).collect();
         assert_eq!(circles.len(), 4);
-        for (c, contact) in circles.iter().zip(&report.grasps[k].contacts) {
+        for (finger, contact) in report.grasps[k].contacts.iter().enumerate() {
+            let c = circles.iter().find(|n| n.attribute("data-finger") == Some(&finger.to_string())).unwrap();
             assert!(close((num(c, "cx"), num(c, "cy")), cam.project(&from_array(contact.point))));
         }
         let text: String = panel.descendants().filter_map(|n| n.text()).collect();

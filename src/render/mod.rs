@@ -4,6 +4,7 @@
 //! object's surface exactly once, which is all an orthographic painter's-algorithm drawing needs.
 //! Output is deterministic (fixed number formats, total orders), so pictures can be compared byte for byte.
 
+mod font;
 mod glb;
 mod raster;
 mod scene;

@@ -21,6 +21,8 @@ pub(crate) const BACKGROUND: Rgb = Rgb(255, 255, 255);
 pub(crate) const EDGE: Rgb = Rgb(40, 44, 52);
 pub(crate) const TEXT: Rgb = Rgb(20, 20, 20);
 const OBJECT: [f64; 3] = [176.0, 194.0, 216.0];
+/// Opacity of the object's faces, so contacts behind it still show through.
+pub(crate) const FACE_ALPHA: f64 = 0.85;
 /// Opacity of the friction cones' fill.
 pub(crate) const CONE_ALPHA: f64 = 0.28;
 const CONE_SEGMENTS: usize = 48;
@@ -37,6 +39,8 @@ pub(crate) struct Face {
 
 pub(crate) struct Cone {
     pub finger: usize,
+    /// On a face turned away from the viewer: drawn before the (slightly translucent) object.
+    pub hidden: bool,
     /// Silhouette: convex hull of the apex and the projected base circle.
     pub outline: Vec<Pt>,
     /// The projected base circle (an ellipse), drawn as a stroke for depth.
@@ -45,6 +49,8 @@ pub(crate) struct Cone {
 
 pub(crate) struct Force {
     pub finger: usize,
+    /// Its contact is hidden: the head is drawn behind the object, the line still on top.
+    pub hidden: bool,
     pub from: Pt,
     pub to: Pt,
     /// Arrow head with its tip at the contact, pointing along the force; absent when the force is
@@ -54,6 +60,7 @@ pub(crate) struct Force {
 
 pub(crate) struct Contact {
     pub finger: usize,
+    pub hidden: bool,
     pub center: Pt,
     pub radius: f64,
 }
@@ -128,7 +135,7 @@ pub(crate) fn build(report: &PlanReport, opts: &RenderOptions, grasps: &[usize])
 /// Front faces, shaded, back to front (painter's algorithm; exact for convex objects since faces are convex).
 fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
     // A light above-left of the viewer, fixed to the camera so every view is lit.
-    let light = (-0.35 * cam.right + 0.55 * cam.up + 0.75 * cam.toward_viewer).normalize();
+    let light = (-0.3 * cam.right + 0.45 * cam.up + 0.85 * cam.toward_viewer).normalize();
     let mut faces: Vec<(f64, Face)> = report
         .faces
         .iter()
@@ -139,7 +146,7 @@ fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
             }
             let vs: Vec<Vec3> = f.vertices.iter().map(|&v| from_array(v)).collect();
             let centroid = vs.iter().sum::<Vec3>() / vs.len() as f64;
-            let shade = 0.35 + 0.65 * outward.normalize().dot(&light).max(0.0);
+            let shade = 0.45 + 0.55 * outward.normalize().dot(&light).max(0.0);
             let c = |i: usize| (OBJECT[i] * shade).round().clamp(0.0, 255.0) as u8;
             let face = Face { id: f.id, points: vs.iter().map(|v| cam.project(v)).collect(), fill: Rgb(c(0), c(1), c(2)) };
             Some((cam.depth(&centroid), face))
@@ -169,6 +176,8 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
     for (finger, c) in grasp.contacts.iter().enumerate() {
         let p = from_array(c.point);
         let normal = from_array(c.normal);
+        // The contact's face looks away from the viewer when its inward normal does not point into the view.
+        let hidden = normal.dot(&cam.toward_viewer) >= 0.0;
         if normal.norm() > 1e-12 {
             let axis = -normal.normalize();
             let (t1, t2) = tangent_basis(&axis);
@@ -181,7 +190,7 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
                 .collect();
             let mut all = rim.clone();
             all.push(cam.project(&p));
-            panel.cones.push(Cone { finger, outline: convex_hull(all), rim });
+            panel.cones.push(Cone { finger, hidden, outline: convex_hull(all), rim });
         }
         let force = from_array(c.force);
         if force.norm() > 1e-12 {
@@ -197,13 +206,14 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
                 });
                 panel.forces.push(Force {
                     finger,
+                    hidden,
                     from: cam.project(&(p + t0 * f)),
                     to: cam.project(&(p + t1 * f)),
                     head,
                 });
             }
         }
-        panel.contacts.push(Contact { finger, center: cam.project(&p), radius: (0.012 * size).max(2.5) });
+        panel.contacts.push(Contact { finger, hidden, center: cam.project(&p), radius: (0.012 * size).max(2.5) });
     }
 }
 

@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::scene::{finger_colour, fixed, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, TEXT};
+use super::scene::{finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
 
 fn n(x: f64) -> String {
     fixed(x, 2)
@@ -43,10 +43,14 @@ pub(crate) fn write(scene: &Scene) -> String {
             n(panel.offset.1)
         );
         let sw = n(panel.stroke);
+        s.push_str("<g class=\"behind\">\n");
+        overlay(&mut s, panel, true);
+        s.push_str("</g>\n");
         let _ = writeln!(
             s,
-            r#"<g class="object" stroke="{}" stroke-width="{sw}" stroke-linejoin="round">"#,
-            EDGE.hex()
+            r#"<g class="object" stroke="{}" stroke-width="{sw}" stroke-linejoin="round" fill-opacity="{}">"#,
+            EDGE.hex(),
+            fixed(FACE_ALPHA, 2)
         );
         for f in &panel.faces {
             let _ = writeln!(
@@ -57,58 +61,22 @@ pub(crate) fn write(scene: &Scene) -> String {
                 f.fill.hex()
             );
         }
-        s.push_str("</g>\n<g class=\"cones\">\n");
-        for c in &panel.cones {
-            let colour = finger_colour(c.finger).hex();
-            let _ = writeln!(
-                s,
-                r#"<path class="cone" data-finger="{}" d="{}" fill="{colour}" fill-opacity="{}" stroke="{colour}" stroke-width="{sw}"/>"#,
-                c.finger,
-                path(&c.outline),
-                fixed(CONE_ALPHA, 2)
-            );
-            let _ = writeln!(
-                s,
-                r#"<path class="cone-rim" data-finger="{}" d="{}" fill="none" stroke="{colour}" stroke-width="{sw}"/>"#,
-                c.finger,
-                path(&c.rim)
-            );
-        }
         s.push_str("</g>\n<g class=\"forces\">\n");
         let force_width = n(2.0 * panel.stroke);
         for f in &panel.forces {
-            let colour = finger_colour(f.finger).hex();
             let _ = writeln!(
                 s,
-                r#"<line class="force" data-finger="{}" x1="{}" y1="{}" x2="{}" y2="{}" stroke="{colour}" stroke-width="{force_width}" stroke-dasharray="6 3"/>"#,
+                r#"<line class="force" data-finger="{}" x1="{}" y1="{}" x2="{}" y2="{}" stroke="{}" stroke-width="{force_width}" stroke-dasharray="6 3"/>"#,
                 f.finger,
                 n(f.from.0),
                 n(f.from.1),
                 n(f.to.0),
-                n(f.to.1)
-            );
-            if let Some(head) = &f.head {
-                let _ = writeln!(
-                    s,
-                    r#"<polygon class="force-head" data-finger="{}" points="{}" fill="{colour}"/>"#,
-                    f.finger,
-                    points(head)
-                );
-            }
-        }
-        s.push_str("</g>\n<g class=\"contacts\">\n");
-        for c in &panel.contacts {
-            let _ = writeln!(
-                s,
-                r#"<circle class="contact" data-finger="{}" cx="{}" cy="{}" r="{}" fill="{}" stroke="{}" stroke-width="{sw}"/>"#,
-                c.finger,
-                n(c.center.0),
-                n(c.center.1),
-                n(c.radius),
-                finger_colour(c.finger).hex(),
-                EDGE.hex()
+                n(f.to.1),
+                finger_colour(f.finger).hex()
             );
         }
+        s.push_str("</g>\n<g class=\"front\">\n");
+        overlay(&mut s, panel, false);
         s.push_str("</g>\n");
         if !panel.labels.is_empty() {
             let _ = writeln!(
@@ -147,4 +115,49 @@ pub(crate) fn write(scene: &Scene) -> String {
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// Cones, force heads and contact points whose contact is (`hidden`) or is not behind the object.
+fn overlay(s: &mut String, panel: &Panel, hidden: bool) {
+    let sw = n(panel.stroke);
+    let flag = if hidden { r#" data-hidden="true""# } else { "" };
+    for c in panel.cones.iter().filter(|c| c.hidden == hidden) {
+        let colour = finger_colour(c.finger).hex();
+        let _ = writeln!(
+            s,
+            r#"<path class="cone" data-finger="{}"{flag} d="{}" fill="{colour}" fill-opacity="{}" stroke="{colour}" stroke-width="{sw}"/>"#,
+            c.finger,
+            path(&c.outline),
+            fixed(CONE_ALPHA, 2)
+        );
+        let _ = writeln!(
+            s,
+            r#"<path class="cone-rim" data-finger="{}"{flag} d="{}" fill="none" stroke="{colour}" stroke-width="{sw}"/>"#,
+            c.finger,
+            path(&c.rim)
+        );
+    }
+    for f in panel.forces.iter().filter(|f| f.hidden == hidden) {
+        if let Some(head) = &f.head {
+            let _ = writeln!(
+                s,
+                r#"<polygon class="force-head" data-finger="{}"{flag} points="{}" fill="{}"/>"#,
+                f.finger,
+                points(head),
+                finger_colour(f.finger).hex()
+            );
+        }
+    }
+    for c in panel.contacts.iter().filter(|c| c.hidden == hidden) {
+        let _ = writeln!(
+            s,
+            r#"<circle class="contact" data-finger="{}"{flag} cx="{}" cy="{}" r="{}" fill="{}" stroke="{}" stroke-width="{sw}"/>"#,
+            c.finger,
+            n(c.center.0),
+            n(c.center.1),
+            n(c.radius),
+            finger_colour(c.finger).hex(),
+            EDGE.hex()
+        );
+    }
 }
