@@ -5,7 +5,8 @@ use std::collections::BTreeSet;
 
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::render::{
-    render_glb, render_png, render_svg, sheet_grid, Camera, RenderError, RenderOptions, View, CONE_LENGTH,
+    render_glb, render_png, render_svg, sheet_grid, Camera, RenderError, RenderOptions, View,
+    CONE_LENGTH,
 };
 use quadgrasp::report::PlanReport;
 use serde_json::json;
@@ -69,15 +70,29 @@ fn cube() -> PlanReport {
 }
 
 fn opts(view: View) -> RenderOptions {
-    RenderOptions { view, width: 640, height: 480, ..RenderOptions::default() }
+    RenderOptions {
+        view,
+        width: 640,
+        height: 480,
+        ..RenderOptions::default()
+    }
 }
 
-fn class<'a, 'i>(doc: &'a roxmltree::Document<'i>, tag: &str, class: &str) -> Vec<roxmltree::Node<'a, 'i>> {
-    doc.descendants().filter(|n| n.has_tag_name(tag) && n.attribute("class") == Some(class)).collect()
+fn class<'a, 'i>(
+    doc: &'a roxmltree::Document<'i>,
+    tag: &str,
+    class: &str,
+) -> Vec<roxmltree::Node<'a, 'i>> {
+    doc.descendants()
+        .filter(|n| n.has_tag_name(tag) && n.attribute("class") == Some(class))
+        .collect()
 }
 
 fn num(n: &roxmltree::Node, attr: &str) -> f64 {
-    n.attribute(attr).unwrap_or_else(|| panic!("no {attr}")).parse().unwrap()
+    n.attribute(attr)
+        .unwrap_or_else(|| panic!("no {attr}"))
+        .parse()
+        .unwrap()
 }
 
 fn close(a: (f64, f64), b: (f64, f64)) -> bool {
@@ -104,9 +119,15 @@ fn svg_contacts_sit_at_the_projected_points() {
         let circles = class(&doc, "circle", "contact");
         assert_eq!(circles.len(), 4);
         for (finger, c) in report.grasps[0].contacts.iter().enumerate() {
-            let circle = circles.iter().find(|n| n.attribute("data-finger") == Some(&finger.to_string())).unwrap();
+            let circle = circles
+                .iter()
+                .find(|n| n.attribute("data-finger") == Some(&finger.to_string()))
+                .unwrap();
             let want = cam.project(&from_array(c.point));
-            assert!(close((num(circle, "cx"), num(circle, "cy")), want), "{view:?} finger {finger}");
+            assert!(
+                close((num(circle, "cx"), num(circle, "cy")), want),
+                "{view:?} finger {finger}"
+            );
         }
     }
 }
@@ -127,11 +148,17 @@ fn camera_keeps_z_up_and_x_right() {
 #[test]
 fn only_front_faces_are_drawn() {
     let report = cube();
-    for (view, want) in [(View::Iso, vec![1, 2, 5]), (View::Front, vec![5]), (View::Top, vec![1])] {
+    for (view, want) in [
+        (View::Iso, vec![1, 2, 5]),
+        (View::Front, vec![5]),
+        (View::Top, vec![1]),
+    ] {
         let svg = render_svg(&report, &opts(view)).unwrap();
         let doc = roxmltree::Document::parse(&svg).unwrap();
-        let faces: BTreeSet<usize> =
-            class(&doc, "polygon", "face").iter().map(|n| n.attribute("data-face").unwrap().parse().unwrap()).collect();
+        let faces: BTreeSet<usize> = class(&doc, "polygon", "face")
+            .iter()
+            .map(|n| n.attribute("data-face").unwrap().parse().unwrap())
+            .collect();
         assert_eq!(faces, want.into_iter().collect(), "{view:?}");
     }
 }
@@ -145,14 +172,23 @@ fn forces_are_clipped_to_the_box_and_pass_through_the_contacts() {
     let lines = class(&doc, "line", "force");
     assert_eq!(lines.len(), 4);
     for (finger, c) in report.grasps[0].contacts.iter().enumerate() {
-        let line = lines.iter().find(|n| n.attribute("data-finger") == Some(&finger.to_string())).unwrap();
-        let (a, b) = ((num(line, "x1"), num(line, "y1")), (num(line, "x2"), num(line, "y2")));
+        let line = lines
+            .iter()
+            .find(|n| n.attribute("data-finger") == Some(&finger.to_string()))
+            .unwrap();
+        let (a, b) = (
+            (num(line, "x1"), num(line, "y1")),
+            (num(line, "x2"), num(line, "y2")),
+        );
         // Every contact is on the box and every force points inwards, so the clipped line starts at the
         // contact and leaves through the opposite side, here at t = 2 / cos(TILT).
         let p = from_array(c.point);
         let exit = p + 2.0 / TILT.cos() * from_array(c.force);
         assert!(close(a, cam.project(&p)), "finger {finger} enters at {a:?}");
-        assert!(close(b, cam.project(&exit)), "finger {finger} exits at {b:?}");
+        assert!(
+            close(b, cam.project(&exit)),
+            "finger {finger} exits at {b:?}"
+        );
         assert!(exit.abs().max() <= 1.0 + 1e-12);
     }
 }
@@ -171,18 +207,28 @@ fn cones_open_outwards_from_the_contacts() {
     };
     let length = CONE_LENGTH * 2.0 * 3f64.sqrt();
     for (finger, c) in report.grasps[0].contacts.iter().enumerate() {
-        let cone = cones.iter().find(|n| n.attribute("data-finger") == Some(&finger.to_string())).unwrap();
+        let cone = cones
+            .iter()
+            .find(|n| n.attribute("data-finger") == Some(&finger.to_string()))
+            .unwrap();
         let pts = cone_points(cone.attribute("d").unwrap());
         let apex = cam.project(&from_array(c.point));
-        let reach = pts.iter().map(|q| (q.0 - apex.0).hypot(q.1 - apex.1)).fold(0.0, f64::max);
-        assert!(reach <= length * (1.0 + 0.36f64.powi(2)).sqrt() * scale + 0.01, "finger {finger}: {reach}");
+        let reach = pts
+            .iter()
+            .map(|q| (q.0 - apex.0).hypot(q.1 - apex.1))
+            .fold(0.0, f64::max);
+        assert!(
+            reach <= length * (1.0 + 0.36f64.powi(2)).sqrt() * scale + 0.01,
+            "finger {finger}: {reach}"
+        );
         assert!(reach >= 0.5 * length * scale, "finger {finger}: {reach}");
         let outward = cam.project(&(from_array(c.point) - from_array(c.normal)));
         let centroid = (
             pts.iter().map(|q| q.0).sum::<f64>() / pts.len() as f64,
             pts.iter().map(|q| q.1).sum::<f64>() / pts.len() as f64,
         );
-        let dot = (centroid.0 - apex.0) * (outward.0 - apex.0) + (centroid.1 - apex.1) * (outward.1 - apex.1);
+        let dot = (centroid.0 - apex.0) * (outward.0 - apex.0)
+            + (centroid.1 - apex.1) * (outward.1 - apex.1);
         assert!(dot > 0.0, "finger {finger}'s cone points into the object");
     }
 }
@@ -194,14 +240,33 @@ fn legend_names_the_grasp_and_its_numbers() {
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let legend = class(&doc, "g", "legend");
     assert_eq!(legend.len(), 1);
-    let text: String = legend[0].descendants().filter_map(|n| n.text()).collect::<Vec<_>>().join("\n");
-    for want in ["concurrent", "faces 2 3 4 5", "Q = 0.9000", "ε L1 = 0.0755", "μ = 0.360"] {
+    let text: String = legend[0]
+        .descendants()
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join("\n");
+    for want in [
+        "concurrent",
+        "faces 2 3 4 5",
+        "Q = 0.9000",
+        "ε L1 = 0.0755",
+        "μ = 0.360",
+    ] {
         assert!(text.contains(want), "legend lacks {want:?}: {text}");
     }
     assert_eq!(class(&doc, "circle", "swatch").len(), 4);
-    assert!(doc.descendants().any(|n| n.has_tag_name("title") && n.text() == Some("quadgrasp: cube <test>.obj")));
+    assert!(doc
+        .descendants()
+        .any(|n| n.has_tag_name("title") && n.text() == Some("quadgrasp: cube <test>.obj")));
     // Grasp 3 has no metrics: no ε, and Q still comes from its own set.
-    let svg = render_svg(&report, &RenderOptions { grasp: 3, ..opts(View::Iso) }).unwrap();
+    let svg = render_svg(
+        &report,
+        &RenderOptions {
+            grasp: 3,
+            ..opts(View::Iso)
+        },
+    )
+    .unwrap();
     assert!(svg.contains("Q = 0.5000 (set rank 2)") && !svg.contains("ε"));
 }
 
@@ -210,9 +275,19 @@ fn face_ids_are_optional() {
     let report = cube();
     let plain = render_svg(&report, &opts(View::Iso)).unwrap();
     assert!(!plain.contains("face-id"));
-    let svg = render_svg(&report, &RenderOptions { face_ids: true, ..opts(View::Iso) }).unwrap();
+    let svg = render_svg(
+        &report,
+        &RenderOptions {
+            face_ids: true,
+            ..opts(View::Iso)
+        },
+    )
+    .unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
-    let ids: BTreeSet<&str> = class(&doc, "text", "face-id").iter().map(|n| n.text().unwrap()).collect();
+    let ids: BTreeSet<&str> = class(&doc, "text", "face-id")
+        .iter()
+        .map(|n| n.text().unwrap())
+        .collect();
     assert_eq!(ids, ["1", "2", "5"].into_iter().collect());
 }
 
@@ -223,7 +298,11 @@ fn png_has_the_size_and_the_svg_colours() {
     let png = render_png(&report, &o).unwrap();
     let pixmap = tiny_skia::Pixmap::decode_png(&png).unwrap();
     assert_eq!((pixmap.width(), pixmap.height()), (640, 480));
-    let colours: BTreeSet<[u8; 4]> = pixmap.pixels().iter().map(|p| [p.red(), p.green(), p.blue(), p.alpha()]).collect();
+    let colours: BTreeSet<[u8; 4]> = pixmap
+        .pixels()
+        .iter()
+        .map(|p| [p.red(), p.green(), p.blue(), p.alpha()])
+        .collect();
     assert!(colours.len() > 20, "only {} colours", colours.len());
     let svg = render_svg(&report, &o).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
@@ -232,25 +311,45 @@ fn png_has_the_size_and_the_svg_colours() {
             .iter()
             .map(|n| {
                 let hex = u32::from_str_radix(&n.attribute("fill").unwrap()[1..], 16).unwrap();
-                ((num(n, "cx"), num(n, "cy")), [(hex >> 16) as u8, (hex >> 8) as u8, hex as u8])
+                (
+                    (num(n, "cx"), num(n, "cy")),
+                    [(hex >> 16) as u8, (hex >> 8) as u8, hex as u8],
+                )
             })
             .collect()
     };
     // Contacts in front of the object are drawn over it in their own colour.
-    let visible: Vec<_> = class(&doc, "circle", "contact").into_iter().filter(|n| n.attribute("data-hidden").is_none()).collect();
+    let visible: Vec<_> = class(&doc, "circle", "contact")
+        .into_iter()
+        .filter(|n| n.attribute("data-hidden").is_none())
+        .collect();
     assert_eq!(visible.len(), 2);
-    for (at, rgb) in fills("circle", "contact").into_iter().filter(|(at, _)| visible.iter().any(|n| (num(n, "cx"), num(n, "cy")) == *at)) {
+    for (at, rgb) in fills("circle", "contact")
+        .into_iter()
+        .filter(|(at, _)| visible.iter().any(|n| (num(n, "cx"), num(n, "cy")) == *at))
+    {
         let px = pixmap.pixel(at.0 as u32, at.1 as u32).unwrap();
         assert_eq!([px.red(), px.green(), px.blue()], rgb, "contact at {at:?}");
     }
     // A face's own colour, over the white background, shows near the top face's far corner.
     let cam = Camera::fit(&report, View::Iso, 640.0, 480.0).unwrap();
     let corner = cam.project(&Vec3::new(-0.8, 0.8, 1.0));
-    let top = class(&doc, "polygon", "face").into_iter().find(|n| n.attribute("data-face") == Some("1")).unwrap();
+    let top = class(&doc, "polygon", "face")
+        .into_iter()
+        .find(|n| n.attribute("data-face") == Some("1"))
+        .unwrap();
     let hex = u32::from_str_radix(&top.attribute("fill").unwrap()[1..], 16).unwrap();
-    let opacity: f64 = doc.descendants().find(|n| n.attribute("class") == Some("object")).map(|n| num(&n, "fill-opacity")).unwrap();
+    let opacity: f64 = doc
+        .descendants()
+        .find(|n| n.attribute("class") == Some("object"))
+        .map(|n| num(&n, "fill-opacity"))
+        .unwrap();
     let px = pixmap.pixel(corner.0 as u32, corner.1 as u32).unwrap();
-    for (got, want) in [px.red(), px.green(), px.blue()].into_iter().zip([(hex >> 16) as u8, (hex >> 8) as u8, hex as u8]) {
+    for (got, want) in [px.red(), px.green(), px.blue()].into_iter().zip([
+        (hex >> 16) as u8,
+        (hex >> 8) as u8,
+        hex as u8,
+    ]) {
         let want = opacity * want as f64 + (1.0 - opacity) * 255.0;
         assert!((got as f64 - want).abs() <= 2.0, "{got} vs {want}");
     }
@@ -261,11 +360,24 @@ fn contacts_on_faces_turned_away_are_drawn_behind_the_object() {
     let report = cube();
     let svg = render_svg(&report, &opts(View::Iso)).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
-    let behind = doc.descendants().find(|n| n.attribute("class") == Some("behind")).unwrap();
-    let object = doc.descendants().find(|n| n.attribute("class") == Some("object")).unwrap();
-    assert!(behind.range().end <= object.range().start, "the hidden layer comes first");
+    let behind = doc
+        .descendants()
+        .find(|n| n.attribute("class") == Some("behind"))
+        .unwrap();
+    let object = doc
+        .descendants()
+        .find(|n| n.attribute("class") == Some("object"))
+        .unwrap();
+    assert!(
+        behind.range().end <= object.range().start,
+        "the hidden layer comes first"
+    );
     // Iso looks from (+1, −1, +1): the contacts on x = −1 (finger 1) and y = +1 (finger 2) are behind.
-    for (tag, cls) in [("circle", "contact"), ("path", "cone"), ("polygon", "force-head")] {
+    for (tag, cls) in [
+        ("circle", "contact"),
+        ("path", "cone"),
+        ("polygon", "force-head"),
+    ] {
         let hidden: BTreeSet<&str> = behind
             .descendants()
             .filter(|n| n.has_tag_name(tag) && n.attribute("class") == Some(cls))
@@ -290,7 +402,10 @@ fn glb_parses_back_with_every_part() {
     let bytes = render_glb(&report, 0).unwrap();
     assert_eq!(&bytes[..4], b"glTF");
     assert_eq!(bytes.len() % 4, 0);
-    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize, bytes.len());
+    assert_eq!(
+        u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize,
+        bytes.len()
+    );
     let gltf = gltf::Gltf::from_slice(&bytes).unwrap();
     let blob = gltf.blob.as_deref().unwrap();
     let names: Vec<&str> = gltf.meshes().map(|m| m.name().unwrap()).collect();
@@ -299,12 +414,19 @@ fn glb_parses_back_with_every_part() {
         assert!(names.contains(&want), "{names:?}");
     }
     assert!(gltf.meshes().all(|m| m.primitives().count() == 1));
-    let blended = gltf.materials().filter(|m| m.alpha_mode() == gltf::material::AlphaMode::Blend).count();
+    let blended = gltf
+        .materials()
+        .filter(|m| m.alpha_mode() == gltf::material::AlphaMode::Blend)
+        .count();
     assert_eq!(blended, 4);
     for mesh in gltf.meshes() {
         let prim = mesh.primitives().next().unwrap();
         let bounds = prim.bounding_box();
-        assert!((0..3).all(|i| bounds.min[i] <= bounds.max[i]), "{:?}", mesh.name());
+        assert!(
+            (0..3).all(|i| bounds.min[i] <= bounds.max[i]),
+            "{:?}",
+            mesh.name()
+        );
         let reader = prim.reader(|_| Some(blob));
         let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
         let normals: Vec<[f32; 3]> = reader.read_normals().unwrap().collect();
@@ -317,7 +439,13 @@ fn glb_parses_back_with_every_part() {
             assert_eq!(indices.len(), 6 * 2 * 3);
             // Counter-clockwise from outside and the normals outward: both agree with the centre's side.
             for t in indices.chunks(3) {
-                let v = |k: usize| Vec3::new(positions[k][0] as f64, positions[k][1] as f64, positions[k][2] as f64);
+                let v = |k: usize| {
+                    Vec3::new(
+                        positions[k][0] as f64,
+                        positions[k][1] as f64,
+                        positions[k][2] as f64,
+                    )
+                };
                 let (a, b, c) = (v(t[0] as usize), v(t[1] as usize), v(t[2] as usize));
                 let winding = (b - a).cross(&(c - a));
                 let n = normals[t[0] as usize];
@@ -334,13 +462,38 @@ fn glb_parses_back_with_every_part() {
 #[test]
 fn outputs_are_deterministic() {
     let report = cube();
-    let o = RenderOptions { face_ids: true, ..opts(View::AzEl(30.0, 20.0)) };
-    assert_eq!(render_svg(&report, &o).unwrap(), render_svg(&report.clone(), &o).unwrap());
-    assert_eq!(render_png(&report, &o).unwrap(), render_png(&report.clone(), &o).unwrap());
-    assert_eq!(render_glb(&report, 1).unwrap(), render_glb(&report.clone(), 1).unwrap());
+    let o = RenderOptions {
+        face_ids: true,
+        ..opts(View::AzEl(30.0, 20.0))
+    };
+    assert_eq!(
+        render_svg(&report, &o).unwrap(),
+        render_svg(&report.clone(), &o).unwrap()
+    );
+    assert_eq!(
+        render_png(&report, &o).unwrap(),
+        render_png(&report.clone(), &o).unwrap()
+    );
+    assert_eq!(
+        render_glb(&report, 1).unwrap(),
+        render_glb(&report.clone(), 1).unwrap()
+    );
     // Different grasps give different pictures, so the equalities above are not vacuous.
-    assert_ne!(render_svg(&report, &o).unwrap(), render_svg(&report, &RenderOptions { grasp: 1, ..o.clone() }).unwrap());
-    assert_ne!(render_glb(&report, 0).unwrap(), render_glb(&report, 1).unwrap());
+    assert_ne!(
+        render_svg(&report, &o).unwrap(),
+        render_svg(
+            &report,
+            &RenderOptions {
+                grasp: 1,
+                ..o.clone()
+            }
+        )
+        .unwrap()
+    );
+    assert_ne!(
+        render_glb(&report, 0).unwrap(),
+        render_glb(&report, 1).unwrap()
+    );
 }
 
 #[test]
@@ -349,8 +502,13 @@ fn views_parse_and_junk_is_refused() {
     assert_eq!(" Front ".parse::<View>().unwrap(), View::Front);
     assert_eq!("top".parse::<View>().unwrap(), View::Top);
     assert_eq!("30,20".parse::<View>().unwrap(), View::AzEl(30.0, 20.0));
-    assert_eq!("-45.5, -90".parse::<View>().unwrap(), View::AzEl(-45.5, -90.0));
-    for junk in ["junk", "", "30", "30,", "a,b", "30,20,10", "30,91", "nan,0", "inf,0"] {
+    assert_eq!(
+        "-45.5, -90".parse::<View>().unwrap(),
+        View::AzEl(-45.5, -90.0)
+    );
+    for junk in [
+        "junk", "", "30", "30,", "a,b", "30,20,10", "30,91", "nan,0", "inf,0",
+    ] {
         let err = junk.parse::<View>().unwrap_err().to_string();
         assert!(err.contains("iso, front, top or AZ,EL"), "{junk:?}: {err}");
     }
@@ -362,7 +520,12 @@ fn views_parse_and_junk_is_refused() {
 #[test]
 fn contact_sheet_has_one_panel_per_grasp_of_the_best_set() {
     let report = cube();
-    let o = RenderOptions { all: true, width: 900, height: 700, ..opts(View::Iso) };
+    let o = RenderOptions {
+        all: true,
+        width: 900,
+        height: 700,
+        ..opts(View::Iso)
+    };
     let svg = render_svg(&report, &o).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
     let panels = class(&doc, "g", "panel");
@@ -371,21 +534,44 @@ fn contact_sheet_has_one_panel_per_grasp_of_the_best_set() {
     let (pw, ph) = (900.0 / cols as f64, 700.0 / rows as f64);
     let cam = Camera::fit(&report, View::Iso, pw, ph).unwrap();
     let mut offsets = BTreeSet::new();
-    for (k, (panel, kind)) in panels.iter().zip(["concurrent", "flat-pencil", "regulus"]).enumerate() {
+    for (k, (panel, kind)) in panels
+        .iter()
+        .zip(["concurrent", "flat-pencil", "regulus"])
+        .enumerate()
+    {
         assert_eq!(panel.attribute("data-grasp"), Some(k.to_string().as_str()));
         let t = panel.attribute("transform").unwrap();
-        let (x, y) = t.trim_start_matches("translate(").trim_end_matches(')').split_once(',').unwrap();
+        let (x, y) = t
+            .trim_start_matches("translate(")
+            .trim_end_matches(')')
+            .split_once(',')
+            .unwrap();
         let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
-        assert!(close((x, y), ((k % cols) as f64 * pw, (k / cols) as f64 * ph)), "panel {k} at {t}");
+        assert!(
+            close((x, y), ((k % cols) as f64 * pw, (k / cols) as f64 * ph)),
+            "panel {k} at {t}"
+        );
         offsets.insert(t.to_string());
-        let circles: Vec<_> = panel.descendants().filter(|n| n.attribute("class") == Some("contact")).collect();
+        let circles: Vec<_> = panel
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("contact"))
+            .collect();
         assert_eq!(circles.len(), 4);
         for (finger, contact) in report.grasps[k].contacts.iter().enumerate() {
-            let c = circles.iter().find(|n| n.attribute("data-finger") == Some(&finger.to_string())).unwrap();
-            assert!(close((num(c, "cx"), num(c, "cy")), cam.project(&from_array(contact.point))));
+            let c = circles
+                .iter()
+                .find(|n| n.attribute("data-finger") == Some(&finger.to_string()))
+                .unwrap();
+            assert!(close(
+                (num(c, "cx"), num(c, "cy")),
+                cam.project(&from_array(contact.point))
+            ));
         }
         let text: String = panel.descendants().filter_map(|n| n.text()).collect();
-        assert!(text.contains(&format!("grasp {} of 4: {kind},", k + 1)), "{text}");
+        assert!(
+            text.contains(&format!("grasp {} of 4: {kind},", k + 1)),
+            "{text}"
+        );
     }
     assert_eq!(offsets.len(), 3);
     let pixmap = tiny_skia::Pixmap::decode_png(&render_png(&report, &o).unwrap()).unwrap();
@@ -395,16 +581,36 @@ fn contact_sheet_has_one_panel_per_grasp_of_the_best_set() {
 #[test]
 fn bad_requests_are_errors_and_an_empty_plan_still_draws() {
     let report = cube();
-    let err = render_svg(&report, &RenderOptions { grasp: 9, ..opts(View::Iso) }).unwrap_err();
+    let err = render_svg(
+        &report,
+        &RenderOptions {
+            grasp: 9,
+            ..opts(View::Iso)
+        },
+    )
+    .unwrap_err();
     assert_eq!(err, RenderError::NoSuchGrasp { index: 9, count: 4 });
-    assert!(matches!(render_glb(&report, 4), Err(RenderError::NoSuchGrasp { .. })));
     assert!(matches!(
-        render_png(&report, &RenderOptions { width: 10, height: 10, ..opts(View::Iso) }),
+        render_glb(&report, 4),
+        Err(RenderError::NoSuchGrasp { .. })
+    ));
+    assert!(matches!(
+        render_png(
+            &report,
+            &RenderOptions {
+                width: 10,
+                height: 10,
+                ..opts(View::Iso)
+            }
+        ),
         Err(RenderError::TooSmall { .. })
     ));
     let mut faceless = report.clone();
     faceless.faces.clear();
-    assert_eq!(render_svg(&faceless, &opts(View::Iso)).unwrap_err(), RenderError::NoFaces);
+    assert_eq!(
+        render_svg(&faceless, &opts(View::Iso)).unwrap_err(),
+        RenderError::NoFaces
+    );
 
     let mut empty = report.clone();
     empty.grasps.clear();
@@ -412,7 +618,14 @@ fn bad_requests_are_errors_and_an_empty_plan_still_draws() {
     let doc = roxmltree::Document::parse(&svg).unwrap();
     assert_eq!(class(&doc, "polygon", "face").len(), 3);
     assert!(class(&doc, "circle", "contact").is_empty() && svg.contains("no force-closure grasp"));
-    let sheet = render_svg(&empty, &RenderOptions { all: true, ..opts(View::Iso) }).unwrap();
+    let sheet = render_svg(
+        &empty,
+        &RenderOptions {
+            all: true,
+            ..opts(View::Iso)
+        },
+    )
+    .unwrap();
     assert_eq!(sheet, svg);
     let gltf = gltf::Gltf::from_slice(&render_glb(&empty, 0).unwrap()).unwrap();
     assert_eq!(gltf.meshes().count(), 1);

@@ -7,6 +7,7 @@ pub(crate) const COLUMNS: usize = 5;
 pub(crate) const CAP: usize = 7;
 
 /// (character, first row, rows from there down; `#` is ink).
+#[rustfmt::skip]
 const GLYPHS: &[(char, usize, &[&str])] = &[
     ('0', 0, &[".###.", "#...#", "#..##", "#.#.#", "##..#", "#...#", ".###."]),
     ('1', 0, &["..#..", ".##..", "..#..", "..#..", "..#..", "..#..", ".###."]),
@@ -84,14 +85,25 @@ const GLYPHS: &[(char, usize, &[&str])] = &[
     ('μ', 2, &["#...#", "#...#", "#...#", "#..##", "###.#", "#....", "#...."]),
 ];
 
-const MISSING: &[&str] = &["#####", "#...#", "#...#", "#...#", "#...#", "#...#", "#####"];
+const MISSING: &[&str] = &[
+    "#####", "#...#", "#...#", "#...#", "#...#", "#...#", "#####",
+];
 
 /// Ink cells (column, row) of `c`.
 pub(crate) fn glyph(c: char) -> Vec<(usize, usize)> {
-    let (first, rows) = GLYPHS.iter().find(|g| g.0 == c).map(|g| (g.1, g.2)).unwrap_or((0, MISSING));
+    let (first, rows) = GLYPHS
+        .iter()
+        .find(|g| g.0 == c)
+        .map(|g| (g.1, g.2))
+        .unwrap_or((0, MISSING));
     rows.iter()
         .enumerate()
-        .flat_map(|(r, row)| row.chars().enumerate().filter(|&(_, ch)| ch == '#').map(move |(col, _)| (col, first + r)))
+        .flat_map(|(r, row)| {
+            row.chars()
+                .enumerate()
+                .filter(|&(_, ch)| ch == '#')
+                .map(move |(col, _)| (col, first + r))
+        })
         .collect()
 }
 
@@ -104,7 +116,11 @@ mod tests {
         for (i, (c, first, rows)) in GLYPHS.iter().enumerate() {
             assert!(GLYPHS[..i].iter().all(|g| g.0 != *c), "{c:?} twice");
             assert!(first + rows.len() <= CAP + 2, "{c:?} too tall");
-            assert!(rows.iter().all(|r| r.len() == COLUMNS && r.chars().all(|ch| ch == '#' || ch == '.')), "{c:?}");
+            assert!(
+                rows.iter()
+                    .all(|r| r.len() == COLUMNS && r.chars().all(|ch| ch == '#' || ch == '.')),
+                "{c:?}"
+            );
             assert!(*c == ' ' || !glyph(*c).is_empty(), "{c:?} has no ink");
         }
     }

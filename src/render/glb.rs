@@ -157,7 +157,11 @@ impl TriMesh {
         for sx in [1.0, -1.0] {
             for sy in [1.0, -1.0] {
                 for sz in [1.0, -1.0] {
-                    let (a, b, c) = (center + sx * r * Vec3::x(), center + sy * r * Vec3::y(), center + sz * r * Vec3::z());
+                    let (a, b, c) = (
+                        center + sx * r * Vec3::x(),
+                        center + sy * r * Vec3::y(),
+                        center + sz * r * Vec3::z(),
+                    );
                     if sx * sy * sz > 0.0 {
                         self.tri(a, b, c)
                     } else {
@@ -183,7 +187,10 @@ impl TriMesh {
     /// A closed prism of radius `r` from `a` to `b`.
     fn prism(&mut self, a: &Vec3, b: &Vec3, r: f64, sides: usize) {
         let axis = (b - a).normalize();
-        let (ra, rb) = (Self::ring(a, &axis, r, sides), Self::ring(b, &axis, r, sides));
+        let (ra, rb) = (
+            Self::ring(a, &axis, r, sides),
+            Self::ring(b, &axis, r, sides),
+        );
         for k in 0..sides {
             let j = (k + 1) % sides;
             self.tri(ra[k], ra[j], rb[j]);
@@ -209,7 +216,11 @@ fn material(name: String, rgb: [u8; 3], alpha: f64) -> Material {
     // glTF colour factors are linear; the finger colours are sRGB.
     let lin = |c: u8| {
         let c = c as f64 / 255.0;
-        (if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }) as f32
+        (if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }) as f32
     };
     let blend = alpha < 1.0;
     Material {
@@ -238,7 +249,11 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
     meshes.push(("object".into(), 0, object));
 
     if let Some(k) = grasp {
-        let mu = if report.mu.is_finite() { report.mu.max(0.0) } else { 0.0 };
+        let mu = if report.mu.is_finite() {
+            report.mu.max(0.0)
+        } else {
+            0.0
+        };
         for (finger, c) in report.grasps[k].contacts.iter().enumerate() {
             let colour = finger_colour(finger);
             let rgb = [colour.0, colour.1, colour.2];
@@ -276,13 +291,23 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
     let mut views = Vec::new();
     let mut accessors = Vec::new();
     let mut view = |bin: &mut Vec<u8>, bytes: &[u8], target: u32| {
-        views.push(BufferView { buffer: 0, byte_offset: bin.len(), byte_length: bytes.len(), target });
+        views.push(BufferView {
+            buffer: 0,
+            byte_offset: bin.len(),
+            byte_length: bytes.len(),
+            target,
+        });
         bin.extend_from_slice(bytes);
         views.len() - 1
     };
     let mut gltf_meshes = Vec::new();
     for (name, mat, m) in &meshes {
-        let floats = |v: &[[f32; 3]]| v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        let floats = |v: &[[f32; 3]]| {
+            v.iter()
+                .flatten()
+                .flat_map(|x| x.to_le_bytes())
+                .collect::<Vec<u8>>()
+        };
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for p in &m.positions {
             for i in 0..3 {
@@ -296,8 +321,22 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         let iv = view(&mut bin, &idx, ELEMENT_ARRAY_BUFFER);
         let count = m.positions.len();
         let base = accessors.len();
-        accessors.push(Accessor { buffer_view: pv, component_type: FLOAT, count, kind: "VEC3", min: Some(lo), max: Some(hi) });
-        accessors.push(Accessor { buffer_view: nv, component_type: FLOAT, count, kind: "VEC3", min: None, max: None });
+        accessors.push(Accessor {
+            buffer_view: pv,
+            component_type: FLOAT,
+            count,
+            kind: "VEC3",
+            min: Some(lo),
+            max: Some(hi),
+        });
+        accessors.push(Accessor {
+            buffer_view: nv,
+            component_type: FLOAT,
+            count,
+            kind: "VEC3",
+            min: None,
+            max: None,
+        });
         accessors.push(Accessor {
             buffer_view: iv,
             component_type: UNSIGNED_INT,
@@ -309,7 +348,10 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         gltf_meshes.push(Mesh {
             name: name.clone(),
             primitives: vec![Primitive {
-                attributes: Attributes { position: base, normal: base + 1 },
+                attributes: Attributes {
+                    position: base,
+                    normal: base + 1,
+                },
                 indices: base + 2,
                 material: *mat,
                 mode: TRIANGLES,
@@ -334,7 +376,10 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         bin.push(0);
     }
     let root = Root {
-        asset: Asset { version: "2.0", generator: "quadgrasp" },
+        asset: Asset {
+            version: "2.0",
+            generator: "quadgrasp",
+        },
         scene: 0,
         scenes: vec![SceneJson { nodes: vec![0] }],
         nodes,
@@ -342,7 +387,9 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         materials,
         accessors,
         buffer_views: views,
-        buffers: vec![Buffer { byte_length: bin.len() }],
+        buffers: vec![Buffer {
+            byte_length: bin.len(),
+        }],
     };
     let mut json = serde_json::to_vec(&root).expect("glTF JSON of plain structs always serialises");
     while json.len() % 4 != 0 {

@@ -81,7 +81,14 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { view: View::Iso, width: 800, height: 600, face_ids: false, grasp: 0, all: false }
+        RenderOptions {
+            view: View::Iso,
+            width: 800,
+            height: 600,
+            face_ids: false,
+            grasp: 0,
+            all: false,
+        }
     }
 }
 
@@ -108,7 +115,10 @@ pub struct Aabb {
 
 impl Aabb {
     pub fn of_report(report: &PlanReport) -> Result<Aabb, RenderError> {
-        let mut points = report.faces.iter().flat_map(|f| f.vertices.iter().map(|&v| from_array(v)));
+        let mut points = report
+            .faces
+            .iter()
+            .flat_map(|f| f.vertices.iter().map(|&v| from_array(v)));
         let first = points.next().ok_or(RenderError::NoFaces)?;
         let (min, max) = points.fold((first, first), |(lo, hi), p| (lo.inf(&p), hi.sup(&p)));
         let diag = (max - min).norm();
@@ -145,7 +155,12 @@ pub struct Camera {
 impl Camera {
     /// The camera of a `width`×`height` panel: the legend band at the bottom is kept free, and the scale is
     /// fixed by a sphere that holds the object and its friction cones, so it does not change with the view.
-    pub fn fit(report: &PlanReport, view: View, width: f64, height: f64) -> Result<Camera, RenderError> {
+    pub fn fit(
+        report: &PlanReport,
+        view: View,
+        width: f64,
+        height: f64,
+    ) -> Result<Camera, RenderError> {
         let bbox = Aabb::of_report(report)?;
         let layout = PanelLayout::new(width, height);
         let (aw, ah) = (width, height - layout.legend_height);
@@ -158,7 +173,11 @@ impl Camera {
         let right = Vec3::new(az.cos(), az.sin(), 0.0);
         let up = toward_viewer.cross(&right);
         let diag = bbox.diagonal();
-        let mu = if report.mu.is_finite() { report.mu.max(0.0) } else { 0.0 };
+        let mu = if report.mu.is_finite() {
+            report.mu.max(0.0)
+        } else {
+            0.0
+        };
         let radius = diag / 2.0 + CONE_LENGTH * diag * (1.0 + mu * mu).sqrt();
         Ok(Camera {
             right,
@@ -173,7 +192,10 @@ impl Camera {
     /// Panel-local pixel coordinates of a world point.
     pub fn project(&self, p: &Vec3) -> (f64, f64) {
         let d = p - self.center;
-        (self.origin.0 + self.scale * d.dot(&self.right), self.origin.1 - self.scale * d.dot(&self.up))
+        (
+            self.origin.0 + self.scale * d.dot(&self.right),
+            self.origin.1 - self.scale * d.dot(&self.up),
+        )
     }
 
     /// Larger is nearer to the viewer.
@@ -197,23 +219,36 @@ impl PanelLayout {
     pub fn new(width: f64, height: f64) -> PanelLayout {
         let font = (width.min(height) / 45.0).clamp(8.0, 14.0);
         let line = 1.3 * font;
-        PanelLayout { font, line, legend_height: LEGEND_LINES as f64 * line + 0.6 * font }
+        PanelLayout {
+            font,
+            line,
+            legend_height: LEGEND_LINES as f64 * line + 0.6 * font,
+        }
     }
 }
 
 /// Grasps shown by `opts`: one, or every grasp of the best-ranked face set for a contact sheet.
 /// An empty list (a report without grasps) draws the object alone.
-fn selected_grasps(report: &PlanReport, opts_grasp: usize, all: bool) -> Result<Vec<usize>, RenderError> {
+fn selected_grasps(
+    report: &PlanReport,
+    opts_grasp: usize,
+    all: bool,
+) -> Result<Vec<usize>, RenderError> {
     let count = report.grasps.len();
     if all {
         let best = report.grasps.iter().map(|g| g.face_set_rank).min();
-        return Ok((0..count).filter(|&k| Some(report.grasps[k].face_set_rank) == best).collect());
+        return Ok((0..count)
+            .filter(|&k| Some(report.grasps[k].face_set_rank) == best)
+            .collect());
     }
     if count == 0 && opts_grasp == 0 {
         return Ok(Vec::new());
     }
     if opts_grasp >= count {
-        return Err(RenderError::NoSuchGrasp { index: opts_grasp, count });
+        return Err(RenderError::NoSuchGrasp {
+            index: opts_grasp,
+            count,
+        });
     }
     Ok(vec![opts_grasp])
 }
@@ -227,13 +262,21 @@ pub fn sheet_grid(n: usize) -> (usize, usize) {
 
 /// SVG text of the picture.
 pub fn render_svg(report: &PlanReport, opts: &RenderOptions) -> Result<String, RenderError> {
-    let scene = scene::build(report, opts, &selected_grasps(report, opts.grasp, opts.all)?)?;
+    let scene = scene::build(
+        report,
+        opts,
+        &selected_grasps(report, opts.grasp, opts.all)?,
+    )?;
     Ok(svg::write(&scene))
 }
 
 /// PNG bytes of the same scene as [`render_svg`], `width`×`height` pixels.
 pub fn render_png(report: &PlanReport, opts: &RenderOptions) -> Result<Vec<u8>, RenderError> {
-    let scene = scene::build(report, opts, &selected_grasps(report, opts.grasp, opts.all)?)?;
+    let scene = scene::build(
+        report,
+        opts,
+        &selected_grasps(report, opts.grasp, opts.all)?,
+    )?;
     raster::write(&scene)
 }
 
@@ -280,12 +323,25 @@ mod tests {
     #[test]
     fn liang_barsky_clips_to_the_box() {
         let (lo, hi) = (Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0));
-        let (t0, t1) = clip_line_to_box(&Vec3::zeros(), &Vec3::new(1.0, 0.5, 0.0), &lo, &hi).unwrap();
+        let (t0, t1) =
+            clip_line_to_box(&Vec3::zeros(), &Vec3::new(1.0, 0.5, 0.0), &lo, &hi).unwrap();
         assert_eq!((t0, t1), (-1.0, 1.0));
-        let diagonal = clip_line_to_box(&Vec3::new(-1.0, 0.0, 0.0), &Vec3::new(1.0, 1.0, 0.0), &lo, &hi).unwrap();
+        let diagonal = clip_line_to_box(
+            &Vec3::new(-1.0, 0.0, 0.0),
+            &Vec3::new(1.0, 1.0, 0.0),
+            &lo,
+            &hi,
+        )
+        .unwrap();
         assert_eq!(diagonal, (0.0, 1.0));
         assert!(clip_line_to_box(&Vec3::new(0.0, 2.0, 0.0), &Vec3::x(), &lo, &hi).is_none());
-        assert!(clip_line_to_box(&Vec3::new(3.0, 0.0, 0.0), &Vec3::new(1.0, 1.0, 0.0), &lo, &hi).is_none());
+        assert!(clip_line_to_box(
+            &Vec3::new(3.0, 0.0, 0.0),
+            &Vec3::new(1.0, 1.0, 0.0),
+            &lo,
+            &hi
+        )
+        .is_none());
     }
 
     #[test]

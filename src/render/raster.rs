@@ -1,9 +1,14 @@
 //! PNG writer: rasterises the scene with tiny-skia (pure Rust, anti-aliased), text with a built-in bitmap font.
 
-use tiny_skia::{Color, FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform};
+use tiny_skia::{
+    Color, FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash,
+    Transform,
+};
 
 use super::font;
-use super::scene::{finger_colour, Panel, Pt, Rgb, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
+use super::scene::{
+    finger_colour, Panel, Pt, Rgb, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT,
+};
 use super::RenderError;
 
 fn paint(c: Rgb, alpha: f64) -> Paint<'static> {
@@ -27,7 +32,12 @@ fn polyline(pts: &[Pt], close: bool) -> Option<tiny_skia::Path> {
 }
 
 fn stroke(width: f64) -> Stroke {
-    Stroke { width: width as f32, line_join: LineJoin::Round, line_cap: LineCap::Round, ..Stroke::default() }
+    Stroke {
+        width: width as f32,
+        line_join: LineJoin::Round,
+        line_cap: LineCap::Round,
+        ..Stroke::default()
+    }
 }
 
 /// Draws `text` in the bitmap font with cells snapped to whole pixels so it stays crisp; `(x, baseline)`
@@ -37,7 +47,10 @@ fn text(pixmap: &mut Pixmap, text: &str, x: f64, baseline: f64, font: f64, centr
     let advance = (font::COLUMNS + 1) as f64 * cell;
     let count = text.chars().count() as f64;
     let (x, top) = if centred {
-        (x - (count * advance - cell) / 2.0, baseline - font::CAP as f64 * cell / 2.0)
+        (
+            x - (count * advance - cell) / 2.0,
+            baseline - font::CAP as f64 * cell / 2.0,
+        )
     } else {
         (x, baseline - font::CAP as f64 * cell)
     };
@@ -47,7 +60,12 @@ fn text(pixmap: &mut Pixmap, text: &str, x: f64, baseline: f64, font: f64, centr
     for (i, c) in text.chars().enumerate() {
         for (col, row) in font::glyph(c) {
             let px = x + i as f64 * advance + col as f64 * cell;
-            if let Some(r) = Rect::from_xywh(px as f32, (top + row as f64 * cell) as f32, cell as f32, cell as f32) {
+            if let Some(r) = Rect::from_xywh(
+                px as f32,
+                (top + row as f64 * cell) as f32,
+                cell as f32,
+                cell as f32,
+            ) {
                 pixmap.fill_rect(r, &ink, Transform::identity(), None);
             }
         }
@@ -60,7 +78,13 @@ fn overlay(pixmap: &mut Pixmap, panel: &Panel, hidden: bool, t: Transform) {
     for c in panel.cones.iter().filter(|c| c.hidden == hidden) {
         let colour = finger_colour(c.finger);
         if let Some(path) = polyline(&c.outline, true) {
-            pixmap.fill_path(&path, &paint(colour, CONE_ALPHA), FillRule::Winding, t, None);
+            pixmap.fill_path(
+                &path,
+                &paint(colour, CONE_ALPHA),
+                FillRule::Winding,
+                t,
+                None,
+            );
             pixmap.stroke_path(&path, &paint(colour, 1.0), &edge, t, None);
         }
         if let Some(path) = polyline(&c.rim, true) {
@@ -69,20 +93,36 @@ fn overlay(pixmap: &mut Pixmap, panel: &Panel, hidden: bool, t: Transform) {
     }
     for f in panel.forces.iter().filter(|f| f.hidden == hidden) {
         if let Some(path) = f.head.as_ref().and_then(|h| polyline(h, true)) {
-            pixmap.fill_path(&path, &paint(finger_colour(f.finger), 1.0), FillRule::Winding, t, None);
+            pixmap.fill_path(
+                &path,
+                &paint(finger_colour(f.finger), 1.0),
+                FillRule::Winding,
+                t,
+                None,
+            );
         }
     }
     for c in panel.contacts.iter().filter(|c| c.hidden == hidden) {
-        if let Some(path) = PathBuilder::from_circle(c.center.0 as f32, c.center.1 as f32, c.radius as f32) {
-            pixmap.fill_path(&path, &paint(finger_colour(c.finger), 1.0), FillRule::Winding, t, None);
+        if let Some(path) =
+            PathBuilder::from_circle(c.center.0 as f32, c.center.1 as f32, c.radius as f32)
+        {
+            pixmap.fill_path(
+                &path,
+                &paint(finger_colour(c.finger), 1.0),
+                FillRule::Winding,
+                t,
+                None,
+            );
             pixmap.stroke_path(&path, &paint(EDGE, 1.0), &edge, t, None);
         }
     }
 }
 
 pub(crate) fn write(scene: &Scene) -> Result<Vec<u8>, RenderError> {
-    let mut pixmap = Pixmap::new(scene.width, scene.height)
-        .ok_or(RenderError::TooSmall { width: scene.width as f64, height: scene.height as f64 })?;
+    let mut pixmap = Pixmap::new(scene.width, scene.height).ok_or(RenderError::TooSmall {
+        width: scene.width as f64,
+        height: scene.height as f64,
+    })?;
     let bg = BACKGROUND;
     pixmap.fill(Color::from_rgba8(bg.0, bg.1, bg.2, 255));
     for panel in &scene.panels {
@@ -92,7 +132,13 @@ pub(crate) fn write(scene: &Scene) -> Result<Vec<u8>, RenderError> {
         overlay(&mut pixmap, panel, true, t);
         for f in &panel.faces {
             if let Some(path) = polyline(&f.points, true) {
-                pixmap.fill_path(&path, &paint(f.fill, FACE_ALPHA), FillRule::Winding, t, None);
+                pixmap.fill_path(
+                    &path,
+                    &paint(f.fill, FACE_ALPHA),
+                    FillRule::Winding,
+                    t,
+                    None,
+                );
                 pixmap.stroke_path(&path, &paint(EDGE, 1.0), &edge, t, None);
             }
         }
@@ -101,22 +147,43 @@ pub(crate) fn write(scene: &Scene) -> Result<Vec<u8>, RenderError> {
         dashed.dash = StrokeDash::new(vec![6.0, 3.0], 0.0);
         for f in &panel.forces {
             if let Some(path) = polyline(&[f.from, f.to], false) {
-                pixmap.stroke_path(&path, &paint(finger_colour(f.finger), 1.0), &dashed, t, None);
+                pixmap.stroke_path(
+                    &path,
+                    &paint(finger_colour(f.finger), 1.0),
+                    &dashed,
+                    t,
+                    None,
+                );
             }
         }
         overlay(&mut pixmap, panel, false, t);
         let font = panel.legend.font;
         for l in &panel.labels {
-            text(&mut pixmap, &l.id.to_string(), ox + l.at.0, oy + l.at.1, font, true);
+            text(
+                &mut pixmap,
+                &l.id.to_string(),
+                ox + l.at.0,
+                oy + l.at.1,
+                font,
+                true,
+            );
         }
         for (finger, c, r) in &panel.legend.swatches {
             if let Some(path) = PathBuilder::from_circle(c.0 as f32, c.1 as f32, *r as f32) {
-                pixmap.fill_path(&path, &paint(finger_colour(*finger), 1.0), FillRule::Winding, t, None);
+                pixmap.fill_path(
+                    &path,
+                    &paint(finger_colour(*finger), 1.0),
+                    FillRule::Winding,
+                    t,
+                    None,
+                );
             }
         }
         for ((x, y), line) in &panel.legend.lines {
             text(&mut pixmap, line, ox + x, oy + y, font, false);
         }
     }
-    pixmap.encode_png().map_err(|e| RenderError::Png(e.to_string()))
+    pixmap
+        .encode_png()
+        .map_err(|e| RenderError::Png(e.to_string()))
 }

@@ -1,6 +1,9 @@
 //! The 2-D scene shared by the SVG and PNG writers: projected, shaded and ordered once, so both show the same.
 
-use super::{clip_line_to_box, sheet_grid, Aabb, Camera, PanelLayout, RenderError, RenderOptions, CONE_LENGTH};
+use super::{
+    clip_line_to_box, sheet_grid, Aabb, Camera, PanelLayout, RenderError, RenderOptions,
+    CONE_LENGTH,
+};
 use crate::geom::{from_array, tangent_basis, Vec3};
 use crate::report::{GraspJson, PlanReport};
 
@@ -16,7 +19,12 @@ impl Rgb {
 }
 
 /// One colour per finger, in contact order (colour-blind-safe Okabe–Ito hues).
-pub(crate) const FINGER_COLOURS: [Rgb; 4] = [Rgb(213, 94, 0), Rgb(0, 158, 115), Rgb(0, 114, 178), Rgb(204, 121, 167)];
+pub(crate) const FINGER_COLOURS: [Rgb; 4] = [
+    Rgb(213, 94, 0),
+    Rgb(0, 158, 115),
+    Rgb(0, 114, 178),
+    Rgb(204, 121, 167),
+];
 pub(crate) const BACKGROUND: Rgb = Rgb(255, 255, 255);
 pub(crate) const EDGE: Rgb = Rgb(40, 44, 52);
 pub(crate) const TEXT: Rgb = Rgb(20, 20, 20);
@@ -96,11 +104,25 @@ pub(crate) struct Scene {
 }
 
 /// The scene of `grasps` (indices into `report.grasps`): one panel each, or one panel of the object alone.
-pub(crate) fn build(report: &PlanReport, opts: &RenderOptions, grasps: &[usize]) -> Result<Scene, RenderError> {
-    let slots: Vec<Option<usize>> =
-        if grasps.is_empty() { vec![None] } else { grasps.iter().map(|&k| Some(k)).collect() };
-    let (cols, rows) = if opts.all { sheet_grid(slots.len()) } else { (1, 1) };
-    let (pw, ph) = (opts.width as f64 / cols as f64, opts.height as f64 / rows as f64);
+pub(crate) fn build(
+    report: &PlanReport,
+    opts: &RenderOptions,
+    grasps: &[usize],
+) -> Result<Scene, RenderError> {
+    let slots: Vec<Option<usize>> = if grasps.is_empty() {
+        vec![None]
+    } else {
+        grasps.iter().map(|&k| Some(k)).collect()
+    };
+    let (cols, rows) = if opts.all {
+        sheet_grid(slots.len())
+    } else {
+        (1, 1)
+    };
+    let (pw, ph) = (
+        opts.width as f64 / cols as f64,
+        opts.height as f64 / rows as f64,
+    );
     let cam = Camera::fit(report, opts.view, pw, ph)?;
     let bbox = Aabb::of_report(report)?;
     let layout = PanelLayout::new(pw, ph);
@@ -113,7 +135,14 @@ pub(crate) fn build(report: &PlanReport, opts: &RenderOptions, grasps: &[usize])
                 offset: ((slot % cols) as f64 * pw, (slot / cols) as f64 * ph),
                 grasp,
                 stroke: (pw.min(ph) / 700.0).max(0.6),
-                faces: faces.iter().map(|f| Face { id: f.id, points: f.points.clone(), fill: f.fill }).collect(),
+                faces: faces
+                    .iter()
+                    .map(|f| Face {
+                        id: f.id,
+                        points: f.points.clone(),
+                        fill: f.fill,
+                    })
+                    .collect(),
                 cones: Vec::new(),
                 forces: Vec::new(),
                 contacts: Vec::new(),
@@ -124,12 +153,24 @@ pub(crate) fn build(report: &PlanReport, opts: &RenderOptions, grasps: &[usize])
                 panel.labels = face_labels(report, &cam, &panel.faces);
             }
             if let Some(k) = grasp {
-                add_grasp(&mut panel, &report.grasps[k], report.mu, &cam, &bbox, pw.min(ph));
+                add_grasp(
+                    &mut panel,
+                    &report.grasps[k],
+                    report.mu,
+                    &cam,
+                    &bbox,
+                    pw.min(ph),
+                );
             }
             panel
         })
         .collect();
-    Ok(Scene { width: opts.width, height: opts.height, title: format!("quadgrasp: {}", report.mesh), panels })
+    Ok(Scene {
+        width: opts.width,
+        height: opts.height,
+        title: format!("quadgrasp: {}", report.mesh),
+        panels,
+    })
 }
 
 /// Front faces, shaded, back to front (painter's algorithm; exact for convex objects since faces are convex).
@@ -148,7 +189,11 @@ fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
             let centroid = vs.iter().sum::<Vec3>() / vs.len() as f64;
             let shade = 0.45 + 0.55 * outward.normalize().dot(&light).max(0.0);
             let c = |i: usize| (OBJECT[i] * shade).round().clamp(0.0, 255.0) as u8;
-            let face = Face { id: f.id, points: vs.iter().map(|v| cam.project(v)).collect(), fill: Rgb(c(0), c(1), c(2)) };
+            let face = Face {
+                id: f.id,
+                points: vs.iter().map(|v| cam.project(v)).collect(),
+                fill: Rgb(c(0), c(1), c(2)),
+            };
             Some((cam.depth(&centroid), face))
         })
         .collect();
@@ -161,8 +206,12 @@ fn face_labels(report: &PlanReport, cam: &Camera, visible: &[Face]) -> Vec<Label
         .iter()
         .filter_map(|v| report.faces.iter().find(|f| f.id == v.id))
         .map(|f| {
-            let centroid = f.vertices.iter().map(|&v| from_array(v)).sum::<Vec3>() / f.vertices.len() as f64;
-            Label { id: f.id, at: cam.project(&centroid) }
+            let centroid =
+                f.vertices.iter().map(|&v| from_array(v)).sum::<Vec3>() / f.vertices.len() as f64;
+            Label {
+                id: f.id,
+                at: cam.project(&centroid),
+            }
         })
         .collect()
 }
@@ -190,7 +239,12 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
                 .collect();
             let mut all = rim.clone();
             all.push(cam.project(&p));
-            panel.cones.push(Cone { finger, hidden, outline: convex_hull(all), rim });
+            panel.cones.push(Cone {
+                finger,
+                hidden,
+                outline: convex_hull(all),
+                rim,
+            });
         }
         let force = from_array(c.force);
         if force.norm() > 1e-12 {
@@ -213,7 +267,12 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
                 });
             }
         }
-        panel.contacts.push(Contact { finger, hidden, center: cam.project(&p), radius: (0.012 * size).max(2.5) });
+        panel.contacts.push(Contact {
+            finger,
+            hidden,
+            center: cam.project(&p),
+            radius: (0.012 * size).max(2.5),
+        });
     }
 }
 
@@ -232,12 +291,20 @@ fn legend(report: &PlanReport, grasp: Option<usize>, layout: &PanelLayout, heigh
                 report.grasps.len(),
                 g.grasp_type.name()
             ));
-            let q = report.face_sets.iter().find(|s| s.rank == g.face_set_rank).map(|s| s.quality);
+            let q = report
+                .face_sets
+                .iter()
+                .find(|s| s.rank == g.face_set_rank)
+                .map(|s| s.quality);
             let mut line = match q {
                 Some(q) => format!("Q = {} (set rank {})", fixed(q, 4), g.face_set_rank),
                 None => format!("Q = n/a (set rank {})", g.face_set_rank),
             };
-            let eps = g.metrics.as_ref().and_then(|m| m.get("epsilon_l1_m4")).and_then(|v| v.as_f64());
+            let eps = g
+                .metrics
+                .as_ref()
+                .and_then(|m| m.get("epsilon_l1_m4"))
+                .and_then(|v| v.as_f64());
             if let Some(e) = eps {
                 line.push_str(&format!(", ε L1 = {}", fixed(e, 4)));
             }
@@ -251,17 +318,30 @@ fn legend(report: &PlanReport, grasp: Option<usize>, layout: &PanelLayout, heigh
     let r = 0.32 * layout.font;
     let swatch_y = baseline(2) - 0.35 * layout.font;
     let swatches = match grasp {
-        Some(_) => (0..4).map(|i| (i, (x + r + i as f64 * 2.6 * r, swatch_y), r)).collect(),
+        Some(_) => (0..4)
+            .map(|i| (i, (x + r + i as f64 * 2.6 * r, swatch_y), r))
+            .collect(),
         None => Vec::new(),
     };
-    let mu_x = if swatches.is_empty() { x } else { x + 11.0 * r + 0.5 * layout.font };
+    let mu_x = if swatches.is_empty() {
+        x
+    } else {
+        x + 11.0 * r + 0.5 * layout.font
+    };
     let lines = text
         .into_iter()
         .enumerate()
         .map(|(i, s)| ((x, baseline(i)), s))
-        .chain(std::iter::once(((mu_x, baseline(2)), format!("μ = {}", fixed(report.mu, 3)))))
+        .chain(std::iter::once((
+            (mu_x, baseline(2)),
+            format!("μ = {}", fixed(report.mu, 3)),
+        )))
         .collect();
-    Legend { font: layout.font, lines, swatches }
+    Legend {
+        font: layout.font,
+        lines,
+        swatches,
+    }
 }
 
 /// Fixed-precision decimal without a "-0" (deterministic text for numbers).
@@ -285,9 +365,15 @@ fn convex_hull(mut pts: Vec<Pt>) -> Vec<Pt> {
     let mut hull: Vec<Pt> = Vec::with_capacity(2 * pts.len());
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Pt>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &Pt>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
         for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -303,7 +389,14 @@ mod tests {
 
     #[test]
     fn hull_drops_interior_points() {
-        let hull = convex_hull(vec![(0.0, 0.0), (2.0, 0.0), (1.0, 0.5), (2.0, 2.0), (0.0, 2.0), (1.0, 1.0)]);
+        let hull = convex_hull(vec![
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (1.0, 0.5),
+            (2.0, 2.0),
+            (0.0, 2.0),
+            (1.0, 1.0),
+        ]);
         assert_eq!(hull.len(), 4);
         assert!(!hull.contains(&(1.0, 1.0)) && !hull.contains(&(1.0, 0.5)));
     }

@@ -2,27 +2,41 @@
 
 use std::fmt::Write;
 
-use super::scene::{finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
+use super::scene::{
+    finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT,
+};
 
 fn n(x: f64) -> String {
     fixed(x, 2)
 }
 
 fn points(pts: &[Pt]) -> String {
-    pts.iter().map(|p| format!("{},{}", n(p.0), n(p.1))).collect::<Vec<_>>().join(" ")
+    pts.iter()
+        .map(|p| format!("{},{}", n(p.0), n(p.1)))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn path(pts: &[Pt]) -> String {
     let mut d = String::new();
     for (i, p) in pts.iter().enumerate() {
-        let _ = write!(d, "{}{},{} ", if i == 0 { 'M' } else { 'L' }, n(p.0), n(p.1));
+        let _ = write!(
+            d,
+            "{}{},{} ",
+            if i == 0 { 'M' } else { 'L' },
+            n(p.0),
+            n(p.1)
+        );
     }
     d.push('Z');
     d
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 pub(crate) fn write(scene: &Scene) -> String {
@@ -33,9 +47,16 @@ pub(crate) fn write(scene: &Scene) -> String {
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">"#
     );
     let _ = writeln!(s, "<title>{}</title>", escape(&scene.title));
-    let _ = writeln!(s, r#"<rect class="background" width="{w}" height="{h}" fill="{}"/>"#, BACKGROUND.hex());
+    let _ = writeln!(
+        s,
+        r#"<rect class="background" width="{w}" height="{h}" fill="{}"/>"#,
+        BACKGROUND.hex()
+    );
     for panel in &scene.panels {
-        let grasp = panel.grasp.map(|k| format!(r#" data-grasp="{k}""#)).unwrap_or_default();
+        let grasp = panel
+            .grasp
+            .map(|k| format!(r#" data-grasp="{k}""#))
+            .unwrap_or_default();
         let _ = writeln!(
             s,
             r#"<g class="panel"{grasp} transform="translate({},{})">"#,
@@ -97,7 +118,12 @@ pub(crate) fn write(scene: &Scene) -> String {
             }
             s.push_str("</g>\n");
         }
-        let _ = writeln!(s, r#"<g class="legend" font-size="{}" fill="{}">"#, n(panel.legend.font), TEXT.hex());
+        let _ = writeln!(
+            s,
+            r#"<g class="legend" font-size="{}" fill="{}">"#,
+            n(panel.legend.font),
+            TEXT.hex()
+        );
         for (finger, c, r) in &panel.legend.swatches {
             let _ = writeln!(
                 s,
@@ -109,7 +135,13 @@ pub(crate) fn write(scene: &Scene) -> String {
             );
         }
         for (at, text) in &panel.legend.lines {
-            let _ = writeln!(s, r#"<text x="{}" y="{}">{}</text>"#, n(at.0), n(at.1), escape(text));
+            let _ = writeln!(
+                s,
+                r#"<text x="{}" y="{}">{}</text>"#,
+                n(at.0),
+                n(at.1),
+                escape(text)
+            );
         }
         s.push_str("</g>\n</g>\n");
     }
