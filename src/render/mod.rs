@@ -102,6 +102,8 @@ pub enum RenderError {
     NoSuchGrasp { index: usize, count: usize },
     #[error("a {width}x{height} picture panel is too small to draw in")]
     TooSmall { width: f64, height: f64 },
+    #[error("cannot allocate a {width}x{height} image")]
+    ImageSize { width: u32, height: u32 },
     #[error("PNG encoding failed: {0}")]
     Png(String),
 }

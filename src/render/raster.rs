@@ -119,9 +119,9 @@ fn overlay(pixmap: &mut Pixmap, panel: &Panel, hidden: bool, t: Transform) {
 }
 
 pub(crate) fn write(scene: &Scene) -> Result<Vec<u8>, RenderError> {
-    let mut pixmap = Pixmap::new(scene.width, scene.height).ok_or(RenderError::TooSmall {
-        width: scene.width as f64,
-        height: scene.height as f64,
+    let mut pixmap = Pixmap::new(scene.width, scene.height).ok_or(RenderError::ImageSize {
+        width: scene.width,
+        height: scene.height,
     })?;
     let bg = BACKGROUND;
     pixmap.fill(Color::from_rgba8(bg.0, bg.1, bg.2, 255));

@@ -39,9 +39,12 @@ pub(crate) fn finger_colour(finger: usize) -> Rgb {
     FINGER_COLOURS[finger % FINGER_COLOURS.len()]
 }
 
+#[derive(Clone)]
 pub(crate) struct Face {
     pub id: usize,
     pub points: Vec<Pt>,
+    /// Where its id is written.
+    pub centroid: Pt,
     pub fill: Rgb,
 }
 
@@ -135,14 +138,7 @@ pub(crate) fn build(
                 offset: ((slot % cols) as f64 * pw, (slot / cols) as f64 * ph),
                 grasp,
                 stroke: (pw.min(ph) / 700.0).max(0.6),
-                faces: faces
-                    .iter()
-                    .map(|f| Face {
-                        id: f.id,
-                        points: f.points.clone(),
-                        fill: f.fill,
-                    })
-                    .collect(),
+                faces: faces.clone(),
                 cones: Vec::new(),
                 forces: Vec::new(),
                 contacts: Vec::new(),
@@ -150,7 +146,14 @@ pub(crate) fn build(
                 legend: legend(report, grasp, &layout, ph),
             };
             if opts.face_ids {
-                panel.labels = face_labels(report, &cam, &panel.faces);
+                panel.labels = panel
+                    .faces
+                    .iter()
+                    .map(|f| Label {
+                        id: f.id,
+                        at: f.centroid,
+                    })
+                    .collect();
             }
             if let Some(k) = grasp {
                 add_grasp(
@@ -192,6 +195,7 @@ fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
             let face = Face {
                 id: f.id,
                 points: vs.iter().map(|v| cam.project(v)).collect(),
+                centroid: cam.project(&centroid),
                 fill: Rgb(c(0), c(1), c(2)),
             };
             Some((cam.depth(&centroid), face))
@@ -199,21 +203,6 @@ fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
         .collect();
     faces.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
     faces.into_iter().map(|(_, f)| f).collect()
-}
-
-fn face_labels(report: &PlanReport, cam: &Camera, visible: &[Face]) -> Vec<Label> {
-    visible
-        .iter()
-        .filter_map(|v| report.faces.iter().find(|f| f.id == v.id))
-        .map(|f| {
-            let centroid =
-                f.vertices.iter().map(|&v| from_array(v)).sum::<Vec3>() / f.vertices.len() as f64;
-            Label {
-                id: f.id,
-                at: cam.project(&centroid),
-            }
-        })
-        .collect()
 }
 
 fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: &Aabb, size: f64) {
