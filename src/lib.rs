@@ -10,6 +10,7 @@ pub mod orientation;
 pub mod plan;
 pub mod position;
 pub mod quality;
+pub mod render;
 pub mod report;
 pub mod screen;
 pub mod verify;
