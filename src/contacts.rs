@@ -9,7 +9,7 @@
 //! "Nearest" is measured in the L1 norm so that each construction stays one small LP.
 
 use crate::geom::Vec3;
-use crate::position::{Objective, PositionMode, PositionSolver, SetGeometry, Sweep, PAIRINGS};
+use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGeometry, Sweep, PAIRINGS};
 use crate::report::GraspType;
 
 /// Contacts of one grasp, in the scaled coordinates of the position phase.
@@ -29,11 +29,17 @@ pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: Positi
     if let Some(c) = solver.concurrent(g, sweep, Objective::NearCom) {
         out.push(ScaledGrasp { grasp_type: GraspType::Concurrent, points: c.points });
     }
-    if let Some(c) = (0..PAIRINGS.len()).find_map(|p| solver.flat_pencil(g, sweep, p, Objective::NearCom)) {
-        out.push(ScaledGrasp { grasp_type: GraspType::FlatPencil, points: c.points });
+    // Separations are fixed at half their largest feasible value: zero would collapse the class into
+    // the one below it, the maximum would pin contacts to the edges of their insets.
+    if let Some((p, s)) = solver.widest_flat_pencil(g, sweep) {
+        if let Some(c) = solver.flat_pencil_with(g, sweep, p, Objective::NearCom, Separation::Fixed(s / 2.0)) {
+            out.push(ScaledGrasp { grasp_type: GraspType::FlatPencil, points: c.points });
+        }
     }
     let regulus = match mode {
-        PositionMode::Paper => (0..PAIRINGS.len()).find_map(|p| solver.regulus_paper(g, p, Objective::NearCom)).map(|c| c.points),
+        PositionMode::Paper => solver.widest_paper_regulus(g).and_then(|(p, o, sigma)| {
+            solver.regulus_paper_with(g, p, o, Objective::NearCom, Separation::Fixed(sigma / 2.0)).map(|c| c.points)
+        }),
         PositionMode::Exact => exact_regulus(solver, g),
     };
     if let Some(points) = regulus {

@@ -24,7 +24,7 @@ pub struct Simplex {
     phase1_residual: f64,
 }
 
-const PIVOT_TOL: f64 = 1e-11;
+const PIVOT_TOL: f64 = 1e-9;
 
 impl Simplex {
     pub fn new() -> Self {
@@ -101,6 +101,25 @@ impl Simplex {
                 x[bj] = self.t[i * self.width + self.width - 1].max(0.0);
             }
         }
+    }
+
+    /// Recomputes the basic solution from the original data with a fresh LU factorisation of the final
+    /// basis. Long pivot sequences accumulate rounding in the tableau; this restores full accuracy of
+    /// A x = b (to the basis' conditioning). Returns false if the basis is singular.
+    pub fn refined_solution(&self, a: &[f64], b: &[f64], x: &mut [f64]) -> bool {
+        let (m, n) = (self.rows, self.cols);
+        let basis = nalgebra::DMatrix::<f64>::from_fn(m, m, |i, k| {
+            let j = self.basis[k];
+            if j < n { a[i * n + j] } else { (i == j - n) as u8 as f64 }
+        });
+        let Some(xb) = basis.lu().solve(&nalgebra::DVector::from_column_slice(b)) else { return false };
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for (k, &j) in self.basis.iter().enumerate() {
+            if j < n {
+                x[j] = xb[k].max(0.0);
+            }
+        }
+        true
     }
 
     /// Pivots with Bland's rule over entering columns `0..allowed`.

@@ -146,6 +146,11 @@ impl LpModel {
         }
     }
 
+    /// Whether any cost has been set.
+    pub fn has_cost(&self) -> bool {
+        self.cost.iter().any(|&c| c != 0.0)
+    }
+
     /// Solves; `optimise` false decides feasibility only.
     pub fn solve(&mut self, optimise: bool) -> LpStatus {
         const FEAS_TOL: f64 = 1e-10;
@@ -161,7 +166,9 @@ impl LpModel {
         let st = self.simplex.solve(&self.a, &self.b, cost, r, n, FEAS_TOL * r as f64);
         if st == LpStatus::Optimal {
             self.x.resize(n, 0.0);
-            self.simplex.solution(&mut self.x);
+            if !self.simplex.refined_solution(&self.a, &self.b, &mut self.x) {
+                return LpStatus::Stalled;
+            }
         }
         st
     }

@@ -90,7 +90,24 @@ pub enum Objective {
 pub struct LpContacts {
     pub points: [Vec3; 4],
     pub construction: GraspType,
+    /// The separation unknown of the construction (flat pencil: the offset s along n_l between the two
+    /// meeting points; paper regulus: the common perpendiculars' signed length σ); 0 elsewhere.
+    pub separation: f64,
 }
+
+/// How the separation unknown of a flat pencil or paper regulus is treated. With `Free` the LP may
+/// return a degenerate member of the class (s = 0 is a concurrent grasp, σ = 0 a flat pencil), which is
+/// fine for feasibility; contacts fix it at a chosen non-zero value instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Separation {
+    Free,
+    /// Maximise it (sign +1) or its negative (sign −1).
+    Maximise(f64),
+    Fixed(f64),
+}
+
+/// Smallest separation (scaled units) for a construction to count as non-degenerate.
+pub const MIN_SEPARATION: f64 = 1e-6;
 
 /// Reusable LP workspace for one thread.
 #[derive(Default, Debug)]
@@ -127,18 +144,53 @@ impl PositionSolver {
             types.push(GraspType::Concurrent);
         }
         // A concurrent grasp strictly inside the faces always admits flat-pencil and regulus grasps
-        // with the same directions (Ponce et al. 1993); the LPs confirm it rather than assume it.
-        if (0..3).any(|p| self.flat_pencil(g, sweep, p, Objective::Feasibility).is_some()) {
+        // with the same directions (Ponce et al. 1993); the LPs confirm it rather than assume it, and
+        // count only non-degenerate members (two distinct meeting points; perpendiculars of length > 0).
+        if self.widest_flat_pencil(g, sweep).is_some() {
             types.push(GraspType::FlatPencil);
         }
         let regulus = match mode {
             PositionMode::Exact => self.equilibrium(g, Objective::Feasibility).is_some(),
-            PositionMode::Paper => (0..3).any(|p| self.regulus_paper(g, p, Objective::Feasibility).is_some()),
+            PositionMode::Paper => self.widest_paper_regulus(g).is_some(),
         };
         if regulus {
             types.push(GraspType::Regulus);
         }
         types
+    }
+
+    /// The pairing and signed separation s of the flat pencil whose meeting points lie farthest apart,
+    /// if any is non-degenerate.
+    pub fn widest_flat_pencil(&mut self, g: &SetGeometry, sweep: Sweep) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for p in 0..PAIRINGS.len() {
+            for sign in [1.0, -1.0] {
+                if let Some(c) = self.flat_pencil_with(g, sweep, p, Objective::Feasibility, Separation::Maximise(sign)) {
+                    if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| c.separation.abs() > b.1.abs()) {
+                        best = Some((p, c.separation));
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The pairing, orientation and σ of the paper regulus with the longest perpendiculars, if any.
+    pub fn widest_paper_regulus(&mut self, g: &SetGeometry) -> Option<(usize, f64, f64)> {
+        let mut best: Option<(usize, f64, f64)> = None;
+        for p in 0..PAIRINGS.len() {
+            for orientation in [1.0, -1.0] {
+                for sign in [1.0, -1.0] {
+                    let sep = Separation::Maximise(sign);
+                    if let Some(c) = self.regulus_paper_with(g, p, orientation, Objective::Feasibility, sep) {
+                        if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| c.separation.abs() > b.2.abs()) {
+                            best = Some((p, orientation, c.separation));
+                        }
+                    }
+                }
+            }
+        }
+        best
     }
 
     /// Exact equilibrium (F3): P_i on the inset faces with Σ λ_i P_i × n_fi = 0.
@@ -158,7 +210,7 @@ impl PositionSolver {
             }
             add_l1_cost(m, 1);
         }
-        solve_points(m, &pts, g, objective, GraspType::Regulus)
+        solve_points(m, &pts, g, objective, GraspType::Regulus, SepHandle::None)
     }
 
     /// Concurrent (case A): one point x on all four lines (or sweeps).
@@ -180,11 +232,16 @@ impl PositionSolver {
             m.add_scalar(3, t[0], &g.forces[0]);
             add_l1_cost(m, 3);
         }
-        solve_points(m, &pts, g, objective, GraspType::Concurrent)
+        solve_points(m, &pts, g, objective, GraspType::Concurrent, SepHandle::None)
     }
 
     /// Flat pencil (case B) for pairing `p` of [`PAIRINGS`]: x = L_j ∩ L_k, y = L_r ∩ L_h, y − x ∥ n_l.
     pub fn flat_pencil(&mut self, g: &SetGeometry, sweep: Sweep, p: usize, objective: Objective) -> Option<LpContacts> {
+        self.flat_pencil_with(g, sweep, p, objective, Separation::Free)
+    }
+
+    /// [`Self::flat_pencil`] with control over the separation s of the two meeting points along n_l.
+    pub fn flat_pencil_with(&mut self, g: &SetGeometry, sweep: Sweep, p: usize, objective: Objective, sep: Separation) -> Option<LpContacts> {
         let [j, k, r, h] = PAIRINGS[p];
         let nl = pencil_axis(g, p)?;
         let m = &mut self.model;
@@ -192,7 +249,7 @@ impl PositionSolver {
         m.reset(3 + 2 * with_com as usize, 4);
         let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
         let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(sweep.sign()));
-        let s = m.scalar(Sign::Free);
+        let s = separation_unknown(m, sep, 2, &nl);
         let line = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
             m.add_point(group, pts[i], g.polygons[i], factor);
             m.add_scalar(group, t[i], &(g.forces[i] * factor));
@@ -203,62 +260,60 @@ impl PositionSolver {
         line(m, 1, h, -1.0);
         line(m, 2, r, 1.0);
         line(m, 2, j, -1.0);
-        m.add_scalar(2, s, &(-nl));
         if with_com {
             line(m, 3, j, 1.0);
             line(m, 4, r, 1.0);
             add_l1_cost(m, 3);
             add_l1_cost(m, 4);
         }
-        solve_points(m, &pts, g, objective, GraspType::FlatPencil)
+        solve_points(m, &pts, g, objective, GraspType::FlatPencil, s)
     }
 
     /// Case C as the paper states its conditions, for pairing `p`: common perpendiculars s_jk ⊥ Π_jk and
     /// s_rh ⊥ Π_rh with endpoints in the sweeps, of equal length, whose midpoints lie on a line ∥ n_l.
     /// Both relative orientations of the two perpendiculars are tried.
     pub fn regulus_paper(&mut self, g: &SetGeometry, p: usize, objective: Objective) -> Option<LpContacts> {
+        [1.0, -1.0].into_iter().find_map(|o| self.regulus_paper_with(g, p, o, objective, Separation::Free))
+    }
+
+    /// [`Self::regulus_paper`] for one relative orientation (±1) of the two perpendiculars, with
+    /// control over their common signed length σ.
+    pub fn regulus_paper_with(&mut self, g: &SetGeometry, p: usize, orientation: f64, objective: Objective, sep: Separation) -> Option<LpContacts> {
         let [j, k, r, h] = PAIRINGS[p];
         let nl = pencil_axis(g, p)?;
         let ujk = g.forces[j].cross(&g.forces[k]).try_normalize(1e-12)?;
         let urh = g.forces[r].cross(&g.forces[h]).try_normalize(1e-12)?;
-        for orientation in [1.0, -1.0] {
-            let m = &mut self.model;
-            let with_com = matches!(objective, Objective::NearCom);
-            m.reset(3 + 2 * with_com as usize, 4);
-            let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
-            let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(Sign::NonNegative));
-            let sigma = m.scalar(Sign::Free);
-            let s = m.scalar(Sign::Free);
-            let end = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
-                m.add_point(group, pts[i], g.polygons[i], factor);
-                m.add_scalar(group, t[i], &(g.forces[i] * factor));
-            };
-            // p_k − p_j = σ u_jk ; p_h − p_r = ±σ u_rh (equal lengths)
-            end(m, 0, k, 1.0);
-            end(m, 0, j, -1.0);
-            m.add_scalar(0, sigma, &(-ujk));
-            end(m, 1, h, 1.0);
-            end(m, 1, r, -1.0);
-            m.add_scalar(1, sigma, &(-urh * orientation));
-            // midpoints on a line parallel to n_l: (p_r + p_h) − (p_j + p_k) = 2 s n_l
-            end(m, 2, r, 1.0);
-            end(m, 2, h, 1.0);
-            end(m, 2, j, -1.0);
-            end(m, 2, k, -1.0);
-            m.add_scalar(2, s, &(-nl * 2.0));
-            if with_com {
-                end(m, 3, j, 0.5);
-                end(m, 3, k, 0.5);
-                end(m, 4, r, 0.5);
-                end(m, 4, h, 0.5);
-                add_l1_cost(m, 3);
-                add_l1_cost(m, 4);
-            }
-            if let Some(c) = solve_points(m, &pts, g, objective, GraspType::Regulus) {
-                return Some(c);
-            }
+        let m = &mut self.model;
+        let with_com = matches!(objective, Objective::NearCom);
+        m.reset(3 + 2 * with_com as usize, 4);
+        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
+        let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(Sign::NonNegative));
+        // p_k − p_j = σ u_jk ; p_h − p_r = ±σ u_rh (equal lengths): σ enters groups 0 and 1
+        let sigma = separation_pair(m, sep, [(0, ujk), (1, urh * orientation)]);
+        let s = m.scalar(Sign::Free);
+        let end = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
+            m.add_point(group, pts[i], g.polygons[i], factor);
+            m.add_scalar(group, t[i], &(g.forces[i] * factor));
+        };
+        end(m, 0, k, 1.0);
+        end(m, 0, j, -1.0);
+        end(m, 1, h, 1.0);
+        end(m, 1, r, -1.0);
+        // midpoints on a line parallel to n_l: (p_r + p_h) − (p_j + p_k) = 2 s n_l
+        end(m, 2, r, 1.0);
+        end(m, 2, h, 1.0);
+        end(m, 2, j, -1.0);
+        end(m, 2, k, -1.0);
+        m.add_scalar(2, s, &(-nl * 2.0));
+        if with_com {
+            end(m, 3, j, 0.5);
+            end(m, 3, k, 0.5);
+            end(m, 4, r, 0.5);
+            end(m, 4, h, 0.5);
+            add_l1_cost(m, 3);
+            add_l1_cost(m, 4);
         }
-        None
+        solve_points(m, &pts, g, objective, GraspType::Regulus, sigma)
     }
 }
 
@@ -283,18 +338,58 @@ fn add_l1_cost(m: &mut LpModel, group: usize) {
     }
 }
 
-fn solve_points(m: &mut LpModel, pts: &[FacePoint; 4], g: &SetGeometry, objective: Objective, construction: GraspType) -> Option<LpContacts> {
+/// The separation unknown in vector equation `group` with direction `dir` (it enters as −s·dir):
+/// a free scalar, one maximised, or a constant moved to the right-hand side.
+fn separation_unknown(m: &mut LpModel, sep: Separation, group: usize, dir: &Vec3) -> SepHandle {
+    separation_pair(m, sep, [(group, *dir)])
+}
+
+/// As [`separation_unknown`] for an unknown shared by several equations.
+fn separation_pair<const N: usize>(m: &mut LpModel, sep: Separation, uses: [(usize, Vec3); N]) -> SepHandle {
+    match sep {
+        Separation::Fixed(v) => {
+            for (group, dir) in uses {
+                m.set_rhs(group, &(dir * v));
+            }
+            SepHandle::Fixed(v)
+        }
+        Separation::Free | Separation::Maximise(_) => {
+            let s = m.scalar(Sign::Free);
+            for (group, dir) in uses {
+                m.add_scalar(group, s, &(-dir));
+            }
+            if let Separation::Maximise(sign) = sep {
+                m.cost_scalar(s, -sign);
+            }
+            SepHandle::Unknown(s)
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum SepHandle {
+    Fixed(f64),
+    Unknown(Scalar),
+    None,
+}
+
+fn solve_points(m: &mut LpModel, pts: &[FacePoint; 4], g: &SetGeometry, objective: Objective, construction: GraspType, sep: SepHandle) -> Option<LpContacts> {
     if let Objective::Linear(f) = objective {
         for i in 0..4 {
             m.cost_point(pts[i], g.polygons[i], |v| v.dot(&f[i]));
         }
     }
-    let optimise = !matches!(objective, Objective::Feasibility);
+    let optimise = !matches!(objective, Objective::Feasibility) || m.has_cost();
     if m.solve(optimise) != LpStatus::Optimal {
         return None;
     }
     let points = std::array::from_fn(|i| m.point_value(pts[i], g.polygons[i]));
-    Some(LpContacts { points, construction })
+    let separation = match sep {
+        SepHandle::Fixed(v) => v,
+        SepHandle::Unknown(s) => m.scalar_value(s),
+        SepHandle::None => 0.0,
+    };
+    Some(LpContacts { points, construction, separation })
 }
 
 #[cfg(test)]
