@@ -33,7 +33,7 @@ struct Common {
     /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
     mesh: PathBuf,
     /// Coulomb friction coefficient μ (> 0).
-    #[arg(long, default_value_t = 0.36)]
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
     mu: f64,
     /// Screening backend: auto (a real GPU if one is found, else the CPU), cpu or gpu.
     #[arg(long, default_value = "auto")]
@@ -48,7 +48,7 @@ struct PlanArgs {
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     com: Option<Vec3>,
     /// Fraction by which each face is shrunk about its centroid before contacts are placed on it.
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     inset: f64,
     /// Number of face sets listed, best first.
     #[arg(long, default_value_t = 10)]
@@ -101,9 +101,14 @@ fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 1 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
+            if !e.use_stderr() {
+                let _ = e.print(); // --help, --version
+                return ExitCode::SUCCESS;
+            }
+            // one line, like every other error; `--help` has the rest
+            let text = e.to_string();
+            eprintln!("{} (see --help)", text.lines().next().unwrap_or("error: bad usage"));
+            return ExitCode::from(1);
         }
     };
     let result = std::panic::catch_unwind(|| match cli.command {

@@ -205,7 +205,7 @@ impl<'a> Planner<'a> {
         let t_total = Instant::now();
         let outcome = self.screen(screen)?;
         let t = Instant::now();
-        let ranked = rank(&outcome.valid, &self.frame.center_of_mass);
+        let ranked = rank(&outcome.valid, &self.frame.center_of_mass, 1e-9 * self.object.mass.bbox_diagonal);
         let ranking_ms = ms(t);
 
         let t = Instant::now();
@@ -296,12 +296,15 @@ impl<'a> Planner<'a> {
     }
 }
 
-/// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic).
-pub fn rank(valid: &[ValidSet], com: &Vec3) -> Vec<(usize, Quality)> {
+/// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic). Q is
+/// compared on a 1e-9 grid so that rounding noise (which differs between a mesh and its moved copy)
+/// cannot reorder sets whose quality is equal.
+pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64) -> Vec<(usize, Quality)> {
     let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
-    let q = qualities(&shapes, com);
+    let q = qualities(&shapes, com, length_tol);
     let mut order: Vec<(usize, Quality)> = q.into_iter().enumerate().collect();
-    order.sort_by(|a, b| b.1.q.total_cmp(&a.1.q).then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces)));
+    let key = |q: &Quality| (q.q * 1e9).round() as i64;
+    order.sort_by(|a, b| key(&b.1).cmp(&key(&a.1)).then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces)));
     order
 }
 

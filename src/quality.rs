@@ -77,16 +77,24 @@ pub fn inradius(f: &[Vec3; 4]) -> f64 {
     r
 }
 
-/// Q for every valid set, normalised over all of them.
-pub fn qualities(shapes: &[SetShape], center_of_mass: &Vec3) -> Vec<Quality> {
-    let dc: Vec<f64> = shapes.iter().map(|s| (s.hull_centroid - center_of_mass).norm()).collect();
+/// Q for every valid set, normalised over all of them. `length_tol` (relative to the object's size)
+/// absorbs rounding: distances d_c below it count as 0, and when every d_c lies within it of d_cmax
+/// the formula would give q1 = 0 to all sets (Q = 0 everywhere, e.g. on the octahedron, where all valid
+/// sets share one d_c) — then q1 = 1, since no set is farther from c_m than another.
+pub fn qualities(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) -> Vec<Quality> {
+    let dc: Vec<f64> = shapes
+        .iter()
+        .map(|s| (s.hull_centroid - center_of_mass).norm())
+        .map(|d| if d < length_tol { 0.0 } else { d })
+        .collect();
     let dc_max = dc.iter().cloned().fold(0.0, f64::max);
+    let dc_min = dc.iter().cloned().fold(f64::INFINITY, f64::min);
     let v_max = shapes.iter().map(|s| s.hull_volume).fold(0.0, f64::max);
     shapes
         .iter()
         .zip(&dc)
         .map(|(s, &d)| {
-            let q1 = if dc_max > 0.0 { (dc_max - d) / dc_max } else { 1.0 };
+            let q1 = if dc_max - dc_min <= length_tol { 1.0 } else { ((dc_max - d) / dc_max).max(0.0) };
             let q2 = if v_max > 0.0 { s.hull_volume / v_max } else { 0.0 };
             let q3 = s.inradius / R_E_MAX;
             Quality { q: q1 * q2 * q3, q1, q2, q3 }
@@ -122,7 +130,8 @@ mod tests {
     #[test]
     fn qualities_are_normalised_by_the_best_set() {
         let mk = |v: f64, d: f64| SetShape { hull_volume: v, hull_centroid: Vec3::new(d, 0., 0.), inradius: 0.333 };
-        let q = qualities(&[mk(2.0, 0.0), mk(1.0, 1.0), mk(0.5, 0.5)], &Vec3::zeros());
+        let q = qualities(&[mk(2.0, 0.0), mk(1.0, 1.0), mk(0.5, 0.5)], &Vec3::zeros(), 1e-9);
+        assert!(qualities(&[mk(2.0, 1.0), mk(1.0, 1.0)], &Vec3::zeros(), 1e-9).iter().all(|q| q.q1 == 1.0));
         assert_eq!(q[0].q, 1.0);
         assert_eq!(q[1].q1, 0.0);
         assert!((q[2].q - 0.5 * 0.25).abs() < 1e-15);

@@ -1,0 +1,127 @@
+//! The command line contract (METHOD.md §4): outputs, exit codes, one clear message for bad input.
+
+mod common;
+use common::mesh_path;
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadgrasp")).args(args).output().unwrap()
+}
+
+fn write_temp(name: &str, bytes: &[u8]) -> (tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join(name);
+    std::fs::write(&p, bytes).unwrap();
+    (dir, p.to_string_lossy().into_owned())
+}
+
+fn assert_rejected(args: &[&str], needle: &str) {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: stderr {err}");
+    assert!(err.to_lowercase().contains(needle), "{args:?}: message '{err}' should mention '{needle}'");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{args:?}: one message, got {err}");
+}
+
+const CUBE: &str = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n";
+const CUBE_FACES: [&str; 12] = [
+    "f 1 3 2", "f 1 4 3", "f 5 6 7", "f 5 7 8", "f 1 2 6", "f 1 6 5", "f 2 3 7", "f 2 7 6", "f 3 4 8", "f 3 8 7", "f 4 1 5", "f 4 5 8",
+];
+
+fn cube_with(faces: &[&str], header: &str) -> String {
+    format!("{header}{CUBE}{}\n", faces.join("\n"))
+}
+
+#[test]
+fn plan_writes_the_json_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("plan.json");
+    let mesh = mesh_path("cuboctahedron.obj");
+    let out = run(&["plan", mesh.to_str().unwrap(), "--mu", "0.36", "--json", out_path.to_str().unwrap(), "--backend", "cpu"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    assert_eq!(v["schema"], "quadgrasp.plan/1");
+    for key in ["mesh", "mu", "center_of_mass", "torque_scale", "backend", "position_mode", "faces", "counts", "timings_ms", "face_sets", "grasps"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["counts"]["faces"], 14);
+    assert_eq!(v["counts"]["sets"], 1001);
+    let g = &v["grasps"][0];
+    for key in ["face_set_rank", "type", "faces", "contacts", "magnitudes", "equilibrium_residual", "force_closure"] {
+        assert!(g.get(key).is_some(), "grasp missing {key}");
+    }
+    assert_eq!(g["contacts"].as_array().unwrap().len(), 4);
+    // no partial file left beside the output
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn json_to_stdout_and_survivors_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let surv = dir.path().join("s.txt");
+    let mesh = mesh_path("cube.obj");
+    let out = run(&["screen", mesh.to_str().unwrap(), "--json", "-", "--survivors", surv.to_str().unwrap(), "--backend", "cpu"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["counts"]["orientation"], 15);
+    let lines: Vec<String> = std::fs::read_to_string(&surv).unwrap().lines().map(String::from).collect();
+    assert_eq!(lines.len(), 15);
+    assert_eq!(lines[0], "0 1 2 3 1");
+    let mut sorted = lines.clone();
+    sorted.sort_by_key(|l| l.split(' ').take(4).map(|x| x.parse::<u32>().unwrap()).collect::<Vec<_>>());
+    assert_eq!(sorted, lines, "survivors ascending");
+}
+
+#[test]
+fn faces_lists_the_planar_faces() {
+    let out = run(&["faces", mesh_path("l_bracket.off").to_str().unwrap(), "--json", "-"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["faces"].as_array().unwrap().len(), 10);
+}
+
+#[test]
+fn bad_input_is_one_clear_error_and_exit_1() {
+    let (_d1, empty) = write_temp("empty.obj", b"");
+    assert_rejected(&["plan", &empty], "empty");
+    let (_d2, trunc) = write_temp("t.stl", &{
+        let mut b = vec![0u8; 80];
+        b.extend_from_slice(&12u32.to_le_bytes());
+        b.extend_from_slice(&[0u8; 100]);
+        b
+    });
+    assert_rejected(&["plan", &trunc], "truncated");
+    let (_d3, nan) = write_temp("nan.obj", cube_with(&CUBE_FACES, "").replacen("v -1 -1 -1", "v nan -1 -1", 1).as_bytes());
+    assert_rejected(&["plan", &nan], "finite");
+    let (_d4, open) = write_temp("open.obj", cube_with(&CUBE_FACES[1..], "").as_bytes());
+    assert_rejected(&["plan", &open], "open");
+    let mut nm = CUBE_FACES.to_vec();
+    nm.push("f 1 3 7");
+    nm.push("f 1 7 3");
+    let (_d5, nonmanifold) = write_temp("nm.obj", cube_with(&nm, "").as_bytes());
+    assert_rejected(&["plan", &nonmanifold], "manifold");
+    let (_d6, degenerate) =
+        write_temp("deg.obj", format!("{}v 0 0 0\nv 1 0 0\nv 2 0 0\nf 9 10 11\n", cube_with(&CUBE_FACES, "")).as_bytes());
+    assert_rejected(&["plan", &degenerate], "degenerate");
+    let (_d7, tiny) = write_temp("tri.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    assert_rejected(&["plan", &tiny], "triangle");
+    let cube = mesh_path("cube.obj");
+    let cube = cube.to_str().unwrap();
+    assert_rejected(&["plan", cube, "--mu", "0"], "friction");
+    assert_rejected(&["plan", cube, "--mu", "-1"], "friction");
+    assert_rejected(&["plan", cube, "--mu", "NaN"], "friction");
+    assert_rejected(&["plan", cube, "--inset", "1.5"], "inset");
+    assert_rejected(&["plan", cube, "--com", "1,2"], "x,y,z");
+    assert_rejected(&["plan", cube, "--backend", "tpu"], "backend");
+    assert_rejected(&["plan", cube, "--position", "magic"], "position");
+    assert_rejected(&["plan", "/nonexistent/x.obj"], "x.obj");
+    assert_rejected(&["frobnicate"], "unrecognized");
+}
+
+#[test]
+fn help_exits_zero() {
+    let out = run(&["--help"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("plan"));
+}
