@@ -56,30 +56,35 @@ fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 
     if classify_lines(&near, &g.forces) == GraspType::Regulus {
         return Some(near);
     }
-    // Average vertex solutions of a few fixed objectives: a convex combination of feasible points is
-    // feasible (the constraints are linear), and a generic one is a regulus.
-    let mut sum = near.map(|p| p * 0.0);
-    let mut count = 0.0;
-    for i in 0..4 {
-        for d in 0..3 {
-            for sgn in [1.0, -1.0] {
-                let mut f = [Vec3::zeros(); 4];
-                f[i][d] = sgn;
-                if let Some(c) = solver.equilibrium(g, Objective::Linear(f)) {
-                    for k in 0..4 {
-                        sum[k] += c.points[k];
-                    }
-                    count += 1.0;
-                }
-            }
-        }
-    }
-    if count == 0.0 {
-        return Some(near);
-    }
-    // stay close to c_m: halfway between the nearest solution and the interior average
-    let mid: [Vec3; 4] = std::array::from_fn(|k| (near[k] + sum[k] / count) * 0.5);
-    Some(if classify_lines(&mid, &g.forces) == GraspType::Regulus { mid } else { near })
+    // Move towards the feasible solutions whose lines 0,1 (and 2,3) are farthest apart along their
+    // common normal: a convex combination of feasible points is feasible (the constraints are linear),
+    // these points are defined by the geometry alone (so the grasp moves with the object), and lines
+    // that no longer meet rule out the degenerate classes.
+    // Symmetric objects give symmetric ingredients, so the blends use uneven weights.
+    let far = [farthest_apart(solver, g, 0, 1)?, farthest_apart(solver, g, 2, 3)?, farthest_apart(solver, g, 0, 2)?];
+    const BLENDS: [[f64; 4]; 4] = [[0.5, 0.25, 0.25, 0.0], [0.5, 0.3, 0.0, 0.2], [0.5, 0.1, 0.15, 0.25], [0.4, 0.35, 0.2, 0.05]];
+    Some(
+        BLENDS
+            .iter()
+            .map(|w| -> [Vec3; 4] { std::array::from_fn(|k| near[k] * w[0] + far[0][k] * w[1] + far[1][k] * w[2] + far[2][k] * w[3]) })
+            .find(|p| classify_lines(p, &g.forces) == GraspType::Regulus)
+            .unwrap_or(near),
+    )
+}
+
+/// The equilibrium solution maximising |(P_b − P_a)·u|, u the common normal of lines a and b.
+fn farthest_apart(solver: &mut PositionSolver, g: &SetGeometry, a: usize, b: usize) -> Option<[Vec3; 4]> {
+    let u = g.forces[a].cross(&g.forces[b]).try_normalize(1e-12)?;
+    let gap = |p: &[Vec3; 4]| (p[b] - p[a]).dot(&u).abs();
+    [1.0, -1.0]
+        .into_iter()
+        .filter_map(|sgn| {
+            let mut f = [Vec3::zeros(); 4];
+            f[a] = u * sgn;
+            f[b] = -u * sgn;
+            solver.equilibrium(g, Objective::Linear(f)).map(|c| c.points)
+        })
+        .max_by(|p, q| gap(p).total_cmp(&gap(q)))
 }
 
 /// Distance between the lines p + s u and q + t v, and the midpoint of their common perpendicular.

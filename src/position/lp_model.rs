@@ -26,6 +26,8 @@ pub struct LpModel {
     a: Vec<f64>,
     x: Vec<f64>,
     simplex: Simplex,
+    /// Free scalars whose square is added to the objective (turns the LP into a QP).
+    squares: Vec<Scalar>,
 }
 
 /// Handle to a face point's columns: the convex weights of its polygon's vertices.
@@ -52,6 +54,7 @@ impl LpModel {
         self.b.clear();
         self.b.resize(self.rows(), 0.0);
         self.cost.clear();
+        self.squares.clear();
     }
 
     fn rows(&self) -> usize {
@@ -146,6 +149,12 @@ impl LpModel {
         }
     }
 
+    /// Adds s² to the objective (s must be free). A model with squares is solved as a QP.
+    pub fn cost_square(&mut self, s: Scalar) {
+        debug_assert_eq!(s.sign, Sign::Free);
+        self.squares.push(s);
+    }
+
     /// Whether any cost has been set.
     pub fn has_cost(&self) -> bool {
         self.cost.iter().any(|&c| c != 0.0)
@@ -162,6 +171,9 @@ impl LpModel {
                 self.a[i * n + j] = self.cols[j * r + i];
             }
         }
+        if optimise && !self.squares.is_empty() {
+            return self.solve_qp();
+        }
         let cost = optimise.then_some(&self.cost[..]);
         let st = self.simplex.solve(&self.a, &self.b, cost, r, n, FEAS_TOL * r as f64);
         if st == LpStatus::Optimal {
@@ -171,6 +183,82 @@ impl LpModel {
             }
         }
         st
+    }
+
+    /// Interior-point QP (clarabel) for Euclidean objectives, whose optimum is unique and so moves with
+    /// the object under rotation (an L1 objective would not). The result is then polished: with the
+    /// support fixed, the least-norm correction makes A x = b hold to rounding.
+    fn solve_qp(&mut self) -> LpStatus {
+        use clarabel::algebra::CscMatrix;
+        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
+        let (r, n) = (self.rows(), self.ncols);
+        // P: upper triangle of Σ (x⁺ − x⁻)² ·2 (clarabel minimises ½ xᵀPx + qᵀx)
+        let mut trip: Vec<(usize, usize, f64)> = Vec::new();
+        for s in &self.squares {
+            let (a, b) = (s.col, s.col + 1);
+            trip.extend([(a, a, 2.0), (b, b, 2.0), (a, b, -2.0)]);
+        }
+        let (pi, pj, pv) = (trip.iter().map(|t| t.0).collect(), trip.iter().map(|t| t.1).collect(), trip.iter().map(|t| t.2).collect());
+        let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
+        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..r {
+            for j in 0..n {
+                let v = self.a[i * n + j];
+                if v != 0.0 {
+                    ai.push(i);
+                    aj.push(j);
+                    av.push(v);
+                }
+            }
+        }
+        for j in 0..n {
+            ai.push(r + j);
+            aj.push(j);
+            av.push(-1.0);
+        }
+        let a = CscMatrix::new_from_triplets(r + n, n, ai, aj, av);
+        let mut b = self.b.clone();
+        b.resize(r + n, 0.0);
+        let cones = [ZeroConeT(r), NonnegativeConeT(n)];
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-12)
+            .tol_gap_rel(1e-12)
+            .tol_feas(1e-12)
+            .build()
+            .expect("valid settings");
+        let Ok(mut solver) = DefaultSolver::new(&p, &self.cost, &a, &b, &cones, settings) else {
+            return LpStatus::Stalled;
+        };
+        solver.solve();
+        match solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => return LpStatus::Infeasible,
+            _ => return LpStatus::Stalled,
+        }
+        self.x = solver.solution.x.iter().map(|v| v.max(0.0)).collect();
+        if self.polish() { LpStatus::Optimal } else { LpStatus::Stalled }
+    }
+
+    /// Least-norm correction of the current x on its support so that A x = b to rounding.
+    fn polish(&mut self) -> bool {
+        let (r, n) = (self.rows(), self.ncols);
+        let scale = self.x.iter().cloned().fold(0.0, f64::max).max(1.0);
+        let support: Vec<usize> = (0..n).filter(|&j| self.x[j] > 1e-9 * scale).collect();
+        let a_s = nalgebra::DMatrix::from_fn(r, support.len(), |i, k| self.a[i * n + support[k]]);
+        let xs = nalgebra::DVector::from_iterator(support.len(), support.iter().map(|&j| self.x[j]));
+        let resid = &a_s * &xs - nalgebra::DVector::from_column_slice(&self.b);
+        let Ok(pinv) = a_s.clone().pseudo_inverse(1e-12) else { return false };
+        let fixed = xs - pinv * resid;
+        for j in 0..n {
+            self.x[j] = 0.0;
+        }
+        for (k, &j) in support.iter().enumerate() {
+            self.x[j] = fixed[k].max(0.0);
+        }
+        let check = &a_s * nalgebra::DVector::from_iterator(support.len(), support.iter().map(|&j| self.x[j]))
+            - nalgebra::DVector::from_column_slice(&self.b);
+        check.amax() < 1e-12
     }
 
     /// The point P of the last solution.

@@ -79,7 +79,8 @@ pub struct SetGeometry<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Objective {
     Feasibility,
-    /// The paper's "nearest to c_m" (§6), in the L1 norm so that it stays an LP.
+    /// The paper's "nearest to c_m" (§6), Euclidean (a small QP), so the answer is unique and moves
+    /// with the object.
     NearCom,
     /// Minimise this linear functional of the four contacts (scaled coordinates).
     Linear([Vec3; 4]),
@@ -197,18 +198,18 @@ impl PositionSolver {
     pub fn equilibrium(&mut self, g: &SetGeometry, objective: Objective) -> Option<LpContacts> {
         let m = &mut self.model;
         let with_com = matches!(objective, Objective::NearCom);
-        m.reset(1 + with_com as usize, 4);
+        m.reset(1 + 4 * with_com as usize, 4);
         let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
         for i in 0..4 {
             let (lam, f) = (g.magnitudes[i], g.forces[i]);
             m.add_point_mapped(0, pts[i], g.polygons[i], |v| v.cross(&f) * lam);
         }
         if with_com {
-            // centroid of the contacts near c_m
+            // every contact near c_m (Σ |P_i − c_m|² has one minimiser, unlike the centroid's distance)
             for i in 0..4 {
-                m.add_point(1, pts[i], g.polygons[i], 0.25);
+                m.add_point(1 + i, pts[i], g.polygons[i], 1.0);
+                add_l2_cost(m, 1 + i);
             }
-            add_l1_cost(m, 1);
         }
         solve_points(m, &pts, g, objective, GraspType::Regulus, SepHandle::None)
     }
@@ -230,7 +231,7 @@ impl PositionSolver {
         if with_com {
             m.add_point(3, pts[0], g.polygons[0], 1.0);
             m.add_scalar(3, t[0], &g.forces[0]);
-            add_l1_cost(m, 3);
+            add_l2_cost(m, 3);
         }
         solve_points(m, &pts, g, objective, GraspType::Concurrent, SepHandle::None)
     }
@@ -263,8 +264,8 @@ impl PositionSolver {
         if with_com {
             line(m, 3, j, 1.0);
             line(m, 4, r, 1.0);
-            add_l1_cost(m, 3);
-            add_l1_cost(m, 4);
+            add_l2_cost(m, 3);
+            add_l2_cost(m, 4);
         }
         solve_points(m, &pts, g, objective, GraspType::FlatPencil, s)
     }
@@ -310,8 +311,8 @@ impl PositionSolver {
             end(m, 3, k, 0.5);
             end(m, 4, r, 0.5);
             end(m, 4, h, 0.5);
-            add_l1_cost(m, 3);
-            add_l1_cost(m, 4);
+            add_l2_cost(m, 3);
+            add_l2_cost(m, 4);
         }
         solve_points(m, &pts, g, objective, GraspType::Regulus, sigma)
     }
@@ -325,16 +326,14 @@ pub fn pencil_axis(g: &SetGeometry, p: usize) -> Option<Vec3> {
     a.cross(&b).try_normalize(1e-12)
 }
 
-/// Adds |e|_1 to the cost for vector equation `group` (whose other terms equal e): e = e⁺ − e⁻.
-fn add_l1_cost(m: &mut LpModel, group: usize) {
+/// Adds |e|² to the cost for vector equation `group`, whose other terms equal e.
+fn add_l2_cost(m: &mut LpModel, group: usize) {
     for d in 0..3 {
         let mut axis = Vec3::zeros();
-        axis[d] = 1.0;
-        for sgn in [-1.0, 1.0] {
-            let e = m.scalar(Sign::NonNegative);
-            m.add_scalar(group, e, &(axis * sgn));
-            m.cost_scalar(e, 1.0);
-        }
+        axis[d] = -1.0;
+        let e = m.scalar(Sign::Free);
+        m.add_scalar(group, e, &axis);
+        m.cost_square(e);
     }
 }
 
