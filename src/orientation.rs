@@ -48,8 +48,7 @@ pub struct HullDistance {
 pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
     let mut best = HullDistance { distance: f64::INFINITY, point: Vec3::zeros(), weights: [0.0; 4] };
     for mask in 1u32..16 {
-        let idx: Vec<usize> = (0..4).filter(|i| mask & (1 << i) != 0).collect();
-        if let Some((w, q)) = affine_minimiser(p, &idx) {
+        if let Some((w, q)) = affine_minimiser(p, mask) {
             let d = q.norm();
             if d < best.distance {
                 best = HullDistance { distance: d, point: q, weights: w };
@@ -59,8 +58,19 @@ pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
     best
 }
 
-/// Minimiser of |Σ w_i p_i| over the affine hull of the points `idx`, if its weights are all ≥ 0.
-fn affine_minimiser(p: &[Vec3; 4], idx: &[usize]) -> Option<([f64; 4], Vec3)> {
+/// Minimiser of |Σ w_i p_i| over the affine hull of the points in `mask` (bit i = point i), if its
+/// weights are all ≥ 0. Fixed-size arrays: this runs once per candidate in the screens' inner loops.
+#[inline]
+fn affine_minimiser(p: &[Vec3; 4], mask: u32) -> Option<([f64; 4], Vec3)> {
+    let mut idx = [0usize; 4];
+    let mut len = 0;
+    for i in 0..4 {
+        if mask & (1 << i) != 0 {
+            idx[len] = i;
+            len += 1;
+        }
+    }
+    let idx = &idx[..len];
     let p0 = p[idx[0]];
     let k = idx.len() - 1;
     let mut w = [0.0; 4];
@@ -69,7 +79,11 @@ fn affine_minimiser(p: &[Vec3; 4], idx: &[usize]) -> Option<([f64; 4], Vec3)> {
         return Some((w, p0));
     }
     // Gram system: minimise |p0 + D y|², D = [p_i - p0]: (DᵀD) y = -Dᵀ p0.
-    let d: Vec<Vec3> = idx[1..].iter().map(|&i| p[i] - p0).collect();
+    let mut d = [Vec3::zeros(); 3];
+    for a in 0..k {
+        d[a] = p[idx[a + 1]] - p0;
+    }
+    let d = &d[..k];
     let scale: f64 = d.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
     if scale == 0.0 {
         return None;
@@ -118,8 +132,27 @@ fn affine_minimiser(p: &[Vec3; 4], idx: &[usize]) -> Option<([f64; 4], Vec3)> {
 }
 
 /// The exact orientation criterion (METHOD.md F1): δ < sin α.
+///
+/// Same answer as `hull_distance(n).distance < sin α` (a property test checks it): that minimum is
+/// below sin α iff some candidate is, so the candidates are tried in the order most likely to pass
+/// first (tetrahedron, triangles, edges, vertices) and the first one below sin α decides.
 pub fn passes_delta(n: &[Vec3; 4], fr: &Friction) -> bool {
-    hull_distance(n).distance < fr.sin_alpha
+    passes_delta_hinted(n, fr, 15)
+}
+
+/// Candidate order of [`passes_delta`]: the tetrahedron, the triangles, the edges, the vertices.
+const CANDIDATES: [u32; 15] = [15, 14, 13, 11, 7, 3, 5, 9, 6, 10, 12, 1, 2, 4, 8];
+
+/// [`passes_delta`] trying the sub-simplex `hint` (bit i = normal i; 1..=15) first: the f32 kernels
+/// report where they found the nearest point, which makes the f64 decision of a passing set one
+/// candidate. The answer does not depend on the hint.
+#[inline]
+pub fn passes_delta_hinted(n: &[Vec3; 4], fr: &Friction, hint: u32) -> bool {
+    let below = |mask: u32| affine_minimiser(n, mask).is_some_and(|(_, q)| q.norm() < fr.sin_alpha);
+    if (1..16).contains(&hint) && below(hint) {
+        return true;
+    }
+    CANDIDATES.iter().any(|&m| m != hint && below(m))
 }
 
 /// The paper's orientation test: 0 ∈ conv(n_i), else Proposition 1 on the hull face nearest to the
@@ -518,6 +551,14 @@ mod tests {
                 prop_assert!(fd.half_angles[i] > 0.0);
             }
             prop_assert!(fd.magnitudes.iter().all(|&l| l > 0.0));
+        }
+
+        #[test]
+        fn passes_delta_is_the_hull_distance_test_for_every_hint(n in normal_sets(), mu in 0.05f64..1.5, hint in 0u32..16) {
+            let fr = Friction::new(mu).unwrap();
+            let expected = hull_distance(&n).distance < fr.sin_alpha;
+            prop_assert_eq!(passes_delta(&n, &fr), expected);
+            prop_assert_eq!(passes_delta_hinted(&n, &fr, hint), expected);
         }
 
         #[test]

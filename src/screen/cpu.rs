@@ -1,23 +1,37 @@
-//! The CPU screen: rank chunks in parallel with rayon, each set decided by the exact f64 test.
+//! The CPU screen: rank chunks in parallel with rayon. Each set goes through the f32 prefilter of
+//! [`super::kernel`] (certain fails are dropped) and everything else is decided by the exact f64 test.
 
-use super::{FaceSet, OrientationScreen, ScreenError, ScreenStats, Sink};
+use super::kernel::{class_of, classify_set, hint_of, to_f32, CLASS_FAIL, V3};
+use super::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use crate::combin::{next_set, set_count, unrank_set};
 use crate::geom::Vec3;
-use crate::orientation::{passes_delta, Friction};
+use crate::orientation::{passes_delta_hinted, Friction};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 
 /// Sets per parallel task; large enough to amortise scheduling, small enough to stream.
-const TASK: u64 = 1 << 14;
-/// Tasks per chunk handed to the sink.
+const TASK: u64 = 1 << 16;
+/// Tasks per chunk handed to the sink: a chunk is 2^22 sets, at most 64 MiB of survivors.
 const TASKS_PER_CHUNK: u64 = 64;
 
-#[derive(Default, Debug, Clone)]
-pub struct CpuScreen;
+#[derive(Default)]
+pub struct CpuScreen {
+    progress: Option<Progress>,
+}
+
+impl CpuScreen {
+    pub fn new() -> CpuScreen {
+        CpuScreen::default()
+    }
+}
 
 impl OrientationScreen for CpuScreen {
     fn name(&self) -> String {
         "cpu".to_string()
+    }
+
+    fn set_progress(&mut self, progress: Progress) {
+        self.progress = Some(progress);
     }
 
     fn screen(&mut self, normals: &[Vec3], friction: &Friction, sink: &mut Sink<'_>) -> Result<ScreenStats, ScreenError> {
@@ -25,6 +39,7 @@ impl OrientationScreen for CpuScreen {
         if n < 4 {
             return Err(ScreenError::TooFewFaces(n));
         }
+        let n32 = to_f32(normals);
         let total = set_count(n);
         let mut stats = ScreenStats::default();
         let chunk = TASK * TASKS_PER_CHUNK;
@@ -33,11 +48,24 @@ impl OrientationScreen for CpuScreen {
             let end = (start + chunk).min(total);
             let tasks: Vec<(u64, u64)> =
                 (start..end).step_by(TASK as usize).map(|s| (s, (s + TASK).min(end))).collect();
-            let parts: Vec<Vec<FaceSet>> =
-                tasks.par_iter().map(|&(s, e)| screen_range(normals, friction, s, e)).collect();
-            let survivors: Vec<FaceSet> = parts.concat();
+            let parts: Vec<(Vec<FaceSet>, u64)> = tasks
+                .par_iter()
+                .map(|&(s, e)| {
+                    let mut out = Vec::new();
+                    let rechecked = screen_range(normals, &n32, friction, s, e, &mut out);
+                    (out, rechecked)
+                })
+                .collect();
+            let mut survivors = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+            for (part, rechecked) in parts {
+                survivors.extend_from_slice(&part);
+                stats.rechecked += rechecked;
+            }
             stats.examined += end - start;
             stats.survivors += survivors.len() as u64;
+            if let Some(progress) = self.progress.as_mut() {
+                progress(stats.examined, total);
+            }
             if let ControlFlow::Break(()) = sink(&survivors) {
                 break;
             }
@@ -47,17 +75,23 @@ impl OrientationScreen for CpuScreen {
     }
 }
 
-/// Survivors among ranks `start..end`, ascending.
-pub fn screen_range(normals: &[Vec3], friction: &Friction, start: u64, end: u64) -> Vec<FaceSet> {
+/// Appends the survivors among ranks `start..end` to `out`, ascending; returns how many sets the f32
+/// prefilter left to the f64 test. `n32` is `normals` rounded to f32 ([`to_f32`]).
+pub fn screen_range(normals: &[Vec3], n32: &[V3], friction: &Friction, start: u64, end: u64, out: &mut Vec<FaceSet>) -> u64 {
     let n = normals.len();
+    let s32 = friction.sin_alpha as f32;
     let mut set = unrank_set(n, start);
-    let mut out = Vec::new();
+    let mut rechecked = 0;
     for _ in start..end {
-        let q = [normals[set[0]], normals[set[1]], normals[set[2]], normals[set[3]]];
-        if passes_delta(&q, friction) {
-            out.push(set.map(|i| i as u32));
+        let word = classify_set(&[n32[set[0]], n32[set[1]], n32[set[2]], n32[set[3]]], s32);
+        if class_of(word) != CLASS_FAIL {
+            rechecked += 1;
+            let q = [normals[set[0]], normals[set[1]], normals[set[2]], normals[set[3]]];
+            if passes_delta_hinted(&q, friction, hint_of(word)) {
+                out.push(set.map(|i| i as u32));
+            }
         }
         next_set(n, &mut set);
     }
-    out
+    rechecked
 }

@@ -6,6 +6,11 @@
 //! ([`crate::orientation::passes_delta`]), so their survivor lists are equal by construction.
 
 pub mod cpu;
+#[cfg(feature = "gpu")]
+pub mod gpu;
+pub mod kernel;
+pub mod throughput;
+pub mod wgsl;
 
 use crate::geom::Vec3;
 use crate::orientation::Friction;
@@ -35,15 +40,65 @@ pub enum ScreenError {
     Interrupted,
     #[error("the object has {0} faces; at least 4 are needed")]
     TooFewFaces(usize),
+    #[error("the object has {0} faces; the GPU screen handles at most {1}")]
+    TooManyFaces(usize, usize),
+    #[error("this build has no GPU support (the `gpu` feature is off)")]
+    GpuDisabled,
+}
+
+/// Which backend `--backend` asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BackendChoice {
+    /// A real (non-CPU) GPU adapter if there is one, else the CPU.
+    #[default]
+    Auto,
+    Cpu,
+    /// Any GPU adapter, software rasterisers included (how CI runs the kernels); an error if none.
+    Gpu,
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(BackendChoice::Auto),
+            "cpu" => Ok(BackendChoice::Cpu),
+            "gpu" => Ok(BackendChoice::Gpu),
+            _ => Err(format!("unknown backend {s:?}: expected auto, cpu or gpu")),
+        }
+    }
+}
+
+/// The screen for a backend choice. `Auto` never fails: it falls back to the CPU.
+pub fn pick_backend(kind: BackendChoice) -> Result<Box<dyn OrientationScreen + Send>, ScreenError> {
+    match kind {
+        BackendChoice::Cpu => Ok(Box::new(cpu::CpuScreen::new())),
+        #[cfg(feature = "gpu")]
+        BackendChoice::Gpu => Ok(Box::new(gpu::GpuScreen::new(&std::sync::Arc::new(gpu::GpuContext::new(true)?))?)),
+        #[cfg(feature = "gpu")]
+        BackendChoice::Auto => match gpu::GpuContext::new(false).and_then(|ctx| gpu::GpuScreen::new(&std::sync::Arc::new(ctx))) {
+            Ok(screen) => Ok(Box::new(screen)),
+            Err(_) => Ok(Box::new(cpu::CpuScreen::new())),
+        },
+        #[cfg(not(feature = "gpu"))]
+        BackendChoice::Gpu => Err(ScreenError::GpuDisabled),
+        #[cfg(not(feature = "gpu"))]
+        BackendChoice::Auto => Ok(Box::new(cpu::CpuScreen::new())),
+    }
 }
 
 /// Receives survivors chunk by chunk (ascending); `Break` stops the screen.
 pub type Sink<'a> = dyn FnMut(&[FaceSet]) -> ControlFlow<()> + 'a;
 
+/// Progress callback: (sets examined so far, total sets), called after every chunk.
+pub type Progress = Box<dyn FnMut(u64, u64) + Send>;
+
 /// One orientation-screening backend.
 pub trait OrientationScreen {
     /// Backend name for reports, e.g. "cpu" or "gpu (NVIDIA H100)".
     fn name(&self) -> String;
+    /// Installs a progress callback for the following screens.
+    fn set_progress(&mut self, progress: Progress);
     /// Screens all C(n,4) sets of `normals` (inward unit normals, face order).
     fn screen(&mut self, normals: &[Vec3], friction: &Friction, sink: &mut Sink<'_>) -> Result<ScreenStats, ScreenError>;
 }

@@ -1,0 +1,126 @@
+//! Orientation throughput measurement, shared by `benches/orientation.rs` and
+//! `examples/orientation_throughput.rs`.
+
+use super::{FaceSet, OrientationScreen};
+use crate::combin::set_count;
+use crate::geom::Vec3;
+use crate::orientation::Friction;
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Inward unit normals of the truncated icosahedron (32 faces): the 12 pentagons point along the
+/// icosahedron's vertices, the 20 hexagons along the dodecahedron's.
+pub fn truncated_icosahedron_normals() -> Vec<Vec3> {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut out = Vec::new();
+    let cyclic = |v: [f64; 3]| [[v[0], v[1], v[2]], [v[1], v[2], v[0]], [v[2], v[0], v[1]]];
+    for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        for c in cyclic([0.0, a, b * phi]) {
+            out.push(-Vec3::from(c).normalize());
+        }
+        for c in cyclic([0.0, a / phi, b * phi]) {
+            out.push(-Vec3::from(c).normalize());
+        }
+    }
+    for s in 0..8 {
+        let sign = |bit: u32| if s & (1 << bit) != 0 { -1.0 } else { 1.0 };
+        out.push(-Vec3::new(sign(0), sign(1), sign(2)).normalize());
+    }
+    out
+}
+
+/// Inward unit normals of an OBJ triangle mesh with outward winding, one face per triangle (meshes
+/// without coplanar neighbours, such as icospheres).
+pub fn obj_triangle_normals(text: &str) -> Result<Vec<Vec3>, String> {
+    let mut v: Vec<Vec3> = Vec::new();
+    let mut normals = Vec::new();
+    for (no, line) in text.lines().enumerate() {
+        let mut it = line.split_whitespace();
+        let bad = |what: &str| format!("line {}: {what}", no + 1);
+        match it.next() {
+            Some("v") => {
+                let c: Vec<f64> = it.take(3).map(|x| x.parse().map_err(|_| bad("bad vertex"))).collect::<Result<_, _>>()?;
+                if c.len() != 3 {
+                    return Err(bad("vertex needs 3 coordinates"));
+                }
+                v.push(Vec3::new(c[0], c[1], c[2]));
+            }
+            Some("f") => {
+                let i: Vec<usize> = it
+                    .map(|t| t.split('/').next().and_then(|x| x.parse::<usize>().ok()).filter(|&x| x >= 1 && x <= v.len()))
+                    .map(|x| x.map(|x| x - 1).ok_or_else(|| bad("bad face index")))
+                    .collect::<Result<_, _>>()?;
+                if i.len() != 3 {
+                    return Err(bad("only triangles are supported"));
+                }
+                normals.push(-(v[i[1]] - v[i[0]]).cross(&(v[i[2]] - v[i[0]])).normalize());
+            }
+            _ => {}
+        }
+    }
+    Ok(normals)
+}
+
+/// One timed screen.
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    pub backend: String,
+    pub faces: usize,
+    /// C(n, 4).
+    pub sets: u64,
+    /// Sets actually screened (less than `sets` when stopped at the budget).
+    pub examined: u64,
+    pub survivors: u64,
+    pub seconds: f64,
+}
+
+impl Measurement {
+    pub fn sets_per_second(&self) -> f64 {
+        self.examined as f64 / self.seconds
+    }
+}
+
+/// Screens `normals` until at least `max_sets` sets were examined (whole chunks) and times it.
+/// Installs its own progress callback on `screen` to know where to stop.
+pub fn measure(screen: &mut dyn OrientationScreen, normals: &[Vec3], fr: &Friction, max_sets: u64) -> Result<Measurement, super::ScreenError> {
+    let examined = Arc::new(AtomicU64::new(0));
+    let seen = examined.clone();
+    screen.set_progress(Box::new(move |done, _| seen.store(done, Ordering::Relaxed)));
+    let mut survivors = 0u64;
+    let t = Instant::now();
+    let stats = screen.screen(normals, fr, &mut |chunk: &[FaceSet]| {
+        survivors += chunk.len() as u64;
+        if examined.load(Ordering::Relaxed) >= max_sets {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })?;
+    Ok(Measurement {
+        backend: screen.name(),
+        faces: normals.len(),
+        sets: set_count(normals.len()),
+        examined: stats.examined,
+        survivors,
+        seconds: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// Markdown table of measurements.
+pub fn throughput_report(rows: &[(String, Measurement)]) -> String {
+    let mut s = String::from("| object | faces | sets | screened | backend | seconds | sets/s |\n|---|---|---|---|---|---|---|\n");
+    for (object, m) in rows {
+        s += &format!(
+            "| {object} | {} | {} | {} | {} | {:.3} | {:.3e} |\n",
+            m.faces,
+            m.sets,
+            m.examined,
+            m.backend,
+            m.seconds,
+            m.sets_per_second()
+        );
+    }
+    s
+}
