@@ -295,8 +295,13 @@ mod device {
             loop {
                 let key = set.map(|i| i as u32);
                 let twin = classify_set(&set.map(|i| n32[i]), fr.sin_alpha as f32);
+                // the kernel drops fails, hint and all
                 let gpu = gpu_words.get(&key).copied().unwrap_or(CLASS_FAIL);
+                let twin = if class_of(twin) == CLASS_FAIL { CLASS_FAIL } else { twin };
                 if gpu != twin {
+                    if differ < 8 {
+                        eprintln!("{what} {set:?}: gpu {gpu:#x} twin {twin:#x}");
+                    }
                     differ += 1;
                     assert!(!(class_of(gpu) == CLASS_FAIL && class_of(twin) == CLASS_PASS), "{what} {set:?}: GPU fails a certain pass");
                 }
