@@ -143,6 +143,17 @@ pub fn passes_delta(n: &[Vec3; 4], fr: &Friction) -> bool {
 /// Candidate order of [`passes_delta`]: the tetrahedron, the triangles, the edges, the vertices.
 const CANDIDATES: [u32; 15] = [15, 14, 13, 11, 7, 3, 5, 9, 6, 10, 12, 1, 2, 4, 8];
 
+/// Sub-simplices of the first three normals, the triangle first.
+const TRIPLE_CANDIDATES: [u32; 7] = [7, 3, 5, 6, 1, 2, 4];
+
+/// Whether a candidate of [`passes_delta`] that involves only n[0], n[1], n[2] is below sin α. Those
+/// candidates do not read n[3], so when this holds `passes_delta` holds for every fourth normal: the
+/// screens decide whole runs of sets that share their first three faces at once.
+#[inline]
+pub fn triple_passes(n: &[Vec3; 4], fr: &Friction) -> bool {
+    TRIPLE_CANDIDATES.iter().any(|&m| affine_minimiser(n, m).is_some_and(|(_, q)| q.norm() < fr.sin_alpha))
+}
+
 /// [`passes_delta`] trying the sub-simplex `hint` (bit i = normal i; 1..=15) first: the f32 kernels
 /// report where they found the nearest point, which makes the f64 decision of a passing set one
 /// candidate. The answer does not depend on the hint.
@@ -559,6 +570,16 @@ mod tests {
             let expected = hull_distance(&n).distance < fr.sin_alpha;
             prop_assert_eq!(passes_delta(&n, &fr), expected);
             prop_assert_eq!(passes_delta_hinted(&n, &fr, hint), expected);
+        }
+
+        #[test]
+        fn a_passing_triple_passes_with_any_fourth_normal(n in normal_sets(), d in proptest::array::uniform3(-1.0f64..1.0), mu in 0.05f64..1.5) {
+            let fr = Friction::new(mu).unwrap();
+            let mut other = n;
+            other[3] = Vec3::new(d[0], d[1], d[2] + 1e-3).normalize();
+            if triple_passes(&n, &fr) {
+                prop_assert!(passes_delta(&n, &fr) && passes_delta(&other, &fr));
+            }
         }
 
         #[test]

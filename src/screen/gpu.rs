@@ -12,7 +12,8 @@ use super::wgsl::{combin_debug_source, orientation_source, PER_THREAD, WORKGROUP
 use super::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use crate::combin::set_count;
 use crate::geom::Vec3;
-use crate::orientation::{passes_delta_hinted, Friction};
+use super::cpu::TripleMemo;
+use crate::orientation::Friction;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 use std::ops::ControlFlow;
@@ -21,6 +22,9 @@ use wgpu::util::DeviceExt;
 
 /// Face ids travel packed in 14 bits (see the survivor layout in the WGSL).
 pub const MAX_GPU_FACES: usize = 1 << 14;
+
+/// Survivors per parallel f64 recheck task.
+const RECHECK_BLOCK: usize = 1 << 14;
 
 /// One wgpu device and queue, created in one place; every kernel takes it by reference.
 pub struct GpuContext {
@@ -444,13 +448,17 @@ impl OrientationScreen for GpuScreen {
         let mut progress = self.progress.take();
         let result = self.raw_survivors(normals, friction, 0, total, &mut |count, raw| {
             let survivors: Vec<FaceSet> = raw
-                .par_iter()
-                .filter(|r| {
-                    debug_assert_ne!(r.word & 3, CLASS_FAIL);
-                    let q = r.set.map(|i| normals[i as usize]);
-                    passes_delta_hinted(&q, friction, (r.word >> 2) & 15)
+                .par_chunks(RECHECK_BLOCK)
+                .flat_map_iter(|block| {
+                    let mut memo = TripleMemo::default();
+                    block
+                        .iter()
+                        .filter(move |r| {
+                            debug_assert_ne!(r.word & 3, CLASS_FAIL);
+                            memo.passes(normals, friction, r.set, (r.word >> 2) & 15)
+                        })
+                        .map(|r| r.set)
                 })
-                .map(|r| r.set)
                 .collect();
             stats.examined += count;
             stats.rechecked += raw.len() as u64;

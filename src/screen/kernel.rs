@@ -146,6 +146,27 @@ pub fn classify_set(n: &[V3; 4], s: f32) -> u32 {
     CLASS_UNCERTAIN | hint
 }
 
+/// CPU-only shortcut for runs of sets sharing three faces: the direction m of the nearest point of
+/// triangle abc, when it certifies a, b and c as [`classify_set`]'s fail test does. Returns m and the
+/// threshold (sin α + MARGIN)² |m|² for [`certifies`].
+#[inline]
+pub fn triple_certificate(a: V3, b: V3, c: V3, s: f32) -> Option<(V3, f32)> {
+    let (w, _) = closest_on_triangle(a, b, c);
+    let m = combine([w[0].max(0.0), w[1].max(0.0), w[2].max(0.0)], a, b, c);
+    let m2 = dot(m, m);
+    let sp = s + MARGIN;
+    let thr = sp * sp * m2;
+    (m2 > 1e-12 && certifies(m, thr, a) && certifies(m, thr, b) && certifies(m, thr, c)).then_some((m, thr))
+}
+
+/// m·d > (sin α + MARGIN)|m|, with `thr` from [`triple_certificate`]: together with the triple's own
+/// certificate the set abcd is a certain fail.
+#[inline(always)]
+pub fn certifies(m: V3, thr: f32, d: V3) -> bool {
+    let t = dot(m, d);
+    t > 0.0 && t * t > thr
+}
+
 /// Class bits of a classification word.
 #[inline(always)]
 pub fn class_of(word: u32) -> u32 {
