@@ -9,7 +9,7 @@ use quadgrasp::screen::cpu::CpuScreen;
 use quadgrasp::screen::kernel::{class_of, classify_set, to_f32, CLASS_FAIL, CLASS_PASS};
 use quadgrasp::screen::{collect_survivors, pick_backend, BackendChoice, FaceSet, OrientationScreen};
 use std::ops::ControlFlow;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 
 #[cfg(feature = "gpu")]
 use quadgrasp::screen::gpu::{GpuConfig, GpuContext, GpuScreen};
@@ -106,6 +106,7 @@ fn random_normals(seed: u64, count: usize) -> Vec<Vec3> {
 /// The GPU context shared by all tests of this binary (device creation is slow on lavapipe).
 #[cfg(feature = "gpu")]
 fn gpu() -> Option<Arc<GpuContext>> {
+    use std::sync::OnceLock;
     static CTX: OnceLock<Option<Arc<GpuContext>>> = OnceLock::new();
     CTX.get_or_init(|| match GpuContext::new(true) {
         Ok(ctx) => Some(Arc::new(ctx)),
