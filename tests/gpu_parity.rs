@@ -2,7 +2,7 @@
 //! wherever wgpu finds an adapter (software ones included); without any adapter its tests print why
 //! they skipped.
 
-use quadgrasp::combin::{next_set, rank_set, set_count, unrank_set};
+use quadgrasp::combin::{next_set, set_count};
 use quadgrasp::geom::Vec3;
 use quadgrasp::orientation::{passes_delta, Friction};
 use quadgrasp::screen::cpu::CpuScreen;
@@ -119,6 +119,7 @@ fn gpu() -> Option<Arc<GpuContext>> {
 }
 
 /// Every backend this machine has: the CPU always, the GPU when an adapter exists.
+#[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
 fn backends() -> Vec<Box<dyn OrientationScreen>> {
     let mut out: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
     #[cfg(feature = "gpu")]
@@ -237,6 +238,7 @@ fn backend_choice_parses_and_picks() {
 #[cfg(feature = "gpu")]
 mod device {
     use super::*;
+    use quadgrasp::combin::{rank_set, unrank_set};
 
     fn ctx_or_skip(test: &str) -> Option<Arc<GpuContext>> {
         let ctx = gpu();

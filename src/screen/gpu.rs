@@ -201,6 +201,9 @@ impl Default for GpuConfig {
     }
 }
 
+/// One rank of [`GpuScreen::unrank_check`]: the set, its rank again, its successor's first and last face.
+pub type UnrankRow = ([u32; 4], u64, [u32; 2]);
+
 /// A set the kernel did not drop, with its classification word (class | hint << 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RawSurvivor {
@@ -396,7 +399,7 @@ impl GpuScreen {
 
     /// Runs the rank round-trip kernel: for each rank in `start..start+count`, the set, its rank
     /// again and its successor's first and last face — all computed on the device.
-    pub fn unrank_check(&self, n: usize, start: u64, count: u32) -> Result<Vec<([u32; 4], u64, [u32; 2])>, ScreenError> {
+    pub fn unrank_check(&self, n: usize, start: u64, count: u32) -> Result<Vec<UnrankRow>, ScreenError> {
         let ctx = &self.ctx;
         let pipeline = ctx.pipeline(combin_debug_source(), "unrank_check")?;
         let params = DebugParams { base: split64(start), total: split64(set_count(n)), count, n: n as u32, pad: [0; 2] };
