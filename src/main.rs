@@ -5,8 +5,7 @@ use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::position::PositionMode;
 use quadgrasp::report::PlanReport;
-use quadgrasp::screen::cpu::CpuScreen;
-use quadgrasp::screen::OrientationScreen;
+use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -129,11 +128,9 @@ fn main() -> ExitCode {
     }
 }
 
-fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen>, String> {
-    match name {
-        "cpu" | "auto" => Ok(Box::new(CpuScreen)),
-        other => Err(format!("unknown backend '{other}' (expected auto, cpu or gpu)")),
-    }
+fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen + Send>, String> {
+    let choice: BackendChoice = name.parse()?;
+    pick_backend(choice).map_err(|e| e.to_string())
 }
 
 fn load(path: &Path) -> Result<Object, String> {

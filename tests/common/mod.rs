@@ -28,7 +28,7 @@ pub const SMALL_MESHES: [&str; 13] = [
 ];
 
 pub fn plan_object(object: &Object, options: PlanOptions) -> PlanReport {
-    Planner::new(object, options).unwrap().plan(&mut CpuScreen).unwrap()
+    Planner::new(object, options).unwrap().plan(&mut CpuScreen::default()).unwrap()
 }
 
 pub fn load(name: &str) -> Object {
