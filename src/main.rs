@@ -96,6 +96,13 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 
 type CliResult = Result<(), String>;
 
+/// `println!` that ignores a closed stdout (`quadgrasp plan x.obj | head` must not panic).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -110,6 +117,8 @@ fn main() -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    // A panic is a bug; report it as one line like any other error instead of a backtrace.
+    std::panic::set_hook(Box::new(|_| {}));
     let result = std::panic::catch_unwind(|| match cli.command {
         Command::Plan(a) => run_plan(a),
         Command::Screen(a) => run_screen(a),
@@ -166,16 +175,16 @@ fn run_plan(a: PlanArgs) -> CliResult {
 }
 
 fn print_plan_summary(r: &PlanReport) {
-    println!(
+    say!(
         "{}: {} faces, {} sets, {} pass orientation, {} pass position ({} mode, backend {}), {:.1} ms",
         r.mesh, r.counts.faces, r.counts.sets, r.counts.orientation, r.counts.position, r.position_mode, r.backend, r.timings_ms.total
     );
     for s in &r.face_sets {
         let types: Vec<&str> = s.types.iter().map(|t| t.name()).collect();
-        println!("  #{:<3} faces {:?}  Q = {:.4}  (q1 {:.3}, q2 {:.3}, q3 {:.3})  {}", s.rank, s.faces, s.quality, s.q1, s.q2, s.q3, types.join(", "));
+        say!("  #{:<3} faces {:?}  Q = {:.4}  (q1 {:.3}, q2 {:.3}, q3 {:.3})  {}", s.rank, s.faces, s.quality, s.q1, s.q2, s.q3, types.join(", "));
     }
     for g in &r.grasps {
-        println!(
+        say!(
             "  grasp {:<11} on {:?}: residual {:.2e}, force closure {}",
             g.grasp_type.name(),
             g.faces,
@@ -211,8 +220,8 @@ fn run_screen(a: ScreenArgs) -> CliResult {
     match &a.json {
         Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"))?,
         None => {
-            println!("{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}", "mesh", "N_C", "N_SC", "N_OC", "N_PC", "orientation ms", "position ms");
-            println!(
+            say!("{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}", "mesh", "N_C", "N_SC", "N_OC", "N_PC", "orientation ms", "position ms");
+            say!(
                 "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
                 object.name, c.faces, c.sets, c.orientation, c.position, out.orientation_ms, out.position_ms
             );
@@ -229,9 +238,9 @@ fn run_faces(a: FacesArgs) -> CliResult {
             write_output(t, &(serde_json::to_string_pretty(&v).map_err(|e| e.to_string())? + "\n"))
         }
         None => {
-            println!("{}: {} faces", object.name, object.faces.len());
+            say!("{}: {} faces", object.name, object.faces.len());
             for f in &object.faces {
-                println!(
+                say!(
                     "  {:>4}  normal [{:+.4}, {:+.4}, {:+.4}]  {} vertices  area {:.6}",
                     f.id, f.normal.x, f.normal.y, f.normal.z, f.vertices.len(), f.area
                 );

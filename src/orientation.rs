@@ -362,7 +362,14 @@ pub fn largest_inscribed_cone(n: &Vec3, alpha: f64, g: &[Vec3; 4]) -> (Vec3, f64
         }
         d
     };
-    let mut best = (*n, clearance(n));
+    // A candidate that is optimal for a relaxation (a subset of the constraints) and meets all the
+    // others is optimal outright; most sets end at the first or second stage.
+    const SLACK: f64 = 1e-13;
+    let c = clearance(n);
+    if c >= alpha - SLACK {
+        return (*n, c);
+    }
+    let mut best = (*n, c);
     let mut consider = |a: Vec3| {
         if a.iter().all(|x| x.is_finite()) {
             let c = clearance(&a);
@@ -376,7 +383,11 @@ pub fn largest_inscribed_cone(n: &Vec3, alpha: f64, g: &[Vec3; 4]) -> (Vec3, f64
         let beta = gk.dot(n).clamp(-1.0, 1.0).asin();
         let t = (alpha - beta) / 2.0;
         if t > 0.0 {
-            consider(rotate_towards(n, gk, t));
+            let a = rotate_towards(n, gk, t);
+            consider(a);
+            if clearance(&a) >= (alpha + beta) / 2.0 - SLACK {
+                return best;
+            }
         }
     }
     for j in 0..4 {
@@ -429,7 +440,7 @@ fn cap_and_two_planes(n: &Vec3, alpha: f64, gj: &Vec3, gk: &Vec3) -> Option<Vec3
         return Some(pg);
     }
     let (mut lo, mut hi) = (0.0, span);
-    for _ in 0..60 {
+    for _ in 0..45 {
         let mid = 0.5 * (lo + hi);
         let a = at(mid);
         if plane_d(&a) < cap_d(&a) {
