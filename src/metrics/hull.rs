@@ -1,0 +1,415 @@
+//! Quickhull in D dimensions (D ≤ 6 in practice), pure Rust, for the wrench-space metrics.
+//!
+//! The hull is simplicial: coplanar input yields several facets in one hyperplane, which is harmless for
+//! the metrics (the minimum facet offset and the volume do not depend on how a flat facet is triangulated).
+//! A point closer than `tol` to the current hull is treated as inside, with `tol` relative to the spread of
+//! the input, so that the metrics behave alike whatever the units.
+
+use std::fmt;
+
+/// Relative tolerance: points within `REL_TOL · spread` of a facet plane are not outside it.
+pub const REL_TOL: f64 = 1e-10;
+
+/// One hull facet: `normal · x ≤ offset` on the hull, `normal` of unit length pointing outwards.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Facet<const D: usize> {
+    pub normal: [f64; D],
+    pub offset: f64,
+    /// Indices into the input points of the D vertices spanning the facet.
+    pub vertices: [usize; D],
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum HullError {
+    /// The points span an affine space of dimension `rank` < D (within tolerance), so there is no D-volume.
+    Degenerate { rank: usize },
+    /// Rounding broke the facet adjacency (a horizon ridge without a partner); not seen in testing.
+    Inconsistent,
+}
+
+impl fmt::Display for HullError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            HullError::Degenerate { rank } => write!(f, "points span only {rank} dimensions"),
+            HullError::Inconsistent => write!(f, "convex hull lost its facet adjacency to rounding"),
+        }
+    }
+}
+
+impl std::error::Error for HullError {}
+
+struct Work<const D: usize> {
+    vertices: [usize; D],
+    /// `neighbors[j]` shares every vertex except `vertices[j]`.
+    neighbors: [usize; D],
+    normal: [f64; D],
+    offset: f64,
+    outside: Vec<usize>,
+    alive: bool,
+    /// Round in which the facet was last classified, and whether it was visible then.
+    mark: u32,
+    visible: bool,
+}
+
+impl<const D: usize> Work<D> {
+    fn dist(&self, p: &[f64; D]) -> f64 {
+        dot(&self.normal, p) - self.offset
+    }
+}
+
+fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    let mut s = 0.0;
+    for i in 0..D {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
+    let mut r = [0.0; D];
+    for i in 0..D {
+        r[i] = a[i] - b[i];
+    }
+    r
+}
+
+/// Unit normal of the hyperplane through `pts[v]`, oriented away from `inside`, with its offset.
+/// Householder QR of the D−1 edge vectors: the last column of Q is orthogonal to all of them, which stays
+/// accurate for thin simplices where a cofactor expansion would lose digits.
+fn plane<const D: usize>(pts: &[[f64; D]], v: &[usize; D], inside: &[f64; D], min_width: f64) -> Option<([f64; D], f64)> {
+    let p0 = &pts[v[0]];
+    // a[c] is column c (edge vector c+1).
+    let mut a = [[0.0; D]; D];
+    for c in 0..D - 1 {
+        a[c] = sub(&pts[v[c + 1]], p0);
+    }
+    let mut hv = [[0.0; D]; D];
+    for k in 0..D - 1 {
+        let norm = (k..D).map(|i| a[k][i] * a[k][i]).sum::<f64>().sqrt();
+        if norm <= min_width {
+            return None;
+        }
+        let alpha = if a[k][k] > 0.0 { -norm } else { norm };
+        let mut h = [0.0; D];
+        h[k..D].copy_from_slice(&a[k][k..D]);
+        h[k] -= alpha;
+        let hn = (k..D).map(|i| h[i] * h[i]).sum::<f64>().sqrt();
+        for x in h.iter_mut() {
+            *x /= hn;
+        }
+        for col in a.iter_mut().take(D - 1).skip(k) {
+            let s: f64 = (k..D).map(|i| h[i] * col[i]).sum();
+            for i in k..D {
+                col[i] -= 2.0 * s * h[i];
+            }
+        }
+        hv[k] = h;
+    }
+    let mut n = [0.0; D];
+    n[D - 1] = 1.0;
+    for k in (0..D - 1).rev() {
+        let s: f64 = (k..D).map(|i| hv[k][i] * n[i]).sum();
+        for i in k..D {
+            n[i] -= 2.0 * s * hv[k][i];
+        }
+    }
+    let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
+    if dot(&n, inside) > off {
+        for x in n.iter_mut() {
+            *x = -*x;
+        }
+        off = -off;
+    }
+    Some((n, off))
+}
+
+/// The spread of the points: largest distance from their centroid (0 for no points).
+fn spread<const D: usize>(pts: &[[f64; D]]) -> f64 {
+    if pts.is_empty() {
+        return 0.0;
+    }
+    let mut g = [0.0; D];
+    for p in pts {
+        for i in 0..D {
+            g[i] += p[i];
+        }
+    }
+    for x in g.iter_mut() {
+        *x /= pts.len() as f64;
+    }
+    pts.iter().map(|p| dot(&sub(p, &g), &sub(p, &g)).sqrt()).fold(0.0, f64::max)
+}
+
+/// D+1 affinely independent points chosen greedily (each the farthest from the span of those before),
+/// which makes the starting simplex as fat as the data allows.
+fn initial_simplex<const D: usize>(pts: &[[f64; D]], tol: f64) -> Result<Vec<usize>, HullError> {
+    let mut g = [0.0; D];
+    for p in pts {
+        for i in 0..D {
+            g[i] += p[i];
+        }
+    }
+    for x in g.iter_mut() {
+        *x /= pts.len() as f64;
+    }
+    let far = |f: &dyn Fn(&[f64; D]) -> f64| {
+        let mut best = (0usize, f64::NEG_INFINITY);
+        for (i, p) in pts.iter().enumerate() {
+            let d = f(p);
+            if d > best.1 {
+                best = (i, d);
+            }
+        }
+        best
+    };
+    let first = far(&|p| dot(&sub(p, &g), &sub(p, &g))).0;
+    let origin = pts[first];
+    let mut chosen = vec![first];
+    let mut basis: Vec<[f64; D]> = Vec::with_capacity(D);
+    let residual = |p: &[f64; D], basis: &[[f64; D]]| {
+        let mut r = sub(p, &origin);
+        // Two passes of Gram–Schmidt keep the residual orthogonal to the basis in floating point.
+        for _ in 0..2 {
+            for b in basis {
+                let s = dot(&r, b);
+                for i in 0..D {
+                    r[i] -= s * b[i];
+                }
+            }
+        }
+        r
+    };
+    for rank in 0..D {
+        let (i, d2) = far(&|p| {
+            let r = residual(p, &basis);
+            dot(&r, &r)
+        });
+        if d2.sqrt() <= tol {
+            return Err(HullError::Degenerate { rank });
+        }
+        let r = residual(&pts[i], &basis);
+        let n = dot(&r, &r).sqrt();
+        let mut b = [0.0; D];
+        for k in 0..D {
+            b[k] = r[k] / n;
+        }
+        basis.push(b);
+        chosen.push(i);
+    }
+    Ok(chosen)
+}
+
+/// Convex hull facets of `pts` (D ≥ 2). Points within tolerance of the hull may be left out of it.
+pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
+    assert!(D >= 2, "convex_hull needs at least two dimensions");
+    if pts.len() < D + 1 {
+        return Err(HullError::Degenerate { rank: pts.len().saturating_sub(1).min(D) });
+    }
+    let tol = REL_TOL * spread(pts);
+    if tol == 0.0 || !tol.is_finite() {
+        return Err(HullError::Degenerate { rank: 0 });
+    }
+    let simplex = initial_simplex(pts, tol)?;
+    let mut inside = [0.0; D];
+    for &i in &simplex {
+        for k in 0..D {
+            inside[k] += pts[i][k] / (D + 1) as f64;
+        }
+    }
+    let min_width = tol * 1e-3;
+    let mut facets: Vec<Work<D>> = Vec::with_capacity(8 * D * D);
+    for skip in 0..=D {
+        let mut v = [0usize; D];
+        let mut nb = [0usize; D];
+        let mut k = 0;
+        for (j, &s) in simplex.iter().enumerate() {
+            if j != skip {
+                v[k] = s;
+                // The facet opposite simplex vertex j is facet j; it shares all but v[k] with this one.
+                nb[k] = j;
+                k += 1;
+            }
+        }
+        let (normal, offset) = plane(pts, &v, &inside, min_width).ok_or(HullError::Degenerate { rank: D - 1 })?;
+        facets.push(Work { vertices: v, neighbors: nb, normal, offset, outside: Vec::new(), alive: true, mark: 0, visible: false });
+    }
+    let mut in_simplex = vec![false; pts.len()];
+    for &i in &simplex {
+        in_simplex[i] = true;
+    }
+    for (i, p) in pts.iter().enumerate() {
+        if in_simplex[i] {
+            continue;
+        }
+        if let Some(f) = facets.iter_mut().find(|f| f.dist(p) > tol) {
+            f.outside.push(i);
+        }
+    }
+    let mut pending: Vec<usize> = (0..facets.len()).filter(|&f| !facets[f].outside.is_empty()).collect();
+    let mut round = 0u32;
+    let mut visible: Vec<usize> = Vec::new();
+    let mut horizon: Vec<(usize, usize)> = Vec::new();
+    let mut stack: Vec<usize> = Vec::new();
+    let mut ridges: Vec<([usize; D], usize, usize)> = Vec::new();
+    while let Some(start) = pending.pop() {
+        if !facets[start].alive || facets[start].outside.is_empty() {
+            continue;
+        }
+        round += 1;
+        let apex = {
+            let f = &facets[start];
+            *f.outside.iter().max_by(|&&a, &&b| f.dist(&pts[a]).total_cmp(&f.dist(&pts[b]))).unwrap()
+        };
+        let ap = &pts[apex];
+        visible.clear();
+        horizon.clear();
+        stack.clear();
+        facets[start].mark = round;
+        facets[start].visible = true;
+        stack.push(start);
+        while let Some(f) = stack.pop() {
+            visible.push(f);
+            for j in 0..D {
+                let nb = facets[f].neighbors[j];
+                if facets[nb].mark != round {
+                    facets[nb].mark = round;
+                    facets[nb].visible = facets[nb].dist(ap) > tol;
+                    if facets[nb].visible {
+                        stack.push(nb);
+                    }
+                }
+                if !facets[nb].visible {
+                    horizon.push((f, j));
+                }
+            }
+        }
+        let first_new = facets.len();
+        for &(f, j) in &horizon {
+            let mut v = facets[f].vertices;
+            v[j] = apex;
+            let nb = facets[f].neighbors[j];
+            let (normal, offset) = plane(pts, &v, &inside, min_width).ok_or(HullError::Inconsistent)?;
+            let mut neighbors = [usize::MAX; D];
+            neighbors[j] = nb;
+            let new = facets.len();
+            let back = facets[nb].neighbors.iter().position(|&x| x == f).ok_or(HullError::Inconsistent)?;
+            facets[nb].neighbors[back] = new;
+            facets.push(Work { vertices: v, neighbors, normal, offset, outside: Vec::new(), alive: true, mark: round, visible: false });
+        }
+        // New facets meet each other across ridges through the apex; pair them by the D−2 horizon vertices.
+        ridges.clear();
+        for (new, &(_, j)) in (first_new..).zip(horizon.iter()) {
+            for k in 0..D {
+                if k == j {
+                    continue;
+                }
+                let mut key = [usize::MAX; D];
+                let mut n = 0;
+                for (q, &x) in facets[new].vertices.iter().enumerate() {
+                    if q != j && q != k {
+                        key[n] = x;
+                        n += 1;
+                    }
+                }
+                key[..n].sort_unstable();
+                ridges.push((key, new, k));
+            }
+        }
+        ridges.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        if ridges.len() % 2 != 0 {
+            return Err(HullError::Inconsistent);
+        }
+        for pair in ridges.chunks(2) {
+            let ((ka, fa, sa), (kb, fb, sb)) = (pair[0], pair[1]);
+            if ka != kb {
+                return Err(HullError::Inconsistent);
+            }
+            facets[fa].neighbors[sa] = fb;
+            facets[fb].neighbors[sb] = fa;
+        }
+        for &f in &visible {
+            facets[f].alive = false;
+            let outside = std::mem::take(&mut facets[f].outside);
+            for p in outside {
+                if p == apex {
+                    continue;
+                }
+                if let Some(nf) = (first_new..facets.len()).find(|&nf| facets[nf].dist(&pts[p]) > tol) {
+                    facets[nf].outside.push(p);
+                }
+            }
+        }
+        pending.extend((first_new..facets.len()).filter(|&f| !facets[f].outside.is_empty()));
+    }
+    Ok(facets
+        .into_iter()
+        .filter(|f| f.alive)
+        .map(|f| Facet { normal: f.normal, offset: f.offset, vertices: f.vertices })
+        .collect())
+}
+
+/// D-volume enclosed by `facets` (a hull of `pts`): the sum of the simplices from one hull vertex
+/// to every facet; facets through that vertex contribute zero.
+pub fn volume<const D: usize>(pts: &[[f64; D]], facets: &[Facet<D>]) -> f64 {
+    let Some(first) = facets.first() else { return 0.0 };
+    let apex = pts[first.vertices[0]];
+    let mut fact = 1.0;
+    for k in 2..=D {
+        fact *= k as f64;
+    }
+    facets
+        .iter()
+        .map(|f| {
+            let mut m = [[0.0; D]; D];
+            for (row, &v) in m.iter_mut().zip(f.vertices.iter()) {
+                *row = sub(&pts[v], &apex);
+            }
+            det(m).abs()
+        })
+        .sum::<f64>()
+        / fact
+}
+
+/// Determinant by Gaussian elimination with partial pivoting.
+fn det<const D: usize>(mut m: [[f64; D]; D]) -> f64 {
+    let mut d = 1.0;
+    for c in 0..D {
+        let p = (c..D).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs())).unwrap();
+        if m[p][c] == 0.0 {
+            return 0.0;
+        }
+        if p != c {
+            m.swap(p, c);
+            d = -d;
+        }
+        d *= m[c][c];
+        for r in c + 1..D {
+            let f = m[r][c] / m[c][c];
+            for k in c..D {
+                m[r][k] -= f * m[c][k];
+            }
+        }
+    }
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_square_has_four_edges_and_area_one() {
+        let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [0.5, 0.0]];
+        let f = convex_hull(&pts).unwrap();
+        assert!((volume(&pts, &f) - 1.0).abs() < 1e-12);
+        assert_eq!(f.len(), 4);
+        for facet in &f {
+            assert!(facet.offset.abs() < 1e-12 || (facet.offset - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn determinant_of_a_permutation_has_its_sign() {
+        assert_eq!(det([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 2.0]]), -2.0);
+    }
+}

@@ -1,0 +1,219 @@
+//! Grasp quality metrics in wrench space (METHOD.md §3): Ferrari–Canny ε with L1 and L∞ force bounds on
+//! linearised cones, the grasp-wrench-space volume, and exact-cone force closure by second-order cone
+//! programming. Also the paper's Table 2 brute-force optimum over lattice contact points.
+
+pub mod hull;
+mod socp;
+
+use crate::geom::{tangent_basis, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub use socp::{exact_cone_margin, min_mu, MIN_MU_CAP};
+
+/// A point contact with Coulomb friction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactPoint {
+    pub point: Vec3,
+    /// Inward unit normal of the surface at `point`.
+    pub normal: Vec3,
+}
+
+/// Where torques are taken and how they are made commensurate with forces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrenchFrame {
+    pub center_of_mass: Vec3,
+    /// r_max: every torque is divided by it, so ε does not depend on the object's size.
+    pub torque_scale: f64,
+}
+
+/// The 6-D wrench (f, (p − c) × f / r_max) of force `f` applied at `p`.
+fn wrench(p: &Vec3, f: &Vec3, frame: &WrenchFrame) -> [f64; 6] {
+    let t = (p - frame.center_of_mass).cross(f) / frame.torque_scale;
+    [f.x, f.y, f.z, t.x, t.y, t.z]
+}
+
+/// m primitive forces f_k = n + μ(cos θ_k t1 + sin θ_k t2), θ_k = 2πk/m, per contact, contact-major,
+/// as wrenches (f, (p − c) × f / r_max) — METHOD §3. The pyramid is inscribed in the exact cone.
+pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> Vec<[f64; 6]> {
+    let mut out = Vec::with_capacity(contacts.len() * m);
+    for c in contacts {
+        let (t1, t2) = tangent_basis(&c.normal);
+        for k in 0..m {
+            let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+            let f = c.normal + mu * (th.cos() * t1 + th.sin() * t2);
+            out.push(wrench(&c.point, &f, frame));
+        }
+    }
+    out
+}
+
+/// Distance from the origin to the boundary of conv(points), 0 when the origin is not strictly inside
+/// or the points do not span 6-D.
+fn origin_depth(points: &[[f64; 6]]) -> f64 {
+    match hull::convex_hull(points) {
+        Ok(facets) => facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min).max(0.0),
+        Err(_) => 0.0,
+    }
+}
+
+/// Ferrari–Canny ε with Σ normal forces ≤ 1: the largest origin-centred ball inside conv(all primitive
+/// wrenches). 0 means not force-closure (for the linearised cones).
+pub fn epsilon_l1(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
+    origin_depth(&primitive_wrenches(contacts, mu, m, frame))
+}
+
+/// Ferrari–Canny ε with each normal force ≤ 1: the same depth for the Minkowski sum over contacts of
+/// conv(0, w_i1..w_im). The sum's vertices are among the (m+1)^n sums of one choice per contact.
+pub fn epsilon_linf(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
+    origin_depth(&minkowski_points(&primitive_wrenches(contacts, mu, m, frame), m))
+}
+
+fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
+    let mut sums = vec![[0.0; 6]];
+    for contact in w.chunks(m) {
+        let mut next = Vec::with_capacity(sums.len() * (m + 1));
+        for s in &sums {
+            next.push(*s);
+            for wk in contact {
+                let mut x = *s;
+                for i in 0..6 {
+                    x[i] += wk[i];
+                }
+                next.push(x);
+            }
+        }
+        sums = next;
+    }
+    sums
+}
+
+/// 6-D volume of conv(all primitive wrenches); 0 when they do not span 6-D.
+pub fn gws_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
+    let w = primitive_wrenches(contacts, mu, m, frame);
+    match hull::convex_hull(&w) {
+        Ok(facets) => hull::volume(&w, &facets),
+        Err(_) => 0.0,
+    }
+}
+
+/// Every metric of one grasp, as reported with it.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct GraspMetrics {
+    pub epsilon_l1_m4: f64,
+    pub epsilon_l1_m8: f64,
+    pub epsilon_linf_m4: f64,
+    pub gws_volume_m8: f64,
+    /// Smallest μ with exact-cone force closure; `None` when none up to `MIN_MU_CAP` gives it.
+    pub min_mu: Option<f64>,
+    /// The exact-cone margin at the grasp's μ (see `exact_cone_margin`); > 0 iff force closure.
+    pub exact_cone_margin: f64,
+}
+
+pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
+    GraspMetrics {
+        epsilon_l1_m4: epsilon_l1(contacts, mu, 4, frame),
+        epsilon_l1_m8: epsilon_l1(contacts, mu, 8, frame),
+        epsilon_linf_m4: epsilon_linf(contacts, mu, 4, frame),
+        gws_volume_m8: gws_volume(contacts, mu, 8, frame),
+        min_mu: min_mu(contacts, frame),
+        exact_cone_margin: exact_cone_margin(contacts, mu, frame),
+    }
+}
+
+/// Candidate contact points on a convex polygon, exactly the oracle's `optimum.py` rule: shrink the polygon
+/// towards its vertex mean by `inset`, fan-triangulate it from the first vertex, put a barycentric lattice of
+/// step 1/(s+1) (offset 0.33) on every triangle with the smallest s giving at least `k` points (s ≤ 31), and
+/// keep `k` of them evenly spaced by index (numpy's `linspace(...).round()`, ties to even).
+pub fn lattice_points(polygon: &[Vec3], k: usize, inset: f64) -> Vec<Vec3> {
+    if polygon.len() < 3 || k == 0 {
+        return Vec::new();
+    }
+    let c = polygon.iter().sum::<Vec3>() / polygon.len() as f64;
+    let p: Vec<Vec3> = polygon.iter().map(|v| c + (v - c) * (1.0 - inset)).collect();
+    let mut s = 1usize;
+    let pts = loop {
+        let mut pts = Vec::new();
+        let div = (s + 1) as f64;
+        for i in 1..p.len() - 1 {
+            let (a, b, cc) = (p[0], p[i], p[i + 1]);
+            for u in 0..=s {
+                for w in 0..=(s - u) {
+                    pts.push(a + (b - a) * (u as f64 + 0.33) / div + (cc - a) * (w as f64 + 0.33) / div);
+                }
+            }
+        }
+        if pts.len() >= k || s > 30 {
+            break pts;
+        }
+        s += 1;
+    };
+    let last = pts.len() - 1;
+    if k == 1 {
+        return vec![pts[0]];
+    }
+    let step = last as f64 / (k - 1) as f64;
+    (0..k)
+        .map(|i| if i == k - 1 { pts[last] } else { pts[((i as f64 * step).round_ties_even() as usize).min(last)] })
+        .collect()
+}
+
+/// The paper's Table 2 reference: `k` lattice points per face (`lattice_points`, inset 0.05), every
+/// combination of one point per face scored by ε_L1 with the 4-sided pyramid, contact normals the faces'
+/// inward normals. Returns the best ε and its points; ties go to the first combination in the oracle's
+/// order (last face varying fastest), so the answer does not depend on the thread count.
+pub fn brute_force_optimum(
+    faces: &[(Vec<Vec3>, Vec3); 4],
+    k: usize,
+    mu: f64,
+    frame: &WrenchFrame,
+    progress: Option<&indicatif::ProgressBar>,
+) -> (f64, [Vec3; 4]) {
+    const M: usize = 4;
+    let cand: Vec<Vec<Vec3>> = faces.iter().map(|(poly, _)| lattice_points(poly, k, 0.05)).collect();
+    // Primitive wrenches of every candidate, computed once: each combination only gathers 16 of them.
+    let wrenches: Vec<Vec<[[f64; 6]; M]>> = cand
+        .iter()
+        .zip(faces.iter())
+        .map(|(pts, (_, n))| {
+            pts.iter()
+                .map(|p| {
+                    let w = primitive_wrenches(&[ContactPoint { point: *p, normal: *n }], mu, M, frame);
+                    [w[0], w[1], w[2], w[3]]
+                })
+                .collect()
+        })
+        .collect();
+    let n: Vec<usize> = cand.iter().map(Vec::len).collect();
+    if n.iter().any(|&x| x == 0) {
+        let first = |f: &(Vec<Vec3>, Vec3)| f.0.first().copied().unwrap_or_else(Vec3::zeros);
+        return (0.0, [first(&faces[0]), first(&faces[1]), first(&faces[2]), first(&faces[3])]);
+    }
+    let inner = n[2] * n[3];
+    let (best, idx) = (0..n[0] * n[1])
+        .into_par_iter()
+        .map(|outer| {
+            let (a, b) = (outer / n[1], outer % n[1]);
+            let mut pts = [[0.0; 6]; 4 * M];
+            pts[..M].copy_from_slice(&wrenches[0][a]);
+            pts[M..2 * M].copy_from_slice(&wrenches[1][b]);
+            let mut best = (f64::NEG_INFINITY, usize::MAX);
+            for j in 0..inner {
+                let (c, d) = (j / n[3], j % n[3]);
+                pts[2 * M..3 * M].copy_from_slice(&wrenches[2][c]);
+                pts[3 * M..].copy_from_slice(&wrenches[3][d]);
+                let e = origin_depth(&pts);
+                if e > best.0 {
+                    best = (e, outer * inner + j);
+                }
+            }
+            if let Some(pb) = progress {
+                pb.inc(inner as u64);
+            }
+            best
+        })
+        .reduce(|| (f64::NEG_INFINITY, usize::MAX), |x, y| if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) { y } else { x });
+    let (a, rest) = (idx / (n[1] * inner), idx % (n[1] * inner));
+    let (b, j) = (rest / inner, rest % inner);
+    (best, [cand[0][a], cand[1][b], cand[2][j / n[3]], cand[3][j % n[3]]])
+}
