@@ -73,47 +73,113 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
     r
 }
 
-/// Unit normal of the hyperplane through `pts[v]`, oriented away from `inside`, with its offset.
-/// Householder QR of the D−1 edge vectors: the last column of Q is orthogonal to all of them, which stays
-/// accurate for thin simplices where a cofactor expansion would lose digits.
+/// Unit normal of the hyperplane through `pts[v]`, oriented away from `inside`, with its offset; `None`
+/// when the D points are affinely dependent (an elimination pivot below `min_width`).
+/// The normal is the null vector of the D−1 edge vectors, by Gaussian elimination with full pivoting,
+/// which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
 fn plane<const D: usize>(pts: &[[f64; D]], v: &[usize; D], inside: &[f64; D], min_width: f64) -> Option<([f64; D], f64)> {
     let p0 = &pts[v[0]];
-    // a[c] is column c (edge vector c+1).
     let mut a = [[0.0; D]; D];
-    for c in 0..D - 1 {
-        a[c] = sub(&pts[v[c + 1]], p0);
+    for r in 0..D - 1 {
+        a[r] = sub(&pts[v[r + 1]], p0);
     }
-    let mut hv = [[0.0; D]; D];
+    // Columns are swapped physically (contiguous inner loops); perm[c] is the coordinate in column c.
+    let mut perm: [usize; D] = std::array::from_fn(|c| c);
     for k in 0..D - 1 {
-        let norm = (k..D).map(|i| a[k][i] * a[k][i]).sum::<f64>().sqrt();
-        if norm <= min_width {
-            return None;
-        }
-        let alpha = if a[k][k] > 0.0 { -norm } else { norm };
-        let mut h = [0.0; D];
-        h[k..D].copy_from_slice(&a[k][k..D]);
-        h[k] -= alpha;
-        let hn = (k..D).map(|i| h[i] * h[i]).sum::<f64>().sqrt();
-        for x in h.iter_mut() {
-            *x /= hn;
-        }
-        for col in a.iter_mut().take(D - 1).skip(k) {
-            let s: f64 = (k..D).map(|i| h[i] * col[i]).sum();
-            for i in k..D {
-                col[i] -= 2.0 * s * h[i];
+        let (mut pr, mut pc, mut best) = (k, k, -1.0);
+        for (r, row) in a.iter().enumerate().take(D - 1).skip(k) {
+            for (c, x) in row.iter().enumerate().skip(k) {
+                if x.abs() > best {
+                    (pr, pc, best) = (r, c, x.abs());
+                }
             }
         }
-        hv[k] = h;
-    }
-    let mut n = [0.0; D];
-    n[D - 1] = 1.0;
-    for k in (0..D - 1).rev() {
-        let s: f64 = (k..D).map(|i| hv[k][i] * n[i]).sum();
-        for i in k..D {
-            n[i] -= 2.0 * s * hv[k][i];
+        if best <= min_width {
+            return None;
+        }
+        a.swap(k, pr);
+        if pc != k {
+            for row in a.iter_mut() {
+                row.swap(k, pc);
+            }
+            perm.swap(k, pc);
+        }
+        let piv = a[k];
+        let inv = 1.0 / piv[k];
+        for row in a.iter_mut().take(D - 1).skip(k + 1) {
+            let f = row[k] * inv;
+            for i in k..D {
+                row[i] -= f * piv[i];
+            }
         }
     }
+    // Back substitution with the last (free) unknown set to one, then undo the column permutation.
+    let mut y = [0.0; D];
+    y[D - 1] = 1.0;
+    for k in (0..D - 1).rev() {
+        let mut s = 0.0;
+        for c in k + 1..D {
+            s += a[k][c] * y[c];
+        }
+        y[k] = -s / a[k][k];
+    }
+    let mut n = [0.0; D];
+    for c in 0..D {
+        n[perm[c]] = y[c];
+    }
+    let len = dot(&n, &n).sqrt();
+    for x in n.iter_mut() {
+        *x /= len;
+    }
     let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
+    if dot(&n, inside) > off {
+        for x in n.iter_mut() {
+            *x = -*x;
+        }
+        off = -off;
+    }
+    Some((n, off))
+}
+
+/// Fast path for a new facet through the apex and the ridge shared by facets with normals `nf` and `ng`:
+/// both normals are orthogonal to the ridge, so when they are not nearly parallel they span the ridge's
+/// orthogonal complement and the new normal is the combination of them orthogonal to (apex − ridge point).
+/// The result is kept only if every vertex lies on the plane to within 1e-3 of the hull tolerance;
+/// otherwise (nearly coplanar neighbours, inherited rounding) `None` asks for the full elimination.
+fn hinge_plane<const D: usize>(
+    pts: &[[f64; D]],
+    v: &[usize; D],
+    apex: usize,
+    nf: &[f64; D],
+    ng: &[f64; D],
+    inside: &[f64; D],
+    tol: f64,
+) -> Option<([f64; D], f64)> {
+    if dot(nf, ng).abs() > 0.99 {
+        return None;
+    }
+    let r0 = v.iter().copied().find(|&x| x != apex)?;
+    let d = sub(&pts[apex], &pts[r0]);
+    let (a, b) = (dot(ng, &d), dot(nf, &d));
+    let mut n = [0.0; D];
+    for i in 0..D {
+        n[i] = a * nf[i] - b * ng[i];
+    }
+    let len = dot(&n, &n).sqrt();
+    if !(len > 0.0) {
+        return None;
+    }
+    for x in n.iter_mut() {
+        *x /= len;
+    }
+    let mut h = [0.0; D];
+    for (hk, &i) in h.iter_mut().zip(v.iter()) {
+        *hk = dot(&n, &pts[i]);
+    }
+    let mut off = h.iter().sum::<f64>() / D as f64;
+    if h.iter().any(|&x| (x - off).abs() > 1e-3 * tol) {
+        return None;
+    }
     if dot(&n, inside) > off {
         for x in n.iter_mut() {
             *x = -*x;
@@ -199,9 +265,31 @@ fn initial_simplex<const D: usize>(pts: &[[f64; D]], tol: f64) -> Result<Vec<usi
     Ok(chosen)
 }
 
-/// Convex hull facets of `pts` (D ≥ 2). Points within tolerance of the hull may be left out of it.
+/// The D−2 vertices of `v` other than slots `j` and `k`, as one sortable number: the order-independent
+/// name of a ridge through the apex. Each vertex index takes 32 bits, hence D ≤ 6.
+fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
+    let mut key = [u32::MAX; 4];
+    let mut n = 0;
+    for (q, &x) in v.iter().enumerate() {
+        if q != j && q != k {
+            // Insertion sort: at most four entries.
+            let mut i = n;
+            while i > 0 && key[i - 1] > x as u32 {
+                key[i] = key[i - 1];
+                i -= 1;
+            }
+            key[i] = x as u32;
+            n += 1;
+        }
+    }
+    key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128)
+}
+
+/// Convex hull facets of `pts` (2 ≤ D ≤ 6, fewer than 2³² points). Points within tolerance of the hull
+/// may be left out of it.
 pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
-    assert!(D >= 2, "convex_hull needs at least two dimensions");
+    assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
+    assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
     if pts.len() < D + 1 {
         return Err(HullError::Degenerate { rank: pts.len().saturating_sub(1).min(D) });
     }
@@ -250,7 +338,7 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
     let mut visible: Vec<usize> = Vec::new();
     let mut horizon: Vec<(usize, usize)> = Vec::new();
     let mut stack: Vec<usize> = Vec::new();
-    let mut ridges: Vec<([usize; D], usize, usize)> = Vec::new();
+    let mut ridges: Vec<(u128, usize, usize)> = Vec::new();
     while let Some(start) = pending.pop() {
         if !facets[start].alive || facets[start].outside.is_empty() {
             continue;
@@ -288,7 +376,10 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
             let mut v = facets[f].vertices;
             v[j] = apex;
             let nb = facets[f].neighbors[j];
-            let (normal, offset) = plane(pts, &v, &inside, min_width).ok_or(HullError::Inconsistent)?;
+            let (normal, offset) = match hinge_plane(pts, &v, apex, &facets[f].normal, &facets[nb].normal, &inside, tol) {
+                Some(p) => p,
+                None => plane(pts, &v, &inside, min_width).ok_or(HullError::Inconsistent)?,
+            };
             let mut neighbors = [usize::MAX; D];
             neighbors[j] = nb;
             let new = facets.len();
@@ -303,19 +394,10 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
                 if k == j {
                     continue;
                 }
-                let mut key = [usize::MAX; D];
-                let mut n = 0;
-                for (q, &x) in facets[new].vertices.iter().enumerate() {
-                    if q != j && q != k {
-                        key[n] = x;
-                        n += 1;
-                    }
-                }
-                key[..n].sort_unstable();
-                ridges.push((key, new, k));
+                ridges.push((ridge_key(&facets[new].vertices, j, k), new, k));
             }
         }
-        ridges.sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        ridges.sort_unstable_by_key(|r| r.0);
         if ridges.len() % 2 != 0 {
             return Err(HullError::Inconsistent);
         }
