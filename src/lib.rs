@@ -6,6 +6,7 @@ pub mod faces;
 pub mod geom;
 pub mod lp;
 pub mod mesh;
+pub mod metrics;
 pub mod orientation;
 pub mod plan;
 pub mod position;

@@ -6,6 +6,7 @@ use crate::contacts::{classify_lines, grasps_for_set};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
+use crate::metrics::{grasp_metrics, ContactPoint};
 use crate::orientation::{force_directions, ForceDirections, Friction};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
@@ -289,10 +290,18 @@ impl<'a> Planner<'a> {
                     magnitudes: check.magnitudes,
                     equilibrium_residual: check.equilibrium_residual,
                     force_closure: check.force_closure,
-                    metrics: None,
+                    metrics: Some(self.metrics_of(&points, &normals)),
                 }
             })
             .collect()
+    }
+}
+
+impl Planner<'_> {
+    /// The standard metrics of a grasp (METHOD.md §3 conventions), as the report's JSON object.
+    pub fn metrics_of(&self, points: &[Vec3; 4], normals: &[Vec3; 4]) -> serde_json::Value {
+        let contacts: Vec<ContactPoint> = (0..4).map(|k| ContactPoint { point: points[k], normal: normals[k] }).collect();
+        serde_json::to_value(grasp_metrics(&contacts, self.options.mu, &self.frame)).expect("metrics serialise")
     }
 }
 
