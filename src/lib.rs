@@ -1,4 +1,5 @@
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
+#![doc = include_str!("../README.md")]
 
 pub mod combin;
 pub mod contacts;

@@ -268,7 +268,7 @@ impl<'a> Planner<'a> {
         let g = self.geometry(&v.faces, &v.directions);
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
         grasps_for_set(solver, &g, self.options.position)
-            .into_iter()
+            .into_par_iter()
             .map(|sg| {
                 let points: [Vec3; 4] = sg.points.map(|p| com + p * r);
                 let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
