@@ -72,19 +72,24 @@ fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 
     )
 }
 
-/// The equilibrium solution maximising |(P_b − P_a)·u|, u the common normal of lines a and b.
+/// The equilibrium solution with contacts near c_m pushed to separate lines a and b along their
+/// common normal u (unique: a strictly convex objective), for the sign that separates them most.
 fn farthest_apart(solver: &mut PositionSolver, g: &SetGeometry, a: usize, b: usize) -> Option<[Vec3; 4]> {
     let u = g.forces[a].cross(&g.forces[b]).try_normalize(1e-12)?;
     let gap = |p: &[Vec3; 4]| (p[b] - p[a]).dot(&u).abs();
-    [1.0, -1.0]
-        .into_iter()
-        .filter_map(|sgn| {
-            let mut f = [Vec3::zeros(); 4];
-            f[a] = u * sgn;
-            f[b] = -u * sgn;
-            solver.equilibrium(g, Objective::Linear(f)).map(|c| c.points)
-        })
-        .max_by(|p, q| gap(p).total_cmp(&gap(q)))
+    let mut best: Option<[Vec3; 4]> = None;
+    for sgn in [1.0, -1.0] {
+        let mut f = [Vec3::zeros(); 4];
+        f[a] = u * sgn;
+        f[b] = -u * sgn;
+        if let Some(c) = solver.equilibrium(g, Objective::NearComTilted(f)) {
+            // the first of equal gaps wins (see `clearly_greater` in position)
+            if best.is_none_or(|p| gap(&c.points) > gap(&p) * (1.0 + 1e-9) + 1e-12) {
+                best = Some(c.points);
+            }
+        }
+    }
+    best
 }
 
 /// Distance between the lines p + s u and q + t v, and the midpoint of their common perpendicular.

@@ -84,6 +84,9 @@ pub enum Objective {
     NearCom,
     /// Minimise this linear functional of the four contacts (scaled coordinates).
     Linear([Vec3; 4]),
+    /// `NearCom` plus this linear functional: a strictly convex objective, so a unique optimum even
+    /// where the linear one alone has a whole optimal face (and so an arbitrary vertex).
+    NearComTilted([Vec3; 4]),
 }
 
 /// Contacts found by an LP (scaled coordinates), with the class of construction that produced them.
@@ -167,7 +170,7 @@ impl PositionSolver {
         for p in 0..PAIRINGS.len() {
             for sign in [1.0, -1.0] {
                 if let Some(c) = self.flat_pencil_with(g, sweep, p, Objective::Feasibility, Separation::Maximise(sign)) {
-                    if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| c.separation.abs() > b.1.abs()) {
+                    if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| clearly_greater(c.separation, b.1)) {
                         best = Some((p, c.separation));
                     }
                 }
@@ -184,7 +187,7 @@ impl PositionSolver {
                 for sign in [1.0, -1.0] {
                     let sep = Separation::Maximise(sign);
                     if let Some(c) = self.regulus_paper_with(g, p, orientation, Objective::Feasibility, sep) {
-                        if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| c.separation.abs() > b.2.abs()) {
+                        if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| clearly_greater(c.separation, b.2)) {
                             best = Some((p, orientation, c.separation));
                         }
                     }
@@ -197,7 +200,7 @@ impl PositionSolver {
     /// Exact equilibrium (F3): P_i on the inset faces with Σ λ_i P_i × n_fi = 0.
     pub fn equilibrium(&mut self, g: &SetGeometry, objective: Objective) -> Option<LpContacts> {
         let m = &mut self.model;
-        let with_com = matches!(objective, Objective::NearCom);
+        let with_com = matches!(objective, Objective::NearCom | Objective::NearComTilted(_));
         m.reset(1 + 4 * with_com as usize, 4);
         let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
         for i in 0..4 {
@@ -318,6 +321,12 @@ impl PositionSolver {
     }
 }
 
+/// |a| > |b| beyond rounding: ties (common on symmetric objects) keep the first candidate, so the
+/// choice does not flip with the last bits of the input (a moved copy of the object chooses alike).
+fn clearly_greater(a: f64, b: f64) -> bool {
+    a.abs() > b.abs() * (1.0 + 1e-9) + 1e-12
+}
+
 /// n_l = (n_fj × n_fk) × (n_fr × n_fh), unit; the direction of Π_jk ∩ Π_rh.
 pub fn pencil_axis(g: &SetGeometry, p: usize) -> Option<Vec3> {
     let [j, k, r, h] = PAIRINGS[p];
@@ -373,7 +382,7 @@ enum SepHandle {
 }
 
 fn solve_points(m: &mut LpModel, pts: &[FacePoint; 4], g: &SetGeometry, objective: Objective, construction: GraspType, sep: SepHandle) -> Option<LpContacts> {
-    if let Objective::Linear(f) = objective {
+    if let Objective::Linear(f) | Objective::NearComTilted(f) = objective {
         for i in 0..4 {
             m.cost_point(pts[i], g.polygons[i], |v| v.dot(&f[i]));
         }
