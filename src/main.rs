@@ -4,6 +4,7 @@ use clap::{Args, Parser, Subcommand};
 use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::position::PositionMode;
+use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
 use std::io::Write;
@@ -25,6 +26,48 @@ enum Command {
     Screen(ScreenArgs),
     /// List the planar convex faces of a mesh.
     Faces(FacesArgs),
+    /// Draw a saved plan (JSON from `plan --json`) without recomputing it.
+    Render(RenderArgs),
+}
+
+#[derive(Args)]
+struct PictureArgs {
+    /// Write an SVG picture of the grasp.
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Write a PNG picture of the grasp.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Write a binary glTF scene (object, contacts, force arrows, cones).
+    #[arg(long)]
+    gltf: Option<PathBuf>,
+    /// Viewpoint: iso, front, top or AZ,EL in degrees.
+    #[arg(long, default_value = "iso", allow_hyphen_values = true)]
+    view: View,
+    /// Which emitted grasp to draw (0 = the first).
+    #[arg(long, default_value_t = 0)]
+    grasp: usize,
+    /// A contact sheet of every grasp on the best set.
+    #[arg(long)]
+    all: bool,
+    /// Label faces with their ids.
+    #[arg(long)]
+    face_ids: bool,
+    /// Picture size in pixels.
+    #[arg(long, default_value_t = 800)]
+    width: u32,
+    #[arg(long, default_value_t = 600)]
+    height: u32,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The mesh the plan was made for (checked against the plan's faces by name only).
+    mesh: PathBuf,
+    /// Plan JSON written by `plan --json`.
+    plan: PathBuf,
+    #[command(flatten)]
+    picture: PictureArgs,
 }
 
 #[derive(Args)]
@@ -58,6 +101,8 @@ struct PlanArgs {
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
+    #[command(flatten)]
+    picture: PictureArgs,
 }
 
 #[derive(Args)]
@@ -123,6 +168,7 @@ fn main() -> ExitCode {
         Command::Plan(a) => run_plan(a),
         Command::Screen(a) => run_screen(a),
         Command::Faces(a) => run_faces(a),
+        Command::Render(a) => run_render(a),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -171,7 +217,37 @@ fn run_plan(a: PlanArgs) -> CliResult {
         Some(target) => write_output(target, &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"))?,
         None => print_plan_summary(&report),
     }
+    write_pictures(&report, &a.picture)
+}
+
+fn write_pictures(report: &PlanReport, p: &PictureArgs) -> CliResult {
+    let opts = RenderOptions { view: p.view, width: p.width, height: p.height, face_ids: p.face_ids, grasp: p.grasp, all: p.all };
+    let atomic = |path: &PathBuf, bytes: &[u8]| -> CliResult {
+        let tmp = path.with_extension("partial");
+        std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path)).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    if let Some(path) = &p.svg {
+        atomic(path, render_svg(report, &opts).map_err(|e| e.to_string())?.as_bytes())?;
+    }
+    if let Some(path) = &p.png {
+        atomic(path, &render_png(report, &opts).map_err(|e| e.to_string())?)?;
+    }
+    if let Some(path) = &p.gltf {
+        atomic(path, &render_glb(report, p.grasp).map_err(|e| e.to_string())?)?;
+    }
     Ok(())
+}
+
+fn run_render(a: RenderArgs) -> CliResult {
+    let text = std::fs::read_to_string(&a.plan).map_err(|e| format!("{}: {e}", a.plan.display()))?;
+    let report: PlanReport = serde_json::from_str(&text).map_err(|e| format!("{}: not a quadgrasp plan: {e}", a.plan.display()))?;
+    if !a.mesh.exists() {
+        return Err(format!("{}: no such file", a.mesh.display()));
+    }
+    if a.picture.svg.is_none() && a.picture.png.is_none() && a.picture.gltf.is_none() {
+        return Err("render needs at least one of --svg, --png, --gltf".to_string());
+    }
+    write_pictures(&report, &a.picture)
 }
 
 fn print_plan_summary(r: &PlanReport) {

@@ -125,3 +125,21 @@ fn help_exits_zero() {
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("plan"));
 }
+
+#[test]
+fn plan_draws_pictures_and_render_redraws_a_saved_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
+    let mesh = mesh_path("cube.obj");
+    let out = run(&["plan", mesh.to_str().unwrap(), "--backend", "cpu", "--json", &p("plan.json"), "--svg", &p("a.svg"), "--png", &p("a.png"), "--gltf", &p("a.glb"), "--view", "30,20"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let svg = std::fs::read_to_string(p("a.svg")).unwrap();
+    assert_eq!(svg.matches("class=\"contact\"").count(), 4);
+    assert!(std::fs::read(p("a.png")).unwrap().starts_with(b"\x89PNG"));
+    assert!(std::fs::read(p("a.glb")).unwrap().starts_with(b"glTF"));
+    let out = run(&["render", mesh.to_str().unwrap(), &p("plan.json"), "--svg", &p("b.svg"), "--view", "30,20"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(p("b.svg")).unwrap(), svg, "render of the saved plan draws the same picture");
+    assert_rejected(&["render", mesh.to_str().unwrap(), &p("plan.json")], "--svg");
+    assert_rejected(&["plan", mesh.to_str().unwrap(), "--view", "sideways"], "view");
+}
