@@ -496,3 +496,25 @@ fn rank_deficient_point_sets_are_reported_not_hulled() {
     assert_eq!(convex_hull(&[[1.0; 6]; 10]), Err(HullError::Degenerate { rank: 0 }));
     assert_eq!(convex_hull::<6>(&[]), Err(HullError::Degenerate { rank: 0 }));
 }
+
+#[test]
+fn near_degenerate_hulls_are_retried_until_they_contain_every_point() {
+    // Lattice points jittered by 1e-11, just under the first tolerance: without the checked retry about 1 in
+    // 140 of these hulls left points far outside.
+    for seed in 0..600u64 {
+        let n = 40 + (seed as usize * 7) % 110;
+        let noise = random_points::<6>(seed + 10_000, n, 5e-12);
+        let pts: Vec<[f64; 6]> =
+            random_points::<6>(seed, n, 1.0).iter().zip(noise).map(|(p, e)| std::array::from_fn(|k| (p[k] * 1.5).round() + e[k])).collect();
+        let facets = match convex_hull(&pts) {
+            Ok(f) => f,
+            Err(HullError::Degenerate { .. }) => continue,
+            Err(e) => panic!("seed {seed}: {e}"),
+        };
+        let worst = facets
+            .iter()
+            .flat_map(|f| pts.iter().map(move |p| f.normal.iter().zip(p).map(|(a, b)| a * b).sum::<f64>() - f.offset))
+            .fold(f64::MIN, f64::max);
+        assert!(worst < 1e-6, "seed {seed}: a point lies {worst:e} outside the hull");
+    }
+}

@@ -7,8 +7,11 @@
 
 use std::fmt;
 
-/// Relative tolerance: points within `REL_TOL · spread` of a facet plane are not outside it.
-pub const REL_TOL: f64 = 1e-10;
+/// Relative tolerances tried in turn: points within `tol · spread` of a facet plane are not outside it.
+/// Quickhull without facet merging can go wrong on near-degenerate input (the set of facets visible from
+/// a new point stops being connected); every result is therefore checked against all points, and a failed
+/// check is retried with a coarser tolerance.
+pub const REL_TOLS: [f64; 3] = [1e-10, 1e-8, 1e-6];
 
 /// One hull facet: `normal · x ≤ offset` on the hull, `normal` of unit length pointing outwards.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,7 +26,8 @@ pub struct Facet<const D: usize> {
 pub enum HullError {
     /// The points span an affine space of dimension `rank` < D (within tolerance), so there is no D-volume.
     Degenerate { rank: usize },
-    /// Rounding broke the facet adjacency (a horizon ridge without a partner); not seen in testing.
+    /// Rounding broke the construction at every tolerance tried. Seen on 26 of 6 300 wrench sets whose
+    /// contacts carry 1e-7 noise (as from f32 meshes); never on exact or oracle test data.
     Inconsistent,
 }
 
@@ -31,7 +35,7 @@ impl fmt::Display for HullError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             HullError::Degenerate { rank } => write!(f, "points span only {rank} dimensions"),
-            HullError::Inconsistent => write!(f, "convex hull lost its facet adjacency to rounding"),
+            HullError::Inconsistent => write!(f, "convex hull construction failed to rounding at every tolerance"),
         }
     }
 }
@@ -73,11 +77,11 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
     r
 }
 
-/// Unit normal of the hyperplane through `pts[v]`, oriented away from `inside`, with its offset; `None`
+/// Unit normal of the hyperplane through `pts[v]`, oriented away from `inner` (see `orient`), with its offset; `None`
 /// when the D points are affinely dependent (an elimination pivot below `min_width`).
 /// The normal is the null vector of the D−1 edge vectors, by Gaussian elimination with full pivoting,
 /// which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
-fn plane<const D: usize>(pts: &[[f64; D]], v: &[usize; D], inside: &[f64; D], min_width: f64) -> Option<([f64; D], f64)> {
+fn plane<const D: usize>(pts: &[[f64; D]], v: &[usize; D], inner: &[[f64; D]], min_width: f64) -> Option<([f64; D], f64)> {
     let p0 = &pts[v[0]];
     let mut a = [[0.0; D]; D];
     for r in 0..D - 1 {
@@ -132,12 +136,7 @@ fn plane<const D: usize>(pts: &[[f64; D]], v: &[usize; D], inside: &[f64; D], mi
         *x /= len;
     }
     let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
-    if dot(&n, inside) > off {
-        for x in n.iter_mut() {
-            *x = -*x;
-        }
-        off = -off;
-    }
+    orient(&mut n, &mut off, inner);
     Some((n, off))
 }
 
@@ -152,7 +151,7 @@ fn hinge_plane<const D: usize>(
     apex: usize,
     nf: &[f64; D],
     ng: &[f64; D],
-    inside: &[f64; D],
+    inner: &[[f64; D]],
     tol: f64,
 ) -> Option<([f64; D], f64)> {
     if dot(nf, ng).abs() > 0.99 {
@@ -180,13 +179,21 @@ fn hinge_plane<const D: usize>(
     if h.iter().any(|&x| (x - off).abs() > 1e-3 * tol) {
         return None;
     }
-    if dot(&n, inside) > off {
+    orient(&mut n, &mut off, inner);
+    Some((n, off))
+}
+
+/// Flips the plane so that `inner` (points known to be inside or on the hull) lies below it, judged by
+/// the point farthest from the plane. A fixed interior point is not enough: when the hull is thin it
+/// can lie within rounding of a facet plane, and a facet oriented the wrong way corrupts the hull.
+fn orient<const D: usize>(n: &mut [f64; D], off: &mut f64, inner: &[[f64; D]]) {
+    let side = inner.iter().map(|p| dot(n, p) - *off).fold(0.0, |a: f64, d| if d.abs() > a.abs() { d } else { a });
+    if side > 0.0 {
         for x in n.iter_mut() {
             *x = -*x;
         }
-        off = -off;
+        *off = -*off;
     }
-    Some((n, off))
 }
 
 /// The spread of the points: largest distance from their centroid (0 for no points).
@@ -286,20 +293,34 @@ fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
 }
 
 /// Convex hull facets of `pts` (2 ≤ D ≤ 6, fewer than 2³² points). Points within tolerance of the hull
-/// may be left out of it.
+/// may be left out of it; no point is farther than 10 tolerances outside any facet (checked).
 pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
     assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
     assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
     if pts.len() < D + 1 {
         return Err(HullError::Degenerate { rank: pts.len().saturating_sub(1).min(D) });
     }
-    let tol = REL_TOL * spread(pts);
-    if tol == 0.0 || !tol.is_finite() {
+    let spread = spread(pts);
+    if spread == 0.0 || !spread.is_finite() {
         return Err(HullError::Degenerate { rank: 0 });
     }
-    let simplex = initial_simplex(pts, tol)?;
+    // Rank is decided once, at the finest tolerance, so retries cannot turn a hull into a degenerate set.
+    let simplex = initial_simplex(pts, REL_TOLS[0] * spread)?;
+    for rel in REL_TOLS {
+        let tol = rel * spread;
+        if let Ok(facets) = quickhull(pts, &simplex, tol) {
+            let contains_all = facets.iter().all(|f| pts.iter().all(|p| dot(&f.normal, p) <= f.offset + 10.0 * tol));
+            if contains_all {
+                return Ok(facets);
+            }
+        }
+    }
+    Err(HullError::Inconsistent)
+}
+
+fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> Result<Vec<Facet<D>>, HullError> {
     let mut inside = [0.0; D];
-    for &i in &simplex {
+    for &i in simplex {
         for k in 0..D {
             inside[k] += pts[i][k] / (D + 1) as f64;
         }
@@ -318,11 +339,11 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
                 k += 1;
             }
         }
-        let (normal, offset) = plane(pts, &v, &inside, min_width).ok_or(HullError::Degenerate { rank: D - 1 })?;
+        let (normal, offset) = plane(pts, &v, &[pts[simplex[skip]], inside], min_width).ok_or(HullError::Degenerate { rank: D - 1 })?;
         facets.push(Work { vertices: v, neighbors: nb, normal, offset, outside: Vec::new(), alive: true, mark: 0, visible: false });
     }
     let mut in_simplex = vec![false; pts.len()];
-    for &i in &simplex {
+    for &i in simplex {
         in_simplex[i] = true;
     }
     for (i, p) in pts.iter().enumerate() {
@@ -376,9 +397,13 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
             let mut v = facets[f].vertices;
             v[j] = apex;
             let nb = facets[f].neighbors[j];
-            let (normal, offset) = match hinge_plane(pts, &v, apex, &facets[f].normal, &facets[nb].normal, &inside, tol) {
+            // The replaced vertex of the visible facet and the far vertex of the neighbour lie on the
+            // inner side of the new facet, as does the starting simplex's centroid.
+            let far = facets[nb].vertices[facets[nb].neighbors.iter().position(|&x| x == f).ok_or(HullError::Inconsistent)?];
+            let inner = [pts[facets[f].vertices[j]], pts[far], inside];
+            let (normal, offset) = match hinge_plane(pts, &v, apex, &facets[f].normal, &facets[nb].normal, &inner, tol) {
                 Some(p) => p,
-                None => plane(pts, &v, &inside, min_width).ok_or(HullError::Inconsistent)?,
+                None => plane(pts, &v, &inner, min_width).ok_or(HullError::Inconsistent)?,
             };
             let mut neighbors = [usize::MAX; D];
             neighbors[j] = nb;

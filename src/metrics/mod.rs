@@ -49,11 +49,13 @@ pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &
 }
 
 /// Distance from the origin to the boundary of conv(points), 0 when the origin is not strictly inside
-/// or the points do not span 6-D.
+/// or the points do not span 6-D, NaN when the hull cannot be built reliably (`HullError::Inconsistent`,
+/// which happens on some inputs that are near-degenerate at 1e-7: a wrong 0 would read "not closure").
 fn origin_depth(points: &[[f64; 6]]) -> f64 {
     match hull::convex_hull(points) {
         Ok(facets) => facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min).max(0.0),
-        Err(_) => 0.0,
+        Err(hull::HullError::Degenerate { .. }) => 0.0,
+        Err(hull::HullError::Inconsistent) => f64::NAN,
     }
 }
 
@@ -88,12 +90,13 @@ fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
     sums
 }
 
-/// 6-D volume of conv(all primitive wrenches); 0 when they do not span 6-D.
+/// 6-D volume of conv(all primitive wrenches); 0 when they do not span 6-D, NaN when the hull fails.
 pub fn gws_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
     let w = primitive_wrenches(contacts, mu, m, frame);
     match hull::convex_hull(&w) {
         Ok(facets) => hull::volume(&w, &facets),
-        Err(_) => 0.0,
+        Err(hull::HullError::Degenerate { .. }) => 0.0,
+        Err(hull::HullError::Inconsistent) => f64::NAN,
     }
 }
 
@@ -161,7 +164,8 @@ pub fn lattice_points(polygon: &[Vec3], k: usize, inset: f64) -> Vec<Vec3> {
 /// The paper's Table 2 reference: `k` lattice points per face (`lattice_points`, inset 0.05), every
 /// combination of one point per face scored by ε_L1 with the 4-sided pyramid, contact normals the faces'
 /// inward normals. Returns the best ε and its points; ties go to the first combination in the oracle's
-/// order (last face varying fastest), so the answer does not depend on the thread count.
+/// order (last face varying fastest), so the answer does not depend on the thread count. A combination
+/// whose hull fails (ε = NaN) is skipped.
 pub fn brute_force_optimum(
     faces: &[(Vec<Vec3>, Vec3); 4],
     k: usize,
