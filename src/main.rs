@@ -7,7 +7,10 @@ use quadgrasp::position::PositionMode;
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -107,17 +110,39 @@ struct PlanArgs {
 
 #[derive(Args)]
 struct ScreenArgs {
-    #[command(flatten)]
-    common: Common,
+    /// Mesh files, folders of meshes or glob patterns (several only with --jsonl).
+    #[arg(required = true)]
+    meshes: Vec<String>,
+    /// Coulomb friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
+    mu: f64,
+    /// Screening backend: auto (a real GPU if one is found, else the CPU), cpu or gpu.
+    #[arg(long, default_value = "auto")]
+    backend: String,
     /// Position phase used for the N_PC count.
     #[arg(long, default_value = "exact")]
     position: PositionMode,
+    /// Which phases to run: orientation, or both (orientation then position).
+    #[arg(long, default_value = "both")]
+    phase: Phase,
     /// Write the counts and timings as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
     /// Write one line "i j k l p" per orientation survivor (p = 1 if it passes the position phase).
     #[arg(long)]
     survivors: Option<PathBuf>,
+    /// Batch mode: append one JSON line per mesh to FILE; meshes already in FILE are skipped.
+    #[arg(long)]
+    jsonl: Option<PathBuf>,
+    /// Best face sets listed per mesh.
+    #[arg(long, default_value_t = 5)]
+    top: usize,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Phase {
+    Orientation,
+    Both,
 }
 
 #[derive(Args)]
@@ -270,39 +295,197 @@ fn print_plan_summary(r: &PlanReport) {
     }
 }
 
-fn run_screen(a: ScreenArgs) -> CliResult {
-    let object = load(&a.common.mesh)?;
-    let options = PlanOptions { mu: a.common.mu, position: a.position, ..PlanOptions::default() };
+/// Valid sets kept for ranking by `screen` (≈ 330 bytes each, so ≈ 1 GB at most); beyond it the
+/// sets are counted but not ranked.
+const VALID_BUDGET: usize = 3_000_000;
+
+/// Set by Ctrl-C; screens stop at the next chunk and nothing partial is left behind.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+}
+
+/// A progress bar on stderr with rate and ETA; hidden when stderr is not a terminal.
+fn progress_bar(total: u64, name: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {human_pos}/{human_len} sets  {per_sec}  ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(name.to_string());
+    bar
+}
+
+/// One screened mesh: its summary object (the `--json` / JSONL payload).
+fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<serde_json::Value, String> {
+    let object = load(path)?;
+    let options = PlanOptions { mu: a.mu, position: a.position, ..PlanOptions::default() };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
-    let mut screen = make_screen(&a.common.backend)?;
-    let out = planner.screen(screen.as_mut()).map_err(|e| e.to_string())?;
-    if let Some(path) = &a.survivors {
-        let mut text = String::with_capacity(out.survivors.len() * 16);
-        for (s, p) in &out.survivors {
-            text.push_str(&format!("{} {} {} {} {}\n", s[0], s[1], s[2], s[3], *p as u8));
-        }
-        write_output(&path.to_string_lossy(), &text)?;
+    let mut screen = make_screen(&a.backend)?;
+    let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
+    let progress_handle = bar.clone();
+    screen.set_progress(Box::new(move |done, _| progress_handle.set_position(done)));
+    let mut writer = match survivors {
+        Some(p) => Some(PartialFile::create(p)?),
+        None => None,
+    };
+    let mut write_error: Option<String> = None;
+    let out = planner
+        .screen_stream(screen.as_mut(), a.phase == Phase::Both, VALID_BUDGET, &mut |chunk| {
+            if let Some(w) = writer.as_mut() {
+                for (s, p) in chunk {
+                    if let Err(e) = writeln!(w.file, "{} {} {} {} {}", s[0], s[1], s[2], s[3], *p as u8) {
+                        write_error = Some(e.to_string());
+                        return ControlFlow::Break(());
+                    }
+                }
+            }
+            if INTERRUPTED.load(Ordering::SeqCst) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+        })
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    if let Some(e) = write_error {
+        return Err(format!("survivors file: {e}"));
+    }
+    if out.interrupted {
+        return Err("interrupted".to_string()); // the partial survivors file is dropped (removed)
+    }
+    if let Some(w) = writer {
+        w.commit()?;
     }
     let c = &out.counts;
-    let summary = serde_json::json!({
+    let best = if out.position_ran { planner.best_sets(&out, a.top) } else { Vec::new() };
+    Ok(serde_json::json!({
         "schema": "quadgrasp.screen/1",
-        "mesh": object.name,
-        "mu": a.common.mu,
+        "mesh": path.to_string_lossy(),
+        "ok": true,
+        "mu": a.mu,
         "backend": out.backend,
+        "phase": if out.position_ran { "both" } else { "orientation" },
         "position_mode": a.position.name(),
-        "counts": c,
+        "counts": {"faces": c.faces, "sets": c.sets, "orientation": c.orientation,
+                   "position": if out.position_ran { Some(c.position) } else { None }},
         "timings_ms": {"load": object.load_ms, "faces": object.faces_ms, "orientation": out.orientation_ms, "position": out.position_ms},
-    });
-    match &a.json {
-        Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"))?,
-        None => {
-            say!("{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}", "mesh", "N_C", "N_SC", "N_OC", "N_PC", "orientation ms", "position ms");
-            say!(
-                "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
-                object.name, c.faces, c.sets, c.orientation, c.position, out.orientation_ms, out.position_ms
-            );
+        "best_sets": best,
+        "best_sets_omitted": out.position_ran && out.valid.is_none(),
+    }))
+}
+
+/// A file written under a temporary name and renamed into place only when complete.
+struct PartialFile {
+    file: std::io::BufWriter<std::fs::File>,
+    tmp: PathBuf,
+    target: PathBuf,
+}
+
+impl PartialFile {
+    fn create(target: &Path) -> Result<PartialFile, String> {
+        let tmp = target.with_extension("partial");
+        let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        Ok(PartialFile { file: std::io::BufWriter::new(file), tmp, target: target.to_path_buf() })
+    }
+
+    fn commit(mut self) -> CliResult {
+        self.file.flush().map_err(|e| format!("{}: {e}", self.tmp.display()))?;
+        std::fs::rename(&self.tmp, &self.target).map_err(|e| format!("{}: {e}", self.target.display()))?;
+        self.tmp = PathBuf::new(); // nothing left to clean up
+        Ok(())
+    }
+}
+
+impl Drop for PartialFile {
+    fn drop(&mut self) {
+        if !self.tmp.as_os_str().is_empty() {
+            let _ = std::fs::remove_file(&self.tmp);
         }
     }
+}
+
+/// Mesh files named by the arguments: files as given, folders' mesh files, glob matches; sorted.
+fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
+    let is_mesh = |p: &Path| {
+        p.extension().and_then(|e| e.to_str()).is_some_and(|e| ["obj", "stl", "off", "ply"].contains(&e.to_ascii_lowercase().as_str()))
+    };
+    let mut out = Vec::new();
+    for arg in args {
+        let p = Path::new(arg);
+        if p.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| format!("{arg}: {e}"))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.is_file() && is_mesh(f))
+                .collect();
+            files.sort();
+            out.extend(files);
+        } else if arg.contains(['*', '?', '[']) {
+            let mut files: Vec<PathBuf> = glob::glob(arg).map_err(|e| format!("{arg}: {e}"))?.filter_map(Result::ok).collect();
+            files.sort();
+            out.extend(files);
+        } else {
+            out.push(p.to_path_buf());
+        }
+    }
+    // a mesh named twice (a folder and a glob over it) is screened once
+    let mut seen = std::collections::HashSet::new();
+    out.retain(|p| seen.insert(p.clone()));
+    Ok(out)
+}
+
+fn run_screen(a: ScreenArgs) -> CliResult {
+    install_interrupt_handler();
+    let inputs = expand_inputs(&a.meshes)?;
+    let Some(jsonl) = &a.jsonl else {
+        let [path] = &inputs[..] else {
+            return Err(format!("{} meshes given: screening several needs --jsonl FILE", inputs.len()));
+        };
+        let summary = screen_one(path, &a, a.survivors.as_deref())?;
+        return match &a.json {
+            Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n")),
+            None => {
+                let c = &summary["counts"];
+                let t = &summary["timings_ms"];
+                say!("{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}", "mesh", "N_C", "N_SC", "N_OC", "N_PC", "orientation ms", "position ms");
+                say!(
+                    "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
+                    path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default(),
+                    c["faces"], c["sets"], c["orientation"], c["position"].as_u64().map_or("-".to_string(), |v| v.to_string()),
+                    t["orientation"].as_f64().unwrap_or(0.0), t["position"].as_f64().unwrap_or(0.0)
+                );
+                Ok(())
+            }
+        };
+    };
+    if a.survivors.is_some() || a.json.is_some() {
+        return Err("--jsonl writes one line per mesh; --json and --survivors go with a single mesh".to_string());
+    }
+    // resume: meshes already recorded are skipped
+    let done: std::collections::HashSet<String> = std::fs::read_to_string(jsonl)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|v| v["mesh"].as_str().map(String::from))
+        .collect();
+    let mut out = std::fs::OpenOptions::new().create(true).append(true).open(jsonl).map_err(|e| format!("{}: {e}", jsonl.display()))?;
+    let (mut screened, mut failed) = (0, 0);
+    for path in &inputs {
+        let key = path.to_string_lossy().into_owned();
+        if done.contains(&key) {
+            continue;
+        }
+        let line = match screen_one(path, &a, None) {
+            Ok(v) => v,
+            Err(e) if INTERRUPTED.load(Ordering::SeqCst) => return Err(e),
+            Err(e) => {
+                failed += 1;
+                serde_json::json!({"schema": "quadgrasp.screen/1", "mesh": key, "ok": false, "error": e})
+            }
+        };
+        writeln!(out, "{line}").and_then(|_| out.flush()).map_err(|e| format!("{}: {e}", jsonl.display()))?;
+        screened += 1;
+    }
+    eprintln!("{screened} meshes screened ({failed} with errors), {} already in {}", inputs.len() - screened, jsonl.display());
     Ok(())
 }
 

@@ -104,17 +104,26 @@ pub struct ValidSet {
     pub shape: SetShape,
 }
 
-/// The outcome of both screening phases.
+/// The outcome of the screening phases.
 #[derive(Clone, Debug)]
 pub struct ScreenOutcome {
     pub counts: Counts,
-    /// Orientation survivors, ascending, with whether each passed the position phase.
-    pub survivors: Vec<(FaceSet, bool)>,
-    pub valid: Vec<ValidSet>,
+    /// The valid sets, in ascending order; `None` when more of them passed than the memory budget
+    /// allowed to keep (see [`Planner::screen_stream`]).
+    pub valid: Option<Vec<ValidSet>>,
+    /// Whether the position phase ran (`counts.position` is 0 otherwise).
+    pub position_ran: bool,
+    /// The sink stopped the screen early (Ctrl-C): counts cover only what was examined.
+    pub interrupted: bool,
+    pub examined: u64,
     pub backend: String,
     pub orientation_ms: f64,
     pub position_ms: f64,
 }
+
+/// Receives each chunk of orientation survivors with their position verdicts (always `false` when the
+/// position phase does not run), ascending; `Break` stops the screen.
+pub type SurvivorSink<'a> = dyn FnMut(&[(FaceSet, bool)]) -> ControlFlow<()> + 'a;
 
 /// The per-object context shared by the phases.
 pub struct Planner<'a> {
@@ -166,63 +175,111 @@ impl<'a> Planner<'a> {
         Some(ValidSet { faces: *set, directions, shape: set_shape(faces, &directions.forces) })
     }
 
-    /// Runs both phases. The position phase runs on all cores, chunk by chunk as the screen produces
-    /// orientation survivors.
+    /// Runs both phases and keeps every valid set (what ranking needs).
     pub fn screen(&self, screen: &mut dyn OrientationScreen) -> Result<ScreenOutcome, PlanError> {
+        self.screen_stream(screen, true, usize::MAX, &mut |_| ControlFlow::Continue(()))
+    }
+
+    /// Streams the screen: the position phase (if `position_phase`) runs on all cores chunk by chunk as
+    /// the orientation screen produces survivors, each chunk then goes to `sink`, and at most
+    /// `valid_budget` valid sets are kept (memory stays bounded on large meshes: beyond the budget
+    /// they are counted, not kept).
+    pub fn screen_stream(
+        &self,
+        screen: &mut dyn OrientationScreen,
+        position_phase: bool,
+        valid_budget: usize,
+        sink: &mut SurvivorSink<'_>,
+    ) -> Result<ScreenOutcome, PlanError> {
         let t = Instant::now();
-        let mut survivors: Vec<(FaceSet, bool)> = Vec::new();
-        let mut valid: Vec<ValidSet> = Vec::new();
+        let mut valid: Option<Vec<ValidSet>> = Some(Vec::new());
+        let mut position_count = 0u64;
         let mut position_ms = 0.0;
+        let mut interrupted = false;
+        let mut tagged: Vec<(FaceSet, bool)> = Vec::new();
         let stats = screen.screen(&self.normals, &self.friction, &mut |chunk: &[FaceSet]| {
             let tp = Instant::now();
-            let results: Vec<Option<ValidSet>> =
-                chunk.par_iter().map_init(PositionSolver::new, |solver, set| self.position(solver, set)).collect();
-            for (set, r) in chunk.iter().zip(results) {
-                survivors.push((*set, r.is_some()));
-                valid.extend(r);
+            tagged.clear();
+            if position_phase {
+                let results: Vec<Option<ValidSet>> =
+                    chunk.par_iter().map_init(PositionSolver::new, |solver, set| self.position(solver, set)).collect();
+                for (set, r) in chunk.iter().zip(results) {
+                    tagged.push((*set, r.is_some()));
+                    if let Some(v) = r {
+                        position_count += 1;
+                        if let Some(keep) = valid.as_mut() {
+                            if keep.len() < valid_budget {
+                                keep.push(v);
+                            } else {
+                                valid = None;
+                            }
+                        }
+                    }
+                }
+            } else {
+                tagged.extend(chunk.iter().map(|s| (*s, false)));
             }
             position_ms += ms(tp);
-            ControlFlow::Continue(())
+            let flow = sink(&tagged);
+            interrupted = flow.is_break();
+            flow
         })?;
         let total_ms = ms(t);
         let counts = Counts {
             faces: self.object.faces.len(),
             sets: set_count(self.object.faces.len()),
             orientation: stats.survivors,
-            position: valid.len() as u64,
+            position: position_count,
         };
         Ok(ScreenOutcome {
             counts,
-            survivors,
             valid,
+            position_ran: position_phase,
+            interrupted,
+            examined: stats.examined,
             backend: screen.name(),
             orientation_ms: total_ms - position_ms,
             position_ms,
         })
     }
 
+    /// The `top` best valid sets of a screen, as the report lists them (empty if they were not kept).
+    pub fn best_sets(&self, outcome: &ScreenOutcome, top: usize) -> Vec<FaceSetJson> {
+        let Some(valid) = &outcome.valid else { return Vec::new() };
+        let mut solver = PositionSolver::new();
+        rank(valid, &self.frame.center_of_mass, 1e-9 * self.object.mass.bbox_diagonal)
+            .iter()
+            .take(top)
+            .enumerate()
+            .map(|(r, (idx, q))| {
+                let v = &valid[*idx];
+                let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
+                self.face_set_json(r + 1, v, q, types)
+            })
+            .collect()
+    }
+
     /// The full plan: both phases, ranking, contacts on the best set, verification of every grasp.
     pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
         let t_total = Instant::now();
         let outcome = self.screen(screen)?;
+        let valid = outcome.valid.as_deref().unwrap_or_default();
         let t = Instant::now();
-        let ranked = rank(&outcome.valid, &self.frame.center_of_mass, 1e-9 * self.object.mass.bbox_diagonal);
+        let ranked = rank(valid, &self.frame.center_of_mass, 1e-9 * self.object.mass.bbox_diagonal);
         let ranking_ms = ms(t);
 
         let t = Instant::now();
         let mut solver = PositionSolver::new();
-        let top: Vec<&(usize, Quality)> = ranked.iter().take(self.options.top.max(1)).collect();
         let mut face_sets = Vec::new();
-        for (rank, (idx, q)) in top.iter().enumerate().take(self.options.top) {
-            let v = &outcome.valid[*idx];
+        for (rank, (idx, q)) in ranked.iter().enumerate().take(self.options.top) {
+            let v = &valid[*idx];
             let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
             face_sets.push(self.face_set_json(rank + 1, v, q, types));
         }
-        let mut grasps = Vec::new();
-        if let Some((idx, _)) = top.first() {
-            let v = &outcome.valid[*idx];
-            grasps = self.grasps_on(&mut solver, v, 1);
-        }
+        let grasps = match ranked.first() {
+            Some((idx, _)) => self.grasps_on(&mut solver, &valid[*idx], 1),
+            None => Vec::new(),
+        };
         let contacts_ms = ms(t);
 
         let com = self.frame.center_of_mass;

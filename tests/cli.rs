@@ -143,3 +143,43 @@ fn plan_draws_pictures_and_render_redraws_a_saved_plan() {
     assert_rejected(&["render", mesh.to_str().unwrap(), &p("plan.json")], "--svg");
     assert_rejected(&["plan", mesh.to_str().unwrap(), "--view", "sideways"], "view");
 }
+
+#[test]
+fn batch_screening_records_errors_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    for m in ["cube.obj", "tetrahedron.obj", "l_bracket.off"] {
+        std::fs::copy(mesh_path(m), dir.path().join(m)).unwrap();
+    }
+    std::fs::write(dir.path().join("broken.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    let out_path = dir.path().join("out.jsonl");
+    let d = dir.path().to_str().unwrap();
+    let o = out_path.to_str().unwrap();
+    let r = run(&["screen", d, "--jsonl", o, "--backend", "cpu"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let lines: Vec<serde_json::Value> =
+        std::fs::read_to_string(&out_path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 4);
+    let broken = lines.iter().find(|l| l["mesh"].as_str().unwrap().ends_with("broken.obj")).unwrap();
+    assert_eq!(broken["ok"], false);
+    assert!(broken["error"].as_str().unwrap().contains("index"), "{broken}");
+    let cube = lines.iter().find(|l| l["mesh"].as_str().unwrap().ends_with("cube.obj")).unwrap();
+    assert_eq!(cube["counts"]["orientation"], 15);
+    assert_eq!(cube["best_sets"].as_array().unwrap().len(), 5);
+    // a rerun skips what is already there; a new mesh is added
+    std::fs::copy(mesh_path("octahedron.obj"), dir.path().join("octahedron.obj")).unwrap();
+    let r = run(&["screen", &format!("{d}/*.obj"), d, "--jsonl", o, "--backend", "cpu"]);
+    assert!(r.status.success());
+    assert_eq!(std::fs::read_to_string(&out_path).unwrap().lines().count(), 5);
+    // several meshes without --jsonl is a usage error
+    assert_rejected(&["screen", d, "--backend", "cpu"], "--jsonl");
+}
+
+#[test]
+fn orientation_only_screen() {
+    let r = run(&["screen", mesh_path("icosphere_1.obj").to_str().unwrap(), "--phase", "orientation", "--json", "-", "--backend", "cpu"]);
+    assert!(r.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["counts"]["sets"], 1_581_580);
+    assert!(v["counts"]["position"].is_null());
+    assert_eq!(v["phase"], "orientation");
+}
