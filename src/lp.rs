@@ -64,7 +64,10 @@ impl Simplex {
             LpStatus::Optimal => {}
             other => return other,
         }
-        self.phase1_residual = -self.t[rows * w + w - 1];
+        // The tableau's own objective carries the rounding of every pivot (1e-8 seen on these
+        // LPs); recompute the infeasibility from the original data with the final basis instead,
+        // so that the decision does not depend on the pivot order (i.e. on how faces are numbered).
+        self.phase1_residual = self.basis_infeasibility(a, b).unwrap_or(-self.t[rows * w + w - 1]);
         if self.phase1_residual > feas_tol {
             return LpStatus::Infeasible;
         }
@@ -103,16 +106,38 @@ impl Simplex {
         }
     }
 
-    /// Recomputes the basic solution from the original data with a fresh LU factorisation of the final
-    /// basis. Long pivot sequences accumulate rounding in the tableau; this restores full accuracy of
-    /// A x = b (to the basis' conditioning). Returns false if the basis is singular.
-    pub fn refined_solution(&self, a: &[f64], b: &[f64], x: &mut [f64]) -> bool {
+    /// Σ of artificial basics plus negative parts of original basics, from a fresh factorisation.
+    fn basis_infeasibility(&self, a: &[f64], b: &[f64]) -> Option<f64> {
+        let xb = self.basic_values(a, b)?;
+        Some(
+            self.basis
+                .iter()
+                .zip(xb.iter())
+                .map(|(&j, &v)| if j >= self.cols { v.abs() } else { (-v).max(0.0) })
+                .sum(),
+        )
+    }
+
+    /// Values of the basic variables, B⁻¹ b, from the original columns.
+    fn basic_values(&self, a: &[f64], b: &[f64]) -> Option<nalgebra::DVector<f64>> {
         let (m, n) = (self.rows, self.cols);
         let basis = nalgebra::DMatrix::<f64>::from_fn(m, m, |i, k| {
             let j = self.basis[k];
             if j < n { a[i * n + j] } else { (i == j - n) as u8 as f64 }
         });
-        let Some(xb) = basis.lu().solve(&nalgebra::DVector::from_column_slice(b)) else { return false };
+        // rows were sign-flipped for b < 0 when the tableau was built; artificial columns follow them
+        let basis = nalgebra::DMatrix::<f64>::from_fn(m, m, |i, k| {
+            if self.basis[k] >= n && b[i] < 0.0 { -basis[(i, k)] } else { basis[(i, k)] }
+        });
+        basis.lu().solve(&nalgebra::DVector::from_column_slice(b))
+    }
+
+    /// Recomputes the basic solution from the original data with a fresh LU factorisation of the final
+    /// basis. Long pivot sequences accumulate rounding in the tableau; this restores full accuracy of
+    /// A x = b (to the basis' conditioning). Returns false if the basis is singular.
+    pub fn refined_solution(&self, a: &[f64], b: &[f64], x: &mut [f64]) -> bool {
+        let n = self.cols;
+        let Some(xb) = self.basic_values(a, b) else { return false };
         x.iter_mut().for_each(|v| *v = 0.0);
         for (k, &j) in self.basis.iter().enumerate() {
             if j < n {

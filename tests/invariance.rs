@@ -67,9 +67,9 @@ proptest! {
 
 #[test]
 fn triangle_relabelling_keeps_counts_and_qualities() {
-    // Known gap: on tetrakis_hexahedron.obj four sets whose δ is within 7 % of sin α (cones *C_i of
-    // 0.01 rad) flip in the position phase when the faces are renumbered (8030 vs 8033).
-    for name in ["cuboctahedron.obj", "l_bracket.obj", "truncated_icosahedron.obj"] {
+    // tetrakis_hexahedron has sets whose cones *C_i are 0.01 rad wide and whose equilibrium LP is
+    // feasible by a hair: their verdict must not depend on the pivot order.
+    for name in ["tetrakis_hexahedron.obj", "cuboctahedron.obj", "l_bracket.obj", "truncated_icosahedron.obj"] {
         relabelled_plan_matches(name);
     }
 }
