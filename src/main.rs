@@ -187,6 +187,11 @@ fn main() -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    // Mesa's Vulkan drivers print a warning per instance when XDG_RUNTIME_DIR is unset (headless
+    // machines, CI); give them a directory so that stderr carries only our own messages.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     // A panic is a bug; report it as one line like any other error instead of a backtrace.
     std::panic::set_hook(Box::new(|_| {}));
     let result = std::panic::catch_unwind(|| match cli.command {
