@@ -197,32 +197,38 @@ impl<'a> Planner<'a> {
         let mut position_ms = 0.0;
         let mut interrupted = false;
         let mut tagged: Vec<(FaceSet, bool)> = Vec::new();
+        // The sink sees sub-chunks, so a stop request (Ctrl-C) takes effect within a fraction of a second.
+        const SUB_CHUNK: usize = 8192;
         let stats = screen.screen(&self.normals, &self.friction, &mut |chunk: &[FaceSet]| {
-            let tp = Instant::now();
-            tagged.clear();
-            if position_phase {
-                let results: Vec<Option<ValidSet>> =
-                    chunk.par_iter().map_init(PositionSolver::new, |solver, set| self.position(solver, set)).collect();
-                for (set, r) in chunk.iter().zip(results) {
-                    tagged.push((*set, r.is_some()));
-                    if let Some(v) = r {
-                        position_count += 1;
-                        if let Some(keep) = valid.as_mut() {
-                            if keep.len() < valid_budget {
-                                keep.push(v);
-                            } else {
-                                valid = None;
+            for part in chunk.chunks(SUB_CHUNK) {
+                let tp = Instant::now();
+                tagged.clear();
+                if position_phase {
+                    let results: Vec<Option<ValidSet>> =
+                        part.par_iter().map_init(PositionSolver::new, |solver, set| self.position(solver, set)).collect();
+                    for (set, r) in part.iter().zip(results) {
+                        tagged.push((*set, r.is_some()));
+                        if let Some(v) = r {
+                            position_count += 1;
+                            if let Some(keep) = valid.as_mut() {
+                                if keep.len() < valid_budget {
+                                    keep.push(v);
+                                } else {
+                                    valid = None;
+                                }
                             }
                         }
                     }
+                } else {
+                    tagged.extend(part.iter().map(|s| (*s, false)));
                 }
-            } else {
-                tagged.extend(chunk.iter().map(|s| (*s, false)));
+                position_ms += ms(tp);
+                if sink(&tagged).is_break() {
+                    interrupted = true;
+                    return ControlFlow::Break(());
+                }
             }
-            position_ms += ms(tp);
-            let flow = sink(&tagged);
-            interrupted = flow.is_break();
-            flow
+            ControlFlow::Continue(())
         })?;
         let total_ms = ms(t);
         let counts = Counts {

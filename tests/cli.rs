@@ -183,3 +183,21 @@ fn orientation_only_screen() {
     assert!(v["counts"]["position"].is_null());
     assert_eq!(v["phase"], "orientation");
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_leaves_no_partial_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let surv = dir.path().join("s.txt");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
+        .args(["screen", mesh_path("icosphere_2.obj").to_str().unwrap(), "--backend", "cpu", "--survivors", surv.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(3000));
+    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no survivors file, no partial file");
+}
