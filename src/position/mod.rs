@@ -222,21 +222,17 @@ impl PositionSolver {
         let m = &mut self.model;
         let with_com = matches!(objective, Objective::NearCom);
         m.reset(3 + with_com as usize, 4);
-        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
-        let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(sweep.sign()));
+        let l = Lines::new(m, g, sweep.sign());
         // x = P_0 + t_0 n_f0 = P_i + t_i n_fi
         for i in 1..4 {
-            m.add_point(i - 1, pts[i], g.polygons[i], 1.0);
-            m.add_scalar(i - 1, t[i], &g.forces[i]);
-            m.add_point(i - 1, pts[0], g.polygons[0], -1.0);
-            m.add_scalar(i - 1, t[0], &(-g.forces[0]));
+            l.add(m, g, i - 1, i, 1.0);
+            l.add(m, g, i - 1, 0, -1.0);
         }
         if with_com {
-            m.add_point(3, pts[0], g.polygons[0], 1.0);
-            m.add_scalar(3, t[0], &g.forces[0]);
+            l.add(m, g, 3, 0, 1.0);
             add_l2_cost(m, 3);
         }
-        solve_points(m, &pts, g, objective, GraspType::Concurrent, SepHandle::None)
+        solve_points(m, &l.pts, g, objective, GraspType::Concurrent, SepHandle::None)
     }
 
     /// Flat pencil (case B) for pairing `p` of [`PAIRINGS`]: x = L_j ∩ L_k, y = L_r ∩ L_h, y − x ∥ n_l.
@@ -251,26 +247,21 @@ impl PositionSolver {
         let m = &mut self.model;
         let with_com = matches!(objective, Objective::NearCom);
         m.reset(3 + 2 * with_com as usize, 4);
-        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
-        let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(sweep.sign()));
+        let l = Lines::new(m, g, sweep.sign());
         let s = separation_unknown(m, sep, 2, &nl);
-        let line = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
-            m.add_point(group, pts[i], g.polygons[i], factor);
-            m.add_scalar(group, t[i], &(g.forces[i] * factor));
-        };
-        line(m, 0, j, 1.0);
-        line(m, 0, k, -1.0);
-        line(m, 1, r, 1.0);
-        line(m, 1, h, -1.0);
-        line(m, 2, r, 1.0);
-        line(m, 2, j, -1.0);
+        l.add(m, g, 0, j, 1.0);
+        l.add(m, g, 0, k, -1.0);
+        l.add(m, g, 1, r, 1.0);
+        l.add(m, g, 1, h, -1.0);
+        l.add(m, g, 2, r, 1.0);
+        l.add(m, g, 2, j, -1.0);
         if with_com {
-            line(m, 3, j, 1.0);
-            line(m, 4, r, 1.0);
+            l.add(m, g, 3, j, 1.0);
+            l.add(m, g, 4, r, 1.0);
             add_l2_cost(m, 3);
             add_l2_cost(m, 4);
         }
-        solve_points(m, &pts, g, objective, GraspType::FlatPencil, s)
+        solve_points(m, &l.pts, g, objective, GraspType::FlatPencil, s)
     }
 
     /// Case C as the paper states its conditions, for pairing `p`: common perpendiculars s_jk ⊥ Π_jk and
@@ -290,34 +281,27 @@ impl PositionSolver {
         let m = &mut self.model;
         let with_com = matches!(objective, Objective::NearCom);
         m.reset(3 + 2 * with_com as usize, 4);
-        let pts: [FacePoint; 4] = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
-        let t: [Scalar; 4] = std::array::from_fn(|_| m.scalar(Sign::NonNegative));
+        let l = Lines::new(m, g, Sign::NonNegative);
         // p_k − p_j = σ u_jk ; p_h − p_r = ±σ u_rh (equal lengths): σ enters groups 0 and 1
         let sigma = separation_pair(m, sep, [(0, ujk), (1, urh * orientation)]);
         let s = m.scalar(Sign::Free);
-        let end = |m: &mut LpModel, group: usize, i: usize, factor: f64| {
-            m.add_point(group, pts[i], g.polygons[i], factor);
-            m.add_scalar(group, t[i], &(g.forces[i] * factor));
-        };
-        end(m, 0, k, 1.0);
-        end(m, 0, j, -1.0);
-        end(m, 1, h, 1.0);
-        end(m, 1, r, -1.0);
+        l.add(m, g, 0, k, 1.0);
+        l.add(m, g, 0, j, -1.0);
+        l.add(m, g, 1, h, 1.0);
+        l.add(m, g, 1, r, -1.0);
         // midpoints on a line parallel to n_l: (p_r + p_h) − (p_j + p_k) = 2 s n_l
-        end(m, 2, r, 1.0);
-        end(m, 2, h, 1.0);
-        end(m, 2, j, -1.0);
-        end(m, 2, k, -1.0);
+        for (i, f) in [(r, 1.0), (h, 1.0), (j, -1.0), (k, -1.0)] {
+            l.add(m, g, 2, i, f);
+        }
         m.add_scalar(2, s, &(-nl * 2.0));
         if with_com {
-            end(m, 3, j, 0.5);
-            end(m, 3, k, 0.5);
-            end(m, 4, r, 0.5);
-            end(m, 4, h, 0.5);
+            for (group, i) in [(3, j), (3, k), (4, r), (4, h)] {
+                l.add(m, g, group, i, 0.5);
+            }
             add_l2_cost(m, 3);
             add_l2_cost(m, 4);
         }
-        solve_points(m, &pts, g, objective, GraspType::Regulus, sigma)
+        solve_points(m, &l.pts, g, objective, GraspType::Regulus, sigma)
     }
 }
 
@@ -325,6 +309,27 @@ impl PositionSolver {
 /// choice does not flip with the last bits of the input (a moved copy of the object chooses alike).
 fn clearly_greater(a: f64, b: f64) -> bool {
     a.abs() > b.abs() * (1.0 + 1e-9) + 1e-12
+}
+
+/// Points on the four lines of action: P_i on (inset) face i plus t_i · n_fi, with t_i free (lines) or
+/// non-negative (the paper's one-way sweeps D_i).
+struct Lines {
+    pts: [FacePoint; 4],
+    t: [Scalar; 4],
+}
+
+impl Lines {
+    fn new(m: &mut LpModel, g: &SetGeometry, sign: Sign) -> Lines {
+        let pts = std::array::from_fn(|i| m.face_point(g.polygons[i], i));
+        let t = std::array::from_fn(|_| m.scalar(sign));
+        Lines { pts, t }
+    }
+
+    /// Adds `factor · (P_i + t_i n_fi)` to vector equation `group`.
+    fn add(&self, m: &mut LpModel, g: &SetGeometry, group: usize, i: usize, factor: f64) {
+        m.add_point(group, self.pts[i], g.polygons[i], factor);
+        m.add_scalar(group, self.t[i], &(g.forces[i] * factor));
+    }
 }
 
 /// n_l = (n_fj × n_fk) × (n_fr × n_fh), unit; the direction of Π_jk ∩ Π_rh.
