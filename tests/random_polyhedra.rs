@@ -1,0 +1,58 @@
+//! Property tests on random convex polyhedra: every grasp the planner emits is verified, exact-mode
+//! residuals stay ≤ 1e-9, and the orientation count equals a brute-force δ recount.
+
+mod common;
+use common::plan_object;
+use proptest::prelude::*;
+use quadgrasp::combin::next_set;
+use quadgrasp::geom::from_array;
+use quadgrasp::mesh::TriMesh;
+use quadgrasp::orientation::{hull_distance, Friction};
+use quadgrasp::plan::{Object, PlanOptions};
+use quadgrasp::position::PositionMode;
+
+fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
+    let pts: Vec<parry3d_f64::math::Point<f64>> = points.iter().map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2])).collect();
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
+    let mesh = TriMesh::from_raw(v.iter().map(|p| p.coords).collect(), t.iter().map(|t| t.map(|i| i as usize)).collect()).ok()?;
+    Object::from_mesh("random".into(), mesh).ok().filter(|o| o.faces.len() >= 4)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn every_grasp_on_a_random_convex_polyhedron_verifies(
+        points in proptest::collection::vec(proptest::array::uniform3(-1.0f64..1.0), 6..14),
+        mu in 0.2f64..0.8,
+        paper in proptest::bool::ANY,
+    ) {
+        let Some(object) = random_polyhedron(&points) else { return Ok(()) };
+        let position = if paper { PositionMode::Paper } else { PositionMode::Exact };
+        let report = plan_object(&object, PlanOptions { mu, position, top: 2, ..PlanOptions::default() });
+        // brute-force δ recount of the orientation survivors
+        let fr = Friction::new(mu).unwrap();
+        let n = object.faces.len();
+        let (mut set, mut count) = ([0, 1, 2, 3], 0u64);
+        loop {
+            if hull_distance(&set.map(|i| object.faces[i].normal)).distance < fr.sin_alpha {
+                count += 1;
+            }
+            if !next_set(n, &mut set) {
+                break;
+            }
+        }
+        prop_assert_eq!(report.counts.orientation, count);
+        for g in &report.grasps {
+            prop_assert!(g.magnitudes.iter().all(|&l| l > 0.0));
+            if !paper || g.grasp_type != quadgrasp::report::GraspType::Regulus {
+                prop_assert!(g.equilibrium_residual <= 1e-9, "residual {}", g.equilibrium_residual);
+                prop_assert!(g.force_closure);
+            }
+            for c in &g.contacts {
+                let f = &object.faces[c.face];
+                prop_assert!(f.contains(&from_array(c.point), 1e-9 * object.mass.bbox_diagonal));
+                prop_assert!(quadgrasp::geom::angle_between(&from_array(c.force), &f.normal) < fr.alpha);
+            }
+        }
+    }
+}
