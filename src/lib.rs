@@ -7,6 +7,7 @@ pub mod faces;
 pub mod geom;
 pub mod lp;
 pub mod mesh;
+pub mod optimize;
 pub mod metrics;
 pub mod orientation;
 pub mod plan;

@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use quadgrasp::geom::Vec3;
+use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::position::PositionMode;
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
@@ -101,6 +102,9 @@ struct PlanArgs {
     /// Position phase: exact (equilibrium LP) or paper (cases A, B, C of §4.2).
     #[arg(long, default_value = "exact")]
     position: PositionMode,
+    /// Contacts: optimized (the paper-rule grasps plus one maximising ε_L1, listed first) or paper.
+    #[arg(long, default_value = "optimized")]
+    contacts: ContactRule,
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
@@ -231,7 +235,14 @@ fn write_output(target: &str, text: &str) -> CliResult {
 
 fn run_plan(a: PlanArgs) -> CliResult {
     let object = load(&a.common.mesh)?;
-    let options = PlanOptions { mu: a.common.mu, center_of_mass: a.com, inset: a.inset, top: a.top, position: a.position };
+    let options = PlanOptions {
+        mu: a.common.mu,
+        center_of_mass: a.com,
+        inset: a.inset,
+        top: a.top,
+        position: a.position,
+        contacts: a.contacts,
+    };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let mut screen = make_screen(&a.common.backend)?;
     let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
@@ -285,10 +296,13 @@ fn print_plan_summary(r: &PlanReport) {
         say!("  #{:<3} faces {:?}  Q = {:.4}  (q1 {:.3}, q2 {:.3}, q3 {:.3})  {}", s.rank, s.faces, s.quality, s.q1, s.q2, s.q3, types.join(", "));
     }
     for g in &r.grasps {
+        let eps = g.metrics.as_ref().and_then(|m| m["epsilon_l1_m4"].as_f64()).unwrap_or(f64::NAN);
         say!(
-            "  grasp {:<11} on {:?}: residual {:.2e}, force closure {}",
+            "  grasp {:<11} ({:<9}) on {:?}: eps_L1 {:.4}, residual {:.2e}, force closure {}",
             g.grasp_type.name(),
+            g.rule.name(),
             g.faces,
+            eps,
             g.equilibrium_residual,
             if g.force_closure { "yes" } else { "NO" }
         );

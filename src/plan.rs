@@ -4,9 +4,10 @@
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
-use crate::geom::{to_array, Vec3};
+use crate::geom::{from_array, to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
 use crate::metrics::{grasp_metrics, ContactPoint};
+use crate::optimize::{optimize_contacts, ContactRule, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections, Friction};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
@@ -88,11 +89,20 @@ pub struct PlanOptions {
     /// Face sets listed in the report, best first.
     pub top: usize,
     pub position: PositionMode,
+    /// How contacts are placed on the best set.
+    pub contacts: ContactRule,
 }
 
 impl Default for PlanOptions {
     fn default() -> Self {
-        PlanOptions { mu: 0.36, center_of_mass: None, inset: 0.05, top: 10, position: PositionMode::Exact }
+        PlanOptions {
+            mu: 0.36,
+            center_of_mass: None,
+            inset: 0.05,
+            top: 10,
+            position: PositionMode::Exact,
+            contacts: ContactRule::Optimized,
+        }
     }
 }
 
@@ -277,7 +287,13 @@ impl<'a> Planner<'a> {
             face_sets.push(self.face_set_json(rank + 1, v, q, types));
         }
         let grasps = match ranked.first() {
-            Some((idx, _)) => self.grasps_on(&mut solver, &valid[*idx], 1),
+            Some((idx, _)) => {
+                let paper = self.grasps_on(&mut solver, &valid[*idx], 1);
+                match self.options.contacts {
+                    ContactRule::Paper => paper,
+                    ContactRule::Optimized => self.optimized_grasp(&valid[*idx], 1, &paper).into_iter().chain(paper).collect(),
+                }
+            }
             None => Vec::new(),
         };
         let contacts_ms = ms(t);
@@ -323,34 +339,51 @@ impl<'a> Planner<'a> {
     /// One verified grasp of every class the set admits.
     pub fn grasps_on(&self, solver: &mut PositionSolver, v: &ValidSet, face_set_rank: usize) -> Vec<GraspJson> {
         let g = self.geometry(&v.faces, &v.directions);
-        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
         grasps_for_set(solver, &g, self.options.position)
             .into_par_iter()
-            .map(|sg| {
-                let points: [Vec3; 4] = sg.points.map(|p| com + p * r);
-                let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
-                let check = verify_grasp(&points, &normals, &v.directions.forces, &self.friction, &self.frame);
-                // the class is what the lines actually form, not what the construction aimed at
-                let grasp_type = classify_lines(&sg.points, &v.directions.forces);
-                GraspJson {
-                    face_set_rank,
-                    grasp_type,
-                    faces: v.faces.map(|i| i as usize),
-                    contacts: (0..4)
-                        .map(|k| ContactJson {
-                            face: v.faces[k] as usize,
-                            point: to_array(&points[k]),
-                            normal: to_array(&normals[k]),
-                            force: to_array(&v.directions.forces[k]),
-                        })
-                        .collect(),
-                    magnitudes: check.magnitudes,
-                    equilibrium_residual: check.equilibrium_residual,
-                    force_closure: check.force_closure,
-                    metrics: Some(self.metrics_of(&points, &normals)),
-                }
-            })
+            .map(|sg| self.grasp_json(v, face_set_rank, &sg.points, &v.directions.forces, ContactRule::Paper))
             .collect()
+    }
+
+    /// The grasp on `v` whose contacts maximise ε_L1 (m = 4) on the inset faces, forces free inside
+    /// their cones (`optimize`), seeded with the paper-rule grasps; verified like every other.
+    /// `None` when the search finds no force-closure contacts.
+    pub fn optimized_grasp(&self, v: &ValidSet, face_set_rank: usize, paper: &[GraspJson]) -> Option<GraspJson> {
+        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
+        let seeds: Vec<[Vec3; 4]> = paper.iter().map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r)).collect();
+        let normals = v.faces.map(|i| self.normals[i as usize]);
+        let unit = WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 1.0 };
+        let polygons = v.faces.map(|i| &self.scaled[i as usize][..]);
+        let best = optimize_contacts(polygons, &normals, self.options.mu, &unit, &seeds, &SearchOptions::default())?;
+        Some(self.grasp_json(v, face_set_rank, &best.points, &best.forces, ContactRule::Optimized))
+    }
+
+    /// A grasp on `v` from contacts in scaled coordinates and unit force directions, verified.
+    fn grasp_json(&self, v: &ValidSet, face_set_rank: usize, scaled: &[Vec3; 4], forces: &[Vec3; 4], rule: ContactRule) -> GraspJson {
+        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
+        let points: [Vec3; 4] = scaled.map(|p| com + p * r);
+        let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
+        let check = verify_grasp(&points, &normals, forces, &self.friction, &self.frame);
+        // the class is what the lines actually form, not what the construction aimed at
+        let grasp_type = classify_lines(scaled, forces);
+        GraspJson {
+            face_set_rank,
+            grasp_type,
+            rule,
+            faces: v.faces.map(|i| i as usize),
+            contacts: (0..4)
+                .map(|k| ContactJson {
+                    face: v.faces[k] as usize,
+                    point: to_array(&points[k]),
+                    normal: to_array(&normals[k]),
+                    force: to_array(&forces[k]),
+                })
+                .collect(),
+            magnitudes: check.magnitudes,
+            equilibrium_residual: check.equilibrium_residual,
+            force_closure: check.force_closure,
+            metrics: Some(self.metrics_of(&points, &normals)),
+        }
     }
 }
 

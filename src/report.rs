@@ -1,6 +1,7 @@
 //! The plan report: typed results that serialise to the `quadgrasp.plan/1` JSON of METHOD.md §4.
 //! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
 
+use crate::optimize::ContactRule;
 use serde::{Deserialize, Serialize};
 
 pub const PLAN_SCHEMA: &str = "quadgrasp.plan/1";
@@ -84,6 +85,9 @@ pub struct GraspJson {
     pub face_set_rank: usize,
     #[serde(rename = "type")]
     pub grasp_type: GraspType,
+    /// Which rule placed the contacts; reports written before the field existed hold paper-rule grasps.
+    #[serde(default = "paper_rule")]
+    pub rule: ContactRule,
     pub faces: [usize; 4],
     pub contacts: Vec<ContactJson>,
     /// λ_i of Σ λ_i n_fi = 0, scaled so that Σ λ_i = 4.
@@ -111,4 +115,8 @@ pub struct PlanReport {
     pub timings_ms: Timings,
     pub face_sets: Vec<FaceSetJson>,
     pub grasps: Vec<GraspJson>,
+}
+
+fn paper_rule() -> ContactRule {
+    ContactRule::Paper
 }

@@ -9,7 +9,7 @@ use crate::geom::{tangent_basis, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-pub use socp::{exact_cone_margin, min_mu, MIN_MU_CAP};
+pub use socp::{exact_cone_margin, max_margin_forces, min_mu, MIN_MU_CAP};
 
 /// A point contact with Coulomb friction.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -74,9 +74,26 @@ pub fn exact_cone_margin(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame
 }
 
 fn margin_socp(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> f64 {
+    margin_solution(contacts, mu, frame).map_or(MARGIN_FLOOR, |(s, _)| s)
+}
+
+/// The equilibrium forces of the exact-cone margin problem (Σ n_i·f_i = 1), with the margin, when the
+/// margin is positive and the wrench map has rank 6: a force-closure grasp's most robust equilibrium,
+/// every force strictly inside its cone. Solver accuracy only: callers needing exact balance project
+/// the forces onto the equilibrium subspace.
+pub fn max_margin_forces(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> Option<(f64, Vec<Vec3>)> {
+    if wrench_map_rank(contacts, frame) < 6 {
+        return None;
+    }
+    let (s, x) = margin_solution(contacts, mu, frame)?;
+    (s > 0.0).then(|| (s, (0..contacts.len()).map(|i| Vec3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2])).collect()))
+}
+
+/// The margin and the solver's variables (forces, then s), or `None` when the solver fails.
+fn margin_solution(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> Option<(f64, Vec<f64>)> {
     let n = contacts.len();
     if n == 0 {
-        return MARGIN_FLOOR;
+        return None;
     }
     let nvar = 3 * n + 1;
     let sv = 3 * n;
@@ -123,13 +140,11 @@ fn margin_socp(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> f64 {
     let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(7), NonnegativeConeT(1)];
     cones.extend((0..n).map(|_| SecondOrderConeT(3)));
     let settings = DefaultSettings { verbose: false, ..DefaultSettings::default() };
-    let Ok(mut solver) = DefaultSolver::new(&p, &q, &a, &b, &cones, settings) else {
-        return MARGIN_FLOOR;
-    };
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => solver.solution.x[sv].max(MARGIN_FLOOR),
-        _ => MARGIN_FLOOR,
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Some((solver.solution.x[sv].max(MARGIN_FLOOR), solver.solution.x.clone())),
+        _ => None,
     }
 }
 

@@ -1,0 +1,330 @@
+//! Contact placement that maximises the Ferrari–Canny ε_L1 (4-sided pyramid) on a chosen face set
+//! (issue 4; METHOD.md F6: the paper's rule reaches 40 % of a brute-force optimum on the tetrahedron).
+//!
+//! ε_L1 depends only on the contact points and normals, so the force directions are left free inside
+//! their cones: any contacts with ε > 0 admit an equilibrium with every force strictly inside its cone.
+//! The search is a pattern search over the 2-D coordinates of the four contacts on their inset faces,
+//! started from the paper-rule contacts and from the best combinations of a coarse lattice. The forces
+//! reported are the exact-cone margin's most robust equilibrium, projected onto the exact equilibrium
+//! subspace so that the residual is at rounding level.
+
+use crate::geom::Vec3;
+use crate::metrics::{epsilon_l1, lattice_points, max_margin_forces, ContactPoint, WrenchFrame};
+use nalgebra::{SMatrix, SVector};
+use rayon::prelude::*;
+
+/// Which rule places the contacts of the plan's grasps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactRule {
+    /// The paper's §6 constructions (one grasp per class), forces along n_fi.
+    Paper,
+    /// The paper-rule grasps plus one grasp whose contacts maximise ε_L1 (m = 4).
+    #[default]
+    Optimized,
+}
+
+impl ContactRule {
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactRule::Paper => "paper",
+            ContactRule::Optimized => "optimized",
+        }
+    }
+}
+
+impl std::str::FromStr for ContactRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(ContactRule::Paper),
+            "optimized" | "optimised" => Ok(ContactRule::Optimized),
+            _ => Err(format!("unknown contact rule '{s}' (expected paper or optimized)")),
+        }
+    }
+}
+
+/// One face as the search sees it: a convex polygon in a 2-D chart of its plane.
+struct Chart {
+    origin: Vec3,
+    u: Vec3,
+    v: Vec3,
+    /// Polygon vertices in chart coordinates, counter-clockwise in (u, v).
+    poly: Vec<[f64; 2]>,
+    /// Largest distance from the origin to a vertex: the scale of the steps on this face.
+    radius: f64,
+}
+
+impl Chart {
+    /// The chart of a polygon; axes from the polygon itself, so the chart moves with the object.
+    fn new(polygon: &[Vec3], normal: Vec3) -> Chart {
+        let origin = polygon.iter().sum::<Vec3>() / polygon.len() as f64;
+        let u = (polygon[1] - polygon[0]).normalize();
+        let v = normal.cross(&u);
+        let mut poly: Vec<[f64; 2]> = polygon.iter().map(|p| [(p - origin).dot(&u), (p - origin).dot(&v)]).collect();
+        let area2: f64 = (0..poly.len()).map(|i| cross2(poly[i], poly[(i + 1) % poly.len()])).sum();
+        if area2 < 0.0 {
+            poly.reverse();
+        }
+        let radius = poly.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+        Chart { origin, u, v, poly, radius }
+    }
+
+    fn point(&self, x: [f64; 2]) -> Vec3 {
+        self.origin + self.u * x[0] + self.v * x[1]
+    }
+
+    fn coords(&self, p: &Vec3) -> [f64; 2] {
+        [(p - self.origin).dot(&self.u), (p - self.origin).dot(&self.v)]
+    }
+
+    /// The nearest point of the polygon (the point itself when inside).
+    fn project(&self, x: [f64; 2]) -> [f64; 2] {
+        let n = self.poly.len();
+        let inside = (0..n).all(|i| cross2(sub2(self.poly[(i + 1) % n], self.poly[i]), sub2(x, self.poly[i])) >= 0.0);
+        if inside {
+            return x;
+        }
+        let mut best = (f64::INFINITY, x);
+        for i in 0..n {
+            let (a, b) = (self.poly[i], self.poly[(i + 1) % n]);
+            let ab = sub2(b, a);
+            let t = (dot2(sub2(x, a), ab) / dot2(ab, ab)).clamp(0.0, 1.0);
+            let q = [a[0] + ab[0] * t, a[1] + ab[1] * t];
+            let d = dot2(sub2(x, q), sub2(x, q));
+            if d < best.0 {
+                best = (d, q);
+            }
+        }
+        best.1
+    }
+}
+
+fn cross2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+fn sub2(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// The result of the search, in the coordinates of the input polygons.
+#[derive(Clone, Copy, Debug)]
+pub struct OptimizedContacts {
+    pub points: [Vec3; 4],
+    /// Unit force directions of an exact equilibrium, strictly inside the cones.
+    pub forces: [Vec3; 4],
+    /// ε_L1 (m = 4) of `points` as the search evaluated it.
+    pub epsilon: f64,
+    /// ε evaluations spent.
+    pub evaluations: usize,
+}
+
+/// Tuning of the search; the defaults reach the K = 8 brute-force optimum on the shared meshes.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchOptions {
+    /// Points per face of the coarse lattice whose best combinations seed the search.
+    pub lattice: usize,
+    /// Lattice combinations kept as seeds (besides the given ones).
+    pub lattice_seeds: usize,
+    /// First step, as a fraction of each face's radius; the search stops below `min_step`.
+    pub first_step: f64,
+    pub min_step: f64,
+    /// Pseudo-random 8-D poll directions per round, besides the axes and the radial move.
+    pub random_directions: usize,
+}
+
+impl Default for SearchOptions {
+    fn default() -> Self {
+        SearchOptions { lattice: 3, lattice_seeds: 3, first_step: 0.25, min_step: 1e-3, random_directions: 8 }
+    }
+}
+
+/// Relative gain an improvement must exceed: keeps ties on symmetric objects from being resolved by
+/// rounding noise.
+const GAIN: f64 = 1e-9;
+
+/// Maximises ε_L1 (m = 4) over one contact per polygon (convex, any coordinates as long as `frame`
+/// matches them), from the `seeds` and the best coarse-lattice combinations. `None` when no
+/// force-closure contacts were found or no equilibrium could be made exact.
+pub fn optimize_contacts(
+    polygons: [&[Vec3]; 4],
+    normals: &[Vec3; 4],
+    mu: f64,
+    frame: &WrenchFrame,
+    seeds: &[[Vec3; 4]],
+    opts: &SearchOptions,
+) -> Option<OptimizedContacts> {
+    let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i]));
+    let eval = |x: &[[f64; 2]; 4]| -> f64 {
+        let c: Vec<ContactPoint> = (0..4).map(|i| ContactPoint { point: charts[i].point(x[i]), normal: normals[i] }).collect();
+        let e = epsilon_l1(&c, mu, 4, frame);
+        if e.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            e
+        }
+    };
+    let mut starts: Vec<[[f64; 2]; 4]> =
+        seeds.iter().map(|s| std::array::from_fn(|i| charts[i].project(charts[i].coords(&s[i])))).collect();
+    // coarse lattice: every combination scored, the best few kept (ties: first in order)
+    let lat: Vec<Vec<[f64; 2]>> = (0..4)
+        .map(|i| lattice_points(polygons[i], opts.lattice, 0.0).iter().map(|p| charts[i].project(charts[i].coords(p))).collect())
+        .collect();
+    let combos = index_combinations(&lat.iter().map(Vec::len).collect::<Vec<_>>());
+    let mut scored: Vec<(f64, usize)> =
+        combos.par_iter().enumerate().map(|(k, c)| (eval(&std::array::from_fn(|i| lat[i][c[i]])), k)).collect();
+    let mut evaluations = scored.len();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    starts.extend(scored.iter().take(opts.lattice_seeds).filter(|s| s.0 > 0.0).map(|s| std::array::from_fn(|i| lat[i][combos[s.1][i]])));
+
+    let results: Vec<([[f64; 2]; 4], f64, usize)> = starts.par_iter().map(|x0| pattern_search(&charts, *x0, &eval, opts)).collect();
+    evaluations += results.iter().map(|r| r.2).sum::<usize>();
+    // best ε; ties to the earliest start, so the answer does not depend on the thread count
+    let (x, epsilon, _) = results.into_iter().reduce(|a, b| if b.1 > a.1 + GAIN * a.1.abs() { b } else { a })?;
+    if !(epsilon > 0.0) {
+        return None;
+    }
+    let points: [Vec3; 4] = std::array::from_fn(|i| charts[i].point(x[i]));
+    let forces = exact_equilibrium(&points, normals, mu, frame)?;
+    Some(OptimizedContacts { points, forces, epsilon, evaluations })
+}
+
+/// Every index combination of four ranges, last varying fastest.
+fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
+    let mut out = Vec::with_capacity(n.iter().product());
+    for a in 0..n[0] {
+        for b in 0..n[1] {
+            for c in 0..n[2] {
+                for d in 0..n[3] {
+                    out.push([a, b, c, d]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Pattern search with projection onto the polygons. Each round polls ± every chart axis of every
+/// contact, the joint radial move of all four contacts (about their faces' centres) and
+/// `random_directions` pseudo-random 8-D directions (a fixed sequence, so runs repeat exactly): ε is
+/// a minimum over hull facets, and at its kinks only moves of several contacts together gain. A
+/// gaining move is repeated while it gains; the step halves when a round gains nothing.
+fn pattern_search(
+    charts: &[Chart; 4],
+    mut x: [[f64; 2]; 4],
+    eval: &(impl Fn(&[[f64; 2]; 4]) -> f64 + Sync),
+    opts: &SearchOptions,
+) -> ([[f64; 2]; 4], f64, usize) {
+    let mut e = eval(&x);
+    let mut n = 1;
+    let mut step = opts.first_step;
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut dirs: Vec<[[f64; 2]; 4]> = Vec::new();
+    while step >= opts.min_step {
+        dirs.clear();
+        for i in 0..4 {
+            for d in 0..2 {
+                let mut u = [[0.0; 2]; 4];
+                u[i][d] = 1.0;
+                dirs.push(u);
+            }
+        }
+        dirs.push(x.map(|p| {
+            let r = p[0].hypot(p[1]);
+            if r > 0.0 {
+                [p[0] / r, p[1] / r]
+            } else {
+                [0.0, 0.0]
+            }
+        }));
+        for _ in 0..opts.random_directions {
+            let mut u = [[0.0; 2]; 4];
+            for p in u.iter_mut().flatten() {
+                rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *p = (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            }
+            let norm = u.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+            dirs.push(u.map(|p| [p[0] / norm, p[1] / norm]));
+        }
+        let mut gained = false;
+        for u in &dirs {
+            for sign in [1.0, -1.0] {
+                loop {
+                    let y: [[f64; 2]; 4] = std::array::from_fn(|i| {
+                        let h = sign * step * charts[i].radius;
+                        charts[i].project([x[i][0] + h * u[i][0], x[i][1] + h * u[i][1]])
+                    });
+                    if y == x {
+                        break;
+                    }
+                    let ey = eval(&y);
+                    n += 1;
+                    if ey > e + GAIN * e.abs().max(1e-12) {
+                        (x, e, gained) = (y, ey, true);
+                    } else {
+                        break;
+                    }
+                }
+            }
+        }
+        if !gained {
+            step *= 0.5;
+        }
+    }
+    (x, e, n)
+}
+
+/// Unit force directions of an exact equilibrium strictly inside the cones: the exact-cone margin's
+/// solution, corrected by the least-norm change that zeroes the net wrench (the solver's own balance
+/// is only good to its tolerance). `None` if a corrected force leaves its cone.
+pub fn exact_equilibrium(points: &[Vec3; 4], normals: &[Vec3; 4], mu: f64, frame: &WrenchFrame) -> Option<[Vec3; 4]> {
+    let contacts: Vec<ContactPoint> = (0..4).map(|i| ContactPoint { point: points[i], normal: normals[i] }).collect();
+    let (_, f) = max_margin_forces(&contacts, mu, frame)?;
+    let mut w = SMatrix::<f64, 6, 12>::zeros();
+    let mut x = SVector::<f64, 12>::zeros();
+    for i in 0..4 {
+        let rel = (points[i] - frame.center_of_mass) / frame.torque_scale;
+        for d in 0..3 {
+            let mut e = Vec3::zeros();
+            e[d] = 1.0;
+            let t = rel.cross(&e);
+            w[(d, 3 * i + d)] = 1.0;
+            for k in 0..3 {
+                w[(3 + k, 3 * i + d)] = t[k];
+            }
+            x[3 * i + d] = f[i][d];
+        }
+    }
+    // two rounds of x ← x − Wᵀ(WWᵀ)⁻¹Wx: the second removes what rounding left of the first
+    let gram = (w * w.transpose()).cholesky()?;
+    for _ in 0..2 {
+        x -= w.transpose() * gram.solve(&(w * x));
+    }
+    let forces: [Vec3; 4] = std::array::from_fn(|i| Vec3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]));
+    let alpha = mu.atan();
+    forces
+        .iter()
+        .zip(normals)
+        .all(|(f, n)| f.norm() > 0.0 && crate::geom::angle_between(f, n) < alpha)
+        .then(|| forces.map(|f| f.normalize()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_keeps_inner_points_and_clamps_outer_ones() {
+        let square = [Vec3::new(0., 0., 0.), Vec3::new(1., 0., 0.), Vec3::new(1., 1., 0.), Vec3::new(0., 1., 0.)];
+        let c = Chart::new(&square, Vec3::z());
+        let inner = c.coords(&Vec3::new(0.3, 0.6, 0.));
+        assert_eq!(c.project(inner), inner);
+        let p = c.point(c.project(c.coords(&Vec3::new(2.0, 0.5, 0.))));
+        assert!((p - Vec3::new(1.0, 0.5, 0.)).norm() < 1e-12, "{p}");
+        let p = c.point(c.project(c.coords(&Vec3::new(-1.0, -3.0, 0.))));
+        assert!(p.norm() < 1e-12, "{p}");
+    }
+}
