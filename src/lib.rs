@@ -3,6 +3,7 @@
 
 pub mod combin;
 pub mod contacts;
+pub mod evaluate;
 pub mod faces;
 pub mod geom;
 pub mod lp;

@@ -32,6 +32,48 @@ enum Command {
     Faces(FacesArgs),
     /// Draw a saved plan (JSON from `plan --json`) without recomputing it.
     Render(RenderArgs),
+    /// Score a given grasp (JSON with four contacts, or a plan): metrics, force closure, Q of its set.
+    Evaluate(EvaluateArgs),
+    /// The paper's Table 2 brute-force optimum: K lattice points per face, every combination, best ε_L1.
+    Optimum(OptimumArgs),
+}
+
+#[derive(Args)]
+struct EvaluateArgs {
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
+    mesh: PathBuf,
+    /// {"contacts": [{"point": [x,y,z], "normal"?: [..], "force"?: [..]}, ...]} or a plan JSON.
+    grasp: PathBuf,
+    /// Which grasp of a plan JSON (0 = the first).
+    #[arg(long = "grasp", id = "grasp_index", value_name = "K")]
+    grasp_index: Option<usize>,
+    /// Coulomb friction coefficient μ (default: the plan's, else 0.36).
+    #[arg(long, allow_hyphen_values = true)]
+    mu: Option<f64>,
+    /// Centre of mass "X,Y,Z" (default: the plan's, else the volume centroid).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    com: Option<Vec3>,
+}
+
+#[derive(Args)]
+struct OptimumArgs {
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
+    mesh: PathBuf,
+    /// Four face ids "a,b,c,d" (default: the plan's best --sets sets).
+    #[arg(long, value_delimiter = ',')]
+    faces: Option<Vec<usize>>,
+    /// Lattice points per face (K): K⁴ combinations per set.
+    #[arg(long, default_value_t = 8)]
+    points: usize,
+    /// How many of the plan's best sets.
+    #[arg(long, default_value_t = 1)]
+    sets: usize,
+    /// Coulomb friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
+    mu: f64,
+    /// Write the result as JSON to FILE, or to stdout with "-" (default: a summary on stdout).
+    #[arg(long)]
+    json: Option<String>,
 }
 
 #[derive(Args)]
@@ -198,6 +240,8 @@ fn main() -> ExitCode {
         Command::Screen(a) => run_screen(a),
         Command::Faces(a) => run_faces(a),
         Command::Render(a) => run_render(a),
+        Command::Evaluate(a) => run_evaluate(a),
+        Command::Optimum(a) => run_optimum(a),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -517,6 +561,86 @@ fn run_faces(a: FacesArgs) -> CliResult {
                     "  {:>4}  normal [{:+.4}, {:+.4}, {:+.4}]  {} vertices  area {:.6}",
                     f.id, f.normal.x, f.normal.y, f.normal.z, f.vertices.len(), f.area
                 );
+            }
+            Ok(())
+        }
+    }
+}
+
+fn run_evaluate(a: EvaluateArgs) -> CliResult {
+    let text = std::fs::read_to_string(&a.grasp).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
+    let contacts = quadgrasp::evaluate::parse_contacts(&text, a.grasp_index).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
+    // a plan's own μ and c_m, so that its grasps score as they were reported
+    let plan: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let plan_com = plan["center_of_mass"].as_array().and_then(|c| match c[..] {
+        [ref x, ref y, ref z] => Some(Vec3::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
+        _ => None,
+    });
+    let object = load(&a.mesh)?;
+    let options = PlanOptions {
+        mu: a.mu.or(plan["mu"].as_f64()).unwrap_or(0.36),
+        center_of_mass: a.com.or(plan_com),
+        ..PlanOptions::default()
+    };
+    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let report = quadgrasp::evaluate::evaluate(&planner, &contacts)?;
+    write_output("-", &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"))
+}
+
+fn run_optimum(a: OptimumArgs) -> CliResult {
+    if a.points == 0 {
+        return Err("--points must be at least 1".to_string());
+    }
+    let object = load(&a.mesh)?;
+    let options = PlanOptions { mu: a.mu, ..PlanOptions::default() };
+    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let sets: Vec<[usize; 4]> = match &a.faces {
+        Some(f) => {
+            let ids: [usize; 4] = f[..].try_into().map_err(|_| format!("--faces needs four face ids, got {}", f.len()))?;
+            if let Some(bad) = ids.iter().find(|&&i| i >= object.faces.len()) {
+                return Err(format!("--faces: face {bad} does not exist (the object has {} faces)", object.faces.len()));
+            }
+            if (0..4).any(|i| (i + 1..4).any(|j| ids[i] == ids[j])) {
+                return Err("--faces: the four faces must be distinct".to_string());
+            }
+            vec![ids]
+        }
+        None => {
+            let outcome = planner.screen(&mut quadgrasp::screen::cpu::CpuScreen::default()).map_err(|e| e.to_string())?;
+            planner.best_sets(&outcome, a.sets).iter().map(|s| s.faces).collect()
+        }
+    };
+    if sets.is_empty() {
+        eprintln!("{}: no 4-face set admits a force-closure grasp with mu = {}", object.name, a.mu);
+    }
+    let per_set = (a.points as u64).pow(4);
+    let bar = ProgressBar::with_draw_target(Some(per_set * sets.len() as u64), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {human_pos}/{human_len} combinations  {per_sec}  ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(object.name.clone());
+    let mut results = Vec::new();
+    for ids in &sets {
+        let faces: [(Vec<Vec3>, Vec3); 4] = ids.map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
+        let t = std::time::Instant::now();
+        let (eps, points) = quadgrasp::metrics::brute_force_optimum(&faces, a.points, a.mu, &planner.frame, Some(&bar));
+        results.push(serde_json::json!({
+            "faces": ids, "optimum_eps4": eps, "points": points.map(|p| [p.x, p.y, p.z]), "ms": t.elapsed().as_secs_f64() * 1e3,
+        }));
+    }
+    bar.finish_and_clear();
+    let out = serde_json::json!({
+        "schema": "quadgrasp.optimum/1", "mesh": object.name, "mu": a.mu, "points": a.points,
+        "conventions": "4-sided pyramid, torque about c_m divided by r_max, lattice inset 0.05 (METHOD.md §3)",
+        "sets": results,
+    });
+    match &a.json {
+        Some(t) => write_output(t, &(serde_json::to_string_pretty(&out).map_err(|e| e.to_string())? + "\n")),
+        None => {
+            for r in out["sets"].as_array().into_iter().flatten() {
+                say!("{}: faces {} K = {}: optimum eps_L1 (m=4) = {:.7} ({:.0} ms)", object.name, r["faces"], a.points, r["optimum_eps4"].as_f64().unwrap_or(0.0), r["ms"].as_f64().unwrap_or(0.0));
             }
             Ok(())
         }

@@ -1,0 +1,140 @@
+//! Scoring a user-supplied grasp (`quadgrasp evaluate`): four contact points, optionally with normals
+//! and force directions, or a grasp of a saved plan. Faces are found from the points; a point off the
+//! surface, on an edge (where the normal is ill-defined) or with a normal that disagrees with its face
+//! is an error naming the contact.
+
+use crate::geom::{from_array, to_array, Vec3};
+use crate::metrics::{grasp_metrics, ContactPoint};
+use crate::orientation::Friction;
+use crate::plan::{Object, Planner};
+use crate::screen::cpu::CpuScreen;
+use crate::verify::verify_grasp;
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+/// One contact as the input gives it.
+#[derive(Deserialize, Clone, Debug)]
+pub struct ContactInput {
+    pub point: [f64; 3],
+    #[serde(default)]
+    pub normal: Option<[f64; 3]>,
+    #[serde(default)]
+    pub force: Option<[f64; 3]>,
+}
+
+/// The contacts of `text`: a `{"contacts": [...]}` object, or a plan whose grasp `grasp` (default the
+/// first) is taken.
+pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInput>, String> {
+    let v: Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+    let contacts = match v.get("grasps").and_then(Value::as_array) {
+        Some(grasps) => {
+            let k = grasp.unwrap_or(0);
+            let g = grasps.get(k).ok_or_else(|| format!("the plan has {} grasps; --grasp {k} does not exist", grasps.len()))?;
+            g.get("contacts").cloned()
+        }
+        None if grasp.is_some() => return Err("--grasp applies to a plan JSON; this file has no \"grasps\"".to_string()),
+        None => v.get("contacts").cloned(),
+    }
+    .ok_or("no \"contacts\" list (expected {\"contacts\": [{\"point\": [x,y,z]}, ...]} or a plan)")?;
+    let list: Vec<ContactInput> = serde_json::from_value(contacts).map_err(|e| format!("bad contacts: {e}"))?;
+    if list.len() != 4 {
+        return Err(format!("a four-finger grasp needs 4 contacts, got {}", list.len()));
+    }
+    for (k, c) in list.iter().enumerate() {
+        let finite = |a: &[f64; 3]| a.iter().all(|x| x.is_finite());
+        if !finite(&c.point) || !c.normal.as_ref().is_none_or(finite) || !c.force.as_ref().is_none_or(finite) {
+            return Err(format!("contact {k}: coordinates must be finite numbers"));
+        }
+    }
+    Ok(list)
+}
+
+/// Distances relative to the bounding-box diagonal within which a point counts as on a face.
+const ON_FACE: f64 = 1e-6;
+/// Largest angle (radians) between a given normal and its face's.
+const NORMAL_ANGLE: f64 = 1e-4;
+
+/// The face contact `k` lies on.
+pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, String> {
+    let p = from_array(c.point);
+    let tol = ON_FACE * object.mass.bbox_diagonal;
+    let on: Vec<usize> = object.faces.iter().filter(|f| f.contains(&p, tol)).map(|f| f.id).collect();
+    let Some(&first) = on.first() else {
+        let nearest = object.faces.iter().map(|f| (f.normal.dot(&p) - f.offset).abs()).fold(f64::INFINITY, f64::min);
+        return Err(format!("contact {k}: point {:?} is not on the surface (off every face; nearest face plane at {nearest:.3e})", c.point));
+    };
+    let n0 = object.faces[first].normal;
+    if let Some(&other) = on.iter().find(|&&i| object.faces[i].normal.angle(&n0) > NORMAL_ANGLE) {
+        return Err(format!("contact {k}: point {:?} is on the edge between faces {first} and {other} (its normal is ill-defined)", c.point));
+    }
+    if let Some(n) = c.normal {
+        let n = from_array(n);
+        let angle = if n.norm() > 0.0 { n.angle(&n0) } else { f64::NAN };
+        if !(angle <= NORMAL_ANGLE) {
+            let hint = if angle > std::f64::consts::FRAC_PI_2 { " (normals point into the object)" } else { "" };
+            return Err(format!(
+                "contact {k}: normal {:?} disagrees with face {first}'s inward normal {:?} ({:.3}°){hint}",
+                to_array(&n),
+                to_array(&n0),
+                angle.to_degrees()
+            ));
+        }
+    }
+    Ok(first)
+}
+
+/// The evaluation report: faces, metrics, force closure, the forces' equilibrium when given, and the
+/// paper's Q of the face set when it is a valid set (found by screening the object with `planner`).
+pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, String> {
+    let object = planner.object;
+    let faces: Vec<usize> = contacts.iter().enumerate().map(|(k, c)| locate(object, k, c)).collect::<Result<_, _>>()?;
+    let points: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].point));
+    let normals: [Vec3; 4] = std::array::from_fn(|k| object.faces[faces[k]].normal);
+    let cps: Vec<ContactPoint> = (0..4).map(|k| ContactPoint { point: points[k], normal: normals[k] }).collect();
+    let metrics = grasp_metrics(&cps, planner.options.mu, &planner.frame);
+    let mut out = json!({
+        "schema": "quadgrasp.evaluate/1",
+        "mesh": object.name,
+        "mu": planner.options.mu,
+        "center_of_mass": to_array(&planner.frame.center_of_mass),
+        "torque_scale": planner.frame.torque_scale,
+        "contacts": (0..4).map(|k| json!({"face": faces[k], "point": contacts[k].point, "normal": to_array(&normals[k])})).collect::<Vec<_>>(),
+        "force_closure": metrics.exact_cone_margin > 0.0,
+        "metrics": metrics,
+    });
+    match contacts.iter().filter(|c| c.force.is_some()).count() {
+        0 => {}
+        4 => {
+            let forces: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].force.unwrap_or_default()));
+            if let Some(k) = forces.iter().position(|f| !(f.norm() > 0.0)) {
+                return Err(format!("contact {k}: force direction is zero"));
+            }
+            let forces = forces.map(|f| f.normalize());
+            let fr = Friction::new(planner.options.mu).ok_or("bad friction coefficient")?;
+            let check = verify_grasp(&points, &normals, &forces, &fr, &planner.frame);
+            let in_cones: Vec<bool> = (0..4).map(|k| forces[k].angle(&normals[k]) < fr.alpha).collect();
+            out["magnitudes"] = json!(check.magnitudes);
+            out["equilibrium_residual"] = json!(check.equilibrium_residual);
+            out["forces_in_cones"] = json!(in_cones);
+        }
+        n => return Err(format!("{n} of 4 contacts give a force direction: give all four or none")),
+    }
+    out["face_set"] = face_set_quality(planner, &faces)?;
+    Ok(out)
+}
+
+/// Q (and its factors and rank) of the grasp's face set among all valid sets, or `null` when the faces
+/// are not four distinct ones forming a valid set.
+fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, String> {
+    let mut sorted = faces.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    if sorted.len() < 4 {
+        return Ok(Value::Null);
+    }
+    let outcome = planner.screen(&mut CpuScreen::default()).map_err(|e| e.to_string())?;
+    let ranked = planner.best_sets(&outcome, usize::MAX);
+    Ok(ranked.iter().find(|s| s.faces[..] == sorted[..]).map_or(Value::Null, |s| {
+        json!({"faces": s.faces, "rank": s.rank, "valid_sets": ranked.len(), "quality": s.quality, "q1": s.q1, "q2": s.q2, "q3": s.q3})
+    }))
+}
