@@ -6,6 +6,7 @@ use common::*;
 use proptest::prelude::*;
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::mesh::TriMesh;
+use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions};
 use quadgrasp::report::PlanReport;
 
@@ -15,7 +16,10 @@ fn rotation(axis: Vec3, angle: f64) -> nalgebra::Rotation3<f64> {
 
 fn plan_of(mesh: TriMesh) -> (Object, PlanReport) {
     let object = Object::from_mesh("m".into(), mesh).unwrap();
-    let report = plan_object(&object, PlanOptions { top: 5, ..PlanOptions::default() });
+    // The paper-rule grasps only: the optimised grasp maximises ε on a pyramid turned in world axes
+    // (METHOD §3), so a rotated object has a different optimum (tests/quality.rs checks it under
+    // translation and scaling).
+    let report = plan_object(&object, PlanOptions { top: 5, contacts: ContactRule::Paper, ..PlanOptions::default() });
     (object, report)
 }
 
