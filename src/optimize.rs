@@ -138,7 +138,7 @@ pub struct SearchOptions {
 
 impl Default for SearchOptions {
     fn default() -> Self {
-        SearchOptions { lattice: 3, lattice_seeds: 3, first_step: 0.25, min_step: 1e-3, random_directions: 8 }
+        SearchOptions { lattice: 3, lattice_seeds: 2, first_step: 0.25, min_step: 2e-3, random_directions: 4 }
     }
 }
 
