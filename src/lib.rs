@@ -3,10 +3,12 @@
 
 pub mod combin;
 pub mod contacts;
+pub mod evaluate;
 pub mod faces;
 pub mod geom;
 pub mod lp;
 pub mod mesh;
+pub mod optimize;
 pub mod metrics;
 pub mod orientation;
 pub mod plan;
