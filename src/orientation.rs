@@ -352,104 +352,221 @@ pub fn trihedra(star: &[Vec3; 4]) -> [[Vec3; 4]; 4] {
 }
 
 /// Largest circular cone (axis, half-angle) inside C ∩ {x : g_k·x ≥ 0}, C the cone of half-angle α about
-/// the unit axis n. The optimum is a KKT point with one to three active constraints; every such
-/// candidate is enumerated and scored by its exact clearance, so the best candidate is the optimum.
-pub fn largest_inscribed_cone(n: &Vec3, alpha: f64, g: &[Vec3; 4]) -> (Vec3, f64) {
-    let clearance = |a: &Vec3| -> f64 {
-        let mut d = alpha - angle_between(a, n);
-        for gk in g {
-            d = d.min(gk.dot(a).clamp(-1.0, 1.0).asin());
+/// the unit axis n.
+///
+/// The clearance of an axis a (the largest cone about a that fits) is min(α − ∠(a, n), asin(g_k·a));
+/// its superlevel sets are intersections of caps smaller than a hemisphere, so the optimum is unique
+/// and is a KKT point with one to three active constraints. Candidates for each active set are tried
+/// cheapest and likeliest first; a candidate whose active gradients hold 0 in their convex hull
+/// (optimal for the relaxation to its active set) and that meets every other constraint is optimal
+/// outright. Should rounding leave every candidate uncertified, the best of them all is the optimum,
+/// as in a plain enumeration. Candidates are compared by the sine of their clearance (monotone on the
+/// clearances that matter), which needs no trigonometry.
+pub fn largest_inscribed_cone(n: &Vec3, fr: &Friction, g: &[Vec3; 4]) -> (Vec3, f64) {
+    let cone = Cone { n: *n, alpha: fr.alpha, sin_alpha: fr.sin_alpha, cos_alpha: fr.cos_alpha, g: *g };
+    let axis = cone.optimum();
+    (axis, clearance(n, fr.alpha, g, &axis))
+}
+
+/// Clearance of axis `a` in radians (see [`largest_inscribed_cone`]).
+fn clearance(n: &Vec3, alpha: f64, g: &[Vec3; 4], a: &Vec3) -> f64 {
+    g.iter().fold(alpha - angle_between(a, n), |d, gk| d.min(gk.dot(a).clamp(-1.0, 1.0).asin()))
+}
+
+/// Slack (sine of the clearance) within which a constraint counts as met by a certified candidate.
+const SLACK: f64 = 1e-13;
+
+/// The data of one cone search.
+struct Cone {
+    n: Vec3,
+    alpha: f64,
+    sin_alpha: f64,
+    cos_alpha: f64,
+    g: [Vec3; 4],
+}
+
+/// Pairs and triples of plane indices.
+const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+const TRIPLES: [(usize, usize, usize); 4] = [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)];
+
+impl Cone {
+    /// sin(α − ∠(a, n)) for unit a; −2 (below every plane term) when α − ∠(a, n) < −π/2, where the
+    /// sine stops being monotone.
+    #[inline]
+    fn cap_sin(&self, a: &Vec3) -> f64 {
+        let c = a.dot(&self.n);
+        if c < -self.sin_alpha {
+            return -2.0;
         }
-        d
-    };
-    // A candidate that is optimal for a relaxation (a subset of the constraints) and meets all the
-    // others is optimal outright; most sets end at the first or second stage.
-    const SLACK: f64 = 1e-13;
-    let c = clearance(n);
-    if c >= alpha - SLACK {
-        return (*n, c);
+        self.sin_alpha * c - self.cos_alpha * a.cross(&self.n).norm()
     }
-    let mut best = (*n, c);
-    let mut consider = |a: Vec3| {
-        if a.iter().all(|x| x.is_finite()) {
-            let c = clearance(&a);
-            if c > best.1 {
-                best = (a, c);
-            }
-        }
-    };
-    for gk in g {
-        // cap and one plane: rotate the axis away from the plane by half the deficit.
-        let beta = gk.dot(n).clamp(-1.0, 1.0).asin();
-        let t = (alpha - beta) / 2.0;
-        if t > 0.0 {
-            let a = rotate_towards(n, gk, t);
-            consider(a);
-            if clearance(&a) >= (alpha + beta) / 2.0 - SLACK {
-                return best;
-            }
-        }
+
+    /// Sine of the clearance of unit a, and whether each plane other than those in `active` (bit k)
+    /// and the cap (bit 4) is met within [`SLACK`] of the value `v` of the active ones.
+    #[inline]
+    fn meets_others(&self, a: &Vec3, active: u32, v: f64) -> bool {
+        (active & 16 != 0 || self.cap_sin(a) >= v - SLACK)
+            && (0..4).all(|k| active & (1 << k) != 0 || self.g[k].dot(a) >= v - SLACK)
     }
-    for j in 0..4 {
-        for k in j + 1..4 {
-            // two planes (the lune's bisector) and cap with two planes
-            let sum = g[j] + g[k];
-            if sum.norm() > 1e-12 {
-                consider(sum.normalize());
+
+    #[inline]
+    fn score(&self, a: &Vec3) -> f64 {
+        self.g.iter().fold(self.cap_sin(a), |d, gk| d.min(gk.dot(a)))
+    }
+
+    fn optimum(&self) -> Vec3 {
+        let n = self.n;
+        let s_n = self.score(&n);
+        if s_n >= self.sin_alpha - SLACK {
+            return n;
+        }
+        let mut best = (n, s_n);
+        let mut consider = |a: Vec3, best: &mut (Vec3, f64)| {
+            if a.iter().all(|x| x.is_finite()) {
+                let s = self.score(&a);
+                if s > best.1 {
+                    *best = (a, s);
+                }
             }
-            if let Some(a) = cap_and_two_planes(n, alpha, &g[j], &g[k]) {
-                consider(a);
-            }
-            for l in k + 1..4 {
-                let m = Matrix3::from_rows(&[g[j].transpose(), g[k].transpose(), g[l].transpose()]);
-                if let Some(inv) = m.try_inverse() {
-                    let a = inv * Vec3::new(1.0, 1.0, 1.0);
-                    if a.norm() > 0.0 {
-                        let a = a.normalize();
-                        consider(if g[j].dot(&a) >= 0.0 { a } else { -a });
-                    }
+        };
+        // cap and one plane: rotate the axis away from the plane by half the deficit α − β_k.
+        for (k, gk) in self.g.iter().enumerate() {
+            let sin_beta = gk.dot(&n).clamp(-1.0, 1.0);
+            let t = (self.alpha - sin_beta.asin()) / 2.0;
+            if t > 0.0 {
+                let a = rotate_towards(&n, gk, t);
+                consider(a, &mut best);
+                let (st, ct) = t.sin_cos();
+                // value sin((α + β)/2) = sin(α − t)
+                if self.meets_others(&a, 1 << k, self.sin_alpha * ct - self.cos_alpha * st) {
+                    return a;
                 }
             }
         }
-    }
-    best
-}
-
-/// The axis equidistant from planes j and k whose distance to them equals its clearance inside the cap:
-/// on the bisector great circle, between the peaks of the two distances, found by bisection.
-fn cap_and_two_planes(n: &Vec3, alpha: f64, gj: &Vec3, gk: &Vec3) -> Option<Vec3> {
-    let axis = gj - gk;
-    if axis.norm() < 1e-12 {
-        return None;
-    }
-    let axis = axis.normalize();
-    let proj = |v: &Vec3| -> Option<Vec3> {
-        let p = v - axis * axis.dot(v);
-        (p.norm() > 1e-12).then(|| p.normalize())
-    };
-    let (pn, pg) = (proj(n)?, proj(gj)?);
-    let plane_d = |a: &Vec3| gj.dot(a).clamp(-1.0, 1.0).asin();
-    let cap_d = |a: &Vec3| alpha - angle_between(a, n);
-    // walk from the cap's peak pn towards the planes' peak pg
-    let span = angle_between(&pn, &pg);
-    let at = |t: f64| rotate_towards(&pn, &pg, t);
-    if plane_d(&pn) >= cap_d(&pn) {
-        return Some(pn);
-    }
-    if cap_d(&pg) >= plane_d(&pg) {
-        return Some(pg);
-    }
-    let (mut lo, mut hi) = (0.0, span);
-    for _ in 0..45 {
-        let mid = 0.5 * (lo + hi);
-        let a = at(mid);
-        if plane_d(&a) < cap_d(&a) {
-            lo = mid;
-        } else {
-            hi = mid;
+        // cap and two planes
+        for &(j, k) in &PAIRS {
+            if let Some((a, certified)) = self.cap_and_two_planes(j, k) {
+                consider(a, &mut best);
+                if certified && self.meets_others(&a, 16 | 1 << j | 1 << k, self.g[j].dot(&a).min(self.g[k].dot(&a))) {
+                    return a;
+                }
+            }
         }
+        // three planes: the incentre of their spherical triangle
+        for &(j, k, l) in &TRIPLES {
+            let (gj, gk, gl) = (self.g[j], self.g[k], self.g[l]);
+            let m = Matrix3::from_rows(&[gj.transpose(), gk.transpose(), gl.transpose()]);
+            let Some(inv) = m.try_inverse() else { continue };
+            let a = inv * Vec3::new(1.0, 1.0, 1.0);
+            if !(a.norm() > 0.0) {
+                continue;
+            }
+            let a = a.normalize();
+            let a = if gj.dot(&a) >= 0.0 { a } else { -a };
+            consider(a, &mut best);
+            let d = [a.dot(&gj.cross(&gk)), a.dot(&gk.cross(&gl)), a.dot(&gl.cross(&gj))];
+            let kkt = d.iter().all(|&x| x >= 0.0) || d.iter().all(|&x| x <= 0.0);
+            let v = gj.dot(&a).min(gk.dot(&a)).min(gl.dot(&a));
+            if kkt && self.meets_others(&a, 1 << j | 1 << k | 1 << l, v) {
+                return a;
+            }
+        }
+        // two planes: the lune's bisector (always a KKT point of its pair)
+        for &(j, k) in &PAIRS {
+            let sum = self.g[j] + self.g[k];
+            if sum.norm() > 1e-12 {
+                let a = sum.normalize();
+                consider(a, &mut best);
+                if self.meets_others(&a, 1 << j | 1 << k, self.g[j].dot(&a).min(self.g[k].dot(&a))) {
+                    return a;
+                }
+            }
+        }
+        best.0
     }
-    Some(at(0.5 * (lo + hi)))
+
+    /// The axis equidistant from planes j and k whose distance to them equals its clearance inside the
+    /// cap, with whether it is a KKT point of the three (0 in the hull of the three gradients; the
+    /// clamped ends of the search never are). On the bisector great circle, from the cap's peak pn
+    /// towards the planes' peak pg, plane distance minus cap clearance increases strictly, so its one
+    /// root is found by Newton's method kept inside a shrinking bracket.
+    fn cap_and_two_planes(&self, j: usize, k: usize) -> Option<(Vec3, bool)> {
+        let (gj, gk, n) = (&self.g[j], &self.g[k], &self.n);
+        let axis = gj - gk;
+        if axis.norm() < 1e-12 {
+            return None;
+        }
+        let axis = axis.normalize();
+        let proj = |v: &Vec3| -> Option<(Vec3, f64)> {
+            let p = v - axis * axis.dot(v);
+            let len = p.norm();
+            (len > 1e-12).then(|| (p / len, len))
+        };
+        let ((pn, b), (pg, a_len)) = (proj(n)?, proj(gj)?);
+        // a(t) = cos t·pn + sin t·e; n·a = B cos t, gj·a = A cos(t − span)
+        let (cs, perp) = (pn.dot(&pg), pg - pn * pn.dot(&pg));
+        let sn = perp.norm();
+        let (sa, ca) = (self.sin_alpha, self.cos_alpha);
+        // h = sin(plane distance) − sin(cap clearance), None where the clearance is below −π/2 (h > 0 there)
+        let h = |c: f64, s: f64| -> Option<(f64, f64)> {
+            let bc = b * c;
+            if bc < -sa {
+                return None;
+            }
+            let root = (1.0 - bc * bc).max(0.0).sqrt();
+            let value = a_len * (cs * c + sn * s) - sa * bc + ca * root;
+            let slope = a_len * (sn * c - cs * s) + sa * b * s + if root > 0.0 { ca * b * bc * s / root } else { 0.0 };
+            Some((value, slope))
+        };
+        if h(1.0, 0.0).is_some_and(|(v, _)| v >= 0.0) {
+            return Some((pn, false));
+        }
+        if sn < 1e-300 {
+            return Some((pn, false));
+        }
+        if h(cs, sn).is_some_and(|(v, _)| v <= 0.0) {
+            return Some((pg, false));
+        }
+        let e = perp / sn;
+        let span = sn.atan2(cs);
+        let (mut lo, mut hi) = (0.0, span);
+        let mut t = 0.5 * span;
+        for _ in 0..100 {
+            let (s, c) = t.sin_cos();
+            let next = match h(c, s) {
+                Some((v, slope)) => {
+                    if v == 0.0 {
+                        break;
+                    }
+                    if v < 0.0 {
+                        lo = t;
+                    } else {
+                        hi = t;
+                    }
+                    let newton = t - v / slope;
+                    if newton > lo && newton < hi {
+                        newton
+                    } else {
+                        0.5 * (lo + hi)
+                    }
+                }
+                None => {
+                    hi = t;
+                    0.5 * (lo + hi)
+                }
+            };
+            let done = (next - t).abs() <= 1e-15 * span.max(1.0) || hi - lo <= 1e-15;
+            t = next;
+            if done {
+                break;
+            }
+        }
+        let (s, c) = t.sin_cos();
+        let a = (pn * c + e * s).normalize();
+        let d = [a.dot(&n.cross(gj)), a.dot(&gj.cross(gk)), a.dot(&gk.cross(n))];
+        let kkt = d.iter().all(|&x| x >= 0.0) || d.iter().all(|&x| x <= 0.0);
+        Some((a, kkt))
+    }
 }
 
 /// λ with Σ λ_i v_i = 0, λ_4 = 1 before scaling to Σ λ = 4; `None` unless all λ_i > 0 (the v_i then
@@ -472,7 +589,7 @@ pub fn force_directions(n: &[Vec3; 4], fr: &Friction) -> Option<ForceDirections>
     let mut forces = [Vec3::zeros(); 4];
     let mut half_angles = [0.0; 4];
     for i in 0..4 {
-        let (axis, gamma) = largest_inscribed_cone(&n[i], fr.alpha, &t[i]);
+        let (axis, gamma) = largest_inscribed_cone(&n[i], fr, &t[i]);
         if !(gamma > 0.0) {
             return None;
         }
@@ -487,6 +604,106 @@ pub fn force_directions(n: &[Vec3; 4], fr: &Friction) -> Option<ForceDirections>
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// The plain search [`largest_inscribed_cone`] replaced, kept to check it: every KKT candidate
+    /// scored by its clearance in radians, cap-and-two-planes by a 45-step bisection.
+    fn largest_inscribed_cone_reference(n: &Vec3, alpha: f64, g: &[Vec3; 4]) -> (Vec3, f64) {
+        let clearance = |a: &Vec3| -> f64 {
+            let mut d = alpha - angle_between(a, n);
+            for gk in g {
+                d = d.min(gk.dot(a).clamp(-1.0, 1.0).asin());
+            }
+            d
+        };
+        // A candidate that is optimal for a relaxation (a subset of the constraints) and meets all the
+        // others is optimal outright; most sets end at the first or second stage.
+        const SLACK: f64 = 1e-13;
+        let c = clearance(n);
+        if c >= alpha - SLACK {
+            return (*n, c);
+        }
+        let mut best = (*n, c);
+        let mut consider = |a: Vec3| {
+            if a.iter().all(|x| x.is_finite()) {
+                let c = clearance(&a);
+                if c > best.1 {
+                    best = (a, c);
+                }
+            }
+        };
+        for gk in g {
+            // cap and one plane: rotate the axis away from the plane by half the deficit.
+            let beta = gk.dot(n).clamp(-1.0, 1.0).asin();
+            let t = (alpha - beta) / 2.0;
+            if t > 0.0 {
+                let a = rotate_towards(n, gk, t);
+                consider(a);
+                if clearance(&a) >= (alpha + beta) / 2.0 - SLACK {
+                    return best;
+                }
+            }
+        }
+        for j in 0..4 {
+            for k in j + 1..4 {
+                // two planes (the lune's bisector) and cap with two planes
+                let sum = g[j] + g[k];
+                if sum.norm() > 1e-12 {
+                    consider(sum.normalize());
+                }
+                if let Some(a) = cap_and_two_planes_bisection(n, alpha, &g[j], &g[k]) {
+                    consider(a);
+                }
+                for l in k + 1..4 {
+                    let m = Matrix3::from_rows(&[g[j].transpose(), g[k].transpose(), g[l].transpose()]);
+                    if let Some(inv) = m.try_inverse() {
+                        let a = inv * Vec3::new(1.0, 1.0, 1.0);
+                        if a.norm() > 0.0 {
+                            let a = a.normalize();
+                            consider(if g[j].dot(&a) >= 0.0 { a } else { -a });
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The axis equidistant from planes j and k whose distance to them equals its clearance inside the cap:
+    /// on the bisector great circle, between the peaks of the two distances, found by bisection.
+    fn cap_and_two_planes_bisection(n: &Vec3, alpha: f64, gj: &Vec3, gk: &Vec3) -> Option<Vec3> {
+        let axis = gj - gk;
+        if axis.norm() < 1e-12 {
+            return None;
+        }
+        let axis = axis.normalize();
+        let proj = |v: &Vec3| -> Option<Vec3> {
+            let p = v - axis * axis.dot(v);
+            (p.norm() > 1e-12).then(|| p.normalize())
+        };
+        let (pn, pg) = (proj(n)?, proj(gj)?);
+        let plane_d = |a: &Vec3| gj.dot(a).clamp(-1.0, 1.0).asin();
+        let cap_d = |a: &Vec3| alpha - angle_between(a, n);
+        // walk from the cap's peak pn towards the planes' peak pg
+        let span = angle_between(&pn, &pg);
+        let at = |t: f64| rotate_towards(&pn, &pg, t);
+        if plane_d(&pn) >= cap_d(&pn) {
+            return Some(pn);
+        }
+        if cap_d(&pg) >= plane_d(&pg) {
+            return Some(pg);
+        }
+        let (mut lo, mut hi) = (0.0, span);
+        for _ in 0..45 {
+            let mid = 0.5 * (lo + hi);
+            let a = at(mid);
+            if plane_d(&a) < cap_d(&a) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Some(at(0.5 * (lo + hi)))
+    }
 
     fn fr() -> Friction {
         Friction::new(0.36).unwrap()
@@ -526,6 +743,44 @@ mod tests {
         let n = [unit([0., 0., 1.]), unit([1., 0., 1.]), unit([0., 1., 1.]), unit([-1., -1., 2.])];
         assert!(!passes_delta(&n, &fr()) && !passes_proposition1(&n, &fr()));
         assert!(force_directions(&n, &fr()).is_none());
+    }
+
+    fn assert_same_cone(n: &Vec3, fr: &Friction, g: &[Vec3; 4], thin_ok: bool) {
+        let (a, gamma) = largest_inscribed_cone(n, fr, g);
+        let (a_ref, gamma_ref) = largest_inscribed_cone_reference(n, fr.alpha, g);
+        // Thin cones between nearly parallel planes have flat optima: there the axes may differ by more
+        // than rounding, but the fast one is never narrower.
+        let dist = (a - a_ref).norm();
+        let same = dist < 1e-12 || (thin_ok && dist < 1e-9 && gamma_ref < 1e-2 && gamma >= gamma_ref - 1e-15);
+        assert!(same && (gamma - gamma_ref).abs() < 1e-12, "n={n:?} g={g:?}: {a:?} {gamma} vs {a_ref:?} {gamma_ref}");
+    }
+
+    #[test]
+    fn the_fast_cone_search_agrees_on_the_bundled_meshes() {
+        let fr = fr();
+        for mesh in
+            ["cuboctahedron", "tetrakis_hexahedron", "truncated_icosahedron", "tetrahedron", "cube", "l_bracket"]
+        {
+            let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("examples/meshes/{mesh}.obj"));
+            let obj = crate::plan::Object::load(&path).unwrap();
+            let normals: Vec<Vec3> = obj.faces.iter().map(|f| f.normal).collect();
+            let mut cones = 0;
+            let mut set = [0, 1, 2, 3];
+            loop {
+                let n = set.map(|i| normals[i]);
+                if let Some(star) = star_normals(&n, &fr) {
+                    let t = trihedra(&star);
+                    for i in 0..4 {
+                        assert_same_cone(&n[i], &fr, &t[i], false);
+                        cones += 1;
+                    }
+                }
+                if !crate::combin::next_set(normals.len(), &mut set) {
+                    break;
+                }
+            }
+            assert!(cones > 0, "{mesh}");
+        }
     }
 
     fn random_unit() -> impl Strategy<Value = Vec3> {
@@ -573,6 +828,16 @@ mod tests {
                 prop_assert!(fd.half_angles[i] > 0.0);
             }
             prop_assert!(fd.magnitudes.iter().all(|&l| l > 0.0));
+        }
+
+        #[test]
+        fn the_fast_cone_search_finds_the_reference_optimum(n in normal_sets(), mu in 0.05f64..1.5) {
+            let fr = Friction::new(mu).unwrap();
+            prop_assume!(hull_distance(&n).distance < fr.sin_alpha - 1e-9);
+            let t = trihedra(&star_normals(&n, &fr).unwrap());
+            for i in 0..4 {
+                assert_same_cone(&n[i], &fr, &t[i], true);
+            }
         }
 
         #[test]
