@@ -11,7 +11,7 @@
 //! with margin; otherwise *n_i are chosen strictly inside C_i so that they do (see [`star_normals`]),
 //! which makes every T_i ∩ C_i non-empty.
 
-use crate::geom::{angle_between, rotate_towards, Vec3};
+use crate::geom::Vec3;
 use nalgebra::{Matrix3, Matrix4x3, Vector4};
 
 /// Coulomb friction: μ and the cone half-angle α = atan μ.
@@ -45,9 +45,40 @@ pub struct HullDistance {
 /// Distance from the origin to the convex hull of four points, by enumerating the 15 sub-simplices
 /// (vertices, edges, triangles, the tetrahedron): the minimum over those whose affine minimiser has
 /// non-negative weights. Degenerate sub-simplices are skipped; their lower faces cover them.
+///
+/// Fewer are tried where that cannot change the answer: when the origin is inside the tetrahedron it is
+/// its own nearest point, and otherwise the nearest point lies on a facet the origin sees (one whose
+/// opposite vertex has a negative barycentric weight), so only those facets' sub-simplices are tried.
 pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
+    if let Some((w, q)) = affine_minimiser(p, 15) {
+        return HullDistance { distance: q.norm(), point: q, weights: w };
+    }
+    // masks allowed: sub-simplices of the visible facets (facet i omits point i); all when degenerate
+    let d = [p[1] - p[0], p[2] - p[0], p[3] - p[0]];
+    let vol = d[0].dot(&d[1].cross(&d[2]));
+    let scale: f64 = d.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
+    let mut allowed = 0xFFFFu32;
+    if vol * vol > 1e-12 * scale * scale * scale {
+        // barycentric weights of the origin, up to the common factor 1/vol
+        let w123 = [p[1].dot(&p[2].cross(&p[3])), -p[0].dot(&p[2].cross(&p[3])), p[0].dot(&p[1].cross(&p[3])), -p[0].dot(&p[1].cross(&p[2]))];
+        allowed = 0;
+        for (i, wi) in w123.iter().enumerate() {
+            if wi * vol.signum() <= 1e-12 * vol.abs() {
+                let facet = 15 & !(1u32 << i);
+                // every non-empty sub-mask of the facet
+                let mut m = facet;
+                while m != 0 {
+                    allowed |= 1 << m;
+                    m = (m - 1) & facet;
+                }
+            }
+        }
+    }
     let mut best = HullDistance { distance: f64::INFINITY, point: Vec3::zeros(), weights: [0.0; 4] };
-    for mask in 1u32..16 {
+    for mask in 1u32..15 {
+        if allowed & (1 << mask) == 0 {
+            continue;
+        }
         if let Some((w, q)) = affine_minimiser(p, mask) {
             let d = q.norm();
             if d < best.distance {
@@ -301,6 +332,13 @@ pub fn star_normals(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
     let kappa = (s - c.norm()) / 2.0;
     // U: rows n_i - c'. Its columns are orthogonal to w'.
     let u = Matrix4x3::from_fn(|i, j| n[i][j] - c[j]);
+    // The usual case needs no SVD: B below has BᵀB = UᵀU (U ⊥ w'), and every singular value exceeds
+    // κ iff UᵀU − κ²I is positive definite (Sylvester's leading minors).
+    let m = u.transpose() * u - Matrix3::identity() * (kappa * kappa);
+    let minor2 = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    if m[(0, 0)] > 0.0 && minor2 > 0.0 && m.determinant() > 0.0 {
+        return Some(std::array::from_fn(|i| n[i] - c).map(|v: Vec3| v.normalize()));
+    }
     let wv = Vector4::from_column_slice(&w).normalize();
     let q = orthonormal_complement(&wv);
     let b = q.transpose() * u; // 3×3
@@ -341,7 +379,7 @@ fn orthonormal_complement(w: &Vector4<f64>) -> Matrix4x3<f64> {
 /// the origin parallel to the triangles of tips of *n. +S_i contains *n_i.
 pub fn trihedra(star: &[Vec3; 4]) -> [[Vec3; 4]; 4] {
     let h: [Vec3; 4] = std::array::from_fn(|i| {
-        let t: Vec<Vec3> = (0..4).filter(|&j| j != i).map(|j| star[j]).collect();
+        let t: [Vec3; 3] = std::array::from_fn(|k| star[if k < i { k } else { k + 1 }]);
         let mut h = (t[1] - t[0]).cross(&(t[2] - t[0])).normalize();
         if h.dot(&star[i]) < 0.0 {
             h = -h;
@@ -357,20 +395,15 @@ pub fn trihedra(star: &[Vec3; 4]) -> [[Vec3; 4]; 4] {
 /// The clearance of an axis a (the largest cone about a that fits) is min(α − ∠(a, n), asin(g_k·a));
 /// its superlevel sets are intersections of caps smaller than a hemisphere, so the optimum is unique
 /// and is a KKT point with one to three active constraints. Candidates for each active set are tried
-/// cheapest and likeliest first; a candidate whose active gradients hold 0 in their convex hull
-/// (optimal for the relaxation to its active set) and that meets every other constraint is optimal
-/// outright. Should rounding leave every candidate uncertified, the best of them all is the optimum,
-/// as in a plain enumeration. Candidates are compared by the sine of their clearance (monotone on the
-/// clearances that matter), which needs no trigonometry.
+/// likeliest first; a candidate whose active gradients hold 0 in their convex hull (optimal for the
+/// relaxation to its active set) and that meets every other constraint is optimal outright. Should
+/// rounding leave every candidate uncertified, the best of them all is the optimum, as in a plain
+/// enumeration. Candidates are compared by the sine of their clearance (monotone on the clearances
+/// that matter), which needs no trigonometry.
 pub fn largest_inscribed_cone(n: &Vec3, fr: &Friction, g: &[Vec3; 4]) -> (Vec3, f64) {
-    let cone = Cone { n: *n, alpha: fr.alpha, sin_alpha: fr.sin_alpha, cos_alpha: fr.cos_alpha, g: *g };
-    let axis = cone.optimum();
-    (axis, clearance(n, fr.alpha, g, &axis))
-}
-
-/// Clearance of axis `a` in radians (see [`largest_inscribed_cone`]).
-fn clearance(n: &Vec3, alpha: f64, g: &[Vec3; 4], a: &Vec3) -> f64 {
-    g.iter().fold(alpha - angle_between(a, n), |d, gk| d.min(gk.dot(a).clamp(-1.0, 1.0).asin()))
+    let cone = Cone { n: *n, sin_alpha: fr.sin_alpha, cos_alpha: fr.cos_alpha, g: *g };
+    let (axis, sine) = cone.optimum();
+    (axis, sine.clamp(-1.0, 1.0).asin())
 }
 
 /// Slack (sine of the clearance) within which a constraint counts as met by a certified candidate.
@@ -379,7 +412,6 @@ const SLACK: f64 = 1e-13;
 /// The data of one cone search.
 struct Cone {
     n: Vec3,
-    alpha: f64,
     sin_alpha: f64,
     cos_alpha: f64,
     g: [Vec3; 4],
@@ -388,6 +420,12 @@ struct Cone {
 /// Pairs and triples of plane indices.
 const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 const TRIPLES: [(usize, usize, usize); 4] = [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)];
+
+/// Whether 0 lies in the convex hull of three tangent vectors at a, given as the triple products
+/// a·(u×v) of consecutive pairs: all of one sign.
+fn surrounds(d: [f64; 3]) -> bool {
+    d.iter().all(|&x| x >= 0.0) || d.iter().all(|&x| x <= 0.0)
+}
 
 impl Cone {
     /// sin(α − ∠(a, n)) for unit a; −2 (below every plane term) when α − ∠(a, n) < −π/2, where the
@@ -401,54 +439,74 @@ impl Cone {
         self.sin_alpha * c - self.cos_alpha * a.cross(&self.n).norm()
     }
 
-    /// Sine of the clearance of unit a, and whether each plane other than those in `active` (bit k)
-    /// and the cap (bit 4) is met within [`SLACK`] of the value `v` of the active ones.
-    #[inline]
-    fn meets_others(&self, a: &Vec3, active: u32, v: f64) -> bool {
-        (active & 16 != 0 || self.cap_sin(a) >= v - SLACK)
-            && (0..4).all(|k| active & (1 << k) != 0 || self.g[k].dot(a) >= v - SLACK)
-    }
-
+    /// Sine of the clearance of unit a.
     #[inline]
     fn score(&self, a: &Vec3) -> f64 {
         self.g.iter().fold(self.cap_sin(a), |d, gk| d.min(gk.dot(a)))
     }
 
-    fn optimum(&self) -> Vec3 {
+    /// The optimal axis and the sine of its clearance.
+    fn optimum(&self) -> (Vec3, f64) {
         let n = self.n;
         let s_n = self.score(&n);
         if s_n >= self.sin_alpha - SLACK {
-            return n;
+            return (n, s_n);
         }
         let mut best = (n, s_n);
-        let mut consider = |a: Vec3, best: &mut (Vec3, f64)| {
-            if a.iter().all(|x| x.is_finite()) {
-                let s = self.score(&a);
-                if s > best.1 {
-                    *best = (a, s);
-                }
+        // Scores a candidate, keeps the best, and says whether it is certified: its score reaches the
+        // common value `v` of its active constraints (so it meets all the others).
+        let mut certify = |a: Vec3, v: f64| -> Option<(Vec3, f64)> {
+            if !a.iter().all(|x| x.is_finite()) {
+                return None;
             }
+            let s = self.score(&a);
+            if s > best.1 {
+                best = (a, s);
+            }
+            (s >= v - SLACK).then_some((a, s))
         };
-        // cap and one plane: rotate the axis away from the plane by half the deficit α − β_k.
+        // Cap and one plane: tilt the axis away from plane k by half the deficit, t = (α − β_k)/2,
+        // value sin(α − t). Each candidate that fails names the plane it violates most; the optimum
+        // usually has the tightest plane and that one active, so those pairs are tried first.
+        let mut order = [(f64::NEG_INFINITY, 0usize, 0usize); 4];
         for (k, gk) in self.g.iter().enumerate() {
             let sin_beta = gk.dot(&n).clamp(-1.0, 1.0);
-            let t = (self.alpha - sin_beta.asin()) / 2.0;
-            if t > 0.0 {
-                let a = rotate_towards(&n, gk, t);
-                consider(a, &mut best);
-                let (st, ct) = t.sin_cos();
-                // value sin((α + β)/2) = sin(α − t)
-                if self.meets_others(&a, 1 << k, self.sin_alpha * ct - self.cos_alpha * st) {
-                    return a;
-                }
+            let cos_beta = (1.0 - sin_beta * sin_beta).sqrt();
+            // sin and cos of 2t = α − β, then of t by the half-angle formulas (the accurate pair)
+            let s2 = self.sin_alpha * cos_beta - self.cos_alpha * sin_beta;
+            let c2 = self.cos_alpha * cos_beta + self.sin_alpha * sin_beta;
+            if !(s2 > 0.0 || c2 < 0.0) {
+                continue; // t ≤ 0: the cap alone clears plane k
             }
+            let (st, ct) = if c2 >= 0.0 {
+                let ct = ((1.0 + c2) / 2.0).sqrt();
+                (s2 / (2.0 * ct), ct)
+            } else {
+                let st = ((1.0 - c2) / 2.0).sqrt();
+                (st, s2 / (2.0 * st))
+            };
+            let Some(away) = (n * sin_beta - gk).try_normalize(1e-15) else { continue };
+            let a = (n * ct - away * st).normalize();
+            if let Some(found) = certify(a, self.sin_alpha * ct - self.cos_alpha * st) {
+                return found;
+            }
+            let worst = (0..4).filter(|&l| l != k).min_by(|&x, &y| self.g[x].dot(&a).total_cmp(&self.g[y].dot(&a)));
+            order[k] = (1.0 - ct, k, worst.expect("three other planes"));
         }
+        order.sort_by(|x, y| y.0.total_cmp(&x.0));
+        let hinted = order.iter().filter(|o| o.0 > f64::NEG_INFINITY).map(|o| (o.1.min(o.2), o.1.max(o.2)));
+        let mut tried = 0u32;
         // cap and two planes
-        for &(j, k) in &PAIRS {
-            if let Some((a, certified)) = self.cap_and_two_planes(j, k) {
-                consider(a, &mut best);
-                if certified && self.meets_others(&a, 16 | 1 << j | 1 << k, self.g[j].dot(&a).min(self.g[k].dot(&a))) {
-                    return a;
+        for (j, k) in hinted.chain(PAIRS) {
+            let bit = 1 << (4 * j + k);
+            if tried & bit != 0 {
+                continue;
+            }
+            tried |= bit;
+            if let Some((a, kkt)) = self.cap_and_two_planes(j, k) {
+                let v = if kkt { self.g[j].dot(&a).min(self.g[k].dot(&a)) } else { f64::INFINITY };
+                if let Some(found) = certify(a, v) {
+                    return found;
                 }
             }
         }
@@ -463,12 +521,10 @@ impl Cone {
             }
             let a = a.normalize();
             let a = if gj.dot(&a) >= 0.0 { a } else { -a };
-            consider(a, &mut best);
-            let d = [a.dot(&gj.cross(&gk)), a.dot(&gk.cross(&gl)), a.dot(&gl.cross(&gj))];
-            let kkt = d.iter().all(|&x| x >= 0.0) || d.iter().all(|&x| x <= 0.0);
-            let v = gj.dot(&a).min(gk.dot(&a)).min(gl.dot(&a));
-            if kkt && self.meets_others(&a, 1 << j | 1 << k | 1 << l, v) {
-                return a;
+            let kkt = surrounds([a.dot(&gj.cross(&gk)), a.dot(&gk.cross(&gl)), a.dot(&gl.cross(&gj))]);
+            let v = if kkt { gj.dot(&a).min(gk.dot(&a)).min(gl.dot(&a)) } else { f64::INFINITY };
+            if let Some(found) = certify(a, v) {
+                return found;
             }
         }
         // two planes: the lune's bisector (always a KKT point of its pair)
@@ -476,20 +532,20 @@ impl Cone {
             let sum = self.g[j] + self.g[k];
             if sum.norm() > 1e-12 {
                 let a = sum.normalize();
-                consider(a, &mut best);
-                if self.meets_others(&a, 1 << j | 1 << k, self.g[j].dot(&a).min(self.g[k].dot(&a))) {
-                    return a;
+                if let Some(found) = certify(a, self.g[j].dot(&a).min(self.g[k].dot(&a))) {
+                    return found;
                 }
             }
         }
-        best.0
+        best
     }
 
     /// The axis equidistant from planes j and k whose distance to them equals its clearance inside the
     /// cap, with whether it is a KKT point of the three (0 in the hull of the three gradients; the
     /// clamped ends of the search never are). On the bisector great circle, from the cap's peak pn
     /// towards the planes' peak pg, plane distance minus cap clearance increases strictly, so its one
-    /// root is found by Newton's method kept inside a shrinking bracket.
+    /// root is found by Newton's method kept inside a shrinking bracket, in u = tan(t/2) so that no
+    /// step needs trigonometry.
     fn cap_and_two_planes(&self, j: usize, k: usize) -> Option<(Vec3, bool)> {
         let (gj, gk, n) = (&self.g[j], &self.g[k], &self.n);
         let axis = gj - gk;
@@ -507,7 +563,8 @@ impl Cone {
         let (cs, perp) = (pn.dot(&pg), pg - pn * pn.dot(&pg));
         let sn = perp.norm();
         let (sa, ca) = (self.sin_alpha, self.cos_alpha);
-        // h = sin(plane distance) − sin(cap clearance), None where the clearance is below −π/2 (h > 0 there)
+        // h = sin(plane distance) − sin(cap clearance) and dh/dt; None where the clearance is below
+        // −π/2 (h > 0 there)
         let h = |c: f64, s: f64| -> Option<(f64, f64)> {
             let bc = b * c;
             if bc < -sa {
@@ -518,54 +575,50 @@ impl Cone {
             let slope = a_len * (sn * c - cs * s) + sa * b * s + if root > 0.0 { ca * b * bc * s / root } else { 0.0 };
             Some((value, slope))
         };
-        if h(1.0, 0.0).is_some_and(|(v, _)| v >= 0.0) {
-            return Some((pn, false));
-        }
-        if sn < 1e-300 {
+        if h(1.0, 0.0).is_some_and(|(v, _)| v >= 0.0) || sn < 1e-300 {
             return Some((pn, false));
         }
         if h(cs, sn).is_some_and(|(v, _)| v <= 0.0) {
             return Some((pg, false));
         }
         let e = perp / sn;
-        let span = sn.atan2(cs);
-        let (mut lo, mut hi) = (0.0, span);
-        let mut t = 0.5 * span;
+        let at = |u: f64| {
+            let q = 1.0 + u * u;
+            ((1.0 - u * u) / q, 2.0 * u / q)
+        };
+        // u = tan(t/2) runs over [0, tan(span/2)]
+        let (mut lo, mut hi) = (0.0, sn / (1.0 + cs));
+        let mut u = 0.5 * hi;
         for _ in 0..100 {
-            let (s, c) = t.sin_cos();
+            let (c, s) = at(u);
             let next = match h(c, s) {
                 Some((v, slope)) => {
                     if v == 0.0 {
                         break;
                     }
                     if v < 0.0 {
-                        lo = t;
+                        lo = u;
                     } else {
-                        hi = t;
+                        hi = u;
                     }
-                    let newton = t - v / slope;
-                    if newton > lo && newton < hi {
-                        newton
-                    } else {
-                        0.5 * (lo + hi)
-                    }
+                    // dt/du = 2/(1 + u²)
+                    let newton = u - v * (1.0 + u * u) / (2.0 * slope);
+                    if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) }
                 }
                 None => {
-                    hi = t;
+                    hi = u;
                     0.5 * (lo + hi)
                 }
             };
-            let done = (next - t).abs() <= 1e-15 * span.max(1.0) || hi - lo <= 1e-15;
-            t = next;
+            let done = (next - u).abs() <= 1e-15 * u.max(1.0) || hi - lo <= 1e-15 * hi.max(1.0);
+            u = next;
             if done {
                 break;
             }
         }
-        let (s, c) = t.sin_cos();
+        let (c, s) = at(u);
         let a = (pn * c + e * s).normalize();
-        let d = [a.dot(&n.cross(gj)), a.dot(&gj.cross(gk)), a.dot(&gk.cross(n))];
-        let kkt = d.iter().all(|&x| x >= 0.0) || d.iter().all(|&x| x <= 0.0);
-        Some((a, kkt))
+        Some((a, surrounds([a.dot(&n.cross(gj)), a.dot(&gj.cross(gk)), a.dot(&gk.cross(n))])))
     }
 }
 
@@ -603,7 +656,67 @@ pub fn force_directions(n: &[Vec3; 4], fr: &Friction) -> Option<ForceDirections>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::{angle_between, rotate_towards};
     use proptest::prelude::*;
+
+    /// hull_distance before it skipped the sub-simplices that cannot hold the nearest point.
+    fn hull_distance_reference(p: &[Vec3; 4]) -> HullDistance {
+        let mut best = HullDistance { distance: f64::INFINITY, point: Vec3::zeros(), weights: [0.0; 4] };
+        for mask in 1u32..16 {
+            if let Some((w, q)) = affine_minimiser(p, mask) {
+                let d = q.norm();
+                if d < best.distance {
+                    best = HullDistance { distance: d, point: q, weights: w };
+                }
+            }
+        }
+        best
+    }
+
+    /// star_normals before its SVD-free path for well-spread normals.
+    fn star_normals_reference(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
+        let hd = hull_distance_reference(n);
+        let s = fr.sin_alpha;
+        if !(hd.distance < s) {
+            return None;
+        }
+        let g = (n[0] + n[1] + n[2] + n[3]) / 4.0;
+        let min_w = hd.weights.iter().cloned().fold(f64::INFINITY, f64::min);
+        const W_FLOOR: f64 = 1.0 / 16.0;
+        let tau = if min_w >= W_FLOOR {
+            0.0
+        } else {
+            // weights of c' are (1-τ) w_i + τ/4; the smallest reaches the floor at τ_needed
+            let needed = (W_FLOOR - min_w) / (0.25 - min_w);
+            let room = (s - hd.distance) / 2.0;
+            let span = (g - hd.point).norm();
+            if span > 0.0 { needed.min(room / span) } else { needed }
+        };
+        let c = hd.point * (1.0 - tau) + g * tau;
+        let w: [f64; 4] = std::array::from_fn(|i| hd.weights[i] * (1.0 - tau) + tau / 4.0);
+        if w.iter().any(|&x| x <= 0.0) {
+            return None;
+        }
+        let kappa = (s - c.norm()) / 2.0;
+        // U: rows n_i - c'. Its columns are orthogonal to w'.
+        let u = Matrix4x3::from_fn(|i, j| n[i][j] - c[j]);
+        let wv = Vector4::from_column_slice(&w).normalize();
+        let q = orthonormal_complement(&wv);
+        let b = q.transpose() * u; // 3×3
+        let svd = b.svd(true, true);
+        let (us, vt) = (svd.u?, svd.v_t?);
+        let mut sig = svd.singular_values;
+        let mut changed = false;
+        for k in 0..3 {
+            if sig[k] < kappa {
+                sig[k] = kappa;
+                changed = true;
+            }
+        }
+        let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { u };
+        let star: [Vec3; 4] = std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize());
+        Some(star)
+    }
 
     /// The plain search [`largest_inscribed_cone`] replaced, kept to check it: every KKT candidate
     /// scored by its clearance in radians, cap-and-two-planes by a 45-step bisection.
@@ -828,6 +941,18 @@ mod tests {
                 prop_assert!(fd.half_angles[i] > 0.0);
             }
             prop_assert!(fd.magnitudes.iter().all(|&l| l > 0.0));
+        }
+
+        #[test]
+        fn the_fast_hull_distance_and_star_normals_match_the_references(n in normal_sets(), mu in 0.05f64..1.5) {
+            let fr = Friction::new(mu).unwrap();
+            let (fast, slow) = (hull_distance(&n), hull_distance_reference(&n));
+            prop_assert!((fast.distance - slow.distance).abs() < 1e-15 && (fast.point - slow.point).norm() < 1e-15);
+            prop_assert!((0..4).all(|i| (fast.weights[i] - slow.weights[i]).abs() < 1e-12), "{:?} vs {:?}", fast, slow);
+            match (star_normals(&n, &fr), star_normals_reference(&n, &fr)) {
+                (Some(a), Some(b)) => prop_assert!((0..4).all(|i| (a[i] - b[i]).norm() < 1e-12), "{:?} vs {:?}", a, b),
+                (a, b) => prop_assert!(a.is_none() && b.is_none(), "{:?} vs {:?}", a, b),
+            }
         }
 
         #[test]
