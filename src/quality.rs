@@ -7,7 +7,6 @@
 //! d_cmax can change the ranking; the paper's definition is kept.
 
 use crate::geom::Vec3;
-use parry3d_f64::math::Point;
 
 /// r_e,max of the paper (four directions 109.47° apart give r_e = 1/3; the paper writes 0.333).
 pub const R_E_MAX: f64 = 0.333;
@@ -30,28 +29,105 @@ pub struct Quality {
 
 /// Volume and volume centroid of the convex hull of the four faces' vertices, and r_e of the forces.
 pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
-    let pts: Vec<Point<f64>> = faces.iter().flat_map(|f| f.iter().map(|v| Point::new(v.x, v.y, v.z))).collect();
-    let (hull_volume, hull_centroid) = match parry3d_f64::transformation::try_convex_hull(&pts) {
-        Ok((verts, tris)) if !tris.is_empty() => volume_and_centroid(&verts, &tris),
-        _ => (0.0, pts.iter().fold(Vec3::zeros(), |a, p| a + p.coords) / pts.len() as f64),
+    let total: usize = faces.iter().map(|f| f.len()).sum();
+    let (hull_volume, hull_centroid) = if total <= MAX_POINTS {
+        let mut pts = [Vec3::zeros(); MAX_POINTS];
+        for (slot, v) in pts.iter_mut().zip(faces.iter().flat_map(|f| f.iter())) {
+            *slot = *v;
+        }
+        hull_volume_centroid(&pts[..total])
+    } else {
+        hull_volume_centroid(&faces.iter().flat_map(|f| f.iter().copied()).collect::<Vec<_>>())
     };
     SetShape { hull_volume, hull_centroid, inradius: inradius(forces) }
 }
 
-/// Signed-tetrahedron decomposition about the vertex mean (a point inside a convex hull).
-fn volume_and_centroid(verts: &[Point<f64>], tris: &[[u32; 3]]) -> (f64, Vec3) {
-    let o = verts.iter().fold(Vec3::zeros(), |a, p| a + p.coords) / verts.len() as f64;
+/// Points kept on the stack by [`set_shape`] (four faces of up to ten vertices).
+const MAX_POINTS: usize = 40;
+
+/// One hull facet: vertex indices counter-clockwise seen from outside, its outward unit normal and the
+/// normal's offset (x is beyond the facet iff normal·x − offset > 0).
+#[derive(Clone, Copy)]
+struct Facet {
+    v: [u32; 3],
+    normal: Vec3,
+    offset: f64,
+}
+
+/// Volume and volume centroid of the convex hull of a few points, by an incremental hull: a first
+/// tetrahedron of extreme points, then each point outside the hull replaces the facets it sees by a
+/// fan from their horizon. Points within a tolerance of the hull (duplicates, the coplanar vertices of
+/// a face) are skipped: they change neither volume nor centroid. A flat set has volume 0 and the
+/// points' mean as centroid.
+fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
+    let mean = p.iter().sum::<Vec3>() / p.len().max(1) as f64;
+    let far = |from: &dyn Fn(&Vec3) -> f64| (0..p.len()).max_by(|&a, &b| from(&p[a]).total_cmp(&from(&p[b])));
+    let Some(i0) = far(&|v| -v.x) else { return (0.0, mean) };
+    let i1 = far(&|v| (v - p[i0]).norm_squared()).expect("non-empty");
+    let scale = (p[i1] - p[i0]).norm();
+    let eps = 1e-12 * scale;
+    let d01 = (p[i1] - p[i0]) / scale.max(f64::MIN_POSITIVE);
+    let i2 = far(&|v| (v - p[i0]).cross(&d01).norm()).expect("non-empty");
+    let plane = (p[i1] - p[i0]).cross(&(p[i2] - p[i0]));
+    if !(scale > 0.0) || plane.norm() <= eps * scale {
+        return (0.0, mean);
+    }
+    let plane = plane.normalize();
+    let i3 = far(&|v| plane.dot(&(v - p[i0])).abs()).expect("non-empty");
+    if plane.dot(&(p[i3] - p[i0])).abs() <= eps {
+        return (0.0, mean);
+    }
+    let inside = (p[i0] + p[i1] + p[i2] + p[i3]) / 4.0;
+    let facet = |a: usize, b: usize, c: usize| -> Facet {
+        let normal = (p[b] - p[a]).cross(&(p[c] - p[a]));
+        let normal = normal / normal.norm().max(f64::MIN_POSITIVE);
+        let offset = normal.dot(&p[a]);
+        Facet { v: [a as u32, b as u32, c as u32], normal, offset }
+    };
+    let outward = |a: usize, b: usize, c: usize| -> Facet {
+        let f = facet(a, b, c);
+        if f.normal.dot(&inside) > f.offset {
+            facet(a, c, b)
+        } else {
+            f
+        }
+    };
+    let mut facets: Vec<Facet> = Vec::with_capacity(2 * p.len());
+    facets.extend([outward(i0, i1, i2), outward(i0, i1, i3), outward(i0, i2, i3), outward(i1, i2, i3)]);
+    // directed edges of the facets a point sees, packed as (from << 32) | to
+    let mut seen_edges: Vec<u64> = Vec::with_capacity(32);
+    for (q, pq) in p.iter().enumerate() {
+        let beyond = |f: &Facet| f.normal.dot(pq) - f.offset > eps;
+        let Some(first) = facets.iter().position(beyond) else { continue };
+        // drop the seen facets (those before `first` are unseen), keeping their edges
+        seen_edges.clear();
+        let mut kept = first;
+        for r in first..facets.len() {
+            let f = facets[r];
+            if r == first || beyond(&f) {
+                let [a, b, c] = f.v.map(u64::from);
+                seen_edges.extend([a << 32 | b, b << 32 | c, c << 32 | a]);
+            } else {
+                facets[kept] = f;
+                kept += 1;
+            }
+        }
+        facets.truncate(kept);
+        // the horizon: edges of seen facets whose reverse belongs to no seen facet, fanned to q
+        for &e in &seen_edges {
+            if !seen_edges.contains(&(e << 32 | e >> 32)) {
+                facets.push(facet((e >> 32) as usize, (e & 0xFFFF_FFFF) as usize, q));
+            }
+        }
+    }
     let (mut vol, mut moment) = (0.0, Vec3::zeros());
-    for t in tris {
-        let [a, b, c] = t.map(|i| verts[i as usize].coords - o);
+    for f in &facets {
+        let [a, b, c] = f.v.map(|i| p[i as usize] - inside);
         let v = a.dot(&b.cross(&c)) / 6.0;
         vol += v;
         moment += (a + b + c) / 4.0 * v;
     }
-    if vol.abs() < f64::MIN_POSITIVE {
-        return (0.0, o);
-    }
-    (vol.abs(), o + moment / vol)
+    (vol, inside + moment / vol)
 }
 
 /// Radius of the largest origin-centred sphere inside the tetrahedron of the force directions' tips:
@@ -105,6 +181,101 @@ pub fn qualities(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+    use parry3d_f64::math::Point;
+    use proptest::prelude::*;
+
+    /// The hull volume and centroid as computed before the dedicated hull: parry's convex hull, then a
+    /// signed-tetrahedron decomposition about the hull vertices' mean.
+    fn hull_volume_centroid_parry(p: &[Vec3]) -> (f64, Vec3) {
+        let pts: Vec<Point<f64>> = p.iter().map(|v| Point::new(v.x, v.y, v.z)).collect();
+        let Ok((verts, tris)) = parry3d_f64::transformation::try_convex_hull(&pts) else { panic!("parry failed") };
+        let o = verts.iter().fold(Vec3::zeros(), |a, p| a + p.coords) / verts.len() as f64;
+        let (mut vol, mut moment) = (0.0, Vec3::zeros());
+        for t in &tris {
+            let [a, b, c] = t.map(|i| verts[i as usize].coords - o);
+            let v = a.dot(&b.cross(&c)) / 6.0;
+            vol += v;
+            moment += (a + b + c) / 4.0 * v;
+        }
+        (vol.abs(), o + moment / vol)
+    }
+
+    fn assert_same_hull(p: &[Vec3]) {
+        let scale = p.iter().map(|a| p.iter().map(|b| (a - b).norm()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        let (v, c) = hull_volume_centroid(p);
+        let (v_ref, c_ref) = hull_volume_centroid_parry(p);
+        assert!((v - v_ref).abs() <= 1e-9 * scale.powi(3), "volume {v} vs {v_ref}");
+        assert!((c - c_ref).norm() <= 1e-9 * scale, "centroid {c:?} vs {c_ref:?}");
+    }
+
+    /// Four convex polygons (3 to 8 vertices on a circle) in random planes: what set_shape is given.
+    fn polygon_sets() -> impl Strategy<Value = Vec<Vec3>> {
+        let polygon = (
+            proptest::array::uniform3(-1.0f64..1.0),
+            proptest::array::uniform3(-1.0f64..1.0),
+            0.05f64..1.0,
+            3usize..9,
+            0.0..std::f64::consts::TAU,
+        )
+            .prop_map(|(c, axis, r, k, phase)| {
+                let axis = Vec3::new(axis[0], axis[1], axis[2] + 1e-3).normalize();
+                let (t1, t2) = crate::geom::tangent_basis(&axis);
+                let c = Vec3::new(c[0], c[1], c[2]);
+                (0..k)
+                    .map(|i| {
+                        let a = phase + std::f64::consts::TAU * i as f64 / k as f64;
+                        c + (t1 * a.cos() + t2 * a.sin()) * r
+                    })
+                    .collect::<Vec<Vec3>>()
+            });
+        proptest::collection::vec(polygon, 4).prop_map(|v| v.concat())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        #[test]
+        fn the_hull_matches_parry_on_random_polygons(p in polygon_sets()) {
+            assert_same_hull(&p);
+        }
+
+        #[test]
+        fn the_hull_matches_parry_on_random_clouds(p in proptest::collection::vec(proptest::array::uniform3(-1.0f64..1.0), 4..40)) {
+            let mut p: Vec<Vec3> = p.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect();
+            // duplicates, as where faces share vertices
+            p.extend_from_within(..p.len() / 3);
+            assert_same_hull(&p);
+        }
+    }
+
+    #[test]
+    fn the_hull_matches_parry_on_the_bundled_meshes() {
+        for mesh in [
+            "cuboctahedron",
+            "tetrakis_hexahedron",
+            "truncated_icosahedron",
+            "l_bracket",
+            "plate_with_hole",
+            "hexagonal_prism",
+        ] {
+            let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("examples/meshes/{mesh}.obj"));
+            let obj = crate::plan::Object::load(&path).unwrap();
+            let n = obj.faces.len();
+            let mut set = [0, 1, 2, 3];
+            loop {
+                let pts: Vec<Vec3> = set.iter().flat_map(|&i| obj.faces[i].vertices.iter().copied()).collect();
+                let normals: Vec<Vec3> = set.iter().map(|&i| obj.faces[i].normal).collect();
+                // sets whose faces all lie in one plane have no volume; parry does not take them
+                let flat = normals.iter().all(|m| (m - normals[0]).norm() < 1e-9)
+                    && pts.iter().all(|v| normals[0].dot(&(v - pts[0])).abs() < 1e-9);
+                if !flat {
+                    assert_same_hull(&pts);
+                }
+                if !crate::combin::next_set(n, &mut set) {
+                    break;
+                }
+            }
+        }
+    }
 
     #[test]
     fn regular_force_directions_reach_the_paper_maximum() {
