@@ -22,6 +22,11 @@ pub struct Simplex {
     cols: usize,
     width: usize,
     phase1_residual: f64,
+    /// Workspace of [`Self::refined_solution_with`]: the basis matrix (row-major) and right-hand side.
+    lu: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Copy of the pivot row during a pivot.
+    prow: Vec<f64>,
 }
 
 const PIVOT_TOL: f64 = 1e-9;
@@ -35,6 +40,20 @@ impl Simplex {
     /// (phase 1). `feas_tol` bounds the sum of infeasibilities accepted as feasible.
     pub fn solve(&mut self, a: &[f64], b: &[f64], cost: Option<&[f64]>, rows: usize, cols: usize, feas_tol: f64) -> LpStatus {
         debug_assert_eq!(a.len(), rows * cols);
+        self.solve_with(|i, j| a[i * cols + j], b, cost, rows, cols, feas_tol)
+    }
+
+    /// [`Self::solve`] with the coefficient A_ij given by `a(i, j)`, so that callers holding another
+    /// layout (column-major models) need no copy.
+    pub fn solve_with(
+        &mut self,
+        a: impl Fn(usize, usize) -> f64,
+        b: &[f64],
+        cost: Option<&[f64]>,
+        rows: usize,
+        cols: usize,
+        feas_tol: f64,
+    ) -> LpStatus {
         debug_assert_eq!(b.len(), rows);
         self.rows = rows;
         self.cols = cols;
@@ -47,7 +66,7 @@ impl Simplex {
             let sign = if b[i] < 0.0 { -1.0 } else { 1.0 };
             let row = &mut self.t[i * w..(i + 1) * w];
             for j in 0..cols {
-                row[j] = sign * a[i * cols + j];
+                row[j] = sign * a(i, j);
             }
             row[cols + i] = 1.0;
             row[w - 1] = sign * b[i];
@@ -105,18 +124,55 @@ impl Simplex {
 
     /// Recomputes the basic solution from the original data with a fresh LU factorisation of the final
     /// basis. Long pivot sequences accumulate rounding in the tableau; this restores full accuracy of
-    /// A x = b (to the basis' conditioning). Returns false if the basis is singular.
-    pub fn refined_solution(&self, a: &[f64], b: &[f64], x: &mut [f64]) -> bool {
+    /// A x = b (to the basis' conditioning). Returns false if the basis is singular. `a` is row-major.
+    pub fn refined_solution(&mut self, a: &[f64], b: &[f64], x: &mut [f64]) -> bool {
+        let n = self.cols;
+        self.refined_solution_with(|i, j| a[i * n + j], b, x)
+    }
+
+    /// [`Self::refined_solution`] with A_ij given by `a(i, j)`. Gaussian elimination with partial
+    /// pivoting in a reused workspace: no allocation once it has grown.
+    pub fn refined_solution_with(&mut self, a: impl Fn(usize, usize) -> f64, b: &[f64], x: &mut [f64]) -> bool {
         let (m, n) = (self.rows, self.cols);
-        let basis = nalgebra::DMatrix::<f64>::from_fn(m, m, |i, k| {
-            let j = self.basis[k];
-            if j < n { a[i * n + j] } else { (i == j - n) as u8 as f64 }
-        });
-        let Some(xb) = basis.lu().solve(&nalgebra::DVector::from_column_slice(b)) else { return false };
+        self.lu.clear();
+        for i in 0..m {
+            for &j in &self.basis {
+                self.lu.push(if j < n { a(i, j) } else { (i == j - n) as u8 as f64 });
+            }
+        }
+        self.rhs.clear();
+        self.rhs.extend_from_slice(b);
+        let (lu, rhs) = (&mut self.lu, &mut self.rhs);
+        for k in 0..m {
+            let Some(p) = (k..m).max_by(|&r, &s| lu[r * m + k].abs().total_cmp(&lu[s * m + k].abs())) else { return false };
+            if lu[p * m + k] == 0.0 {
+                return false;
+            }
+            if p != k {
+                for j in 0..m {
+                    lu.swap(k * m + j, p * m + j);
+                }
+                rhs.swap(k, p);
+            }
+            let pivot = lu[k * m + k];
+            for r in k + 1..m {
+                let f = lu[r * m + k] / pivot;
+                if f != 0.0 {
+                    for j in k..m {
+                        lu[r * m + j] -= f * lu[k * m + j];
+                    }
+                    rhs[r] -= f * rhs[k];
+                }
+            }
+        }
+        for k in (0..m).rev() {
+            let s: f64 = (k + 1..m).map(|j| lu[k * m + j] * rhs[j]).sum();
+            rhs[k] = (rhs[k] - s) / lu[k * m + k];
+        }
         x.iter_mut().for_each(|v| *v = 0.0);
         for (k, &j) in self.basis.iter().enumerate() {
             if j < n {
-                x[j] = xb[k].max(0.0);
+                x[j] = rhs[k].max(0.0);
             }
         }
         true
@@ -156,17 +212,15 @@ impl Simplex {
     fn pivot(&mut self, r: usize, c: usize) {
         let w = self.width;
         let p = self.t[r * w + c];
-        for j in 0..w {
-            self.t[r * w + j] /= p;
-        }
-        for i in 0..=self.rows {
-            if i == r {
-                continue;
-            }
-            let f = self.t[i * w + c];
-            if f != 0.0 {
-                for j in 0..w {
-                    self.t[i * w + j] -= f * self.t[r * w + j];
+        self.t[r * w..(r + 1) * w].iter_mut().for_each(|v| *v /= p);
+        // the pivot row beside the tableau, so that every other row is one plain slice update
+        self.prow.clear();
+        self.prow.extend_from_slice(&self.t[r * w..(r + 1) * w]);
+        for (i, row) in self.t.chunks_exact_mut(w).enumerate() {
+            let f = row[c];
+            if i != r && f != 0.0 {
+                for (v, &q) in row.iter_mut().zip(&self.prow) {
+                    *v -= f * q;
                 }
             }
         }

@@ -5,6 +5,9 @@
 use crate::geom::Vec3;
 use crate::lp::{LpStatus, Simplex};
 
+/// Sum of infeasibilities per row accepted as feasible.
+const FEAS_TOL: f64 = 1e-10;
+
 /// Sign constraint of a scalar unknown.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Sign {
@@ -26,6 +29,9 @@ pub struct LpModel {
     a: Vec<f64>,
     x: Vec<f64>,
     simplex: Simplex,
+    /// Workspace of the least-norm feasibility certificate: A Aᵀ (then its Cholesky factor) and y.
+    gram: Vec<f64>,
+    y: Vec<f64>,
     /// Free scalars whose square is added to the objective (turns the LP into a QP).
     squares: Vec<Scalar>,
 }
@@ -160,29 +166,96 @@ impl LpModel {
         self.cost.iter().any(|&c| c != 0.0)
     }
 
-    /// Solves; `optimise` false decides feasibility only.
+    /// Solves; `optimise` false decides feasibility only, first by the least-norm certificate. The
+    /// simplex reads the column-major coefficients as they are; only the QP path needs them row-major.
     pub fn solve(&mut self, optimise: bool) -> LpStatus {
-        const FEAS_TOL: f64 = 1e-10;
-        let (r, n) = (self.rows(), self.ncols);
-        self.a.clear();
-        self.a.resize(r * n, 0.0);
-        for j in 0..n {
-            for i in 0..r {
-                self.a[i * n + j] = self.cols[j * r + i];
-            }
-        }
         if optimise && !self.squares.is_empty() {
+            let (r, n) = (self.rows(), self.ncols);
+            self.a.clear();
+            self.a.resize(r * n, 0.0);
+            for j in 0..n {
+                for i in 0..r {
+                    self.a[i * n + j] = self.cols[j * r + i];
+                }
+            }
             return self.solve_qp();
         }
+        if !optimise && self.least_norm_is_feasible(FEAS_TOL * self.rows() as f64) {
+            return LpStatus::Optimal;
+        }
+        self.solve_simplex(optimise)
+    }
+
+    fn solve_simplex(&mut self, optimise: bool) -> LpStatus {
+        let (r, n) = (self.rows(), self.ncols);
         let cost = optimise.then_some(&self.cost[..]);
-        let st = self.simplex.solve(&self.a, &self.b, cost, r, n, FEAS_TOL * r as f64);
+        let cols = &self.cols;
+        let st = self.simplex.solve_with(|i, j| cols[j * r + i], &self.b, cost, r, n, FEAS_TOL * r as f64);
         if st == LpStatus::Optimal {
             self.x.resize(n, 0.0);
-            if !self.simplex.refined_solution(&self.a, &self.b, &mut self.x) {
+            if !self.simplex.refined_solution_with(|i, j| cols[j * r + i], &self.b, &mut self.x) {
                 return LpStatus::Stalled;
             }
         }
         st
+    }
+
+    /// A feasibility certificate that skips the simplex for most sets: the least-norm solution
+    /// x = Aᵀ(AAᵀ)⁻¹b of A x = b (for face points, the vertex mean moved just enough to balance). If it is
+    /// ≥ 0 with infeasibility within `tol`, the simplex's phase 1 would end within `tol` too, so the LP
+    /// is feasible; x is kept as the solution. False (the simplex decides) when AAᵀ is not positive
+    /// definite or x has a negative entry.
+    fn least_norm_is_feasible(&mut self, tol: f64) -> bool {
+        let (r, n) = (self.rows(), self.ncols);
+        let (cols, g) = (&self.cols, &mut self.gram);
+        g.clear();
+        g.resize(r * r, 0.0);
+        for col in cols.chunks_exact(r) {
+            for a in 0..r {
+                if col[a] != 0.0 {
+                    for b in 0..=a {
+                        g[a * r + b] += col[a] * col[b];
+                    }
+                }
+            }
+        }
+        // Cholesky G = L Lᵀ in the lower triangle, then y = G⁻¹ b
+        for k in 0..r {
+            let d = g[k * r + k] - (0..k).map(|j| g[k * r + j] * g[k * r + j]).sum::<f64>();
+            if !(d > 0.0) {
+                return false;
+            }
+            let d = d.sqrt();
+            g[k * r + k] = d;
+            for i in k + 1..r {
+                let s: f64 = (0..k).map(|j| g[i * r + j] * g[k * r + j]).sum();
+                g[i * r + k] = (g[i * r + k] - s) / d;
+            }
+        }
+        let y = &mut self.y;
+        y.clear();
+        y.extend_from_slice(&self.b);
+        for i in 0..r {
+            y[i] = (y[i] - (0..i).map(|j| g[i * r + j] * y[j]).sum::<f64>()) / g[i * r + i];
+        }
+        for i in (0..r).rev() {
+            y[i] = (y[i] - (i + 1..r).map(|j| g[j * r + i] * y[j]).sum::<f64>()) / g[i * r + i];
+        }
+        self.x.clear();
+        for col in cols.chunks_exact(r) {
+            let v: f64 = col.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
+            if v < 0.0 {
+                return false;
+            }
+            self.x.push(v);
+        }
+        // infeasibility Σ|A x − b|, as phase 1 measures it
+        let mut resid = 0.0;
+        for i in 0..r {
+            let ax: f64 = (0..n).map(|j| cols[j * r + i] * self.x[j]).sum();
+            resid += (ax - self.b[i]).abs();
+        }
+        resid <= tol
     }
 
     /// Interior-point QP (clarabel) for Euclidean objectives, whose optimum is unique and so moves with
@@ -278,5 +351,72 @@ impl LpModel {
             Sign::NonNegative => self.x[s.col],
             Sign::Free => self.x[s.col] - self.x[s.col + 1],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The equilibrium LP of four polygons (Σ λ_i P_i × f_i = 0, P_i on polygon i).
+    fn equilibrium_model(polygons: &[Vec<Vec3>], forces: &[Vec3]) -> LpModel {
+        let mut m = LpModel::default();
+        m.reset(1, 4);
+        for (i, (poly, f)) in polygons.iter().zip(forces).enumerate() {
+            let p = m.face_point(poly, i);
+            m.add_point_mapped(0, p, poly, |v| v.cross(f));
+        }
+        m
+    }
+
+    fn vec3() -> impl Strategy<Value = Vec3> {
+        proptest::array::uniform3(-1.0f64..1.0).prop_map(|a| Vec3::new(a[0], a[1], a[2]))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        #[test]
+        fn the_least_norm_certificate_agrees_with_the_simplex(
+            centres in proptest::collection::vec(vec3(), 4),
+            offsets in proptest::collection::vec(proptest::collection::vec(vec3(), 3..7), 4),
+            size in 0.01f64..0.5,
+            forces in proptest::collection::vec(vec3(), 4),
+        ) {
+            let polygons: Vec<Vec<Vec3>> = centres.iter().zip(&offsets).map(|(c, o)| o.iter().map(|d| c + d * size).collect()).collect();
+            let mut m = equilibrium_model(&polygons, &forces);
+            let certified = m.least_norm_is_feasible(FEAS_TOL * 7.0);
+            if certified {
+                prop_assert!(m.x.iter().all(|&v| v >= 0.0));
+                for i in 0..7 {
+                    let ax: f64 = (0..m.ncols).map(|j| m.cols[j * 7 + i] * m.x[j]).sum();
+                    prop_assert!((ax - m.b[i]).abs() < 1e-12);
+                }
+            }
+            let by_simplex = m.solve_simplex(false);
+            prop_assert!(!certified || by_simplex == LpStatus::Optimal, "certified but the simplex says {:?}", by_simplex);
+            prop_assert_eq!(m.solve(false), by_simplex);
+        }
+    }
+
+    #[test]
+    fn the_certificate_decides_a_balanced_set_and_leaves_an_unbalanced_one_to_the_simplex() {
+        // four squares about the origin with forces through their centres: balanced at the centres
+        let sq = |c: Vec3, u: Vec3, v: Vec3| -> Vec<Vec3> {
+            [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)].iter().map(|&(a, b)| c + u * (0.1 * a) + v * (0.1 * b)).collect()
+        };
+        let polys = vec![
+            sq(Vec3::x(), Vec3::y(), Vec3::z()),
+            sq(-Vec3::x(), Vec3::y(), Vec3::z()),
+            sq(Vec3::y(), Vec3::x(), Vec3::z()),
+            sq(-Vec3::y(), Vec3::x(), Vec3::z()),
+        ];
+        let forces = [-Vec3::x(), Vec3::x(), -Vec3::y(), Vec3::y()];
+        assert!(equilibrium_model(&polys, &forces).least_norm_is_feasible(7e-10));
+        // forces along the faces instead make a couple (all four moments along +z) nothing cancels
+        let twisted = [Vec3::y(), -Vec3::y(), -Vec3::x(), Vec3::x()];
+        let mut m = equilibrium_model(&polys, &twisted);
+        assert!(!m.least_norm_is_feasible(7e-10));
+        assert_eq!(m.solve(false), LpStatus::Infeasible);
     }
 }
