@@ -381,8 +381,12 @@ mod tests {
             centres in proptest::collection::vec(vec3(), 4),
             offsets in proptest::collection::vec(proptest::collection::vec(vec3(), 3..7), 4),
             size in 0.01f64..0.5,
-            forces in proptest::collection::vec(vec3(), 4),
+            tilts in proptest::collection::vec(vec3(), 4),
+            tilt in 0.0f64..1.5,
         ) {
+            // forces roughly through the origin, as in a grasp: balanced near the polygons' centres
+            // for small tilts, not for large ones
+            let forces: Vec<Vec3> = centres.iter().zip(&tilts).map(|(c, t)| -c + t * tilt).collect();
             let polygons: Vec<Vec<Vec3>> = centres.iter().zip(&offsets).map(|(c, o)| o.iter().map(|d| c + d * size).collect()).collect();
             let mut m = equilibrium_model(&polygons, &forces);
             let certified = m.least_norm_is_feasible(FEAS_TOL * 7.0);
