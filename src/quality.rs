@@ -200,6 +200,69 @@ mod tests {
         (vol.abs(), o + moment / vol)
     }
 
+    /// Exact reference by brute force: every supporting plane through three points, its face polygon
+    /// (2-D hull of the points on it), and the pyramids from an interior point over those faces.
+    fn hull_volume_centroid_brute(p: &[Vec3]) -> (f64, Vec3) {
+        let o = p.iter().fold(Vec3::zeros(), |a, q| a + q) / p.len() as f64;
+        let tol = 1e-12;
+        let mut planes: Vec<(Vec3, f64)> = Vec::new();
+        let (mut vol, mut moment) = (0.0, Vec3::zeros());
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                for k in j + 1..p.len() {
+                    let Some(mut n) = (p[j] - p[i]).cross(&(p[k] - p[i])).try_normalize(1e-9) else { continue };
+                    let mut d = n.dot(&p[i]);
+                    if n.dot(&o) > d {
+                        n = -n;
+                        d = -d;
+                    }
+                    if p.iter().any(|q| n.dot(q) > d + tol) || planes.iter().any(|(m, e)| (m - n).norm() < 1e-7 && (e - d).abs() < 1e-7) {
+                        continue;
+                    }
+                    planes.push((n, d));
+                    // the face: 2-D convex hull (monotone chain) of the points on the plane
+                    let (t1, t2) = crate::geom::tangent_basis(&n);
+                    let mut q: Vec<(f64, f64)> = p.iter().filter(|q| (n.dot(q) - d).abs() <= 1e-9).map(|q| (q.dot(&t1), q.dot(&t2))).collect();
+                    q.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                    q.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12);
+                    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+                    let mut hull: Vec<(f64, f64)> = Vec::new();
+                    for pass in 0..2 {
+                        let start = hull.len();
+                        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 { Box::new(q.iter()) } else { Box::new(q.iter().rev()) };
+                        for &pt in iter {
+                            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], pt) <= 0.0 {
+                                hull.pop();
+                            }
+                            hull.push(pt);
+                        }
+                        hull.pop();
+                    }
+                    // polygon area and centroid in the plane, then the pyramid from o
+                    let (mut area, mut cx, mut cy) = (0.0, 0.0, 0.0);
+                    for w in 0..hull.len() {
+                        let (a, b) = (hull[w], hull[(w + 1) % hull.len()]);
+                        let c = a.0 * b.1 - b.0 * a.1;
+                        area += c / 2.0;
+                        cx += (a.0 + b.0) * c / 6.0;
+                        cy += (a.1 + b.1) * c / 6.0;
+                    }
+                    if area.abs() < 1e-300 {
+                        continue;
+                    }
+                    let centroid = t1 * (cx / area) + t2 * (cy / area) + n * d;
+                    let pyramid = area.abs() * (d - n.dot(&o)) / 3.0;
+                    vol += pyramid;
+                    moment += (o + (centroid - o) * 0.75) * pyramid;
+                }
+            }
+        }
+        if vol <= 0.0 {
+            return (0.0, o);
+        }
+        (vol, moment / vol)
+    }
+
     fn assert_same_hull(p: &[Vec3]) {
         let scale = p.iter().map(|a| p.iter().map(|b| (a - b).norm()).fold(0.0, f64::max)).fold(0.0, f64::max);
         let (v, c) = hull_volume_centroid(p);
@@ -239,11 +302,17 @@ mod tests {
         }
 
         #[test]
-        fn the_hull_matches_parry_on_random_clouds(p in proptest::collection::vec(proptest::array::uniform3(-1.0f64..1.0), 4..40)) {
+        fn the_hull_matches_brute_force_on_random_clouds(p in proptest::collection::vec(proptest::array::uniform3(-1.0f64..1.0), 4..30)) {
+            // (parry is no reference here: it returns ~0 for thin tetrahedra that have volume 9e-5)
             let mut p: Vec<Vec3> = p.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect();
             // duplicates, as where faces share vertices
             p.extend_from_within(..p.len() / 3);
-            assert_same_hull(&p);
+            let (v, c) = hull_volume_centroid(&p);
+            let (v_ref, c_ref) = hull_volume_centroid_brute(&p);
+            prop_assert!((v - v_ref).abs() <= 1e-9 * 8.0, "volume {} vs {}", v, v_ref);
+            if v_ref > 1e-6 {
+                prop_assert!((c - c_ref).norm() <= 1e-7, "centroid {:?} vs {:?}", c, c_ref);
+            }
         }
     }
 
