@@ -275,10 +275,11 @@ fn legend(report: &PlanReport, grasp: Option<usize>, layout: &PanelLayout, heigh
             let g = &report.grasps[k];
             let [a, b, c, d] = g.faces;
             text.push(format!(
-                "grasp {} of {}: {}, faces {a} {b} {c} {d}",
+                "grasp {} of {}: {} ({} contacts), faces {a} {b} {c} {d}",
                 k + 1,
                 report.grasps.len(),
-                g.grasp_type.name()
+                g.grasp_type.name(),
+                g.rule.name()
             ));
             let q = report
                 .face_sets
