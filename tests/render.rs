@@ -569,7 +569,7 @@ fn contact_sheet_has_one_panel_per_grasp_of_the_best_set() {
         }
         let text: String = panel.descendants().filter_map(|n| n.text()).collect();
         assert!(
-            text.contains(&format!("grasp {} of 4: {kind},", k + 1)),
+            text.contains(&format!("grasp {} of 4: {kind} (paper contacts),", k + 1)),
             "{text}"
         );
     }
