@@ -6,7 +6,8 @@
 //!   METHOD.md F3: the residual is reported); in exact mode a solution of the equilibrium LP near c_m,
 //!   moved into the relative interior of the feasible set when the nearest solution is degenerate
 //!   (its lines concurrent or a flat pencil), so that the grasp is a true regulus.
-//! "Nearest" is measured in the L1 norm so that each construction stays one small LP.
+//!
+//! "Nearest" is Euclidean (a small QP), so the contacts move with the object.
 
 use crate::geom::Vec3;
 use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGeometry, Sweep, PAIRINGS};

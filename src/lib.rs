@@ -1,5 +1,9 @@
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
 #![doc = include_str!("../README.md")]
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN, which `x <= 0.0` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over the four fingers read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod combin;
 pub mod contacts;

@@ -512,7 +512,7 @@ fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
                 for dz in -1..=1 {
                     if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
                         for &w in list {
-                            if (welded[w] - p).norm() <= tol && found.map_or(true, |f| w < f) {
+                            if (welded[w] - p).norm() <= tol && found.is_none_or(|f| w < f) {
                                 found = Some(w);
                             }
                         }

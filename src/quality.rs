@@ -115,7 +115,7 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
         facets.truncate(kept);
         // the horizon: edges of seen facets whose reverse belongs to no seen facet, fanned to q
         for &e in &seen_edges {
-            if !seen_edges.contains(&(e << 32 | e >> 32)) {
+            if !seen_edges.contains(&e.rotate_left(32)) {
                 facets.push(facet((e >> 32) as usize, (e & 0xFFFF_FFFF) as usize, q));
             }
         }

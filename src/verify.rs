@@ -10,6 +10,7 @@
 //! 2. *Inscribed pyramid*: an LP finds β ≥ t > 0 with Σ β_k w_k = 0 over the primitive wrenches of a
 //!    16-sided pyramid inscribed in each cone; closure of the inscribed pyramid implies closure of the
 //!    exact cone. This decides grasps whose forces are not along n_fi (the paper's regulus rule, F3).
+//!
 //! A grasp neither certifies is reported as not force closure.
 
 use crate::geom::{angle_between, tangent_basis, Vec3};

@@ -189,7 +189,7 @@ fn orientation_only_screen() {
 fn ctrl_c_leaves_no_partial_output() {
     let dir = tempfile::tempdir().unwrap();
     let surv = dir.path().join("s.txt");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
+    let child = Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
         .args(["screen", mesh_path("icosphere_2.obj").to_str().unwrap(), "--backend", "cpu", "--survivors", surv.to_str().unwrap()])
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -175,7 +175,7 @@ fn cpu_twin_never_fails_a_passing_set() {
         let word = classify_set(&set.map(|i| n32[i]), fr.sin_alpha as f32);
         let pass = passes_delta(&set.map(|i| n[i]), &fr);
         assert!(!(class_of(word) == CLASS_FAIL && pass), "{set:?} certified failing but passes");
-        assert!(!(class_of(word) == CLASS_PASS && !pass), "{set:?} certified passing but fails");
+        assert!(class_of(word) != CLASS_PASS || pass, "{set:?} certified passing but fails");
         uncertain += (class_of(word) > CLASS_PASS) as u32;
         total += 1;
         if !next_set(n.len(), &mut set) {

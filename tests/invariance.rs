@@ -52,7 +52,7 @@ proptest! {
     fn rigid_motion_and_uniform_scaling(
         mesh_idx in 0usize..4,
         axis in proptest::array::uniform3(-1.0f64..1.0),
-        angle in 0.0f64..6.28,
+        angle in 0.0f64..std::f64::consts::TAU,
         shift in proptest::array::uniform3(-100.0f64..100.0),
         mm in proptest::bool::ANY,
     ) {

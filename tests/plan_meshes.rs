@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use quadgrasp::combin::{next_set, set_count};
-use quadgrasp::geom::{angle_between, from_array, Vec3};
+use quadgrasp::geom::{angle_between, from_array};
 use quadgrasp::orientation::{passes_proposition1, Friction};
 use quadgrasp::plan::PlanOptions;
 use quadgrasp::position::PositionMode;

@@ -184,7 +184,7 @@ pub fn brute_force_optimum(
         })
         .collect();
     let n: Vec<usize> = cand.iter().map(Vec::len).collect();
-    if n.iter().any(|&x| x == 0) {
+    if n.contains(&0) {
         let first = |f: &(Vec<Vec3>, Vec3)| f.0.first().copied().unwrap_or_else(Vec3::zeros);
         return (0.0, [first(&faces[0]), first(&faces[1]), first(&faces[2]), first(&faces[3])]);
     }
