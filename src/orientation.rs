@@ -312,23 +312,7 @@ pub fn star_normals(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
     if !(hd.distance < s) {
         return None;
     }
-    let g = (n[0] + n[1] + n[2] + n[3]) / 4.0;
-    let min_w = hd.weights.iter().cloned().fold(f64::INFINITY, f64::min);
-    const W_FLOOR: f64 = 1.0 / 16.0;
-    let tau = if min_w >= W_FLOOR {
-        0.0
-    } else {
-        // weights of c' are (1-τ) w_i + τ/4; the smallest reaches the floor at τ_needed
-        let needed = (W_FLOOR - min_w) / (0.25 - min_w);
-        let room = (s - hd.distance) / 2.0;
-        let span = (g - hd.point).norm();
-        if span > 0.0 { needed.min(room / span) } else { needed }
-    };
-    let c = hd.point * (1.0 - tau) + g * tau;
-    let w: [f64; 4] = std::array::from_fn(|i| hd.weights[i] * (1.0 - tau) + tau / 4.0);
-    if w.iter().any(|&x| x <= 0.0) {
-        return None;
-    }
+    let (c, w) = base_point(n, &hd, s)?;
     let kappa = (s - c.norm()) / 2.0;
     // U: rows n_i - c'. Its columns are orthogonal to w'.
     let u = Matrix4x3::from_fn(|i, j| n[i][j] - c[j]);
@@ -355,6 +339,28 @@ pub fn star_normals(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
     let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { u };
     let star: [Vec3; 4] = std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize());
     Some(star)
+}
+
+/// The point c' of the F2 rule and its convex weights w' (all ≥ 1/16 unless the margin runs out first).
+fn base_point(n: &[Vec3; 4], hd: &HullDistance, s: f64) -> Option<(Vec3, [f64; 4])> {
+    let g = (n[0] + n[1] + n[2] + n[3]) / 4.0;
+    let min_w = hd.weights.iter().cloned().fold(f64::INFINITY, f64::min);
+    const W_FLOOR: f64 = 1.0 / 16.0;
+    let tau = if min_w >= W_FLOOR {
+        0.0
+    } else {
+        // weights of c' are (1-τ) w_i + τ/4; the smallest reaches the floor at τ_needed
+        let needed = (W_FLOOR - min_w) / (0.25 - min_w);
+        let room = (s - hd.distance) / 2.0;
+        let span = (g - hd.point).norm();
+        if span > 0.0 { needed.min(room / span) } else { needed }
+    };
+    let c = hd.point * (1.0 - tau) + g * tau;
+    let w: [f64; 4] = std::array::from_fn(|i| hd.weights[i] * (1.0 - tau) + tau / 4.0);
+    if w.iter().any(|&x| x <= 0.0) {
+        return None;
+    }
+    Some((c, w))
 }
 
 /// Three orthonormal columns spanning the complement of the unit 4-vector `w`.
@@ -680,23 +686,7 @@ mod tests {
         if !(hd.distance < s) {
             return None;
         }
-        let g = (n[0] + n[1] + n[2] + n[3]) / 4.0;
-        let min_w = hd.weights.iter().cloned().fold(f64::INFINITY, f64::min);
-        const W_FLOOR: f64 = 1.0 / 16.0;
-        let tau = if min_w >= W_FLOOR {
-            0.0
-        } else {
-            // weights of c' are (1-τ) w_i + τ/4; the smallest reaches the floor at τ_needed
-            let needed = (W_FLOOR - min_w) / (0.25 - min_w);
-            let room = (s - hd.distance) / 2.0;
-            let span = (g - hd.point).norm();
-            if span > 0.0 { needed.min(room / span) } else { needed }
-        };
-        let c = hd.point * (1.0 - tau) + g * tau;
-        let w: [f64; 4] = std::array::from_fn(|i| hd.weights[i] * (1.0 - tau) + tau / 4.0);
-        if w.iter().any(|&x| x <= 0.0) {
-            return None;
-        }
+        let (c, w) = base_point(n, &hd, s)?;
         let kappa = (s - c.norm()) / 2.0;
         // U: rows n_i - c'. Its columns are orthogonal to w'.
         let u = Matrix4x3::from_fn(|i, j| n[i][j] - c[j]);
