@@ -323,7 +323,13 @@ pub fn star_normals(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
     if m[(0, 0)] > 0.0 && minor2 > 0.0 && m.determinant() > 0.0 {
         return Some(std::array::from_fn(|i| n[i] - c).map(|v: Vec3| v.normalize()));
     }
-    let wv = Vector4::from_column_slice(&w).normalize();
+    raise_singular_values(&u, &w, kappa)
+}
+
+/// *n_i from U (rows n_i − c', columns ⊥ w'): singular values below κ raised to κ inside the
+/// complement of w', which keeps the positive dependency Σ w'_i *n_i = 0 and adds missing directions.
+fn raise_singular_values(u: &Matrix4x3<f64>, w: &[f64; 4], kappa: f64) -> Option<[Vec3; 4]> {
+    let wv = Vector4::from_column_slice(w).normalize();
     let q = orthonormal_complement(&wv);
     let b = q.transpose() * u; // 3×3
     let svd = b.svd(true, true);
@@ -336,9 +342,8 @@ pub fn star_normals(n: &[Vec3; 4], fr: &Friction) -> Option<[Vec3; 4]> {
             changed = true;
         }
     }
-    let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { u };
-    let star: [Vec3; 4] = std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize());
-    Some(star)
+    let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { *u };
+    Some(std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize()))
 }
 
 /// The point c' of the F2 rule and its convex weights w' (all ≥ 1/16 unless the margin runs out first).
@@ -690,22 +695,7 @@ mod tests {
         let kappa = (s - c.norm()) / 2.0;
         // U: rows n_i - c'. Its columns are orthogonal to w'.
         let u = Matrix4x3::from_fn(|i, j| n[i][j] - c[j]);
-        let wv = Vector4::from_column_slice(&w).normalize();
-        let q = orthonormal_complement(&wv);
-        let b = q.transpose() * u; // 3×3
-        let svd = b.svd(true, true);
-        let (us, vt) = (svd.u?, svd.v_t?);
-        let mut sig = svd.singular_values;
-        let mut changed = false;
-        for k in 0..3 {
-            if sig[k] < kappa {
-                sig[k] = kappa;
-                changed = true;
-            }
-        }
-        let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { u };
-        let star: [Vec3; 4] = std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize());
-        Some(star)
+        raise_singular_values(&u, &w, kappa)
     }
 
     /// The plain search [`largest_inscribed_cone`] replaced, kept to check it: every KKT candidate
