@@ -174,15 +174,17 @@ impl<'a> Planner<'a> {
         SetGeometry { polygons: set.map(|i| &self.scaled[i as usize][..]), forces: d.forces, magnitudes: d.magnitudes }
     }
 
-    /// Position phase of one orientation survivor; `None` when it fails.
-    fn position(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ValidSet> {
+    /// Position phase of one orientation survivor: its force directions if it passes.
+    fn position(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
         let n = set.map(|i| self.normals[i as usize]);
         let directions = force_directions(&n, &self.friction)?;
-        if !solver.admits(&self.geometry(set, &directions), self.options.position) {
-            return None;
-        }
+        solver.admits(&self.geometry(set, &directions), self.options.position).then_some(directions)
+    }
+
+    /// A passing set with the quality ingredients that ranking needs.
+    fn valid_set(&self, set: &FaceSet, directions: ForceDirections) -> ValidSet {
         let faces = set.map(|i| &self.object.faces[i as usize].vertices[..]);
-        Some(ValidSet { faces: *set, directions, shape: set_shape(faces, &directions.forces) })
+        ValidSet { faces: *set, directions, shape: set_shape(faces, &directions.forces) }
     }
 
     /// Runs both phases and keeps every valid set (what ranking needs).
@@ -214,13 +216,19 @@ impl<'a> Planner<'a> {
                 let tp = Instant::now();
                 tagged.clear();
                 if position_phase {
-                    let results: Vec<Option<ValidSet>> =
-                        part.par_iter().map_init(PositionSolver::new, |solver, set| self.position(solver, set)).collect();
+                    // quality ingredients only while the sets are still being kept for ranking
+                    let keeping = valid.is_some();
+                    let results: Vec<Option<Option<ValidSet>>> = part
+                        .par_iter()
+                        .map_init(PositionSolver::new, |solver, set| {
+                            self.position(solver, set).map(|d| keeping.then(|| self.valid_set(set, d)))
+                        })
+                        .collect();
                     for (set, r) in part.iter().zip(results) {
                         tagged.push((*set, r.is_some()));
                         if let Some(v) = r {
                             position_count += 1;
-                            if let Some(keep) = valid.as_mut() {
+                            if let (Some(keep), Some(v)) = (valid.as_mut(), v) {
                                 if keep.len() < valid_budget {
                                     keep.push(v);
                                 } else {
