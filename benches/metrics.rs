@@ -7,12 +7,30 @@ use quadgrasp::metrics::*;
 fn cube_sides() -> (Vec<ContactPoint>, WrenchFrame) {
     let p = [[1.0, 0.2, 0.1], [-1.0, -0.3, 0.4], [0.1, 1.0, -0.5], [-0.2, -1.0, 0.3]];
     let n = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
-    let g = p.iter().zip(n.iter()).map(|(p, n)| ContactPoint { point: Vec3::from(*p), normal: Vec3::from(*n) }).collect();
-    (g, WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 3f64.sqrt() })
+    let g = p
+        .iter()
+        .zip(n.iter())
+        .map(|(p, n)| ContactPoint {
+            point: Vec3::from(*p),
+            normal: Vec3::from(*n),
+        })
+        .collect();
+    (
+        g,
+        WrenchFrame {
+            center_of_mass: Vec3::zeros(),
+            torque_scale: 3f64.sqrt(),
+        },
+    )
 }
 
 fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
-    let v = [Vec3::new(1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0), Vec3::new(-1.0, -1.0, 1.0)];
+    let v = [
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(1.0, -1.0, -1.0),
+        Vec3::new(-1.0, 1.0, -1.0),
+        Vec3::new(-1.0, -1.0, 1.0),
+    ];
     let face = |a: usize, b: usize, c: usize| {
         let p = vec![v[a], v[b], v[c]];
         let n = -(p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
@@ -24,17 +42,32 @@ fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
 fn bench(c: &mut Criterion) {
     let (g, frame) = cube_sides();
     let mu = 0.36;
-    c.bench_function("epsilon_l1 m=4", |b| b.iter(|| epsilon_l1(black_box(&g), mu, 4, &frame)));
-    c.bench_function("epsilon_l1 m=8", |b| b.iter(|| epsilon_l1(black_box(&g), mu, 8, &frame)));
-    c.bench_function("epsilon_linf m=4", |b| b.iter(|| epsilon_linf(black_box(&g), mu, 4, &frame)));
-    c.bench_function("gws_volume m=8", |b| b.iter(|| gws_volume(black_box(&g), mu, 8, &frame)));
-    c.bench_function("exact_cone_margin", |b| b.iter(|| exact_cone_margin(black_box(&g), mu, &frame)));
+    c.bench_function("epsilon_l1 m=4", |b| {
+        b.iter(|| epsilon_l1(black_box(&g), mu, 4, &frame))
+    });
+    c.bench_function("epsilon_l1 m=8", |b| {
+        b.iter(|| epsilon_l1(black_box(&g), mu, 8, &frame))
+    });
+    c.bench_function("epsilon_linf m=4", |b| {
+        b.iter(|| epsilon_linf(black_box(&g), mu, 4, &frame))
+    });
+    c.bench_function("gws_volume m=8", |b| {
+        b.iter(|| gws_volume(black_box(&g), mu, 8, &frame))
+    });
+    c.bench_function("exact_cone_margin", |b| {
+        b.iter(|| exact_cone_margin(black_box(&g), mu, &frame))
+    });
     c.bench_function("min_mu", |b| b.iter(|| min_mu(black_box(&g), &frame)));
     let tet = tetrahedron();
-    let tframe = WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 3f64.sqrt() };
+    let tframe = WrenchFrame {
+        center_of_mass: Vec3::zeros(),
+        torque_scale: 3f64.sqrt(),
+    };
     let mut group = c.benchmark_group("brute_force");
     group.sample_size(10);
-    group.bench_function("tetrahedron K=8", |b| b.iter(|| brute_force_optimum(black_box(&tet), 8, mu, &tframe, None)));
+    group.bench_function("tetrahedron K=8", |b| {
+        b.iter(|| brute_force_optimum(black_box(&tet), 8, mu, &tframe, None))
+    });
     group.finish();
 }
 

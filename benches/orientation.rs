@@ -17,7 +17,9 @@ fn bench(c: &mut Criterion) {
     let mut screens: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
     #[cfg(feature = "gpu")]
     if let Ok(ctx) = quadgrasp::screen::gpu::GpuContext::new(true) {
-        screens.push(Box::new(quadgrasp::screen::gpu::GpuScreen::new(&std::sync::Arc::new(ctx)).unwrap()));
+        screens.push(Box::new(
+            quadgrasp::screen::gpu::GpuScreen::new(&std::sync::Arc::new(ctx)).unwrap(),
+        ));
     }
     let mut group = c.benchmark_group("orientation");
     group.sample_size(10);

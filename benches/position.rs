@@ -19,20 +19,36 @@ fn bench(c: &mut Criterion) {
     let (sets, _) = collect_survivors(&mut CpuScreen::new(), &normals, &fr).unwrap();
     // the planner's scaled inset polygons: (x − c_m)/r_max, faces shrunk by 5 % about their centroids
     let com = object.mass.center_of_mass;
-    let r_max = object.mesh.vertices.iter().map(|v| (v - com).norm()).fold(0.0, f64::max);
+    let r_max = object
+        .mesh
+        .vertices
+        .iter()
+        .map(|v| (v - com).norm())
+        .fold(0.0, f64::max);
     let scaled: Vec<Vec<Vec3>> = object
         .faces
         .iter()
-        .map(|f| f.vertices.iter().map(|v| ((f.centroid + (v - f.centroid) * 0.95) - com) / r_max).collect())
+        .map(|f| {
+            f.vertices
+                .iter()
+                .map(|v| ((f.centroid + (v - f.centroid) * 0.95) - com) / r_max)
+                .collect()
+        })
         .collect();
-    let dirs: Vec<ForceDirections> =
-        sets.iter().map(|s| force_directions(&s.map(|i| normals[i as usize]), &fr).unwrap()).collect();
+    let dirs: Vec<ForceDirections> = sets
+        .iter()
+        .map(|s| force_directions(&s.map(|i| normals[i as usize]), &fr).unwrap())
+        .collect();
 
     let mut g = c.benchmark_group("per_set/truncated_icosahedron");
     g.sample_size(10);
     g.throughput(Throughput::Elements(sets.len() as u64));
     g.bench_function("force_directions", |b| {
-        b.iter(|| sets.iter().filter(|s| force_directions(&s.map(|i| normals[i as usize]), &fr).is_some()).count())
+        b.iter(|| {
+            sets.iter()
+                .filter(|s| force_directions(&s.map(|i| normals[i as usize]), &fr).is_some())
+                .count()
+        })
     });
     let mut solver = PositionSolver::new();
     g.bench_function("equilibrium", |b| {

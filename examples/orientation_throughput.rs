@@ -19,7 +19,10 @@ fn main() {
     let mut objects = vec![("truncated_icosahedron".to_string(), truncated_icosahedron_normals())];
     for name in ["icosphere_1", "icosphere_2", "icosphere_3"] {
         let path = format!("{meshes}/{name}.obj");
-        match std::fs::read_to_string(&path).map_err(|e| e.to_string()).and_then(|t| obj_triangle_normals(&t)) {
+        match std::fs::read_to_string(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|t| obj_triangle_normals(&t))
+        {
             Ok(n) => objects.push((name.to_string(), n)),
             Err(e) => eprintln!("skipping {path}: {e}"),
         }
@@ -27,7 +30,9 @@ fn main() {
     let mut screens: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
     #[cfg(feature = "gpu")]
     match quadgrasp::screen::gpu::GpuContext::new(true) {
-        Ok(ctx) => screens.push(Box::new(quadgrasp::screen::gpu::GpuScreen::new(&std::sync::Arc::new(ctx)).expect("GPU screen"))),
+        Ok(ctx) => screens.push(Box::new(
+            quadgrasp::screen::gpu::GpuScreen::new(&std::sync::Arc::new(ctx)).expect("GPU screen"),
+        )),
         Err(e) => eprintln!("no GPU row: {e}"),
     }
     let fr = Friction::new(0.36).unwrap();

@@ -14,8 +14,17 @@ fn main() {
     let runs: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(7);
     println!("| object | N_C | N_SC | N_OC | N_PC | plan median (ms) | screen median (ms) | paper T_C |");
     println!("|---|---|---|---|---|---|---|---|");
-    for (mesh, paper) in [("cuboctahedron.obj", "35.8 s"), ("tetrakis_hexahedron.obj", "464.8 s"), ("truncated_icosahedron.obj", "1482 s")] {
-        let object = Object::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/meshes").join(mesh)).unwrap();
+    for (mesh, paper) in [
+        ("cuboctahedron.obj", "35.8 s"),
+        ("tetrakis_hexahedron.obj", "464.8 s"),
+        ("truncated_icosahedron.obj", "1482 s"),
+    ] {
+        let object = Object::load(
+            &PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("examples/meshes")
+                .join(mesh),
+        )
+        .unwrap();
         let planner = Planner::new(&object, PlanOptions::default()).unwrap();
         let mut plan_ms = Vec::new();
         let mut screen_ms = Vec::new();
@@ -32,7 +41,12 @@ fn main() {
         let c = counts.unwrap();
         println!(
             "| {mesh} | {} | {} | {} | {} | {:.1} | {:.1} | {paper} |",
-            c.faces, c.sets, c.orientation, c.position, median(plan_ms), median(screen_ms)
+            c.faces,
+            c.sets,
+            c.orientation,
+            c.position,
+            median(plan_ms),
+            median(screen_ms)
         );
     }
 }

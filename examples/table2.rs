@@ -3,9 +3,9 @@
 //! with K = 8 and K = 12 lattice points per face, the ratios, and the times.
 //! `cargo run --release --example table2 [--no-default-features]`
 
+use quadgrasp::geom::from_array;
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::brute_force_optimum;
-use quadgrasp::geom::from_array;
 use quadgrasp::metrics::WrenchFrame;
 use quadgrasp::optimize::{optimize_contacts, ContactRule, SearchOptions};
 use quadgrasp::plan::{Object, PlanOptions, Planner};
@@ -39,7 +39,15 @@ fn eps(report: &PlanReport, rule: ContactRule) -> f64 {
 
 /// The plan (median time of `runs`) with the given contact rule.
 fn plan(object: &Object, rule: ContactRule, runs: usize) -> (PlanReport, f64) {
-    let planner = Planner::new(object, PlanOptions { contacts: rule, top: 1, ..PlanOptions::default() }).unwrap();
+    let planner = Planner::new(
+        object,
+        PlanOptions {
+            contacts: rule,
+            top: 1,
+            ..PlanOptions::default()
+        },
+    )
+    .unwrap();
     let mut times = Vec::new();
     let mut report = None;
     for _ in 0..runs {
@@ -71,12 +79,35 @@ fn main() {
         // the search alone (what plan adds to the paper rule, besides the new grasp's metrics)
         let (com, r) = (planner.frame.center_of_mass, planner.frame.torque_scale);
         let inset = planner.options.inset;
-        let scaled: Vec<Vec<Vec3>> =
-            set.iter().map(|&i| object.faces[i].vertices.iter().map(|v| (object.faces[i].centroid + (v - object.faces[i].centroid) * (1.0 - inset) - com) / r).collect()).collect();
-        let seeds: Vec<[Vec3; 4]> = paper.grasps.iter().map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r)).collect();
-        let unit = WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 1.0 };
+        let scaled: Vec<Vec<Vec3>> = set
+            .iter()
+            .map(|&i| {
+                object.faces[i]
+                    .vertices
+                    .iter()
+                    .map(|v| (object.faces[i].centroid + (v - object.faces[i].centroid) * (1.0 - inset) - com) / r)
+                    .collect()
+            })
+            .collect();
+        let seeds: Vec<[Vec3; 4]> = paper
+            .grasps
+            .iter()
+            .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
+            .collect();
+        let unit = WrenchFrame {
+            center_of_mass: Vec3::zeros(),
+            torque_scale: 1.0,
+        };
         let t = Instant::now();
-        let search = optimize_contacts(std::array::from_fn(|k| &scaled[k][..]), &faces.clone().map(|f| f.1), planner.options.mu, &unit, &seeds, &SearchOptions::default()).unwrap();
+        let search = optimize_contacts(
+            std::array::from_fn(|k| &scaled[k][..]),
+            &faces.clone().map(|f| f.1),
+            planner.options.mu,
+            &unit,
+            &seeds,
+            &SearchOptions::default(),
+        )
+        .unwrap();
         let t_search = t.elapsed().as_secs_f64() * 1e3;
         let (ep, eo) = (eps(&paper, ContactRule::Paper), eps(&opt, ContactRule::Optimized));
         println!(

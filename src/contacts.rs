@@ -28,23 +28,34 @@ pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: Positi
     };
     let mut out = Vec::new();
     if let Some(c) = solver.concurrent(g, sweep, Objective::NearCom) {
-        out.push(ScaledGrasp { grasp_type: GraspType::Concurrent, points: c.points });
+        out.push(ScaledGrasp {
+            grasp_type: GraspType::Concurrent,
+            points: c.points,
+        });
     }
     // Separations are fixed at half their largest feasible value: zero would collapse the class into
     // the one below it, the maximum would pin contacts to the edges of their insets.
     if let Some((p, s)) = solver.widest_flat_pencil(g, sweep) {
         if let Some(c) = solver.flat_pencil_with(g, sweep, p, Objective::NearCom, Separation::Fixed(s / 2.0)) {
-            out.push(ScaledGrasp { grasp_type: GraspType::FlatPencil, points: c.points });
+            out.push(ScaledGrasp {
+                grasp_type: GraspType::FlatPencil,
+                points: c.points,
+            });
         }
     }
     let regulus = match mode {
         PositionMode::Paper => solver.widest_paper_regulus(g).and_then(|(p, o, sigma)| {
-            solver.regulus_paper_with(g, p, o, Objective::NearCom, Separation::Fixed(sigma / 2.0)).map(|c| c.points)
+            solver
+                .regulus_paper_with(g, p, o, Objective::NearCom, Separation::Fixed(sigma / 2.0))
+                .map(|c| c.points)
         }),
         PositionMode::Exact => exact_regulus(solver, g),
     };
     if let Some(points) = regulus {
-        out.push(ScaledGrasp { grasp_type: GraspType::Regulus, points });
+        out.push(ScaledGrasp {
+            grasp_type: GraspType::Regulus,
+            points,
+        });
     }
     out
 }
@@ -62,12 +73,23 @@ fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 
     // these points are defined by the geometry alone (so the grasp moves with the object), and lines
     // that no longer meet rule out the degenerate classes.
     // Symmetric objects give symmetric ingredients, so the blends use uneven weights.
-    let far = [farthest_apart(solver, g, 0, 1)?, farthest_apart(solver, g, 2, 3)?, farthest_apart(solver, g, 0, 2)?];
-    const BLENDS: [[f64; 4]; 4] = [[0.5, 0.25, 0.25, 0.0], [0.5, 0.3, 0.0, 0.2], [0.5, 0.1, 0.15, 0.25], [0.4, 0.35, 0.2, 0.05]];
+    let far = [
+        farthest_apart(solver, g, 0, 1)?,
+        farthest_apart(solver, g, 2, 3)?,
+        farthest_apart(solver, g, 0, 2)?,
+    ];
+    const BLENDS: [[f64; 4]; 4] = [
+        [0.5, 0.25, 0.25, 0.0],
+        [0.5, 0.3, 0.0, 0.2],
+        [0.5, 0.1, 0.15, 0.25],
+        [0.4, 0.35, 0.2, 0.05],
+    ];
     Some(
         BLENDS
             .iter()
-            .map(|w| -> [Vec3; 4] { std::array::from_fn(|k| near[k] * w[0] + far[0][k] * w[1] + far[1][k] * w[2] + far[2][k] * w[3]) })
+            .map(|w| -> [Vec3; 4] {
+                std::array::from_fn(|k| near[k] * w[0] + far[0][k] * w[1] + far[1][k] * w[2] + far[2][k] * w[3])
+            })
             .find(|p| classify_lines(p, &g.forces) == GraspType::Regulus)
             .unwrap_or(near),
     )
@@ -98,7 +120,11 @@ fn line_gap(p: &Vec3, u: &Vec3, q: &Vec3, v: &Vec3) -> (f64, Vec3) {
     let w = p - q;
     let (a, b, c, d, e) = (u.dot(u), u.dot(v), v.dot(v), u.dot(&w), v.dot(&w));
     let den = a * c - b * b;
-    let (s, t) = if den.abs() < 1e-15 { (0.0, e / c) } else { ((b * e - c * d) / den, (a * e - b * d) / den) };
+    let (s, t) = if den.abs() < 1e-15 {
+        (0.0, e / c)
+    } else {
+        ((b * e - c * d) / den, (a * e - b * d) / den)
+    };
     let (x, y) = (p + u * s, q + v * t);
     ((x - y).norm(), (x + y) * 0.5)
 }
@@ -133,7 +159,13 @@ mod tests {
 
     #[test]
     fn classifies_the_three_classes() {
-        let f = [Vec3::new(1., 0., 0.2), Vec3::new(-1., 0., 0.2), Vec3::new(0., 1., -0.2), Vec3::new(0., -1., -0.2)].map(|v| v.normalize());
+        let f = [
+            Vec3::new(1., 0., 0.2),
+            Vec3::new(-1., 0., 0.2),
+            Vec3::new(0., 1., -0.2),
+            Vec3::new(0., -1., -0.2),
+        ]
+        .map(|v| v.normalize());
         let through = |x: Vec3| f.map(|fi| x - fi * 0.7);
         assert_eq!(classify_lines(&through(Vec3::zeros()), &f), GraspType::Concurrent);
         // pairs meeting at two points on the line x = y = 0 (n_l is z here)

@@ -29,10 +29,14 @@ pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInp
     let contacts = match v.get("grasps").and_then(Value::as_array) {
         Some(grasps) => {
             let k = grasp.unwrap_or(0);
-            let g = grasps.get(k).ok_or_else(|| format!("the plan has {} grasps; --grasp {k} does not exist", grasps.len()))?;
+            let g = grasps
+                .get(k)
+                .ok_or_else(|| format!("the plan has {} grasps; --grasp {k} does not exist", grasps.len()))?;
             g.get("contacts").cloned()
         }
-        None if grasp.is_some() => return Err("--grasp applies to a plan JSON; this file has no \"grasps\"".to_string()),
+        None if grasp.is_some() => {
+            return Err("--grasp applies to a plan JSON; this file has no \"grasps\"".to_string())
+        }
         None => v.get("contacts").cloned(),
     }
     .ok_or("no \"contacts\" list (expected {\"contacts\": [{\"point\": [x,y,z]}, ...]} or a plan)")?;
@@ -58,20 +62,39 @@ const NORMAL_ANGLE: f64 = 1e-4;
 pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, String> {
     let p = from_array(c.point);
     let tol = ON_FACE * object.mass.bbox_diagonal;
-    let on: Vec<usize> = object.faces.iter().filter(|f| f.contains(&p, tol)).map(|f| f.id).collect();
+    let on: Vec<usize> = object
+        .faces
+        .iter()
+        .filter(|f| f.contains(&p, tol))
+        .map(|f| f.id)
+        .collect();
     let Some(&first) = on.first() else {
-        let nearest = object.faces.iter().map(|f| (f.normal.dot(&p) - f.offset).abs()).fold(f64::INFINITY, f64::min);
-        return Err(format!("contact {k}: point {:?} is not on the surface (off every face; nearest face plane at {nearest:.3e})", c.point));
+        let nearest = object
+            .faces
+            .iter()
+            .map(|f| (f.normal.dot(&p) - f.offset).abs())
+            .fold(f64::INFINITY, f64::min);
+        return Err(format!(
+            "contact {k}: point {:?} is not on the surface (off every face; nearest face plane at {nearest:.3e})",
+            c.point
+        ));
     };
     let n0 = object.faces[first].normal;
     if let Some(&other) = on.iter().find(|&&i| object.faces[i].normal.angle(&n0) > NORMAL_ANGLE) {
-        return Err(format!("contact {k}: point {:?} is on the edge between faces {first} and {other} (its normal is ill-defined)", c.point));
+        return Err(format!(
+            "contact {k}: point {:?} is on the edge between faces {first} and {other} (its normal is ill-defined)",
+            c.point
+        ));
     }
     if let Some(n) = c.normal {
         let n = from_array(n);
         let angle = if n.norm() > 0.0 { n.angle(&n0) } else { f64::NAN };
         if !(angle <= NORMAL_ANGLE) {
-            let hint = if angle > std::f64::consts::FRAC_PI_2 { " (normals point into the object)" } else { "" };
+            let hint = if angle > std::f64::consts::FRAC_PI_2 {
+                " (normals point into the object)"
+            } else {
+                ""
+            };
             return Err(format!(
                 "contact {k}: normal {:?} disagrees with face {first}'s inward normal {:?} ({:.3}°){hint}",
                 to_array(&n),
@@ -87,10 +110,19 @@ pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, Stri
 /// paper's Q of the face set when it is a valid set (found by screening the object with `planner`).
 pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, String> {
     let object = planner.object;
-    let faces: Vec<usize> = contacts.iter().enumerate().map(|(k, c)| locate(object, k, c)).collect::<Result<_, _>>()?;
+    let faces: Vec<usize> = contacts
+        .iter()
+        .enumerate()
+        .map(|(k, c)| locate(object, k, c))
+        .collect::<Result<_, _>>()?;
     let points: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].point));
     let normals: [Vec3; 4] = std::array::from_fn(|k| object.faces[faces[k]].normal);
-    let cps: Vec<ContactPoint> = (0..4).map(|k| ContactPoint { point: points[k], normal: normals[k] }).collect();
+    let cps: Vec<ContactPoint> = (0..4)
+        .map(|k| ContactPoint {
+            point: points[k],
+            normal: normals[k],
+        })
+        .collect();
     let metrics = grasp_metrics(&cps, planner.options.mu, &planner.frame);
     let mut out = json!({
         "schema": "quadgrasp.evaluate/1",
@@ -117,7 +149,11 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
             out["equilibrium_residual"] = json!(check.equilibrium_residual);
             out["forces_in_cones"] = json!(in_cones);
         }
-        n => return Err(format!("{n} of 4 contacts give a force direction: give all four or none")),
+        n => {
+            return Err(format!(
+                "{n} of 4 contacts give a force direction: give all four or none"
+            ))
+        }
     }
     out["face_set"] = face_set_quality(planner, &faces)?;
     Ok(out)

@@ -38,7 +38,15 @@ impl Simplex {
 
     /// Solves the LP. `a` is row-major `rows × cols`. With `cost = None` only feasibility is decided
     /// (phase 1). `feas_tol` bounds the sum of infeasibilities accepted as feasible.
-    pub fn solve(&mut self, a: &[f64], b: &[f64], cost: Option<&[f64]>, rows: usize, cols: usize, feas_tol: f64) -> LpStatus {
+    pub fn solve(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        cost: Option<&[f64]>,
+        rows: usize,
+        cols: usize,
+        feas_tol: f64,
+    ) -> LpStatus {
         debug_assert_eq!(a.len(), rows * cols);
         self.solve_with(|i, j| a[i * cols + j], b, cost, rows, cols, feas_tol)
     }
@@ -132,7 +140,13 @@ impl Simplex {
             return None;
         }
         let cols = self.cols;
-        Some(self.basis.iter().zip(&self.rhs).map(|(&j, &v)| if j >= cols { v.abs() } else { (-v).max(0.0) }).sum())
+        Some(
+            self.basis
+                .iter()
+                .zip(&self.rhs)
+                .map(|(&j, &v)| if j >= cols { v.abs() } else { (-v).max(0.0) })
+                .sum(),
+        )
     }
 
     /// Recomputes the basic solution from the original data with a fresh LU factorisation of the final
@@ -169,7 +183,11 @@ impl Simplex {
                 self.lu.push(if j < n {
                     a(i, j)
                 } else if i == j - n {
-                    if b[i] < 0.0 { -1.0 } else { 1.0 }
+                    if b[i] < 0.0 {
+                        -1.0
+                    } else {
+                        1.0
+                    }
                 } else {
                     0.0
                 });
@@ -179,7 +197,9 @@ impl Simplex {
         self.rhs.extend_from_slice(b);
         let (lu, rhs) = (&mut self.lu, &mut self.rhs);
         for k in 0..m {
-            let Some(p) = (k..m).max_by(|&r, &s| lu[r * m + k].abs().total_cmp(&lu[s * m + k].abs())) else { return false };
+            let Some(p) = (k..m).max_by(|&r, &s| lu[r * m + k].abs().total_cmp(&lu[s * m + k].abs())) else {
+                return false;
+            };
             if lu[p * m + k] == 0.0 {
                 return false;
             }
@@ -279,7 +299,10 @@ mod tests {
         // min -x - y  s.t. x + 2y + s1 = 4, 3x + y + s2 = 6  → x = 1.6, y = 1.2
         let a = [1.0, 2.0, 1.0, 0.0, 3.0, 1.0, 0.0, 1.0];
         let mut s = Simplex::new();
-        assert_eq!(s.solve(&a, &[4.0, 6.0], Some(&[-1.0, -1.0, 0.0, 0.0]), 2, 4, 1e-12), LpStatus::Optimal);
+        assert_eq!(
+            s.solve(&a, &[4.0, 6.0], Some(&[-1.0, -1.0, 0.0, 0.0]), 2, 4, 1e-12),
+            LpStatus::Optimal
+        );
         let mut x = [0.0; 4];
         s.solution(&mut x);
         assert!((x[0] - 1.6).abs() < 1e-12 && (x[1] - 1.2).abs() < 1e-12, "{x:?}");
@@ -291,14 +314,20 @@ mod tests {
         // x + y = -1 with x, y >= 0
         assert_eq!(s.solve(&[1.0, 1.0], &[-1.0], None, 1, 2, 1e-12), LpStatus::Infeasible);
         // min -x s.t. x - y = 1
-        assert_eq!(s.solve(&[1.0, -1.0], &[1.0], Some(&[-1.0, 0.0]), 1, 2, 1e-12), LpStatus::Unbounded);
+        assert_eq!(
+            s.solve(&[1.0, -1.0], &[1.0], Some(&[-1.0, 0.0]), 1, 2, 1e-12),
+            LpStatus::Unbounded
+        );
     }
 
     #[test]
     fn handles_redundant_rows() {
         // x + y = 1 twice; min x → x = 0, y = 1
         let mut s = Simplex::new();
-        assert_eq!(s.solve(&[1.0, 1.0, 1.0, 1.0], &[1.0, 1.0], Some(&[1.0, 0.0]), 2, 2, 1e-12), LpStatus::Optimal);
+        assert_eq!(
+            s.solve(&[1.0, 1.0, 1.0, 1.0], &[1.0, 1.0], Some(&[1.0, 0.0]), 2, 2, 1e-12),
+            LpStatus::Optimal
+        );
         let mut x = [0.0; 2];
         s.solution(&mut x);
         assert!(x[0].abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);

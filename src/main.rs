@@ -1,6 +1,7 @@
 //! `quadgrasp` command line: a thin layer over the library (METHOD.md §4).
 
 use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use quadgrasp::geom::Vec3;
 use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
@@ -8,15 +9,18 @@ use quadgrasp::position::PositionMode;
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
-#[command(name = "quadgrasp", version, about = "Four-finger force-closure grasps on polyhedral objects (Prado & Suárez 2008)")]
+#[command(
+    name = "quadgrasp",
+    version,
+    about = "Four-finger force-closure grasps on polyhedral objects (Prado & Suárez 2008)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -275,11 +279,19 @@ fn load(path: &Path) -> Result<Object, String> {
 fn write_output(target: &str, text: &str) -> CliResult {
     if target == "-" {
         let mut out = std::io::stdout().lock();
-        return out.write_all(text.as_bytes()).and_then(|_| out.flush()).map_err(|e| format!("stdout: {e}"));
+        return out
+            .write_all(text.as_bytes())
+            .and_then(|_| out.flush())
+            .map_err(|e| format!("stdout: {e}"));
     }
     let path = Path::new(target);
-    let tmp = path.with_extension(format!("{}.partial", path.extension().and_then(|e| e.to_str()).unwrap_or("out")));
-    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, path)).map_err(|e| format!("{target}: {e}"))
+    let tmp = path.with_extension(format!(
+        "{}.partial",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("out")
+    ));
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("{target}: {e}"))
 }
 
 fn run_plan(a: PlanArgs) -> CliResult {
@@ -296,20 +308,35 @@ fn run_plan(a: PlanArgs) -> CliResult {
     let mut screen = make_screen(&a.common.backend)?;
     let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
     if report.grasps.is_empty() {
-        eprintln!("{}: no 4-face set admits a force-closure grasp with mu = {}", object.name, a.common.mu);
+        eprintln!(
+            "{}: no 4-face set admits a force-closure grasp with mu = {}",
+            object.name, a.common.mu
+        );
     }
     match &a.json {
-        Some(target) => write_output(target, &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"))?,
+        Some(target) => write_output(
+            target,
+            &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),
+        )?,
         None => print_plan_summary(&report),
     }
     write_pictures(&report, &a.picture)
 }
 
 fn write_pictures(report: &PlanReport, p: &PictureArgs) -> CliResult {
-    let opts = RenderOptions { view: p.view, width: p.width, height: p.height, face_ids: p.face_ids, grasp: p.grasp, all: p.all };
+    let opts = RenderOptions {
+        view: p.view,
+        width: p.width,
+        height: p.height,
+        face_ids: p.face_ids,
+        grasp: p.grasp,
+        all: p.all,
+    };
     let atomic = |path: &PathBuf, bytes: &[u8]| -> CliResult {
         let tmp = path.with_extension("partial");
-        std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path)).map_err(|e| format!("{}: {e}", path.display()))
+        std::fs::write(&tmp, bytes)
+            .and_then(|_| std::fs::rename(&tmp, path))
+            .map_err(|e| format!("{}: {e}", path.display()))
     };
     if let Some(path) = &p.svg {
         atomic(path, render_svg(report, &opts).map_err(|e| e.to_string())?.as_bytes())?;
@@ -325,7 +352,8 @@ fn write_pictures(report: &PlanReport, p: &PictureArgs) -> CliResult {
 
 fn run_render(a: RenderArgs) -> CliResult {
     let text = std::fs::read_to_string(&a.plan).map_err(|e| format!("{}: {e}", a.plan.display()))?;
-    let report: PlanReport = serde_json::from_str(&text).map_err(|e| format!("{}: not a quadgrasp plan: {e}", a.plan.display()))?;
+    let report: PlanReport =
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a quadgrasp plan: {e}", a.plan.display()))?;
     if !a.mesh.exists() {
         return Err(format!("{}: no such file", a.mesh.display()));
     }
@@ -338,14 +366,34 @@ fn run_render(a: RenderArgs) -> CliResult {
 fn print_plan_summary(r: &PlanReport) {
     say!(
         "{}: {} faces, {} sets, {} pass orientation, {} pass position ({} mode, backend {}), {:.1} ms",
-        r.mesh, r.counts.faces, r.counts.sets, r.counts.orientation, r.counts.position, r.position_mode, r.backend, r.timings_ms.total
+        r.mesh,
+        r.counts.faces,
+        r.counts.sets,
+        r.counts.orientation,
+        r.counts.position,
+        r.position_mode,
+        r.backend,
+        r.timings_ms.total
     );
     for s in &r.face_sets {
         let types: Vec<&str> = s.types.iter().map(|t| t.name()).collect();
-        say!("  #{:<3} faces {:?}  Q = {:.4}  (q1 {:.3}, q2 {:.3}, q3 {:.3})  {}", s.rank, s.faces, s.quality, s.q1, s.q2, s.q3, types.join(", "));
+        say!(
+            "  #{:<3} faces {:?}  Q = {:.4}  (q1 {:.3}, q2 {:.3}, q3 {:.3})  {}",
+            s.rank,
+            s.faces,
+            s.quality,
+            s.q1,
+            s.q2,
+            s.q3,
+            types.join(", ")
+        );
     }
     for g in &r.grasps {
-        let eps = g.metrics.as_ref().and_then(|m| m["epsilon_l1_m4"].as_f64()).unwrap_or(f64::NAN);
+        let eps = g
+            .metrics
+            .as_ref()
+            .and_then(|m| m["epsilon_l1_m4"].as_f64())
+            .unwrap_or(f64::NAN);
         say!(
             "  grasp {:<11} ({:<9}) on {:?}: eps_L1 {:.4}, residual {:.2e}, force closure {}",
             g.grasp_type.name(),
@@ -384,7 +432,11 @@ fn progress_bar(total: u64, name: &str) -> ProgressBar {
 /// One screened mesh: its summary object (the `--json` / JSONL payload).
 fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<serde_json::Value, String> {
     let object = load(path)?;
-    let options = PlanOptions { mu: a.mu, position: a.position, ..PlanOptions::default() };
+    let options = PlanOptions {
+        mu: a.mu,
+        position: a.position,
+        ..PlanOptions::default()
+    };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let mut screen = make_screen(&a.backend)?;
     let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
@@ -405,7 +457,11 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
                     }
                 }
             }
-            if INTERRUPTED.load(Ordering::SeqCst) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+            if INTERRUPTED.load(Ordering::SeqCst) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
         })
         .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
@@ -419,7 +475,11 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
         w.commit()?;
     }
     let c = &out.counts;
-    let best = if out.position_ran { planner.best_sets(&out, a.top) } else { Vec::new() };
+    let best = if out.position_ran {
+        planner.best_sets(&out, a.top)
+    } else {
+        Vec::new()
+    };
     Ok(serde_json::json!({
         "schema": "quadgrasp.screen/1",
         "mesh": path.to_string_lossy(),
@@ -447,7 +507,11 @@ impl PartialFile {
     fn create(target: &Path) -> Result<PartialFile, String> {
         let tmp = target.with_extension("partial");
         let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        Ok(PartialFile { file: std::io::BufWriter::new(file), tmp, target: target.to_path_buf() })
+        Ok(PartialFile {
+            file: std::io::BufWriter::new(file),
+            tmp,
+            target: target.to_path_buf(),
+        })
     }
 
     fn commit(mut self) -> CliResult {
@@ -469,7 +533,9 @@ impl Drop for PartialFile {
 /// Mesh files named by the arguments: files as given, folders' mesh files, glob matches; sorted.
 fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
     let is_mesh = |p: &Path| {
-        p.extension().and_then(|e| e.to_str()).is_some_and(|e| ["obj", "stl", "off", "ply"].contains(&e.to_ascii_lowercase().as_str()))
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| ["obj", "stl", "off", "ply"].contains(&e.to_ascii_lowercase().as_str()))
     };
     let mut out = Vec::new();
     for arg in args {
@@ -483,7 +549,10 @@ fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
             files.sort();
             out.extend(files);
         } else if arg.contains(['*', '?', '[']) {
-            let mut files: Vec<PathBuf> = glob::glob(arg).map_err(|e| format!("{arg}: {e}"))?.filter_map(Result::ok).collect();
+            let mut files: Vec<PathBuf> = glob::glob(arg)
+                .map_err(|e| format!("{arg}: {e}"))?
+                .filter_map(Result::ok)
+                .collect();
             files.sort();
             out.extend(files);
         } else {
@@ -501,20 +570,39 @@ fn run_screen(a: ScreenArgs) -> CliResult {
     let inputs = expand_inputs(&a.meshes)?;
     let Some(jsonl) = &a.jsonl else {
         let [path] = &inputs[..] else {
-            return Err(format!("{} meshes given: screening several needs --jsonl FILE", inputs.len()));
+            return Err(format!(
+                "{} meshes given: screening several needs --jsonl FILE",
+                inputs.len()
+            ));
         };
         let summary = screen_one(path, &a, a.survivors.as_deref())?;
         return match &a.json {
-            Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n")),
+            Some(t) => write_output(
+                t,
+                &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"),
+            ),
             None => {
                 let c = &summary["counts"];
                 let t = &summary["timings_ms"];
-                say!("{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}", "mesh", "N_C", "N_SC", "N_OC", "N_PC", "orientation ms", "position ms");
+                say!(
+                    "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}",
+                    "mesh",
+                    "N_C",
+                    "N_SC",
+                    "N_OC",
+                    "N_PC",
+                    "orientation ms",
+                    "position ms"
+                );
                 say!(
                     "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
                     path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default(),
-                    c["faces"], c["sets"], c["orientation"], c["position"].as_u64().map_or("-".to_string(), |v| v.to_string()),
-                    t["orientation"].as_f64().unwrap_or(0.0), t["position"].as_f64().unwrap_or(0.0)
+                    c["faces"],
+                    c["sets"],
+                    c["orientation"],
+                    c["position"].as_u64().map_or("-".to_string(), |v| v.to_string()),
+                    t["orientation"].as_f64().unwrap_or(0.0),
+                    t["position"].as_f64().unwrap_or(0.0)
                 );
                 Ok(())
             }
@@ -530,7 +618,11 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter_map(|v| v["mesh"].as_str().map(String::from))
         .collect();
-    let mut out = std::fs::OpenOptions::new().create(true).append(true).open(jsonl).map_err(|e| format!("{}: {e}", jsonl.display()))?;
+    let mut out = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(jsonl)
+        .map_err(|e| format!("{}: {e}", jsonl.display()))?;
     let (mut screened, mut failed) = (0, 0);
     for path in &inputs {
         let key = path.to_string_lossy().into_owned();
@@ -545,10 +637,16 @@ fn run_screen(a: ScreenArgs) -> CliResult {
                 serde_json::json!({"schema": "quadgrasp.screen/1", "mesh": key, "ok": false, "error": e})
             }
         };
-        writeln!(out, "{line}").and_then(|_| out.flush()).map_err(|e| format!("{}: {e}", jsonl.display()))?;
+        writeln!(out, "{line}")
+            .and_then(|_| out.flush())
+            .map_err(|e| format!("{}: {e}", jsonl.display()))?;
         screened += 1;
     }
-    eprintln!("{screened} meshes screened ({failed} with errors), {} already in {}", inputs.len() - screened, jsonl.display());
+    eprintln!(
+        "{screened} meshes screened ({failed} with errors), {} already in {}",
+        inputs.len() - screened,
+        jsonl.display()
+    );
     Ok(())
 }
 
@@ -556,15 +654,24 @@ fn run_faces(a: FacesArgs) -> CliResult {
     let object = load(&a.mesh)?;
     match &a.json {
         Some(t) => {
-            let v = serde_json::json!({"schema": "quadgrasp.faces/1", "mesh": object.name, "faces": object.face_json()});
-            write_output(t, &(serde_json::to_string_pretty(&v).map_err(|e| e.to_string())? + "\n"))
+            let v =
+                serde_json::json!({"schema": "quadgrasp.faces/1", "mesh": object.name, "faces": object.face_json()});
+            write_output(
+                t,
+                &(serde_json::to_string_pretty(&v).map_err(|e| e.to_string())? + "\n"),
+            )
         }
         None => {
             say!("{}: {} faces", object.name, object.faces.len());
             for f in &object.faces {
                 say!(
                     "  {:>4}  normal [{:+.4}, {:+.4}, {:+.4}]  {} vertices  area {:.6}",
-                    f.id, f.normal.x, f.normal.y, f.normal.z, f.vertices.len(), f.area
+                    f.id,
+                    f.normal.x,
+                    f.normal.y,
+                    f.normal.z,
+                    f.vertices.len(),
+                    f.area
                 );
             }
             Ok(())
@@ -574,7 +681,8 @@ fn run_faces(a: FacesArgs) -> CliResult {
 
 fn run_evaluate(a: EvaluateArgs) -> CliResult {
     let text = std::fs::read_to_string(&a.grasp).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
-    let contacts = quadgrasp::evaluate::parse_contacts(&text, a.grasp_index).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
+    let contacts =
+        quadgrasp::evaluate::parse_contacts(&text, a.grasp_index).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
     // a plan's own μ and c_m, so that its grasps score as they were reported
     let plan: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
     let plan_com = plan["center_of_mass"].as_array().and_then(|c| match c[..] {
@@ -589,7 +697,10 @@ fn run_evaluate(a: EvaluateArgs) -> CliResult {
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let report = quadgrasp::evaluate::evaluate(&planner, &contacts)?;
-    write_output("-", &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"))
+    write_output(
+        "-",
+        &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),
+    )
 }
 
 fn run_optimum(a: OptimumArgs) -> CliResult {
@@ -597,13 +708,21 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
         return Err("--points must be at least 1".to_string());
     }
     let object = load(&a.mesh)?;
-    let options = PlanOptions { mu: a.mu, ..PlanOptions::default() };
+    let options = PlanOptions {
+        mu: a.mu,
+        ..PlanOptions::default()
+    };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let sets: Vec<[usize; 4]> = match &a.faces {
         Some(f) => {
-            let ids: [usize; 4] = f[..].try_into().map_err(|_| format!("--faces needs four face ids, got {}", f.len()))?;
+            let ids: [usize; 4] = f[..]
+                .try_into()
+                .map_err(|_| format!("--faces needs four face ids, got {}", f.len()))?;
             if let Some(bad) = ids.iter().find(|&&i| i >= object.faces.len()) {
-                return Err(format!("--faces: face {bad} does not exist (the object has {} faces)", object.faces.len()));
+                return Err(format!(
+                    "--faces: face {bad} does not exist (the object has {} faces)",
+                    object.faces.len()
+                ));
             }
             if (0..4).any(|i| (i + 1..4).any(|j| ids[i] == ids[j])) {
                 return Err("--faces: the four faces must be distinct".to_string());
@@ -611,12 +730,17 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
             vec![ids]
         }
         None => {
-            let outcome = planner.screen(&mut quadgrasp::screen::cpu::CpuScreen::default()).map_err(|e| e.to_string())?;
+            let outcome = planner
+                .screen(&mut quadgrasp::screen::cpu::CpuScreen::default())
+                .map_err(|e| e.to_string())?;
             planner.best_sets(&outcome, a.sets).iter().map(|s| s.faces).collect()
         }
     };
     if sets.is_empty() {
-        eprintln!("{}: no 4-face set admits a force-closure grasp with mu = {}", object.name, a.mu);
+        eprintln!(
+            "{}: no 4-face set admits a force-closure grasp with mu = {}",
+            object.name, a.mu
+        );
     }
     let per_set = (a.points as u64).pow(4);
     let bar = ProgressBar::with_draw_target(Some(per_set * sets.len() as u64), ProgressDrawTarget::stderr());
@@ -642,10 +766,20 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
         "sets": results,
     });
     match &a.json {
-        Some(t) => write_output(t, &(serde_json::to_string_pretty(&out).map_err(|e| e.to_string())? + "\n")),
+        Some(t) => write_output(
+            t,
+            &(serde_json::to_string_pretty(&out).map_err(|e| e.to_string())? + "\n"),
+        ),
         None => {
             for r in out["sets"].as_array().into_iter().flatten() {
-                say!("{}: faces {} K = {}: optimum eps_L1 (m=4) = {:.7} ({:.0} ms)", object.name, r["faces"], a.points, r["optimum_eps4"].as_f64().unwrap_or(0.0), r["ms"].as_f64().unwrap_or(0.0));
+                say!(
+                    "{}: faces {} K = {}: optimum eps_L1 (m=4) = {:.7} ({:.0} ms)",
+                    object.name,
+                    r["faces"],
+                    a.points,
+                    r["optimum_eps4"].as_f64().unwrap_or(0.0),
+                    r["ms"].as_f64().unwrap_or(0.0)
+                );
             }
             Ok(())
         }

@@ -206,9 +206,17 @@ fn stl_triangles<'a>(
         let tri = tri.map_err(|e| {
             let detail = e.to_string();
             if e.kind() == std::io::ErrorKind::UnexpectedEof {
-                Fmt { file: file_name, format }.truncated(detail)
+                Fmt {
+                    file: file_name,
+                    format,
+                }
+                .truncated(detail)
             } else {
-                Fmt { file: file_name, format }.parse(detail)
+                Fmt {
+                    file: file_name,
+                    format,
+                }
+                .parse(detail)
             }
         })?;
         let base = vertices.len();
@@ -231,30 +239,63 @@ struct Fmt<'a> {
 
 impl Fmt<'_> {
     fn parse(self, detail: impl Into<String>) -> MeshError {
-        MeshError::Parse { file: self.file.to_string(), format: self.format, detail: detail.into() }
+        MeshError::Parse {
+            file: self.file.to_string(),
+            format: self.format,
+            detail: detail.into(),
+        }
     }
 
     fn truncated(self, detail: impl Into<String>) -> MeshError {
-        MeshError::Truncated { file: self.file.to_string(), format: self.format, detail: detail.into() }
+        MeshError::Truncated {
+            file: self.file.to_string(),
+            format: self.format,
+            detail: detail.into(),
+        }
     }
 }
 
 fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let format = "binary STL";
-    let count = binary_stl_count(bytes).ok_or_else(|| Fmt { file: file_name, format }.truncated(format!("{} bytes, shorter than the 84-byte header", bytes.len())))?;
+    let count = binary_stl_count(bytes).ok_or_else(|| {
+        Fmt {
+            file: file_name,
+            format,
+        }
+        .truncated(format!("{} bytes, shorter than the 84-byte header", bytes.len()))
+    })?;
     let expected = 84 + 50 * count as u64;
     let actual = bytes.len() as u64;
     if actual < expected {
-        return Err(Fmt { file: file_name, format }.truncated(format!("header announces {count} triangles ({expected} bytes) but the file has {actual} bytes")));
+        return Err(Fmt {
+            file: file_name,
+            format,
+        }
+        .truncated(format!(
+            "header announces {count} triangles ({expected} bytes) but the file has {actual} bytes"
+        )));
     }
     if actual > expected {
-        return Err(Fmt { file: file_name, format }.parse(format!("{} bytes after the {count} announced triangles", actual - expected)));
+        return Err(Fmt {
+            file: file_name,
+            format,
+        }
+        .parse(format!(
+            "{} bytes after the {count} announced triangles",
+            actual - expected
+        )));
     }
     // stl_io picks ASCII for any file starting with "solid "; the header text is free, so blank it.
     let mut copy = bytes.to_vec();
     copy[..80].fill(0);
     let mut cursor = Cursor::new(copy);
-    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| Fmt { file: file_name, format }.parse(e.to_string()))?;
+    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| {
+        Fmt {
+            file: file_name,
+            format,
+        }
+        .parse(e.to_string())
+    })?;
     stl_triangles(reader, file_name, format)
 }
 
@@ -266,7 +307,13 @@ fn read_ascii_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let rest = &body[5..];
     let normalised = format!("solid {}", rest.trim_start_matches([' ', '\t']));
     let mut cursor = Cursor::new(normalised.into_bytes());
-    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| Fmt { file: file_name, format }.parse(e.to_string()))?;
+    let reader = stl_io::create_stl_reader(&mut cursor).map_err(|e| {
+        Fmt {
+            file: file_name,
+            format,
+        }
+        .parse(e.to_string())
+    })?;
     stl_triangles(reader, file_name, format)
 }
 
@@ -284,7 +331,11 @@ fn read_obj(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
             tobj::LoadError::FaceVertexOutOfBounds => MeshError::IndexOutOfRange {
                 detail: format!("{file_name}: an OBJ face refers to a vertex that does not exist"),
             },
-            other => Fmt { file: file_name, format }.parse(other.to_string()),
+            other => Fmt {
+                file: file_name,
+                format,
+            }
+            .parse(other.to_string()),
         })?;
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
@@ -303,8 +354,20 @@ fn read_obj(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
 /// Extra values on a line (colours) are ignored; polygons are fan-triangulated.
 fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let format = "OFF";
-    let parse_err = |detail: String| Fmt { file: file_name, format }.parse(detail);
-    let truncated = |detail: String| Fmt { file: file_name, format }.truncated(detail);
+    let parse_err = |detail: String| {
+        Fmt {
+            file: file_name,
+            format,
+        }
+        .parse(detail)
+    };
+    let truncated = |detail: String| {
+        Fmt {
+            file: file_name,
+            format,
+        }
+        .truncated(detail)
+    };
     let text = std::str::from_utf8(bytes).map_err(|e| parse_err(format!("not UTF-8 text: {e}")))?;
     let mut lines = text
         .lines()
@@ -392,13 +455,23 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
 fn read_ply(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     use ply_rs::ply::Property;
     let format = "PLY";
-    let parse_err = |detail: String| Fmt { file: file_name, format }.parse(detail);
+    let parse_err = |detail: String| {
+        Fmt {
+            file: file_name,
+            format,
+        }
+        .parse(detail)
+    };
     let parser = ply_rs::parser::Parser::<ply_rs::ply::DefaultElement>::new();
     let mut cursor = Cursor::new(bytes);
     let ply = parser.read_ply(&mut cursor).map_err(|e| {
         // ply-rs folds the cause of a failed element read into its message text.
         if e.kind() == std::io::ErrorKind::UnexpectedEof || e.to_string().contains("UnexpectedEof") {
-            Fmt { file: file_name, format }.truncated(e.to_string())
+            Fmt {
+                file: file_name,
+                format,
+            }
+            .truncated(e.to_string())
         } else {
             parse_err(e.to_string())
         }

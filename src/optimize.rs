@@ -61,13 +61,24 @@ impl Chart {
         let origin = polygon.iter().sum::<Vec3>() / polygon.len() as f64;
         let u = (polygon[1] - polygon[0]).normalize();
         let v = normal.cross(&u);
-        let mut poly: Vec<[f64; 2]> = polygon.iter().map(|p| [(p - origin).dot(&u), (p - origin).dot(&v)]).collect();
-        let area2: f64 = (0..poly.len()).map(|i| cross2(poly[i], poly[(i + 1) % poly.len()])).sum();
+        let mut poly: Vec<[f64; 2]> = polygon
+            .iter()
+            .map(|p| [(p - origin).dot(&u), (p - origin).dot(&v)])
+            .collect();
+        let area2: f64 = (0..poly.len())
+            .map(|i| cross2(poly[i], poly[(i + 1) % poly.len()]))
+            .sum();
         if area2 < 0.0 {
             poly.reverse();
         }
         let radius = poly.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
-        Chart { origin, u, v, poly, radius }
+        Chart {
+            origin,
+            u,
+            v,
+            poly,
+            radius,
+        }
     }
 
     fn point(&self, x: [f64; 2]) -> Vec3 {
@@ -138,7 +149,13 @@ pub struct SearchOptions {
 
 impl Default for SearchOptions {
     fn default() -> Self {
-        SearchOptions { lattice: 3, lattice_seeds: 2, first_step: 0.25, min_step: 2e-3, random_directions: 4 }
+        SearchOptions {
+            lattice: 3,
+            lattice_seeds: 2,
+            first_step: 0.25,
+            min_step: 2e-3,
+            random_directions: 4,
+        }
     }
 }
 
@@ -159,7 +176,12 @@ pub fn optimize_contacts(
 ) -> Option<OptimizedContacts> {
     let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i]));
     let eval = |x: &[[f64; 2]; 4]| -> f64 {
-        let c: Vec<ContactPoint> = (0..4).map(|i| ContactPoint { point: charts[i].point(x[i]), normal: normals[i] }).collect();
+        let c: Vec<ContactPoint> = (0..4)
+            .map(|i| ContactPoint {
+                point: charts[i].point(x[i]),
+                normal: normals[i],
+            })
+            .collect();
         let e = epsilon_l1(&c, mu, 4, frame);
         if e.is_nan() {
             f64::NEG_INFINITY
@@ -167,29 +189,55 @@ pub fn optimize_contacts(
             e
         }
     };
-    let mut starts: Vec<[[f64; 2]; 4]> =
-        seeds.iter().map(|s| std::array::from_fn(|i| charts[i].project(charts[i].coords(&s[i])))).collect();
+    let mut starts: Vec<[[f64; 2]; 4]> = seeds
+        .iter()
+        .map(|s| std::array::from_fn(|i| charts[i].project(charts[i].coords(&s[i]))))
+        .collect();
     // coarse lattice: every combination scored, the best few kept (ties: first in order)
     let lat: Vec<Vec<[f64; 2]>> = (0..4)
-        .map(|i| lattice_points(polygons[i], opts.lattice, 0.0).iter().map(|p| charts[i].project(charts[i].coords(p))).collect())
+        .map(|i| {
+            lattice_points(polygons[i], opts.lattice, 0.0)
+                .iter()
+                .map(|p| charts[i].project(charts[i].coords(p)))
+                .collect()
+        })
         .collect();
     let combos = index_combinations(&lat.iter().map(Vec::len).collect::<Vec<_>>());
-    let mut scored: Vec<(f64, usize)> =
-        combos.par_iter().enumerate().map(|(k, c)| (eval(&std::array::from_fn(|i| lat[i][c[i]])), k)).collect();
+    let mut scored: Vec<(f64, usize)> = combos
+        .par_iter()
+        .enumerate()
+        .map(|(k, c)| (eval(&std::array::from_fn(|i| lat[i][c[i]])), k))
+        .collect();
     let mut evaluations = scored.len();
     scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    starts.extend(scored.iter().take(opts.lattice_seeds).filter(|s| s.0 > 0.0).map(|s| std::array::from_fn(|i| lat[i][combos[s.1][i]])));
+    starts.extend(
+        scored
+            .iter()
+            .take(opts.lattice_seeds)
+            .filter(|s| s.0 > 0.0)
+            .map(|s| std::array::from_fn(|i| lat[i][combos[s.1][i]])),
+    );
 
-    let results: Vec<([[f64; 2]; 4], f64, usize)> = starts.par_iter().map(|x0| pattern_search(&charts, *x0, &eval, opts)).collect();
+    let results: Vec<([[f64; 2]; 4], f64, usize)> = starts
+        .par_iter()
+        .map(|x0| pattern_search(&charts, *x0, &eval, opts))
+        .collect();
     evaluations += results.iter().map(|r| r.2).sum::<usize>();
     // best ε; ties to the earliest start, so the answer does not depend on the thread count
-    let (x, epsilon, _) = results.into_iter().reduce(|a, b| if b.1 > a.1 + GAIN * a.1.abs() { b } else { a })?;
+    let (x, epsilon, _) = results
+        .into_iter()
+        .reduce(|a, b| if b.1 > a.1 + GAIN * a.1.abs() { b } else { a })?;
     if !(epsilon > 0.0) {
         return None;
     }
     let points: [Vec3; 4] = std::array::from_fn(|i| charts[i].point(x[i]));
     let forces = exact_equilibrium(&points, normals, mu, frame)?;
-    Some(OptimizedContacts { points, forces, epsilon, evaluations })
+    Some(OptimizedContacts {
+        points,
+        forces,
+        epsilon,
+        evaluations,
+    })
 }
 
 /// Every index combination of four ranges, last varying fastest.
@@ -281,7 +329,12 @@ fn pattern_search(
 /// solution, corrected by the least-norm change that zeroes the net wrench (the solver's own balance
 /// is only good to its tolerance). `None` if a corrected force leaves its cone.
 pub fn exact_equilibrium(points: &[Vec3; 4], normals: &[Vec3; 4], mu: f64, frame: &WrenchFrame) -> Option<[Vec3; 4]> {
-    let contacts: Vec<ContactPoint> = (0..4).map(|i| ContactPoint { point: points[i], normal: normals[i] }).collect();
+    let contacts: Vec<ContactPoint> = (0..4)
+        .map(|i| ContactPoint {
+            point: points[i],
+            normal: normals[i],
+        })
+        .collect();
     let (_, f) = max_margin_forces(&contacts, mu, frame)?;
     let mut w = SMatrix::<f64, 6, 12>::zeros();
     let mut x = SVector::<f64, 12>::zeros();
@@ -318,7 +371,12 @@ mod tests {
 
     #[test]
     fn projection_keeps_inner_points_and_clamps_outer_ones() {
-        let square = [Vec3::new(0., 0., 0.), Vec3::new(1., 0., 0.), Vec3::new(1., 1., 0.), Vec3::new(0., 1., 0.)];
+        let square = [
+            Vec3::new(0., 0., 0.),
+            Vec3::new(1., 0., 0.),
+            Vec3::new(1., 1., 0.),
+            Vec3::new(0., 1., 0.),
+        ];
         let c = Chart::new(&square, Vec3::z());
         let inner = c.coords(&Vec3::new(0.3, 0.6, 0.));
         assert_eq!(c.project(inner), inner);

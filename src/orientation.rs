@@ -30,7 +30,12 @@ impl Friction {
             return None;
         }
         let alpha = mu.atan();
-        Some(Friction { mu, alpha, sin_alpha: alpha.sin(), cos_alpha: alpha.cos() })
+        Some(Friction {
+            mu,
+            alpha,
+            sin_alpha: alpha.sin(),
+            cos_alpha: alpha.cos(),
+        })
     }
 }
 
@@ -51,7 +56,11 @@ pub struct HullDistance {
 /// opposite vertex has a negative barycentric weight), so only those facets' sub-simplices are tried.
 pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
     if let Some((w, q)) = affine_minimiser(p, 15) {
-        return HullDistance { distance: q.norm(), point: q, weights: w };
+        return HullDistance {
+            distance: q.norm(),
+            point: q,
+            weights: w,
+        };
     }
     // masks allowed: sub-simplices of the visible facets (facet i omits point i); all when degenerate
     let d = [p[1] - p[0], p[2] - p[0], p[3] - p[0]];
@@ -60,7 +69,12 @@ pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
     let mut allowed = 0xFFFFu32;
     if vol * vol > 1e-12 * scale * scale * scale {
         // barycentric weights of the origin, up to the common factor 1/vol
-        let w123 = [p[1].dot(&p[2].cross(&p[3])), -p[0].dot(&p[2].cross(&p[3])), p[0].dot(&p[1].cross(&p[3])), -p[0].dot(&p[1].cross(&p[2]))];
+        let w123 = [
+            p[1].dot(&p[2].cross(&p[3])),
+            -p[0].dot(&p[2].cross(&p[3])),
+            p[0].dot(&p[1].cross(&p[3])),
+            -p[0].dot(&p[1].cross(&p[2])),
+        ];
         allowed = 0;
         for (i, wi) in w123.iter().enumerate() {
             if wi * vol.signum() <= 1e-12 * vol.abs() {
@@ -74,7 +88,11 @@ pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
             }
         }
     }
-    let mut best = HullDistance { distance: f64::INFINITY, point: Vec3::zeros(), weights: [0.0; 4] };
+    let mut best = HullDistance {
+        distance: f64::INFINITY,
+        point: Vec3::zeros(),
+        weights: [0.0; 4],
+    };
     for mask in 1u32..15 {
         if allowed & (1 << mask) == 0 {
             continue;
@@ -82,7 +100,11 @@ pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
         if let Some((w, q)) = affine_minimiser(p, mask) {
             let d = q.norm();
             if d < best.distance {
-                best = HullDistance { distance: d, point: q, weights: w };
+                best = HullDistance {
+                    distance: d,
+                    point: q,
+                    weights: w,
+                };
             }
         }
     }
@@ -182,7 +204,9 @@ const TRIPLE_CANDIDATES: [u32; 7] = [7, 3, 5, 6, 1, 2, 4];
 /// screens decide whole runs of sets that share their first three faces at once.
 #[inline]
 pub fn triple_passes(n: &[Vec3; 4], fr: &Friction) -> bool {
-    TRIPLE_CANDIDATES.iter().any(|&m| affine_minimiser(n, m).is_some_and(|(_, q)| q.norm() < fr.sin_alpha))
+    TRIPLE_CANDIDATES
+        .iter()
+        .any(|&m| affine_minimiser(n, m).is_some_and(|(_, q)| q.norm() < fr.sin_alpha))
 }
 
 /// [`passes_delta`] trying the sub-simplex `hint` (bit i = normal i; 1..=15) first: the f32 kernels
@@ -342,8 +366,14 @@ fn raise_singular_values(u: &Matrix4x3<f64>, w: &[f64; 4], kappa: f64) -> Option
             changed = true;
         }
     }
-    let rows = if changed { q * us * Matrix3::from_diagonal(&sig) * vt } else { *u };
-    Some(std::array::from_fn(|i| Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize()))
+    let rows = if changed {
+        q * us * Matrix3::from_diagonal(&sig) * vt
+    } else {
+        *u
+    };
+    Some(std::array::from_fn(|i| {
+        Vec3::new(rows[(i, 0)], rows[(i, 1)], rows[(i, 2)]).normalize()
+    }))
 }
 
 /// The point c' of the F2 rule and its convex weights w' (all ≥ 1/16 unless the margin runs out first).
@@ -358,7 +388,11 @@ fn base_point(n: &[Vec3; 4], hd: &HullDistance, s: f64) -> Option<(Vec3, [f64; 4
         let needed = (W_FLOOR - min_w) / (0.25 - min_w);
         let room = (s - hd.distance) / 2.0;
         let span = (g - hd.point).norm();
-        if span > 0.0 { needed.min(room / span) } else { needed }
+        if span > 0.0 {
+            needed.min(room / span)
+        } else {
+            needed
+        }
     };
     let c = hd.point * (1.0 - tau) + g * tau;
     let w: [f64; 4] = std::array::from_fn(|i| hd.weights[i] * (1.0 - tau) + tau / 4.0);
@@ -412,7 +446,12 @@ pub fn trihedra(star: &[Vec3; 4]) -> [[Vec3; 4]; 4] {
 /// enumeration. Candidates are compared by the sine of their clearance (monotone on the clearances
 /// that matter), which needs no trigonometry.
 pub fn largest_inscribed_cone(n: &Vec3, fr: &Friction, g: &[Vec3; 4]) -> (Vec3, f64) {
-    let cone = Cone { n: *n, sin_alpha: fr.sin_alpha, cos_alpha: fr.cos_alpha, g: *g };
+    let cone = Cone {
+        n: *n,
+        sin_alpha: fr.sin_alpha,
+        cos_alpha: fr.cos_alpha,
+        g: *g,
+    };
     let (axis, sine) = cone.optimum();
     (axis, sine.clamp(-1.0, 1.0).asin())
 }
@@ -496,16 +535,23 @@ impl Cone {
                 let st = ((1.0 - c2) / 2.0).sqrt();
                 (st, s2 / (2.0 * st))
             };
-            let Some(away) = (n * sin_beta - gk).try_normalize(1e-15) else { continue };
+            let Some(away) = (n * sin_beta - gk).try_normalize(1e-15) else {
+                continue;
+            };
             let a = (n * ct - away * st).normalize();
             if let Some(found) = certify(a, self.sin_alpha * ct - self.cos_alpha * st) {
                 return found;
             }
-            let worst = (0..4).filter(|&l| l != k).min_by(|&x, &y| self.g[x].dot(&a).total_cmp(&self.g[y].dot(&a)));
+            let worst = (0..4)
+                .filter(|&l| l != k)
+                .min_by(|&x, &y| self.g[x].dot(&a).total_cmp(&self.g[y].dot(&a)));
             order[k] = (1.0 - ct, k, worst.expect("three other planes"));
         }
         order.sort_by(|x, y| y.0.total_cmp(&x.0));
-        let hinted = order.iter().filter(|o| o.0 > f64::NEG_INFINITY).map(|o| (o.1.min(o.2), o.1.max(o.2)));
+        let hinted = order
+            .iter()
+            .filter(|o| o.0 > f64::NEG_INFINITY)
+            .map(|o| (o.1.min(o.2), o.1.max(o.2)));
         let mut tried = 0u32;
         // cap and two planes
         for (j, k) in hinted.chain(PAIRS) {
@@ -515,7 +561,11 @@ impl Cone {
             }
             tried |= bit;
             if let Some((a, kkt)) = self.cap_and_two_planes(j, k) {
-                let v = if kkt { self.g[j].dot(&a).min(self.g[k].dot(&a)) } else { f64::INFINITY };
+                let v = if kkt {
+                    self.g[j].dot(&a).min(self.g[k].dot(&a))
+                } else {
+                    f64::INFINITY
+                };
                 if let Some(found) = certify(a, v) {
                     return found;
                 }
@@ -533,7 +583,11 @@ impl Cone {
             let a = a.normalize();
             let a = if gj.dot(&a) >= 0.0 { a } else { -a };
             let kkt = surrounds([a.dot(&gj.cross(&gk)), a.dot(&gk.cross(&gl)), a.dot(&gl.cross(&gj))]);
-            let v = if kkt { gj.dot(&a).min(gk.dot(&a)).min(gl.dot(&a)) } else { f64::INFINITY };
+            let v = if kkt {
+                gj.dot(&a).min(gk.dot(&a)).min(gl.dot(&a))
+            } else {
+                f64::INFINITY
+            };
             if let Some(found) = certify(a, v) {
                 return found;
             }
@@ -614,7 +668,11 @@ impl Cone {
                     }
                     // dt/du = 2/(1 + u²)
                     let newton = u - v * (1.0 + u * u) / (2.0 * slope);
-                    if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) }
+                    if newton > lo && newton < hi {
+                        newton
+                    } else {
+                        0.5 * (lo + hi)
+                    }
                 }
                 None => {
                     hi = u;
@@ -629,7 +687,10 @@ impl Cone {
         }
         let (c, s) = at(u);
         let a = (pn * c + e * s).normalize();
-        Some((a, surrounds([a.dot(&n.cross(gj)), a.dot(&gj.cross(gk)), a.dot(&gk.cross(n))])))
+        Some((
+            a,
+            surrounds([a.dot(&n.cross(gj)), a.dot(&gj.cross(gk)), a.dot(&gk.cross(n))]),
+        ))
     }
 }
 
@@ -661,7 +722,12 @@ pub fn force_directions(n: &[Vec3; 4], fr: &Friction) -> Option<ForceDirections>
         half_angles[i] = gamma;
     }
     let magnitudes = positive_dependency(&forces)?;
-    Some(ForceDirections { star, forces, half_angles, magnitudes })
+    Some(ForceDirections {
+        star,
+        forces,
+        half_angles,
+        magnitudes,
+    })
 }
 
 #[cfg(test)]
@@ -672,12 +738,20 @@ mod tests {
 
     /// hull_distance before it skipped the sub-simplices that cannot hold the nearest point.
     fn hull_distance_reference(p: &[Vec3; 4]) -> HullDistance {
-        let mut best = HullDistance { distance: f64::INFINITY, point: Vec3::zeros(), weights: [0.0; 4] };
+        let mut best = HullDistance {
+            distance: f64::INFINITY,
+            point: Vec3::zeros(),
+            weights: [0.0; 4],
+        };
         for mask in 1u32..16 {
             if let Some((w, q)) = affine_minimiser(p, mask) {
                 let d = q.norm();
                 if d < best.distance {
-                    best = HullDistance { distance: d, point: q, weights: w };
+                    best = HullDistance {
+                        distance: d,
+                        point: q,
+                        weights: w,
+                    };
                 }
             }
         }
@@ -808,7 +882,12 @@ mod tests {
 
     #[test]
     fn regular_tetrahedron_normals_contain_the_origin() {
-        let n = [unit([1., 1., 1.]), unit([1., -1., -1.]), unit([-1., 1., -1.]), unit([-1., -1., 1.])];
+        let n = [
+            unit([1., 1., 1.]),
+            unit([1., -1., -1.]),
+            unit([-1., 1., -1.]),
+            unit([-1., -1., 1.]),
+        ];
         let hd = hull_distance(&n);
         assert!(hd.distance < 1e-12);
         let fd = force_directions(&n, &fr()).unwrap();
@@ -833,7 +912,12 @@ mod tests {
 
     #[test]
     fn a_set_with_all_normals_in_one_hemisphere_fails() {
-        let n = [unit([0., 0., 1.]), unit([1., 0., 1.]), unit([0., 1., 1.]), unit([-1., -1., 2.])];
+        let n = [
+            unit([0., 0., 1.]),
+            unit([1., 0., 1.]),
+            unit([0., 1., 1.]),
+            unit([-1., -1., 2.]),
+        ];
         assert!(!passes_delta(&n, &fr()) && !passes_proposition1(&n, &fr()));
         assert!(force_directions(&n, &fr()).is_none());
     }
@@ -845,15 +929,23 @@ mod tests {
         // than rounding, but the fast one is never narrower.
         let dist = (a - a_ref).norm();
         let same = dist < 1e-12 || (thin_ok && dist < 1e-9 && gamma_ref < 1e-2 && gamma >= gamma_ref - 1e-15);
-        assert!(same && (gamma - gamma_ref).abs() < 1e-12, "n={n:?} g={g:?}: {a:?} {gamma} vs {a_ref:?} {gamma_ref}");
+        assert!(
+            same && (gamma - gamma_ref).abs() < 1e-12,
+            "n={n:?} g={g:?}: {a:?} {gamma} vs {a_ref:?} {gamma_ref}"
+        );
     }
 
     #[test]
     fn the_fast_cone_search_agrees_on_the_bundled_meshes() {
         let fr = fr();
-        for mesh in
-            ["cuboctahedron", "tetrakis_hexahedron", "truncated_icosahedron", "tetrahedron", "cube", "l_bracket"]
-        {
+        for mesh in [
+            "cuboctahedron",
+            "tetrakis_hexahedron",
+            "truncated_icosahedron",
+            "tetrahedron",
+            "cube",
+            "l_bracket",
+        ] {
             let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("examples/meshes/{mesh}.obj"));
             let obj = crate::plan::Object::load(&path).unwrap();
             let normals: Vec<Vec3> = obj.faces.iter().map(|f| f.normal).collect();
@@ -886,14 +978,19 @@ mod tests {
     /// Random normals, plus coplanar sets (all normals in one plane, tilted) and near-boundary sets.
     fn normal_sets() -> impl Strategy<Value = [Vec3; 4]> {
         let generic = [random_unit(), random_unit(), random_unit(), random_unit()];
-        let coplanar = (random_unit(), -0.5f64..0.5, proptest::array::uniform4(0.0..std::f64::consts::TAU)).prop_map(
-            |(axis, h, angles)| {
-                let e1 = axis.cross(&if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() }).normalize();
+        let coplanar = (
+            random_unit(),
+            -0.5f64..0.5,
+            proptest::array::uniform4(0.0..std::f64::consts::TAU),
+        )
+            .prop_map(|(axis, h, angles)| {
+                let e1 = axis
+                    .cross(&if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() })
+                    .normalize();
                 let e2 = axis.cross(&e1);
                 let r = (1.0 - h * h).sqrt();
                 angles.map(|a| e1 * (r * a.cos()) + e2 * (r * a.sin()) + axis * h)
-            },
-        );
+            });
         prop_oneof![generic.prop_map(|a| a), coplanar]
     }
 

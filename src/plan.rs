@@ -11,7 +11,9 @@ use crate::optimize::{optimize_contacts, ContactRule, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections, Friction};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
-use crate::report::{ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, GraspType, PlanReport, Timings, PLAN_SCHEMA};
+use crate::report::{
+    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, GraspType, PlanReport, Timings, PLAN_SCHEMA,
+};
 use crate::screen::{FaceSet, OrientationScreen, ScreenError};
 use crate::verify::{verify_grasp, WrenchFrame};
 use rayon::prelude::*;
@@ -54,7 +56,10 @@ impl Object {
         let t = Instant::now();
         let mesh = load_mesh(path)?;
         let load_ms = ms(t);
-        let name = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let mut obj = Object::from_mesh(name, mesh)?;
         obj.load_ms = load_ms;
         Ok(obj)
@@ -66,13 +71,24 @@ impl Object {
         let faces = extract_faces(&mesh, &FaceOptions::default())?;
         let faces_ms = ms(t);
         let mass = mesh.mass_properties();
-        Ok(Object { name, mesh, faces, mass, load_ms: 0.0, faces_ms })
+        Ok(Object {
+            name,
+            mesh,
+            faces,
+            mass,
+            load_ms: 0.0,
+            faces_ms,
+        })
     }
 
     pub fn face_json(&self) -> Vec<FaceJson> {
         self.faces
             .iter()
-            .map(|f| FaceJson { id: f.id, normal: to_array(&f.normal), vertices: f.vertices.iter().map(to_array).collect() })
+            .map(|f| FaceJson {
+                id: f.id,
+                normal: to_array(&f.normal),
+                vertices: f.vertices.iter().map(to_array).collect(),
+            })
             .collect()
     }
 }
@@ -159,32 +175,62 @@ impl<'a> Planner<'a> {
         if !com.iter().all(|x| x.is_finite()) {
             return Err(PlanError::BadCenterOfMass(to_array(&com)));
         }
-        let r_max = object.mesh.vertices.iter().map(|v| (v - com).norm()).fold(0.0, f64::max);
-        let frame = WrenchFrame { center_of_mass: com, torque_scale: r_max };
+        let r_max = object
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| (v - com).norm())
+            .fold(0.0, f64::max);
+        let frame = WrenchFrame {
+            center_of_mass: com,
+            torque_scale: r_max,
+        };
         let scaled = object
             .faces
             .iter()
-            .map(|f| f.vertices.iter().map(|v| ((f.centroid + (v - f.centroid) * (1.0 - options.inset)) - com) / r_max).collect())
+            .map(|f| {
+                f.vertices
+                    .iter()
+                    .map(|v| ((f.centroid + (v - f.centroid) * (1.0 - options.inset)) - com) / r_max)
+                    .collect()
+            })
             .collect();
         let normals = object.faces.iter().map(|f| f.normal).collect();
-        Ok(Planner { object, options, friction, frame, scaled, normals })
+        Ok(Planner {
+            object,
+            options,
+            friction,
+            frame,
+            scaled,
+            normals,
+        })
     }
 
     fn geometry(&self, set: &FaceSet, d: &ForceDirections) -> SetGeometry<'_> {
-        SetGeometry { polygons: set.map(|i| &self.scaled[i as usize][..]), forces: d.forces, magnitudes: d.magnitudes }
+        SetGeometry {
+            polygons: set.map(|i| &self.scaled[i as usize][..]),
+            forces: d.forces,
+            magnitudes: d.magnitudes,
+        }
     }
 
     /// Position phase of one orientation survivor: its force directions if it passes.
     fn position(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
         let n = set.map(|i| self.normals[i as usize]);
         let directions = force_directions(&n, &self.friction)?;
-        solver.admits(&self.geometry(set, &directions), self.options.position).then_some(directions)
+        solver
+            .admits(&self.geometry(set, &directions), self.options.position)
+            .then_some(directions)
     }
 
     /// A passing set with the quality ingredients that ranking needs.
     fn valid_set(&self, set: &FaceSet, directions: ForceDirections) -> ValidSet {
         let faces = set.map(|i| &self.object.faces[i as usize].vertices[..]);
-        ValidSet { faces: *set, directions, shape: set_shape(faces, &directions.forces) }
+        ValidSet {
+            faces: *set,
+            directions,
+            shape: set_shape(faces, &directions.forces),
+        }
     }
 
     /// Runs both phases and keeps every valid set (what ranking needs).
@@ -221,7 +267,8 @@ impl<'a> Planner<'a> {
                     let results: Vec<Option<Option<ValidSet>>> = part
                         .par_iter()
                         .map_init(PositionSolver::new, |solver, set| {
-                            self.position(solver, set).map(|d| keeping.then(|| self.valid_set(set, d)))
+                            self.position(solver, set)
+                                .map(|d| keeping.then(|| self.valid_set(set, d)))
                         })
                         .collect();
                     for (set, r) in part.iter().zip(results) {
@@ -305,7 +352,11 @@ impl<'a> Planner<'a> {
                 let paper = self.grasps_on(&mut solver, &valid[*idx], 1);
                 match self.options.contacts {
                     ContactRule::Paper => paper,
-                    ContactRule::Optimized => self.optimized_grasp(&valid[*idx], 1, &paper).into_iter().chain(paper).collect(),
+                    ContactRule::Optimized => self
+                        .optimized_grasp(&valid[*idx], 1, &paper)
+                        .into_iter()
+                        .chain(paper)
+                        .collect(),
                 }
             }
             None => Vec::new(),
@@ -364,16 +415,36 @@ impl<'a> Planner<'a> {
     /// `None` when the search finds no force-closure contacts.
     pub fn optimized_grasp(&self, v: &ValidSet, face_set_rank: usize, paper: &[GraspJson]) -> Option<GraspJson> {
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
-        let seeds: Vec<[Vec3; 4]> = paper.iter().map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r)).collect();
+        let seeds: Vec<[Vec3; 4]> = paper
+            .iter()
+            .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
+            .collect();
         let normals = v.faces.map(|i| self.normals[i as usize]);
-        let unit = WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 1.0 };
+        let unit = WrenchFrame {
+            center_of_mass: Vec3::zeros(),
+            torque_scale: 1.0,
+        };
         let polygons = v.faces.map(|i| &self.scaled[i as usize][..]);
-        let best = optimize_contacts(polygons, &normals, self.options.mu, &unit, &seeds, &SearchOptions::default())?;
+        let best = optimize_contacts(
+            polygons,
+            &normals,
+            self.options.mu,
+            &unit,
+            &seeds,
+            &SearchOptions::default(),
+        )?;
         Some(self.grasp_json(v, face_set_rank, &best.points, &best.forces, ContactRule::Optimized))
     }
 
     /// A grasp on `v` from contacts in scaled coordinates and unit force directions, verified.
-    fn grasp_json(&self, v: &ValidSet, face_set_rank: usize, scaled: &[Vec3; 4], forces: &[Vec3; 4], rule: ContactRule) -> GraspJson {
+    fn grasp_json(
+        &self,
+        v: &ValidSet,
+        face_set_rank: usize,
+        scaled: &[Vec3; 4],
+        forces: &[Vec3; 4],
+        rule: ContactRule,
+    ) -> GraspJson {
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
         let points: [Vec3; 4] = scaled.map(|p| com + p * r);
         let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
@@ -404,7 +475,12 @@ impl<'a> Planner<'a> {
 impl Planner<'_> {
     /// The standard metrics of a grasp (METHOD.md §3 conventions), as the report's JSON object.
     pub fn metrics_of(&self, points: &[Vec3; 4], normals: &[Vec3; 4]) -> serde_json::Value {
-        let contacts: Vec<ContactPoint> = (0..4).map(|k| ContactPoint { point: points[k], normal: normals[k] }).collect();
+        let contacts: Vec<ContactPoint> = (0..4)
+            .map(|k| ContactPoint {
+                point: points[k],
+                normal: normals[k],
+            })
+            .collect();
         serde_json::to_value(grasp_metrics(&contacts, self.options.mu, &self.frame)).expect("metrics serialise")
     }
 }
@@ -417,7 +493,11 @@ pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64) -> Vec<(usize, Qual
     let q = qualities(&shapes, com, length_tol);
     let mut order: Vec<(usize, Quality)> = q.into_iter().enumerate().collect();
     let key = |q: &Quality| (q.q * 1e9).round() as i64;
-    order.sort_by(|a, b| key(&b.1).cmp(&key(&a.1)).then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces)));
+    order.sort_by(|a, b| {
+        key(&b.1)
+            .cmp(&key(&a.1))
+            .then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
+    });
     order
 }
 

@@ -39,7 +39,11 @@ pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
     } else {
         hull_volume_centroid(&faces.iter().flat_map(|f| f.iter().copied()).collect::<Vec<_>>())
     };
-    SetShape { hull_volume, hull_centroid, inradius: inradius(forces) }
+    SetShape {
+        hull_volume,
+        hull_centroid,
+        inradius: inradius(forces),
+    }
 }
 
 /// Points kept on the stack by [`set_shape`] (four faces of up to ten vertices).
@@ -82,7 +86,11 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
         let normal = (p[b] - p[a]).cross(&(p[c] - p[a]));
         let normal = normal / normal.norm().max(f64::MIN_POSITIVE);
         let offset = normal.dot(&p[a]);
-        Facet { v: [a as u32, b as u32, c as u32], normal, offset }
+        Facet {
+            v: [a as u32, b as u32, c as u32],
+            normal,
+            offset,
+        }
     };
     let outward = |a: usize, b: usize, c: usize| -> Facet {
         let f = facet(a, b, c);
@@ -93,12 +101,19 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
         }
     };
     let mut facets: Vec<Facet> = Vec::with_capacity(2 * p.len());
-    facets.extend([outward(i0, i1, i2), outward(i0, i1, i3), outward(i0, i2, i3), outward(i1, i2, i3)]);
+    facets.extend([
+        outward(i0, i1, i2),
+        outward(i0, i1, i3),
+        outward(i0, i2, i3),
+        outward(i1, i2, i3),
+    ]);
     // directed edges of the facets a point sees, packed as (from << 32) | to
     let mut seen_edges: Vec<u64> = Vec::with_capacity(32);
     for (q, pq) in p.iter().enumerate() {
         let beyond = |f: &Facet| f.normal.dot(pq) - f.offset > eps;
-        let Some(first) = facets.iter().position(beyond) else { continue };
+        let Some(first) = facets.iter().position(beyond) else {
+            continue;
+        };
         // drop the seen facets (those before `first` are unseen), keeping their edges
         seen_edges.clear();
         let mut kept = first;
@@ -170,10 +185,19 @@ pub fn qualities(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) ->
         .iter()
         .zip(&dc)
         .map(|(s, &d)| {
-            let q1 = if dc_max - dc_min <= length_tol { 1.0 } else { ((dc_max - d) / dc_max).max(0.0) };
+            let q1 = if dc_max - dc_min <= length_tol {
+                1.0
+            } else {
+                ((dc_max - d) / dc_max).max(0.0)
+            };
             let q2 = if v_max > 0.0 { s.hull_volume / v_max } else { 0.0 };
             let q3 = s.inradius / R_E_MAX;
-            Quality { q: q1 * q2 * q3, q1, q2, q3 }
+            Quality {
+                q: q1 * q2 * q3,
+                q1,
+                q2,
+                q3,
+            }
         })
         .collect()
 }
@@ -188,7 +212,9 @@ mod tests {
     /// signed-tetrahedron decomposition about the hull vertices' mean.
     fn hull_volume_centroid_parry(p: &[Vec3]) -> (f64, Vec3) {
         let pts: Vec<Point<f64>> = p.iter().map(|v| Point::new(v.x, v.y, v.z)).collect();
-        let Ok((verts, tris)) = parry3d_f64::transformation::try_convex_hull(&pts) else { panic!("parry failed") };
+        let Ok((verts, tris)) = parry3d_f64::transformation::try_convex_hull(&pts) else {
+            panic!("parry failed")
+        };
         let o = verts.iter().fold(Vec3::zeros(), |a, p| a + p.coords) / verts.len() as f64;
         let (mut vol, mut moment) = (0.0, Vec3::zeros());
         for t in &tris {
@@ -210,28 +236,46 @@ mod tests {
         for i in 0..p.len() {
             for j in i + 1..p.len() {
                 for k in j + 1..p.len() {
-                    let Some(mut n) = (p[j] - p[i]).cross(&(p[k] - p[i])).try_normalize(1e-9) else { continue };
+                    let Some(mut n) = (p[j] - p[i]).cross(&(p[k] - p[i])).try_normalize(1e-9) else {
+                        continue;
+                    };
                     let mut d = n.dot(&p[i]);
                     if n.dot(&o) > d {
                         n = -n;
                         d = -d;
                     }
-                    if p.iter().any(|q| n.dot(q) > d + tol) || planes.iter().any(|(m, e)| (m - n).norm() < 1e-7 && (e - d).abs() < 1e-7) {
+                    if p.iter().any(|q| n.dot(q) > d + tol)
+                        || planes
+                            .iter()
+                            .any(|(m, e)| (m - n).norm() < 1e-7 && (e - d).abs() < 1e-7)
+                    {
                         continue;
                     }
                     planes.push((n, d));
                     // the face: 2-D convex hull (monotone chain) of the points on the plane
                     let (t1, t2) = crate::geom::tangent_basis(&n);
-                    let mut q: Vec<(f64, f64)> = p.iter().filter(|q| (n.dot(q) - d).abs() <= 1e-9).map(|q| (q.dot(&t1), q.dot(&t2))).collect();
+                    let mut q: Vec<(f64, f64)> = p
+                        .iter()
+                        .filter(|q| (n.dot(q) - d).abs() <= 1e-9)
+                        .map(|q| (q.dot(&t1), q.dot(&t2)))
+                        .collect();
                     q.sort_by(|a, b| a.partial_cmp(b).unwrap());
                     q.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12);
-                    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+                    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+                        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+                    };
                     let mut hull: Vec<(f64, f64)> = Vec::new();
                     for pass in 0..2 {
                         let start = hull.len();
-                        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 { Box::new(q.iter()) } else { Box::new(q.iter().rev()) };
+                        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+                            Box::new(q.iter())
+                        } else {
+                            Box::new(q.iter().rev())
+                        };
                         for &pt in iter {
-                            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], pt) <= 0.0 {
+                            while hull.len() >= start + 2
+                                && cross(hull[hull.len() - 2], hull[hull.len() - 1], pt) <= 0.0
+                            {
                                 hull.pop();
                             }
                             hull.push(pt);
@@ -264,7 +308,10 @@ mod tests {
     }
 
     fn assert_same_hull(p: &[Vec3]) {
-        let scale = p.iter().map(|a| p.iter().map(|b| (a - b).norm()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        let scale = p
+            .iter()
+            .map(|a| p.iter().map(|b| (a - b).norm()).fold(0.0, f64::max))
+            .fold(0.0, f64::max);
         let (v, c) = hull_volume_centroid(p);
         let (v_ref, c_ref) = hull_volume_centroid_parry(p);
         assert!((v - v_ref).abs() <= 1e-9 * scale.powi(3), "volume {v} vs {v_ref}");
@@ -331,7 +378,10 @@ mod tests {
             let n = obj.faces.len();
             let mut set = [0, 1, 2, 3];
             loop {
-                let pts: Vec<Vec3> = set.iter().flat_map(|&i| obj.faces[i].vertices.iter().copied()).collect();
+                let pts: Vec<Vec3> = set
+                    .iter()
+                    .flat_map(|&i| obj.faces[i].vertices.iter().copied())
+                    .collect();
                 let normals: Vec<Vec3> = set.iter().map(|&i| obj.faces[i].normal).collect();
                 // sets whose faces all lie in one plane have no volume; parry does not take them
                 let flat = normals.iter().all(|m| (m - normals[0]).norm() < 1e-9)
@@ -348,8 +398,13 @@ mod tests {
 
     #[test]
     fn regular_force_directions_reach_the_paper_maximum() {
-        let f = [Vec3::new(1., 1., 1.), Vec3::new(1., -1., -1.), Vec3::new(-1., 1., -1.), Vec3::new(-1., -1., 1.)]
-            .map(|v| v.normalize());
+        let f = [
+            Vec3::new(1., 1., 1.),
+            Vec3::new(1., -1., -1.),
+            Vec3::new(-1., 1., -1.),
+            Vec3::new(-1., -1., 1.),
+        ]
+        .map(|v| v.normalize());
         assert!((inradius(&f) - 1.0 / 3.0).abs() < 1e-12);
         // a set whose directions do not surround the origin has r_e = 0
         let g = [Vec3::x(), Vec3::y(), Vec3::z(), Vec3::new(1., 1., 1.).normalize()];
@@ -359,7 +414,12 @@ mod tests {
     #[test]
     fn cube_hull_volume_and_centroid() {
         // two opposite faces of the cube [0,2]^3 span the whole cube
-        let bottom = [Vec3::new(0., 0., 0.), Vec3::new(2., 0., 0.), Vec3::new(2., 2., 0.), Vec3::new(0., 2., 0.)];
+        let bottom = [
+            Vec3::new(0., 0., 0.),
+            Vec3::new(2., 0., 0.),
+            Vec3::new(2., 2., 0.),
+            Vec3::new(0., 2., 0.),
+        ];
         let top: Vec<Vec3> = bottom.iter().map(|v| v + Vec3::new(0., 0., 2.)).collect();
         let f = [Vec3::x(), -Vec3::x(), Vec3::y(), -Vec3::y()];
         let s = set_shape([&bottom, &top, &bottom, &top], &f);
@@ -369,9 +429,15 @@ mod tests {
 
     #[test]
     fn qualities_are_normalised_by_the_best_set() {
-        let mk = |v: f64, d: f64| SetShape { hull_volume: v, hull_centroid: Vec3::new(d, 0., 0.), inradius: 0.333 };
+        let mk = |v: f64, d: f64| SetShape {
+            hull_volume: v,
+            hull_centroid: Vec3::new(d, 0., 0.),
+            inradius: 0.333,
+        };
         let q = qualities(&[mk(2.0, 0.0), mk(1.0, 1.0), mk(0.5, 0.5)], &Vec3::zeros(), 1e-9);
-        assert!(qualities(&[mk(2.0, 1.0), mk(1.0, 1.0)], &Vec3::zeros(), 1e-9).iter().all(|q| q.q1 == 1.0));
+        assert!(qualities(&[mk(2.0, 1.0), mk(1.0, 1.0)], &Vec3::zeros(), 1e-9)
+            .iter()
+            .all(|q| q.q1 == 1.0));
         assert_eq!(q[0].q, 1.0);
         assert_eq!(q[1].q1, 0.0);
         assert!((q[2].q - 0.5 * 0.25).abs() < 1e-15);

@@ -47,7 +47,13 @@ pub struct Verification {
 const PYRAMID_SIDES: usize = 16;
 
 /// Verifies one grasp: contact points, inward unit normals and unit force directions.
-pub fn verify_grasp(points: &[Vec3; 4], normals: &[Vec3; 4], forces: &[Vec3; 4], fr: &Friction, frame: &WrenchFrame) -> Verification {
+pub fn verify_grasp(
+    points: &[Vec3; 4],
+    normals: &[Vec3; 4],
+    forces: &[Vec3; 4],
+    fr: &Friction,
+    frame: &WrenchFrame,
+) -> Verification {
     let rel: [Vec3; 4] = std::array::from_fn(|i| (points[i] - frame.center_of_mass) / frame.torque_scale);
     let Some(magnitudes) = positive_dependency(forces) else {
         let fc = pyramid_closure(&rel, normals, fr);
@@ -55,13 +61,22 @@ pub fn verify_grasp(points: &[Vec3; 4], normals: &[Vec3; 4], forces: &[Vec3; 4],
             magnitudes: [0.0; 4],
             equilibrium_residual: f64::INFINITY,
             force_closure: fc,
-            certificate: if fc { Certificate::InscribedPyramid } else { Certificate::None },
+            certificate: if fc {
+                Certificate::InscribedPyramid
+            } else {
+                Certificate::None
+            },
         };
     };
     let moment: Vec3 = (0..4).map(|i| rel[i].cross(&forces[i]) * magnitudes[i]).sum();
     let force: Vec3 = (0..4).map(|i| forces[i] * magnitudes[i]).sum();
     let equilibrium_residual = moment.norm() / 4.0;
-    let mut v = Verification { magnitudes, equilibrium_residual, force_closure: false, certificate: Certificate::None };
+    let mut v = Verification {
+        magnitudes,
+        equilibrium_residual,
+        force_closure: false,
+        certificate: Certificate::None,
+    };
     if witness_closure(&rel, normals, forces, &magnitudes, &force, &moment, fr) {
         v.force_closure = true;
         v.certificate = Certificate::Witness;
@@ -89,7 +104,15 @@ fn wrench_map(rel: &[Vec3; 4]) -> SMatrix<f64, 6, 12> {
     m
 }
 
-fn witness_closure(rel: &[Vec3; 4], normals: &[Vec3; 4], forces: &[Vec3; 4], lam: &[f64; 4], force: &Vec3, moment: &Vec3, fr: &Friction) -> bool {
+fn witness_closure(
+    rel: &[Vec3; 4],
+    normals: &[Vec3; 4],
+    forces: &[Vec3; 4],
+    lam: &[f64; 4],
+    force: &Vec3,
+    moment: &Vec3,
+    fr: &Friction,
+) -> bool {
     let m = wrench_map(rel);
     let sv = m.svd(false, false).singular_values;
     let (smax, smin) = (sv.max(), sv.min());
@@ -158,16 +181,30 @@ mod tests {
     use super::*;
 
     fn frame() -> WrenchFrame {
-        WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 3f64.sqrt() }
+        WrenchFrame {
+            center_of_mass: Vec3::zeros(),
+            torque_scale: 3f64.sqrt(),
+        }
     }
 
     #[test]
     fn a_symmetric_cube_grasp_is_certified_by_its_witness() {
         let fr = Friction::new(0.36).unwrap();
         let normals = [Vec3::x(), -Vec3::x(), Vec3::y(), -Vec3::y()];
-        let points = [Vec3::new(-1., 0., 0.), Vec3::new(1., 0., 0.), Vec3::new(0., -1., 0.), Vec3::new(0., 1., 0.)];
+        let points = [
+            Vec3::new(-1., 0., 0.),
+            Vec3::new(1., 0., 0.),
+            Vec3::new(0., -1., 0.),
+            Vec3::new(0., 1., 0.),
+        ];
         let t = 0.2;
-        let forces = [Vec3::new(1., 0., t), Vec3::new(-1., 0., t), Vec3::new(0., 1., -t), Vec3::new(0., -1., -t)].map(|v| v.normalize());
+        let forces = [
+            Vec3::new(1., 0., t),
+            Vec3::new(-1., 0., t),
+            Vec3::new(0., 1., -t),
+            Vec3::new(0., -1., -t),
+        ]
+        .map(|v| v.normalize());
         let v = verify_grasp(&points, &normals, &forces, &fr, &frame());
         assert!(v.equilibrium_residual < 1e-15);
         assert!(v.force_closure);
@@ -180,9 +217,20 @@ mod tests {
         let fr = Friction::new(0.36).unwrap();
         let normals = [Vec3::x(), -Vec3::x(), Vec3::y(), -Vec3::y()];
         // contacts offset so the n_f lines do not balance, but the contacts still hold the cube
-        let points = [Vec3::new(-1., 0.6, 0.), Vec3::new(1., 0., 0.), Vec3::new(0., -1., 0.), Vec3::new(0., 1., 0.)];
+        let points = [
+            Vec3::new(-1., 0.6, 0.),
+            Vec3::new(1., 0., 0.),
+            Vec3::new(0., -1., 0.),
+            Vec3::new(0., 1., 0.),
+        ];
         let t = 0.2;
-        let forces = [Vec3::new(1., 0., t), Vec3::new(-1., 0., t), Vec3::new(0., 1., -t), Vec3::new(0., -1., -t)].map(|v| v.normalize());
+        let forces = [
+            Vec3::new(1., 0., t),
+            Vec3::new(-1., 0., t),
+            Vec3::new(0., 1., -t),
+            Vec3::new(0., -1., -t),
+        ]
+        .map(|v| v.normalize());
         let v = verify_grasp(&points, &normals, &forces, &fr, &frame());
         assert!(v.equilibrium_residual > 1e-3);
         assert!(v.force_closure);
@@ -194,7 +242,12 @@ mod tests {
         // all four contacts on two opposite faces at one line: rotation about that line is free
         let fr = Friction::new(0.36).unwrap();
         let normals = [Vec3::x(), Vec3::x(), -Vec3::x(), -Vec3::x()];
-        let points = [Vec3::new(-1., 0., 0.), Vec3::new(-1., 0., 0.), Vec3::new(1., 0., 0.), Vec3::new(1., 0., 0.)];
+        let points = [
+            Vec3::new(-1., 0., 0.),
+            Vec3::new(-1., 0., 0.),
+            Vec3::new(1., 0., 0.),
+            Vec3::new(1., 0., 0.),
+        ];
         let forces = normals;
         let v = verify_grasp(&points, &normals, &forces, &fr, &frame());
         assert!(!v.force_closure);

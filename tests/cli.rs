@@ -5,7 +5,10 @@ use common::mesh_path;
 use std::process::{Command, Output};
 
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadgrasp")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn write_temp(name: &str, bytes: &[u8]) -> (tempfile::TempDir, String) {
@@ -19,14 +22,18 @@ fn assert_rejected(args: &[&str], needle: &str) {
     let out = run(args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{args:?}: stderr {err}");
-    assert!(err.to_lowercase().contains(needle), "{args:?}: message '{err}' should mention '{needle}'");
+    assert!(
+        err.to_lowercase().contains(needle),
+        "{args:?}: message '{err}' should mention '{needle}'"
+    );
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
     assert_eq!(err.trim().lines().count(), 1, "{args:?}: one message, got {err}");
 }
 
 const CUBE: &str = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n";
 const CUBE_FACES: [&str; 12] = [
-    "f 1 3 2", "f 1 4 3", "f 5 6 7", "f 5 7 8", "f 1 2 6", "f 1 6 5", "f 2 3 7", "f 2 7 6", "f 3 4 8", "f 3 8 7", "f 4 1 5", "f 4 5 8",
+    "f 1 3 2", "f 1 4 3", "f 5 6 7", "f 5 7 8", "f 1 2 6", "f 1 6 5", "f 2 3 7", "f 2 7 6", "f 3 4 8", "f 3 8 7",
+    "f 4 1 5", "f 4 5 8",
 ];
 
 fn cube_with(faces: &[&str], header: &str) -> String {
@@ -38,17 +45,46 @@ fn plan_writes_the_json_contract() {
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("plan.json");
     let mesh = mesh_path("cuboctahedron.obj");
-    let out = run(&["plan", mesh.to_str().unwrap(), "--mu", "0.36", "--json", out_path.to_str().unwrap(), "--backend", "cpu"]);
+    let out = run(&[
+        "plan",
+        mesh.to_str().unwrap(),
+        "--mu",
+        "0.36",
+        "--json",
+        out_path.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
     assert_eq!(v["schema"], "quadgrasp.plan/1");
-    for key in ["mesh", "mu", "center_of_mass", "torque_scale", "backend", "position_mode", "faces", "counts", "timings_ms", "face_sets", "grasps"] {
+    for key in [
+        "mesh",
+        "mu",
+        "center_of_mass",
+        "torque_scale",
+        "backend",
+        "position_mode",
+        "faces",
+        "counts",
+        "timings_ms",
+        "face_sets",
+        "grasps",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     assert_eq!(v["counts"]["faces"], 14);
     assert_eq!(v["counts"]["sets"], 1001);
     let g = &v["grasps"][0];
-    for key in ["face_set_rank", "type", "faces", "contacts", "magnitudes", "equilibrium_residual", "force_closure"] {
+    for key in [
+        "face_set_rank",
+        "type",
+        "faces",
+        "contacts",
+        "magnitudes",
+        "equilibrium_residual",
+        "force_closure",
+    ] {
         assert!(g.get(key).is_some(), "grasp missing {key}");
     }
     assert_eq!(g["contacts"].as_array().unwrap().len(), 4);
@@ -61,15 +97,33 @@ fn json_to_stdout_and_survivors_file() {
     let dir = tempfile::tempdir().unwrap();
     let surv = dir.path().join("s.txt");
     let mesh = mesh_path("cube.obj");
-    let out = run(&["screen", mesh.to_str().unwrap(), "--json", "-", "--survivors", surv.to_str().unwrap(), "--backend", "cpu"]);
+    let out = run(&[
+        "screen",
+        mesh.to_str().unwrap(),
+        "--json",
+        "-",
+        "--survivors",
+        surv.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["counts"]["orientation"], 15);
-    let lines: Vec<String> = std::fs::read_to_string(&surv).unwrap().lines().map(String::from).collect();
+    let lines: Vec<String> = std::fs::read_to_string(&surv)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
     assert_eq!(lines.len(), 15);
     assert_eq!(lines[0], "0 1 2 3 1");
     let mut sorted = lines.clone();
-    sorted.sort_by_key(|l| l.split(' ').take(4).map(|x| x.parse::<u32>().unwrap()).collect::<Vec<_>>());
+    sorted.sort_by_key(|l| {
+        l.split(' ')
+            .take(4)
+            .map(|x| x.parse::<u32>().unwrap())
+            .collect::<Vec<_>>()
+    });
     assert_eq!(sorted, lines, "survivors ascending");
 }
 
@@ -92,7 +146,12 @@ fn bad_input_is_one_clear_error_and_exit_1() {
         b
     });
     assert_rejected(&["plan", &trunc], "truncated");
-    let (_d3, nan) = write_temp("nan.obj", cube_with(&CUBE_FACES, "").replacen("v -1 -1 -1", "v nan -1 -1", 1).as_bytes());
+    let (_d3, nan) = write_temp(
+        "nan.obj",
+        cube_with(&CUBE_FACES, "")
+            .replacen("v -1 -1 -1", "v nan -1 -1", 1)
+            .as_bytes(),
+    );
     assert_rejected(&["plan", &nan], "finite");
     let (_d4, open) = write_temp("open.obj", cube_with(&CUBE_FACES[1..], "").as_bytes());
     assert_rejected(&["plan", &open], "open");
@@ -101,8 +160,10 @@ fn bad_input_is_one_clear_error_and_exit_1() {
     nm.push("f 1 7 3");
     let (_d5, nonmanifold) = write_temp("nm.obj", cube_with(&nm, "").as_bytes());
     assert_rejected(&["plan", &nonmanifold], "manifold");
-    let (_d6, degenerate) =
-        write_temp("deg.obj", format!("{}v 0 0 0\nv 1 0 0\nv 2 0 0\nf 9 10 11\n", cube_with(&CUBE_FACES, "")).as_bytes());
+    let (_d6, degenerate) = write_temp(
+        "deg.obj",
+        format!("{}v 0 0 0\nv 1 0 0\nv 2 0 0\nf 9 10 11\n", cube_with(&CUBE_FACES, "")).as_bytes(),
+    );
     assert_rejected(&["plan", &degenerate], "degenerate");
     let (_d7, tiny) = write_temp("tri.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     assert_rejected(&["plan", &tiny], "triangle");
@@ -131,15 +192,42 @@ fn plan_draws_pictures_and_render_redraws_a_saved_plan() {
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_string_lossy().into_owned();
     let mesh = mesh_path("cube.obj");
-    let out = run(&["plan", mesh.to_str().unwrap(), "--backend", "cpu", "--json", &p("plan.json"), "--svg", &p("a.svg"), "--png", &p("a.png"), "--gltf", &p("a.glb"), "--view", "30,20"]);
+    let out = run(&[
+        "plan",
+        mesh.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--json",
+        &p("plan.json"),
+        "--svg",
+        &p("a.svg"),
+        "--png",
+        &p("a.png"),
+        "--gltf",
+        &p("a.glb"),
+        "--view",
+        "30,20",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let svg = std::fs::read_to_string(p("a.svg")).unwrap();
     assert_eq!(svg.matches("class=\"contact\"").count(), 4);
     assert!(std::fs::read(p("a.png")).unwrap().starts_with(b"\x89PNG"));
     assert!(std::fs::read(p("a.glb")).unwrap().starts_with(b"glTF"));
-    let out = run(&["render", mesh.to_str().unwrap(), &p("plan.json"), "--svg", &p("b.svg"), "--view", "30,20"]);
+    let out = run(&[
+        "render",
+        mesh.to_str().unwrap(),
+        &p("plan.json"),
+        "--svg",
+        &p("b.svg"),
+        "--view",
+        "30,20",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(std::fs::read_to_string(p("b.svg")).unwrap(), svg, "render of the saved plan draws the same picture");
+    assert_eq!(
+        std::fs::read_to_string(p("b.svg")).unwrap(),
+        svg,
+        "render of the saved plan draws the same picture"
+    );
     assert_rejected(&["render", mesh.to_str().unwrap(), &p("plan.json")], "--svg");
     assert_rejected(&["plan", mesh.to_str().unwrap(), "--view", "sideways"], "view");
 }
@@ -156,13 +244,22 @@ fn batch_screening_records_errors_and_resumes() {
     let o = out_path.to_str().unwrap();
     let r = run(&["screen", d, "--jsonl", o, "--backend", "cpu"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let lines: Vec<serde_json::Value> =
-        std::fs::read_to_string(&out_path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&out_path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(lines.len(), 4);
-    let broken = lines.iter().find(|l| l["mesh"].as_str().unwrap().ends_with("broken.obj")).unwrap();
+    let broken = lines
+        .iter()
+        .find(|l| l["mesh"].as_str().unwrap().ends_with("broken.obj"))
+        .unwrap();
     assert_eq!(broken["ok"], false);
     assert!(broken["error"].as_str().unwrap().contains("index"), "{broken}");
-    let cube = lines.iter().find(|l| l["mesh"].as_str().unwrap().ends_with("cube.obj")).unwrap();
+    let cube = lines
+        .iter()
+        .find(|l| l["mesh"].as_str().unwrap().ends_with("cube.obj"))
+        .unwrap();
     assert_eq!(cube["counts"]["orientation"], 15);
     assert_eq!(cube["best_sets"].as_array().unwrap().len(), 5);
     // a rerun skips what is already there; a new mesh is added
@@ -176,7 +273,16 @@ fn batch_screening_records_errors_and_resumes() {
 
 #[test]
 fn orientation_only_screen() {
-    let r = run(&["screen", mesh_path("icosphere_1.obj").to_str().unwrap(), "--phase", "orientation", "--json", "-", "--backend", "cpu"]);
+    let r = run(&[
+        "screen",
+        mesh_path("icosphere_1.obj").to_str().unwrap(),
+        "--phase",
+        "orientation",
+        "--json",
+        "-",
+        "--backend",
+        "cpu",
+    ]);
     assert!(r.status.success());
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["counts"]["sets"], 1_581_580);
@@ -190,7 +296,14 @@ fn ctrl_c_leaves_no_partial_output() {
     let dir = tempfile::tempdir().unwrap();
     let surv = dir.path().join("s.txt");
     let child = Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
-        .args(["screen", mesh_path("icosphere_2.obj").to_str().unwrap(), "--backend", "cpu", "--survivors", surv.to_str().unwrap()])
+        .args([
+            "screen",
+            mesh_path("icosphere_2.obj").to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--survivors",
+            surv.to_str().unwrap(),
+        ])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -199,5 +312,9 @@ fn ctrl_c_leaves_no_partial_output() {
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no survivors file, no partial file");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no survivors file, no partial file"
+    );
 }

@@ -27,7 +27,9 @@ fn obj_normals(path: &str) -> Vec<Vec3> {
                 v.push(Vec3::new(c[0], c[1], c[2]));
             }
             Some("f") => {
-                let i: Vec<usize> = it.map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1).collect();
+                let i: Vec<usize> = it
+                    .map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
+                    .collect();
                 normals.push(-(v[i[1]] - v[i[0]]).cross(&(v[i[2]] - v[i[0]])).normalize());
             }
             _ => {}
@@ -59,7 +61,10 @@ fn reference(normals: &[Vec3], fr: &Friction) -> Vec<FaceSet> {
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     fn unit(&mut self) -> Vec3 {
@@ -133,7 +138,14 @@ fn assert_parity(normals: &[Vec3], fr: &Friction, what: &str) {
     let expected = reference(normals, fr);
     for mut b in backends() {
         let (got, stats) = collect_survivors(b.as_mut(), normals, fr).unwrap();
-        assert_eq!(got.len(), expected.len(), "{what}: {} found {} survivors, expected {}", b.name(), got.len(), expected.len());
+        assert_eq!(
+            got.len(),
+            expected.len(),
+            "{what}: {} found {} survivors, expected {}",
+            b.name(),
+            got.len(),
+            expected.len()
+        );
         assert!(got == expected, "{what}: {} survivors differ", b.name());
         assert_eq!(stats.examined, set_count(normals.len()));
         assert_eq!(stats.survivors, expected.len() as u64);
@@ -174,8 +186,14 @@ fn cpu_twin_never_fails_a_passing_set() {
     loop {
         let word = classify_set(&set.map(|i| n32[i]), fr.sin_alpha as f32);
         let pass = passes_delta(&set.map(|i| n[i]), &fr);
-        assert!(!(class_of(word) == CLASS_FAIL && pass), "{set:?} certified failing but passes");
-        assert!(class_of(word) != CLASS_PASS || pass, "{set:?} certified passing but fails");
+        assert!(
+            !(class_of(word) == CLASS_FAIL && pass),
+            "{set:?} certified failing but passes"
+        );
+        assert!(
+            class_of(word) != CLASS_PASS || pass,
+            "{set:?} certified passing but fails"
+        );
         uncertain += (class_of(word) > CLASS_PASS) as u32;
         total += 1;
         if !next_set(n.len(), &mut set) {
@@ -204,7 +222,11 @@ fn a_sink_can_stop_every_backend_and_progress_reaches_the_stop() {
                     last = Some(*s);
                 }
                 chunks += 1;
-                if chunks == 2 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+                if chunks == 2 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
             })
             .unwrap();
         assert_eq!(chunks, 2, "{}", b.name());
@@ -229,7 +251,11 @@ fn backend_choice_parses_and_picks() {
     match (pick_backend(BackendChoice::Gpu), gpu()) {
         (Ok(s), Some(_)) => assert!(s.name().starts_with("gpu (")),
         (Err(e), None) => assert!(e.to_string().contains("no GPU adapter"), "{e}"),
-        (r, ctx) => panic!("gpu backend {:?} but adapter present: {}", r.map(|s| s.name()), ctx.is_some()),
+        (r, ctx) => panic!(
+            "gpu backend {:?} but adapter present: {}",
+            r.map(|s| s.name()),
+            ctx.is_some()
+        ),
     }
     #[cfg(not(feature = "gpu"))]
     assert!(pick_backend(BackendChoice::Gpu).is_err());
@@ -268,7 +294,11 @@ mod device {
                 assert_eq!(*rank, rank_set(n, want), "n={n} rank={r}");
                 let mut next = want;
                 if next_set(n, &mut next) {
-                    assert_eq!([succ[0] as usize, succ[1] as usize], [next[0], next[3]], "successor n={n} rank={r}");
+                    assert_eq!(
+                        [succ[0] as usize, succ[1] as usize],
+                        [next[0], next[3]],
+                        "successor n={n} rank={r}"
+                    );
                 }
             }
         }
@@ -280,7 +310,11 @@ mod device {
         let mut screen = GpuScreen::new(&ctx).unwrap();
         for (what, n, fr) in [
             ("icosphere_1", mesh("icosphere_1"), Friction::new(0.36).unwrap()),
-            ("adversarial", adversarial(&Friction::new(0.36).unwrap()), Friction::new(0.36).unwrap()),
+            (
+                "adversarial",
+                adversarial(&Friction::new(0.36).unwrap()),
+                Friction::new(0.36).unwrap(),
+            ),
             ("random", random_normals(5, 40), Friction::new(0.2).unwrap()),
         ] {
             let n32 = to_f32(&n);
@@ -306,10 +340,16 @@ mod device {
                         eprintln!("{what} {set:?}: gpu {gpu:#x} twin {twin:#x}");
                     }
                     differ += 1;
-                    assert!(!(class_of(gpu) == CLASS_FAIL && class_of(twin) == CLASS_PASS), "{what} {set:?}: GPU fails a certain pass");
+                    assert!(
+                        !(class_of(gpu) == CLASS_FAIL && class_of(twin) == CLASS_PASS),
+                        "{what} {set:?}: GPU fails a certain pass"
+                    );
                 }
                 if class_of(gpu) == CLASS_FAIL {
-                    assert!(!passes_delta(&set.map(|i| n[i]), &fr), "{what} {set:?}: GPU fails a passing set");
+                    assert!(
+                        !passes_delta(&set.map(|i| n[i]), &fr),
+                        "{what} {set:?}: GPU fails a passing set"
+                    );
                 }
                 total += 1;
                 if !next_set(n.len(), &mut set) {
@@ -328,13 +368,26 @@ mod device {
         let n: Vec<Vec3> = mesh("icosphere_1").into_iter().take(40).collect();
         let expected = reference(&n, &fr);
         for config in [
-            GpuConfig { chunk_sets: 5000, capacity: 16, max_capacity: 1 << 20 }, // grows
-            GpuConfig { chunk_sets: 5000, capacity: 16, max_capacity: 64 },      // splits
+            GpuConfig {
+                chunk_sets: 5000,
+                capacity: 16,
+                max_capacity: 1 << 20,
+            }, // grows
+            GpuConfig {
+                chunk_sets: 5000,
+                capacity: 16,
+                max_capacity: 64,
+            }, // splits
         ] {
             let mut screen = GpuScreen::with_config(&ctx, config).unwrap();
             let (got, _) = collect_survivors(&mut screen, &n, &fr).unwrap();
             assert!(screen.retries() > 0, "{config:?} never overflowed");
-            assert!(got == expected, "{config:?}: {} survivors, expected {}", got.len(), expected.len());
+            assert!(
+                got == expected,
+                "{config:?}: {} survivors, expected {}",
+                got.len(),
+                expected.len()
+            );
         }
     }
 

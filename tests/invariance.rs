@@ -19,7 +19,14 @@ fn plan_of(mesh: TriMesh) -> (Object, PlanReport) {
     // The paper-rule grasps only: the optimised grasp maximises ε on a pyramid turned in world axes
     // (METHOD §3), so a rotated object has a different optimum (tests/quality.rs checks it under
     // translation and scaling).
-    let report = plan_object(&object, PlanOptions { top: 5, contacts: ContactRule::Paper, ..PlanOptions::default() });
+    let report = plan_object(
+        &object,
+        PlanOptions {
+            top: 5,
+            contacts: ContactRule::Paper,
+            ..PlanOptions::default()
+        },
+    );
     (object, report)
 }
 
@@ -36,7 +43,12 @@ fn assert_same_up_to(a: &PlanReport, b: &PlanReport, map: impl Fn(&Vec3) -> Vec3
         assert_eq!(g.force_closure, h.force_closure);
         for (c, d) in g.contacts.iter().zip(&h.contacts) {
             let moved = map(&from_array(c.point));
-            assert!((moved - from_array(d.point)).norm() < 1e-6 * scale, "{:?}: {moved:?} vs {:?}", g.grasp_type, d.point);
+            assert!(
+                (moved - from_array(d.point)).norm() < 1e-6 * scale,
+                "{:?}: {moved:?} vs {:?}",
+                g.grasp_type,
+                d.point
+            );
         }
         let (mg, mh) = (g.metrics.as_ref().unwrap(), h.metrics.as_ref().unwrap());
         // ε with a linearised cone depends on how the pyramid is turned about the normal (METHOD §3
@@ -73,7 +85,12 @@ proptest! {
 fn triangle_relabelling_keeps_counts_and_qualities() {
     // tetrakis_hexahedron has sets whose cones *C_i are 0.01 rad wide and whose equilibrium LP is
     // feasible by a hair: their verdict must not depend on the pivot order.
-    for name in ["tetrakis_hexahedron.obj", "cuboctahedron.obj", "l_bracket.obj", "truncated_icosahedron.obj"] {
+    for name in [
+        "tetrakis_hexahedron.obj",
+        "cuboctahedron.obj",
+        "l_bracket.obj",
+        "truncated_icosahedron.obj",
+    ] {
         relabelled_plan_matches(name);
     }
 }

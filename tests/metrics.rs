@@ -22,7 +22,12 @@ fn assert_close(what: &str, got: f64, want: f64, rel: f64) {
 
 /// The regular tetrahedron of `tetrahedron.obj`: faces as (outward-CCW polygon, inward unit normal).
 fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
-    let v = [Vec3::new(1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0), Vec3::new(-1.0, -1.0, 1.0)];
+    let v = [
+        Vec3::new(1.0, 1.0, 1.0),
+        Vec3::new(1.0, -1.0, -1.0),
+        Vec3::new(-1.0, 1.0, -1.0),
+        Vec3::new(-1.0, -1.0, 1.0),
+    ];
     let face = |a: usize, b: usize, c: usize| {
         let p = vec![v[a], v[b], v[c]];
         let n = -(p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
@@ -36,11 +41,20 @@ fn centroid(poly: &[Vec3]) -> Vec3 {
 }
 
 fn origin_frame() -> WrenchFrame {
-    WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 3f64.sqrt() }
+    WrenchFrame {
+        center_of_mass: Vec3::zeros(),
+        torque_scale: 3f64.sqrt(),
+    }
 }
 
 fn tet_centroid_grasp() -> Vec<ContactPoint> {
-    tetrahedron().iter().map(|(p, n)| ContactPoint { point: centroid(p), normal: *n }).collect()
+    tetrahedron()
+        .iter()
+        .map(|(p, n)| ContactPoint {
+            point: centroid(p),
+            normal: *n,
+        })
+        .collect()
 }
 
 fn tet_offset_grasp() -> Vec<ContactPoint> {
@@ -48,7 +62,10 @@ fn tet_offset_grasp() -> Vec<ContactPoint> {
         .iter()
         .map(|(p, n)| {
             let c = centroid(p);
-            ContactPoint { point: c + 0.3 * (p[0] - c) + 0.1 * (p[1] - c), normal: *n }
+            ContactPoint {
+                point: c + 0.3 * (p[0] - c) + 0.1 * (p[1] - c),
+                normal: *n,
+            }
         })
         .collect()
 }
@@ -57,7 +74,10 @@ fn contacts(points: [[f64; 3]; 4], normals: [[f64; 3]; 4]) -> Vec<ContactPoint> 
     points
         .iter()
         .zip(normals.iter())
-        .map(|(p, n)| ContactPoint { point: Vec3::from(*p), normal: Vec3::from(*n) })
+        .map(|(p, n)| ContactPoint {
+            point: Vec3::from(*p),
+            normal: Vec3::from(*n),
+        })
         .collect()
 }
 
@@ -79,12 +99,36 @@ struct Reference {
 }
 
 fn check(name: &str, g: &[ContactPoint], frame: &WrenchFrame, r: &Reference) {
-    assert_close(&format!("{name} eps_l1 m4"), epsilon_l1(g, MU, 4, frame), r.eps_l1_m4, 1e-6);
-    assert_close(&format!("{name} eps_l1 m8"), epsilon_l1(g, MU, 8, frame), r.eps_l1_m8, 1e-6);
-    assert_close(&format!("{name} eps_linf m4"), epsilon_linf(g, MU, 4, frame), r.eps_linf_m4, 1e-6);
-    assert_close(&format!("{name} volume m8"), gws_volume(g, MU, 8, frame), r.volume_m8, 1e-6);
+    assert_close(
+        &format!("{name} eps_l1 m4"),
+        epsilon_l1(g, MU, 4, frame),
+        r.eps_l1_m4,
+        1e-6,
+    );
+    assert_close(
+        &format!("{name} eps_l1 m8"),
+        epsilon_l1(g, MU, 8, frame),
+        r.eps_l1_m8,
+        1e-6,
+    );
+    assert_close(
+        &format!("{name} eps_linf m4"),
+        epsilon_linf(g, MU, 4, frame),
+        r.eps_linf_m4,
+        1e-6,
+    );
+    assert_close(
+        &format!("{name} volume m8"),
+        gws_volume(g, MU, 8, frame),
+        r.volume_m8,
+        1e-6,
+    );
     let mm = min_mu(g, frame).expect("force-closure for some mu");
-    assert!(mm >= r.min_mu.0 * (1.0 - 1e-6) && mm <= r.min_mu.1 * (1.0 + 1e-6) + 1e-8, "{name} min_mu {mm} outside {:?}", r.min_mu);
+    assert!(
+        mm >= r.min_mu.0 * (1.0 - 1e-6) && mm <= r.min_mu.1 * (1.0 + 1e-6) + 1e-8,
+        "{name} min_mu {mm} outside {:?}",
+        r.min_mu
+    );
 }
 
 #[test]
@@ -128,7 +172,10 @@ fn cube_side_contacts_match_the_oracle() {
 
 #[test]
 fn shifted_centre_of_mass_and_torque_scale_match_the_oracle() {
-    let frame = WrenchFrame { center_of_mass: Vec3::new(0.3, -0.2, 0.1), torque_scale: 2.5 };
+    let frame = WrenchFrame {
+        center_of_mass: Vec3::new(0.3, -0.2, 0.1),
+        torque_scale: 2.5,
+    };
     let r = Reference {
         eps_l1_m4: 0.004001026091488669,
         eps_l1_m8: 0.006949044023914483,
@@ -144,8 +191,14 @@ fn min_mu_is_consistent_with_the_margin() {
     for (name, g) in [("tet offset", tet_offset_grasp()), ("cube sides", cube_sides_grasp())] {
         let frame = origin_frame();
         let mm = min_mu(&g, &frame).unwrap();
-        assert!(exact_cone_margin(&g, mm * 1.01, &frame) > 0.0, "{name}: not closure above min_mu");
-        assert!(exact_cone_margin(&g, mm * 0.99, &frame) <= 0.0, "{name}: closure below min_mu");
+        assert!(
+            exact_cone_margin(&g, mm * 1.01, &frame) > 0.0,
+            "{name}: not closure above min_mu"
+        );
+        assert!(
+            exact_cone_margin(&g, mm * 0.99, &frame) <= 0.0,
+            "{name}: closure below min_mu"
+        );
     }
 }
 
@@ -164,7 +217,15 @@ fn symmetric_cube_grasp_is_exact_cone_force_closure() {
 #[test]
 fn contacts_on_one_face_are_not_force_closure() {
     let n = [0.0, 0.0, 1.0];
-    let g = contacts([[0.5, 0.5, -1.0], [-0.5, 0.5, -1.0], [-0.5, -0.5, -1.0], [0.3, -0.6, -1.0]], [n; 4]);
+    let g = contacts(
+        [
+            [0.5, 0.5, -1.0],
+            [-0.5, 0.5, -1.0],
+            [-0.5, -0.5, -1.0],
+            [0.3, -0.6, -1.0],
+        ],
+        [n; 4],
+    );
     let frame = origin_frame();
     assert!(exact_cone_margin(&g, MU, &frame) <= 0.0);
     assert!(exact_cone_margin(&g, 5.0, &frame) <= 0.0);
@@ -226,8 +287,19 @@ fn lattice_points_follow_the_oracle_rule() {
         assert!((g - Vec3::from(*w)).norm() < 1e-14, "{g:?} vs {w:?}");
     }
     // A square: two fan triangles, and linspace rounding (1.5 → 2, 4.5 → 4, ties to even).
-    let square = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
-    let want5 = [[0.3385, 0.18175, 0.0], [0.8135, 0.65675, 0.0], [0.8135, 0.18175, 0.0], [0.18175, 0.8135, 0.0], [0.65675, 0.8135, 0.0]];
+    let square = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let want5 = [
+        [0.3385, 0.18175, 0.0],
+        [0.8135, 0.65675, 0.0],
+        [0.8135, 0.18175, 0.0],
+        [0.18175, 0.8135, 0.0],
+        [0.65675, 0.8135, 0.0],
+    ];
     let got = lattice_points(&square, 5, 0.05);
     assert_eq!(got.len(), 5);
     for (g, w) in got.iter().zip(want5.iter()) {
@@ -243,7 +315,11 @@ fn brute_force_optimum_matches_the_oracle_on_the_tetrahedron() {
         let (best, pts) = brute_force_optimum(&tet, k, MU, &frame, None);
         assert_close(&format!("K={k} optimum"), best, want, 1e-6);
         // The returned points are lattice points, one per face, and reproduce the optimum.
-        let g: Vec<ContactPoint> = pts.iter().zip(tet.iter()).map(|(p, (_, n))| ContactPoint { point: *p, normal: *n }).collect();
+        let g: Vec<ContactPoint> = pts
+            .iter()
+            .zip(tet.iter())
+            .map(|(p, (_, n))| ContactPoint { point: *p, normal: *n })
+            .collect();
         for (p, (poly, _)) in pts.iter().zip(tet.iter()) {
             assert!(lattice_points(poly, k, 0.05).contains(p));
         }
@@ -255,11 +331,25 @@ fn brute_force_optimum_matches_the_oracle_on_the_tetrahedron() {
 fn metrics_do_not_depend_on_units() {
     // The same grasp in millimetres: tolerances are relative, and torques are divided by r_max.
     let s = 1000.0;
-    let g: Vec<ContactPoint> = cube_sides_grasp().iter().map(|c| ContactPoint { point: c.point * s, normal: c.normal }).collect();
-    let frame = WrenchFrame { center_of_mass: Vec3::zeros(), torque_scale: 3f64.sqrt() * s };
+    let g: Vec<ContactPoint> = cube_sides_grasp()
+        .iter()
+        .map(|c| ContactPoint {
+            point: c.point * s,
+            normal: c.normal,
+        })
+        .collect();
+    let frame = WrenchFrame {
+        center_of_mass: Vec3::zeros(),
+        torque_scale: 3f64.sqrt() * s,
+    };
     assert_close("eps m4", epsilon_l1(&g, MU, 4, &frame), 0.005712961050600023, 1e-6);
     assert_close("eps linf", epsilon_linf(&g, MU, 4, &frame), 0.015288094165728617, 1e-6);
-    assert_close("margin", exact_cone_margin(&g, MU, &frame), exact_cone_margin(&cube_sides_grasp(), MU, &origin_frame()), 1e-5);
+    assert_close(
+        "margin",
+        exact_cone_margin(&g, MU, &frame),
+        exact_cone_margin(&cube_sides_grasp(), MU, &origin_frame()),
+        1e-5,
+    );
 }
 
 fn rotation(a: f64, b: f64, c: f64) -> nalgebra::Rotation3<f64> {
@@ -356,7 +446,10 @@ fn check_hull<const D: usize>(pts: &[[f64; D]]) {
             assert!(dot(&f.normal, p) <= f.offset + tol, "point outside a facet");
         }
         for &v in &f.vertices {
-            assert!((dot(&f.normal, &pts[v]) - f.offset).abs() < tol, "facet not supported by its vertices");
+            assert!(
+                (dot(&f.normal, &pts[v]) - f.offset).abs() < tol,
+                "facet not supported by its vertices"
+            );
         }
     }
     if pts.len() <= 12 {
@@ -364,7 +457,9 @@ fn check_hull<const D: usize>(pts: &[[f64; D]]) {
         let mut ours: Vec<Vec<usize>> = facets
             .iter()
             .map(|f| {
-                let mut on: Vec<usize> = (0..pts.len()).filter(|&i| (dot(&f.normal, &pts[i]) - f.offset).abs() < tol).collect();
+                let mut on: Vec<usize> = (0..pts.len())
+                    .filter(|&i| (dot(&f.normal, &pts[i]) - f.offset).abs() < tol)
+                    .collect();
                 on.sort();
                 on
             })
@@ -380,10 +475,18 @@ fn check_hull<const D: usize>(pts: &[[f64; D]]) {
     let fact: f64 = (1..=D).map(|k| k as f64).product();
     let from_centroid: f64 = facets
         .iter()
-        .map(|f| nalgebra::DMatrix::from_fn(D, D, |r, c| pts[f.vertices[r]][c] - g[c]).determinant().abs() / fact)
+        .map(|f| {
+            nalgebra::DMatrix::from_fn(D, D, |r, c| pts[f.vertices[r]][c] - g[c])
+                .determinant()
+                .abs()
+                / fact
+        })
         .sum();
     let vol = volume(pts, &facets);
-    assert!(vol > 0.0 && (vol - from_centroid).abs() <= 1e-9 * vol, "volume {vol} vs {from_centroid}");
+    assert!(
+        vol > 0.0 && (vol - from_centroid).abs() <= 1e-9 * vol,
+        "volume {vol} vs {from_centroid}"
+    );
 }
 
 /// All supporting hyperplanes through D affinely independent input points, as the sets of points on them.
@@ -393,7 +496,10 @@ fn brute_force_facets<const D: usize>(pts: &[[f64; D]], tol: f64) -> Vec<Vec<usi
     let mut idx: Vec<usize> = (0..D).collect();
     loop {
         if let Some((normal, offset)) = plane_through(pts, &idx) {
-            let side: Vec<f64> = pts.iter().map(|p| p.iter().zip(&normal).map(|(x, y)| x * y).sum::<f64>() - offset).collect();
+            let side: Vec<f64> = pts
+                .iter()
+                .map(|p| p.iter().zip(&normal).map(|(x, y)| x * y).sum::<f64>() - offset)
+                .collect();
             let (above, below) = (side.iter().any(|&s| s > tol), side.iter().any(|&s| s < -tol));
             if !(above && below) {
                 out.push((0..n).filter(|&i| side[i].abs() < tol).collect());
@@ -421,7 +527,10 @@ fn brute_force_facets<const D: usize>(pts: &[[f64; D]], tol: f64) -> Vec<Vec<usi
 /// elimination with full pivoting, the free unknown set to 1); `None` when the points are dependent.
 fn plane_through<const D: usize>(pts: &[[f64; D]], idx: &[usize]) -> Option<([f64; D], f64)> {
     let p0 = pts[idx[0]];
-    let mut m: Vec<[f64; D]> = idx[1..].iter().map(|&i| std::array::from_fn(|k| pts[i][k] - p0[k])).collect();
+    let mut m: Vec<[f64; D]> = idx[1..]
+        .iter()
+        .map(|&i| std::array::from_fn(|k| pts[i][k] - p0[k]))
+        .collect();
     let mut perm: Vec<usize> = (0..D).collect();
     for r in 0..D - 1 {
         let (mut br, mut bc, mut bv) = (r, r, 0.0);
@@ -459,7 +568,9 @@ fn plane_through<const D: usize>(pts: &[[f64; D]], idx: &[usize]) -> Option<([f6
 #[test]
 fn hull_of_known_polytopes_has_the_right_volume_and_facets() {
     // Unit hypercube in 6-D: 64 vertices, 12 facet planes, volume 1, plus interior and on-facet points.
-    let mut pts: Vec<[f64; 6]> = (0..64u32).map(|b| std::array::from_fn(|k| ((b >> k) & 1) as f64)).collect();
+    let mut pts: Vec<[f64; 6]> = (0..64u32)
+        .map(|b| std::array::from_fn(|k| ((b >> k) & 1) as f64))
+        .collect();
     pts.extend(random_points::<6>(7, 40, 0.5).iter().map(|p| p.map(|x| x + 0.5)));
     pts.push([0.5, 0.5, 0.5, 0.5, 0.5, 1.0]);
     let f = convex_hull(&pts).unwrap();
@@ -467,7 +578,9 @@ fn hull_of_known_polytopes_has_the_right_volume_and_facets() {
     let mut planes: Vec<(usize, bool)> = f
         .iter()
         .map(|f| {
-            let k = (0..6).max_by(|&a, &b| f.normal[a].abs().total_cmp(&f.normal[b].abs())).unwrap();
+            let k = (0..6)
+                .max_by(|&a, &b| f.normal[a].abs().total_cmp(&f.normal[b].abs()))
+                .unwrap();
             let outward_positive = f.normal[k] > 0.0;
             assert!((f.normal[k].abs() - 1.0).abs() < 1e-12);
             assert!((f.offset - if outward_positive { 1.0 } else { 0.0 }).abs() < 1e-12);
@@ -489,9 +602,16 @@ fn hull_of_known_polytopes_has_the_right_volume_and_facets() {
 fn rank_deficient_point_sets_are_reported_not_hulled() {
     // 30 points in a 5-D subspace of 6-D, with and without rounding-level noise.
     let base = random_points::<5>(3, 30, 1.0);
-    let flat: Vec<[f64; 6]> = base.iter().map(|p| [p[0], p[1], p[2], p[3], p[4], 0.5 * p[0] - p[2]]).collect();
+    let flat: Vec<[f64; 6]> = base
+        .iter()
+        .map(|p| [p[0], p[1], p[2], p[3], p[4], 0.5 * p[0] - p[2]])
+        .collect();
     assert_eq!(convex_hull(&flat), Err(HullError::Degenerate { rank: 5 }));
-    let noisy: Vec<[f64; 6]> = flat.iter().zip(random_points::<6>(4, 30, 1e-14)).map(|(p, e)| std::array::from_fn(|k| p[k] + e[k])).collect();
+    let noisy: Vec<[f64; 6]> = flat
+        .iter()
+        .zip(random_points::<6>(4, 30, 1e-14))
+        .map(|(p, e)| std::array::from_fn(|k| p[k] + e[k]))
+        .collect();
     assert_eq!(convex_hull(&noisy), Err(HullError::Degenerate { rank: 5 }));
     assert_eq!(convex_hull(&[[1.0; 6]; 10]), Err(HullError::Degenerate { rank: 0 }));
     assert_eq!(convex_hull::<6>(&[]), Err(HullError::Degenerate { rank: 0 }));
@@ -504,8 +624,11 @@ fn near_degenerate_hulls_are_retried_until_they_contain_every_point() {
     for seed in 0..600u64 {
         let n = 40 + (seed as usize * 7) % 110;
         let noise = random_points::<6>(seed + 10_000, n, 5e-12);
-        let pts: Vec<[f64; 6]> =
-            random_points::<6>(seed, n, 1.0).iter().zip(noise).map(|(p, e)| std::array::from_fn(|k| (p[k] * 1.5).round() + e[k])).collect();
+        let pts: Vec<[f64; 6]> = random_points::<6>(seed, n, 1.0)
+            .iter()
+            .zip(noise)
+            .map(|(p, e)| std::array::from_fn(|k| (p[k] * 1.5).round() + e[k]))
+            .collect();
         let facets = match convex_hull(&pts) {
             Ok(f) => f,
             Err(HullError::Degenerate { .. }) => continue,
@@ -513,7 +636,10 @@ fn near_degenerate_hulls_are_retried_until_they_contain_every_point() {
         };
         let worst = facets
             .iter()
-            .flat_map(|f| pts.iter().map(move |p| f.normal.iter().zip(p).map(|(a, b)| a * b).sum::<f64>() - f.offset))
+            .flat_map(|f| {
+                pts.iter()
+                    .map(move |p| f.normal.iter().zip(p).map(|(a, b)| a * b).sum::<f64>() - f.offset)
+            })
             .fold(f64::MIN, f64::max);
         assert!(worst < 1e-6, "seed {seed}: a point lies {worst:e} outside the hull");
     }

@@ -28,7 +28,13 @@ fn orientation_counts_match_the_oracle_and_a_brute_force_recount() {
     let fr = Friction::new(0.36).unwrap();
     for (name, expected) in ORACLE_ORIENTATION {
         let object = load(name);
-        let report = plan_object(&object, PlanOptions { top: 1, ..PlanOptions::default() });
+        let report = plan_object(
+            &object,
+            PlanOptions {
+                top: 1,
+                ..PlanOptions::default()
+            },
+        );
         assert_eq!(report.counts.orientation, expected, "{name}");
         // recount with the paper's test (a different code path from the δ screen)
         let n = object.faces.len();
@@ -52,7 +58,14 @@ fn every_emitted_grasp_verifies_in_both_position_modes() {
     for name in SMALL_MESHES {
         let object = load(name);
         for mode in [PositionMode::Exact, PositionMode::Paper] {
-            let report = plan_object(&object, PlanOptions { position: mode, top: 3, ..PlanOptions::default() });
+            let report = plan_object(
+                &object,
+                PlanOptions {
+                    position: mode,
+                    top: 3,
+                    ..PlanOptions::default()
+                },
+            );
             let fr = Friction::new(report.mu).unwrap();
             assert!(!report.grasps.is_empty(), "{name} {mode:?}: no grasp");
             for g in &report.grasps {
@@ -60,16 +73,28 @@ fn every_emitted_grasp_verifies_in_both_position_modes() {
                 assert!((g.magnitudes.iter().sum::<f64>() - 4.0).abs() < 1e-9);
                 let exact = mode == PositionMode::Exact || g.grasp_type != GraspType::Regulus;
                 if exact {
-                    assert!(g.equilibrium_residual <= 1e-9, "{name} {mode:?} {:?}: residual {}", g.grasp_type, g.equilibrium_residual);
+                    assert!(
+                        g.equilibrium_residual <= 1e-9,
+                        "{name} {mode:?} {:?}: residual {}",
+                        g.grasp_type,
+                        g.equilibrium_residual
+                    );
                     assert!(g.force_closure, "{name} {mode:?} {:?}: not force closure", g.grasp_type);
                 }
                 for c in &g.contacts {
                     let face = &object.faces[c.face];
                     let p = from_array(c.point);
-                    assert!(face.contains(&p, 1e-9 * object.mass.bbox_diagonal), "{name}: contact off face {}", c.face);
+                    assert!(
+                        face.contains(&p, 1e-9 * object.mass.bbox_diagonal),
+                        "{name}: contact off face {}",
+                        c.face
+                    );
                     // strictly inside: not on an edge
                     let inner = face.centroid + (p - face.centroid) / 0.95;
-                    assert!(face.contains(&inner, 1e-9 * object.mass.bbox_diagonal), "{name}: contact outside the inset");
+                    assert!(
+                        face.contains(&inner, 1e-9 * object.mass.bbox_diagonal),
+                        "{name}: contact outside the inset"
+                    );
                     assert!(angle_between(&from_array(c.force), &face.normal) < fr.alpha);
                     assert_eq!(from_array(c.normal), face.normal);
                 }
@@ -90,15 +115,29 @@ fn every_emitted_grasp_verifies_in_both_position_modes() {
 fn the_regular_tetrahedron_grasps_at_its_face_centroids() {
     let object = load("tetrahedron.obj");
     let report = plan_object(&object, PlanOptions::default());
-    assert_eq!((report.counts.sets, report.counts.orientation, report.counts.position), (1, 1, 1));
+    assert_eq!(
+        (report.counts.sets, report.counts.orientation, report.counts.position),
+        (1, 1, 1)
+    );
     let best = &report.face_sets[0];
     assert_eq!(best.types, GraspType::ALL.to_vec());
     // symmetric forces: q3 = (1/3)/0.333 and C_D is the whole solid, centred on c_m
-    assert!((best.q3 - (1.0 / 3.0) / 0.333).abs() < 1e-9 && (best.q1 - 1.0).abs() < 1e-12 && (best.q2 - 1.0).abs() < 1e-12);
-    let conc = report.grasps.iter().find(|g| g.grasp_type == GraspType::Concurrent).unwrap();
+    assert!(
+        (best.q3 - (1.0 / 3.0) / 0.333).abs() < 1e-9 && (best.q1 - 1.0).abs() < 1e-12 && (best.q2 - 1.0).abs() < 1e-12
+    );
+    let conc = report
+        .grasps
+        .iter()
+        .find(|g| g.grasp_type == GraspType::Concurrent)
+        .unwrap();
     for c in &conc.contacts {
         let f = &object.faces[c.face];
-        assert!((from_array(c.point) - f.centroid).norm() < 1e-9, "contact {:?} vs centroid {:?}", c.point, f.centroid);
+        assert!(
+            (from_array(c.point) - f.centroid).norm() < 1e-9,
+            "contact {:?} vs centroid {:?}",
+            c.point,
+            f.centroid
+        );
         // the force is the inward normal itself (*n_i = n_i, the normals are symmetric)
         assert!((from_array(c.force) - f.normal).norm() < 1e-9);
     }
@@ -108,12 +147,24 @@ fn the_regular_tetrahedron_grasps_at_its_face_centroids() {
 fn the_cube_passes_every_set_and_its_concurrent_lines_meet_at_the_centre() {
     let object = load("cube.obj");
     let report = plan_object(&object, PlanOptions::default());
-    assert_eq!((report.counts.faces, report.counts.sets, report.counts.orientation, report.counts.position), (6, 15, 15, 15));
+    assert_eq!(
+        (
+            report.counts.faces,
+            report.counts.sets,
+            report.counts.orientation,
+            report.counts.position
+        ),
+        (6, 15, 15, 15)
+    );
     // every 4 of the 6 faces holds an opposite pair; by symmetry all sets tie on Q
     let q0 = report.face_sets[0].quality;
     assert!(report.face_sets.iter().all(|s| (s.quality - q0).abs() < 1e-9));
     // the concurrent grasp's lines meet at the centre of mass (the nearest point of ∩D_i to it)
-    let conc = report.grasps.iter().find(|g| g.grasp_type == GraspType::Concurrent).unwrap();
+    let conc = report
+        .grasps
+        .iter()
+        .find(|g| g.grasp_type == GraspType::Concurrent)
+        .unwrap();
     let com = from_array(report.center_of_mass);
     for c in &conc.contacts {
         assert!((from_array(c.point) - com).cross(&from_array(c.force)).norm() < 1e-9);
@@ -137,8 +188,19 @@ fn more_friction_never_loses_a_set() {
     let object = load("truncated_icosahedron.obj");
     let mut last = (0, 0);
     for mu in [0.05, 0.2, 0.36, 0.8] {
-        let r = plan_object(&object, PlanOptions { mu, top: 1, ..PlanOptions::default() });
-        assert!(r.counts.orientation >= last.0 && r.counts.position >= last.1, "mu {mu}: {:?}", r.counts);
+        let r = plan_object(
+            &object,
+            PlanOptions {
+                mu,
+                top: 1,
+                ..PlanOptions::default()
+            },
+        );
+        assert!(
+            r.counts.orientation >= last.0 && r.counts.position >= last.1,
+            "mu {mu}: {:?}",
+            r.counts
+        );
         last = (r.counts.orientation, r.counts.position);
     }
 }

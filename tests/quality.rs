@@ -6,12 +6,15 @@ use quadgrasp::geom::{angle_between, from_array, Vec3};
 use quadgrasp::metrics::brute_force_optimum;
 use quadgrasp::optimize::ContactRule;
 use quadgrasp::orientation::Friction;
-use quadgrasp::plan::{Planner, PlanOptions};
+use quadgrasp::plan::{PlanOptions, Planner};
 use quadgrasp::report::{GraspJson, PlanReport};
 use std::process::{Command, Output};
 
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadgrasp")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn eps(g: &GraspJson) -> f64 {
@@ -21,7 +24,14 @@ fn eps(g: &GraspJson) -> f64 {
 fn optimized(report: &PlanReport) -> &GraspJson {
     let g = &report.grasps[0];
     assert_eq!(g.rule, ContactRule::Optimized, "the optimised grasp is listed first");
-    assert_eq!(report.grasps.iter().filter(|g| g.rule == ContactRule::Optimized).count(), 1);
+    assert_eq!(
+        report
+            .grasps
+            .iter()
+            .filter(|g| g.rule == ContactRule::Optimized)
+            .count(),
+        1
+    );
     g
 }
 
@@ -29,12 +39,27 @@ fn optimized(report: &PlanReport) -> &GraspJson {
 fn optimised_grasps_beat_the_paper_rule_and_verify_on_every_shared_mesh() {
     for name in SMALL_MESHES {
         let object = load(name);
-        let report = plan_object(&object, PlanOptions { top: 1, ..PlanOptions::default() });
+        let report = plan_object(
+            &object,
+            PlanOptions {
+                top: 1,
+                ..PlanOptions::default()
+            },
+        );
         let g = optimized(&report);
-        let paper = report.grasps.iter().filter(|g| g.rule == ContactRule::Paper).map(eps).fold(0.0, f64::max);
+        let paper = report
+            .grasps
+            .iter()
+            .filter(|g| g.rule == ContactRule::Paper)
+            .map(eps)
+            .fold(0.0, f64::max);
         assert!(paper > 0.0, "{name}: no paper-rule grasp");
         assert!(eps(g) >= paper, "{name}: optimised ε {} < paper-rule ε {paper}", eps(g));
-        assert!(g.equilibrium_residual <= 1e-9, "{name}: residual {}", g.equilibrium_residual);
+        assert!(
+            g.equilibrium_residual <= 1e-9,
+            "{name}: residual {}",
+            g.equilibrium_residual
+        );
         assert!(g.force_closure, "{name}: not force closure");
         assert!(g.magnitudes.iter().all(|&l| l > 0.0) && (g.magnitudes.iter().sum::<f64>() - 4.0).abs() < 1e-9);
         assert_eq!(g.faces, report.face_sets[0].faces, "{name}: on the best set");
@@ -46,8 +71,15 @@ fn optimised_grasps_beat_the_paper_rule_and_verify_on_every_shared_mesh() {
             assert!(face.contains(&p, tol), "{name}: contact off face {}", c.face);
             // strictly inside the face: within the 5 % inset
             let inner = face.centroid + (p - face.centroid) / 0.95;
-            assert!(face.contains(&inner, tol), "{name}: contact outside the inset of face {}", c.face);
-            assert!(angle_between(&from_array(c.force), &face.normal) < fr.alpha, "{name}: force outside its cone");
+            assert!(
+                face.contains(&inner, tol),
+                "{name}: contact outside the inset of face {}",
+                c.face
+            );
+            assert!(
+                angle_between(&from_array(c.force), &face.normal) < fr.alpha,
+                "{name}: force outside its cone"
+            );
             assert_eq!(from_array(c.normal), face.normal);
         }
     }
@@ -57,10 +89,18 @@ fn optimised_grasps_beat_the_paper_rule_and_verify_on_every_shared_mesh() {
 fn optimised_grasps_reach_the_k8_brute_force_optimum() {
     for name in ["tetrahedron.obj", "cube.obj", "triangular_prism.obj", "l_bracket.obj"] {
         let object = load(name);
-        let report = plan_object(&object, PlanOptions { top: 1, ..PlanOptions::default() });
+        let report = plan_object(
+            &object,
+            PlanOptions {
+                top: 1,
+                ..PlanOptions::default()
+            },
+        );
         let planner = Planner::new(&object, PlanOptions::default()).unwrap();
         let g = optimized(&report);
-        let faces = g.faces.map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
+        let faces = g
+            .faces
+            .map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
         let (k8, _) = brute_force_optimum(&faces, 8, report.mu, &planner.frame, None);
         assert!(eps(g) >= k8, "{name}: optimised ε {} < K = 8 optimum {k8}", eps(g));
     }
@@ -69,7 +109,14 @@ fn optimised_grasps_reach_the_k8_brute_force_optimum() {
 #[test]
 fn the_paper_rule_alone_and_old_reports_without_a_rule() {
     let object = load("cube.obj");
-    let report = plan_object(&object, PlanOptions { contacts: ContactRule::Paper, top: 1, ..PlanOptions::default() });
+    let report = plan_object(
+        &object,
+        PlanOptions {
+            contacts: ContactRule::Paper,
+            top: 1,
+            ..PlanOptions::default()
+        },
+    );
     assert!(!report.grasps.is_empty() && report.grasps.iter().all(|g| g.rule == ContactRule::Paper));
     // a grasp written before the field existed reads as a paper-rule grasp
     let mut v = serde_json::to_value(&report.grasps[0]).unwrap();
@@ -83,12 +130,32 @@ fn the_paper_rule_alone_and_old_reports_without_a_rule() {
 fn optimised_contacts_move_with_translation_and_units() {
     // ε's pyramid is turned in world axes (METHOD §3), so only rotation-free motions keep the optimum
     let object = load("cube.obj");
-    let moved = quadgrasp::plan::Object::from_mesh("m".into(), object.mesh.transformed(|v| v * 1000.0 + Vec3::new(5.0, -7.0, 11.0))).unwrap();
-    let a = plan_object(&object, PlanOptions { top: 1, ..PlanOptions::default() });
-    let b = plan_object(&moved, PlanOptions { top: 1, ..PlanOptions::default() });
+    let moved = quadgrasp::plan::Object::from_mesh(
+        "m".into(),
+        object.mesh.transformed(|v| v * 1000.0 + Vec3::new(5.0, -7.0, 11.0)),
+    )
+    .unwrap();
+    let a = plan_object(
+        &object,
+        PlanOptions {
+            top: 1,
+            ..PlanOptions::default()
+        },
+    );
+    let b = plan_object(
+        &moved,
+        PlanOptions {
+            top: 1,
+            ..PlanOptions::default()
+        },
+    );
     for (c, d) in optimized(&a).contacts.iter().zip(&optimized(&b).contacts) {
         let p = from_array(c.point) * 1000.0 + Vec3::new(5.0, -7.0, 11.0);
-        assert!((p - from_array(d.point)).norm() < 1e-6 * 1000.0, "{p:?} vs {:?}", d.point);
+        assert!(
+            (p - from_array(d.point)).norm() < 1e-6 * 1000.0,
+            "{p:?} vs {:?}",
+            d.point
+        );
     }
     assert!((eps(optimized(&a)) - eps(optimized(&b))).abs() < 1e-9);
 }
@@ -113,28 +180,49 @@ fn evaluate_reproduces_a_plans_own_metrics_and_q() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let (got, want) = (&v["metrics"], &plan["grasps"][k]["metrics"]);
-        for key in ["epsilon_l1_m4", "epsilon_l1_m8", "epsilon_linf_m4", "gws_volume_m8", "min_mu", "exact_cone_margin"] {
+        for key in [
+            "epsilon_l1_m4",
+            "epsilon_l1_m8",
+            "epsilon_linf_m4",
+            "gws_volume_m8",
+            "min_mu",
+            "exact_cone_margin",
+        ] {
             let (g, w) = (got[key].as_f64().unwrap(), want[key].as_f64().unwrap());
             assert!((g - w).abs() <= 1e-9 * w.abs().max(1e-3), "grasp {k} {key}: {g} vs {w}");
         }
         assert_eq!(v["force_closure"], true);
         // a plan's contacts carry their forces: the same verification, the same residual
         let residual = v["equilibrium_residual"].as_f64().unwrap();
-        assert!(residual <= 1e-9 && (residual - plan["grasps"][k]["equilibrium_residual"].as_f64().unwrap()).abs() < 1e-12);
+        assert!(
+            residual <= 1e-9 && (residual - plan["grasps"][k]["equilibrium_residual"].as_f64().unwrap()).abs() < 1e-12
+        );
         assert_eq!(v["face_set"]["quality"], plan["face_sets"][0]["quality"]);
         assert_eq!(v["face_set"]["rank"], 1);
     }
     // the optimised grasp's points alone, as a bare contacts file: faces found, no forces to check
-    let contacts: Vec<serde_json::Value> =
-        plan["grasps"][0]["contacts"].as_array().unwrap().iter().map(|c| serde_json::json!({"point": c["point"]})).collect();
+    let contacts: Vec<serde_json::Value> = plan["grasps"][0]["contacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| serde_json::json!({"point": c["point"]}))
+        .collect();
     let path = tmp_json(&dir, "grasp.json", &serde_json::json!({ "contacts": contacts }));
     let out = run(&["evaluate", mesh, &path]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v.get("equilibrium_residual").is_none(), "no forces were given");
-    let faces: Vec<serde_json::Value> = v["contacts"].as_array().unwrap().iter().map(|c| c["face"].clone()).collect();
+    let faces: Vec<serde_json::Value> = v["contacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["face"].clone())
+        .collect();
     assert_eq!(serde_json::Value::from(faces), plan["grasps"][0]["faces"]);
-    assert_eq!(v["metrics"]["epsilon_l1_m4"], plan["grasps"][0]["metrics"]["epsilon_l1_m4"]);
+    assert_eq!(
+        v["metrics"]["epsilon_l1_m4"],
+        plan["grasps"][0]["metrics"]["epsilon_l1_m4"]
+    );
 }
 
 #[test]
@@ -143,8 +231,16 @@ fn evaluate_names_the_bad_contact() {
     let mesh = mesh_path("cube.obj");
     let mesh = mesh.to_str().unwrap();
     let good = [[-1.0, 0.2, 0.1], [1.0, -0.3, 0.4], [0.1, -1.0, -0.5], [-0.2, 1.0, 0.3]];
-    let file = |name: &str, contacts: serde_json::Value| tmp_json(&dir, name, &serde_json::json!({ "contacts": contacts }));
-    let ok = run(&["evaluate", mesh, &file("ok.json", serde_json::json!(good.map(|p| serde_json::json!({"point": p}))))]);
+    let file =
+        |name: &str, contacts: serde_json::Value| tmp_json(&dir, name, &serde_json::json!({ "contacts": contacts }));
+    let ok = run(&[
+        "evaluate",
+        mesh,
+        &file(
+            "ok.json",
+            serde_json::json!(good.map(|p| serde_json::json!({"point": p}))),
+        ),
+    ]);
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     let with = |k: usize, c: serde_json::Value| {
         let mut v: Vec<serde_json::Value> = good.iter().map(|p| serde_json::json!({"point": p})).collect();
@@ -152,16 +248,42 @@ fn evaluate_names_the_bad_contact() {
         serde_json::Value::from(v)
     };
     let cases = [
-        ("off.json", with(2, serde_json::json!({"point": [0.0, 0.0, 0.0]})), "contact 2", "not on the surface"),
-        ("edge.json", with(1, serde_json::json!({"point": [1.0, 1.0, 0.0]})), "contact 1", "edge"),
-        ("normal.json", with(3, serde_json::json!({"point": [-0.2, 1.0, 0.3], "normal": [0.0, 1.0, 0.0]})), "contact 3", "disagrees"),
-        ("count.json", serde_json::json!([{"point": [-1.0, 0.0, 0.0]}]), "4 contacts", "got 1"),
+        (
+            "off.json",
+            with(2, serde_json::json!({"point": [0.0, 0.0, 0.0]})),
+            "contact 2",
+            "not on the surface",
+        ),
+        (
+            "edge.json",
+            with(1, serde_json::json!({"point": [1.0, 1.0, 0.0]})),
+            "contact 1",
+            "edge",
+        ),
+        (
+            "normal.json",
+            with(
+                3,
+                serde_json::json!({"point": [-0.2, 1.0, 0.3], "normal": [0.0, 1.0, 0.0]}),
+            ),
+            "contact 3",
+            "disagrees",
+        ),
+        (
+            "count.json",
+            serde_json::json!([{"point": [-1.0, 0.0, 0.0]}]),
+            "4 contacts",
+            "got 1",
+        ),
     ];
     for (name, contacts, who, what) in cases {
         let out = run(&["evaluate", mesh, &file(name, contacts)]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{name}: {err}");
-        assert!(err.contains(who) && err.contains(what), "{name}: '{err}' should name {who} and say {what}");
+        assert!(
+            err.contains(who) && err.contains(what),
+            "{name}: '{err}' should name {who} and say {what}"
+        );
         assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
     }
 }

@@ -5,8 +5,7 @@ use std::collections::BTreeSet;
 
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::render::{
-    render_glb, render_png, render_svg, sheet_grid, Camera, RenderError, RenderOptions, View,
-    CONE_LENGTH,
+    render_glb, render_png, render_svg, sheet_grid, Camera, RenderError, RenderOptions, View, CONE_LENGTH,
 };
 use quadgrasp::report::PlanReport;
 use serde_json::json;
@@ -78,11 +77,7 @@ fn opts(view: View) -> RenderOptions {
     }
 }
 
-fn class<'a, 'i>(
-    doc: &'a roxmltree::Document<'i>,
-    tag: &str,
-    class: &str,
-) -> Vec<roxmltree::Node<'a, 'i>> {
+fn class<'a, 'i>(doc: &'a roxmltree::Document<'i>, tag: &str, class: &str) -> Vec<roxmltree::Node<'a, 'i>> {
     doc.descendants()
         .filter(|n| n.has_tag_name(tag) && n.attribute("class") == Some(class))
         .collect()
@@ -148,11 +143,7 @@ fn camera_keeps_z_up_and_x_right() {
 #[test]
 fn only_front_faces_are_drawn() {
     let report = cube();
-    for (view, want) in [
-        (View::Iso, vec![1, 2, 5]),
-        (View::Front, vec![5]),
-        (View::Top, vec![1]),
-    ] {
+    for (view, want) in [(View::Iso, vec![1, 2, 5]), (View::Front, vec![5]), (View::Top, vec![1])] {
         let svg = render_svg(&report, &opts(view)).unwrap();
         let doc = roxmltree::Document::parse(&svg).unwrap();
         let faces: BTreeSet<usize> = class(&doc, "polygon", "face")
@@ -176,19 +167,13 @@ fn forces_are_clipped_to_the_box_and_pass_through_the_contacts() {
             .iter()
             .find(|n| n.attribute("data-finger") == Some(&finger.to_string()))
             .unwrap();
-        let (a, b) = (
-            (num(line, "x1"), num(line, "y1")),
-            (num(line, "x2"), num(line, "y2")),
-        );
+        let (a, b) = ((num(line, "x1"), num(line, "y1")), (num(line, "x2"), num(line, "y2")));
         // Every contact is on the box and every force points inwards, so the clipped line starts at the
         // contact and leaves through the opposite side, here at t = 2 / cos(TILT).
         let p = from_array(c.point);
         let exit = p + 2.0 / TILT.cos() * from_array(c.force);
         assert!(close(a, cam.project(&p)), "finger {finger} enters at {a:?}");
-        assert!(
-            close(b, cam.project(&exit)),
-            "finger {finger} exits at {b:?}"
-        );
+        assert!(close(b, cam.project(&exit)), "finger {finger} exits at {b:?}");
         assert!(exit.abs().max() <= 1.0 + 1e-12);
     }
 }
@@ -227,8 +212,7 @@ fn cones_open_outwards_from_the_contacts() {
             pts.iter().map(|q| q.0).sum::<f64>() / pts.len() as f64,
             pts.iter().map(|q| q.1).sum::<f64>() / pts.len() as f64,
         );
-        let dot = (centroid.0 - apex.0) * (outward.0 - apex.0)
-            + (centroid.1 - apex.1) * (outward.1 - apex.1);
+        let dot = (centroid.0 - apex.0) * (outward.0 - apex.0) + (centroid.1 - apex.1) * (outward.1 - apex.1);
         assert!(dot > 0.0, "finger {finger}'s cone points into the object");
     }
 }
@@ -345,11 +329,11 @@ fn png_has_the_size_and_the_svg_colours() {
         .map(|n| num(&n, "fill-opacity"))
         .unwrap();
     let px = pixmap.pixel(corner.0 as u32, corner.1 as u32).unwrap();
-    for (got, want) in [px.red(), px.green(), px.blue()].into_iter().zip([
-        (hex >> 16) as u8,
-        (hex >> 8) as u8,
-        hex as u8,
-    ]) {
+    for (got, want) in
+        [px.red(), px.green(), px.blue()]
+            .into_iter()
+            .zip([(hex >> 16) as u8, (hex >> 8) as u8, hex as u8])
+    {
         let want = opacity * want as f64 + (1.0 - opacity) * 255.0;
         assert!((got as f64 - want).abs() <= 2.0, "{got} vs {want}");
     }
@@ -373,11 +357,7 @@ fn contacts_on_faces_turned_away_are_drawn_behind_the_object() {
         "the hidden layer comes first"
     );
     // Iso looks from (+1, −1, +1): the contacts on x = −1 (finger 1) and y = +1 (finger 2) are behind.
-    for (tag, cls) in [
-        ("circle", "contact"),
-        ("path", "cone"),
-        ("polygon", "force-head"),
-    ] {
+    for (tag, cls) in [("circle", "contact"), ("path", "cone"), ("polygon", "force-head")] {
         let hidden: BTreeSet<&str> = behind
             .descendants()
             .filter(|n| n.has_tag_name(tag) && n.attribute("class") == Some(cls))
@@ -422,11 +402,7 @@ fn glb_parses_back_with_every_part() {
     for mesh in gltf.meshes() {
         let prim = mesh.primitives().next().unwrap();
         let bounds = prim.bounding_box();
-        assert!(
-            (0..3).all(|i| bounds.min[i] <= bounds.max[i]),
-            "{:?}",
-            mesh.name()
-        );
+        assert!((0..3).all(|i| bounds.min[i] <= bounds.max[i]), "{:?}", mesh.name());
         let reader = prim.reader(|_| Some(blob));
         let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
         let normals: Vec<[f32; 3]> = reader.read_normals().unwrap().collect();
@@ -439,13 +415,7 @@ fn glb_parses_back_with_every_part() {
             assert_eq!(indices.len(), 6 * 2 * 3);
             // Counter-clockwise from outside and the normals outward: both agree with the centre's side.
             for t in indices.chunks(3) {
-                let v = |k: usize| {
-                    Vec3::new(
-                        positions[k][0] as f64,
-                        positions[k][1] as f64,
-                        positions[k][2] as f64,
-                    )
-                };
+                let v = |k: usize| Vec3::new(positions[k][0] as f64, positions[k][1] as f64, positions[k][2] as f64);
                 let (a, b, c) = (v(t[0] as usize), v(t[1] as usize), v(t[2] as usize));
                 let winding = (b - a).cross(&(c - a));
                 let n = normals[t[0] as usize];
@@ -474,26 +444,13 @@ fn outputs_are_deterministic() {
         render_png(&report, &o).unwrap(),
         render_png(&report.clone(), &o).unwrap()
     );
-    assert_eq!(
-        render_glb(&report, 1).unwrap(),
-        render_glb(&report.clone(), 1).unwrap()
-    );
+    assert_eq!(render_glb(&report, 1).unwrap(), render_glb(&report.clone(), 1).unwrap());
     // Different grasps give different pictures, so the equalities above are not vacuous.
     assert_ne!(
         render_svg(&report, &o).unwrap(),
-        render_svg(
-            &report,
-            &RenderOptions {
-                grasp: 1,
-                ..o.clone()
-            }
-        )
-        .unwrap()
+        render_svg(&report, &RenderOptions { grasp: 1, ..o.clone() }).unwrap()
     );
-    assert_ne!(
-        render_glb(&report, 0).unwrap(),
-        render_glb(&report, 1).unwrap()
-    );
+    assert_ne!(render_glb(&report, 0).unwrap(), render_glb(&report, 1).unwrap());
 }
 
 #[test]
@@ -502,13 +459,8 @@ fn views_parse_and_junk_is_refused() {
     assert_eq!(" Front ".parse::<View>().unwrap(), View::Front);
     assert_eq!("top".parse::<View>().unwrap(), View::Top);
     assert_eq!("30,20".parse::<View>().unwrap(), View::AzEl(30.0, 20.0));
-    assert_eq!(
-        "-45.5, -90".parse::<View>().unwrap(),
-        View::AzEl(-45.5, -90.0)
-    );
-    for junk in [
-        "junk", "", "30", "30,", "a,b", "30,20,10", "30,91", "nan,0", "inf,0",
-    ] {
+    assert_eq!("-45.5, -90".parse::<View>().unwrap(), View::AzEl(-45.5, -90.0));
+    for junk in ["junk", "", "30", "30,", "a,b", "30,20,10", "30,91", "nan,0", "inf,0"] {
         let err = junk.parse::<View>().unwrap_err().to_string();
         assert!(err.contains("iso, front, top or AZ,EL"), "{junk:?}: {err}");
     }
@@ -534,11 +486,7 @@ fn contact_sheet_has_one_panel_per_grasp_of_the_best_set() {
     let (pw, ph) = (900.0 / cols as f64, 700.0 / rows as f64);
     let cam = Camera::fit(&report, View::Iso, pw, ph).unwrap();
     let mut offsets = BTreeSet::new();
-    for (k, (panel, kind)) in panels
-        .iter()
-        .zip(["concurrent", "flat-pencil", "regulus"])
-        .enumerate()
-    {
+    for (k, (panel, kind)) in panels.iter().zip(["concurrent", "flat-pencil", "regulus"]).enumerate() {
         assert_eq!(panel.attribute("data-grasp"), Some(k.to_string().as_str()));
         let t = panel.attribute("transform").unwrap();
         let (x, y) = t
@@ -590,10 +538,7 @@ fn bad_requests_are_errors_and_an_empty_plan_still_draws() {
     )
     .unwrap_err();
     assert_eq!(err, RenderError::NoSuchGrasp { index: 9, count: 4 });
-    assert!(matches!(
-        render_glb(&report, 4),
-        Err(RenderError::NoSuchGrasp { .. })
-    ));
+    assert!(matches!(render_glb(&report, 4), Err(RenderError::NoSuchGrasp { .. })));
     assert!(matches!(
         render_png(
             &report,

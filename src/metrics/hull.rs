@@ -81,7 +81,12 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
 /// when the D points are affinely dependent (an elimination pivot below `min_width`).
 /// The normal is the null vector of the D−1 edge vectors, by Gaussian elimination with full pivoting,
 /// which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
-fn plane<const D: usize>(pts: &[[f64; D]], v: &[usize; D], inner: &[[f64; D]], min_width: f64) -> Option<([f64; D], f64)> {
+fn plane<const D: usize>(
+    pts: &[[f64; D]],
+    v: &[usize; D],
+    inner: &[[f64; D]],
+    min_width: f64,
+) -> Option<([f64; D], f64)> {
     let p0 = &pts[v[0]];
     let mut a = [[0.0; D]; D];
     for r in 0..D - 1 {
@@ -187,7 +192,10 @@ fn hinge_plane<const D: usize>(
 /// the point farthest from the plane. A fixed interior point is not enough: when the hull is thin it
 /// can lie within rounding of a facet plane, and a facet oriented the wrong way corrupts the hull.
 fn orient<const D: usize>(n: &mut [f64; D], off: &mut f64, inner: &[[f64; D]]) {
-    let side = inner.iter().map(|p| dot(n, p) - *off).fold(0.0, |a: f64, d| if d.abs() > a.abs() { d } else { a });
+    let side = inner
+        .iter()
+        .map(|p| dot(n, p) - *off)
+        .fold(0.0, |a: f64, d| if d.abs() > a.abs() { d } else { a });
     if side > 0.0 {
         for x in n.iter_mut() {
             *x = -*x;
@@ -210,7 +218,9 @@ fn spread<const D: usize>(pts: &[[f64; D]]) -> f64 {
     for x in g.iter_mut() {
         *x /= pts.len() as f64;
     }
-    pts.iter().map(|p| dot(&sub(p, &g), &sub(p, &g)).sqrt()).fold(0.0, f64::max)
+    pts.iter()
+        .map(|p| dot(&sub(p, &g), &sub(p, &g)).sqrt())
+        .fold(0.0, f64::max)
 }
 
 /// D+1 affinely independent points chosen greedily (each the farthest from the span of those before),
@@ -298,7 +308,9 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
     assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
     assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
     if pts.len() < D + 1 {
-        return Err(HullError::Degenerate { rank: pts.len().saturating_sub(1).min(D) });
+        return Err(HullError::Degenerate {
+            rank: pts.len().saturating_sub(1).min(D),
+        });
     }
     let spread = spread(pts);
     if spread == 0.0 || !spread.is_finite() {
@@ -309,7 +321,9 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
     for rel in REL_TOLS {
         let tol = rel * spread;
         if let Ok(facets) = quickhull(pts, &simplex, tol) {
-            let contains_all = facets.iter().all(|f| pts.iter().all(|p| dot(&f.normal, p) <= f.offset + 10.0 * tol));
+            let contains_all = facets
+                .iter()
+                .all(|f| pts.iter().all(|p| dot(&f.normal, p) <= f.offset + 10.0 * tol));
             if contains_all {
                 return Ok(facets);
             }
@@ -339,8 +353,18 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
                 k += 1;
             }
         }
-        let (normal, offset) = plane(pts, &v, &[pts[simplex[skip]], inside], min_width).ok_or(HullError::Degenerate { rank: D - 1 })?;
-        facets.push(Work { vertices: v, neighbors: nb, normal, offset, outside: Vec::new(), alive: true, mark: 0, visible: false });
+        let (normal, offset) =
+            plane(pts, &v, &[pts[simplex[skip]], inside], min_width).ok_or(HullError::Degenerate { rank: D - 1 })?;
+        facets.push(Work {
+            vertices: v,
+            neighbors: nb,
+            normal,
+            offset,
+            outside: Vec::new(),
+            alive: true,
+            mark: 0,
+            visible: false,
+        });
     }
     let mut in_simplex = vec![false; pts.len()];
     for &i in simplex {
@@ -367,7 +391,10 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
         round += 1;
         let apex = {
             let f = &facets[start];
-            *f.outside.iter().max_by(|&&a, &&b| f.dist(&pts[a]).total_cmp(&f.dist(&pts[b]))).unwrap()
+            *f.outside
+                .iter()
+                .max_by(|&&a, &&b| f.dist(&pts[a]).total_cmp(&f.dist(&pts[b])))
+                .unwrap()
         };
         let ap = &pts[apex];
         visible.clear();
@@ -399,18 +426,36 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
             let nb = facets[f].neighbors[j];
             // The replaced vertex of the visible facet and the far vertex of the neighbour lie on the
             // inner side of the new facet, as does the starting simplex's centroid.
-            let far = facets[nb].vertices[facets[nb].neighbors.iter().position(|&x| x == f).ok_or(HullError::Inconsistent)?];
+            let far = facets[nb].vertices[facets[nb]
+                .neighbors
+                .iter()
+                .position(|&x| x == f)
+                .ok_or(HullError::Inconsistent)?];
             let inner = [pts[facets[f].vertices[j]], pts[far], inside];
-            let (normal, offset) = match hinge_plane(pts, &v, apex, &facets[f].normal, &facets[nb].normal, &inner, tol) {
+            let (normal, offset) = match hinge_plane(pts, &v, apex, &facets[f].normal, &facets[nb].normal, &inner, tol)
+            {
                 Some(p) => p,
                 None => plane(pts, &v, &inner, min_width).ok_or(HullError::Inconsistent)?,
             };
             let mut neighbors = [usize::MAX; D];
             neighbors[j] = nb;
             let new = facets.len();
-            let back = facets[nb].neighbors.iter().position(|&x| x == f).ok_or(HullError::Inconsistent)?;
+            let back = facets[nb]
+                .neighbors
+                .iter()
+                .position(|&x| x == f)
+                .ok_or(HullError::Inconsistent)?;
             facets[nb].neighbors[back] = new;
-            facets.push(Work { vertices: v, neighbors, normal, offset, outside: Vec::new(), alive: true, mark: round, visible: false });
+            facets.push(Work {
+                vertices: v,
+                neighbors,
+                normal,
+                offset,
+                outside: Vec::new(),
+                alive: true,
+                mark: round,
+                visible: false,
+            });
         }
         // New facets meet each other across ridges through the apex; pair them by the D−2 horizon vertices.
         ridges.clear();
@@ -451,7 +496,11 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
     Ok(facets
         .into_iter()
         .filter(|f| f.alive)
-        .map(|f| Facet { normal: f.normal, offset: f.offset, vertices: f.vertices })
+        .map(|f| Facet {
+            normal: f.normal,
+            offset: f.offset,
+            vertices: f.vertices,
+        })
         .collect())
 }
 

@@ -152,7 +152,13 @@ pub fn lattice_points(polygon: &[Vec3], k: usize, inset: f64) -> Vec<Vec3> {
     }
     let step = last as f64 / (k - 1) as f64;
     (0..k)
-        .map(|i| if i == k - 1 { pts[last] } else { pts[((i as f64 * step).round_ties_even() as usize).min(last)] })
+        .map(|i| {
+            if i == k - 1 {
+                pts[last]
+            } else {
+                pts[((i as f64 * step).round_ties_even() as usize).min(last)]
+            }
+        })
         .collect()
 }
 
@@ -186,7 +192,10 @@ pub fn brute_force_optimum(
     let n: Vec<usize> = cand.iter().map(Vec::len).collect();
     if n.contains(&0) {
         let first = |f: &(Vec<Vec3>, Vec3)| f.0.first().copied().unwrap_or_else(Vec3::zeros);
-        return (0.0, [first(&faces[0]), first(&faces[1]), first(&faces[2]), first(&faces[3])]);
+        return (
+            0.0,
+            [first(&faces[0]), first(&faces[1]), first(&faces[2]), first(&faces[3])],
+        );
     }
     let inner = n[2] * n[3];
     let (best, idx) = (0..n[0] * n[1])
@@ -211,7 +220,10 @@ pub fn brute_force_optimum(
             }
             best
         })
-        .reduce(|| (f64::NEG_INFINITY, usize::MAX), |x, y| if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) { y } else { x });
+        .reduce(
+            || (f64::NEG_INFINITY, usize::MAX),
+            |x, y| if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) { y } else { x },
+        );
     let (a, rest) = (idx / (n[1] * inner), idx % (n[1] * inner));
     let (b, j) = (rest / inner, rest % inner);
     (best, [cand[0][a], cand[1][b], cand[2][j / n[3]], cand[3][j % n[3]]])

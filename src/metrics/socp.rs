@@ -4,7 +4,8 @@ use super::{wrench, ContactPoint, WrenchFrame};
 use crate::geom::{tangent_basis, Vec3};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus, SupportedConeT, ZeroConeT,
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus, SupportedConeT,
+    ZeroConeT,
 };
 
 /// The largest μ `min_mu` searches; beyond it a grasp is not considered force-closure at all.
@@ -86,7 +87,14 @@ pub fn max_margin_forces(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame
         return None;
     }
     let (s, x) = margin_solution(contacts, mu, frame)?;
-    (s > 0.0).then(|| (s, (0..contacts.len()).map(|i| Vec3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2])).collect()))
+    (s > 0.0).then(|| {
+        (
+            s,
+            (0..contacts.len())
+                .map(|i| Vec3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]))
+                .collect(),
+        )
+    })
 }
 
 /// The margin and the solver's variables (forces, then s), or `None` when the solver fails.
@@ -139,11 +147,16 @@ fn margin_solution(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> O
     q[sv] = -1.0;
     let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(7), NonnegativeConeT(1)];
     cones.extend((0..n).map(|_| SecondOrderConeT(3)));
-    let settings = DefaultSettings { verbose: false, ..DefaultSettings::default() };
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Some((solver.solution.x[sv].max(MARGIN_FLOOR), solver.solution.x.clone())),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Some((solver.solution.x[sv].max(MARGIN_FLOOR), solver.solution.x.clone()))
+        }
         _ => None,
     }
 }

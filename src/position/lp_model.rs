@@ -89,7 +89,10 @@ impl LpModel {
             self.col_mut(c)[g + convex_row] = 1.0;
         }
         self.b[3 * self.groups + convex_row] = 1.0;
-        FacePoint { first_col: first, count: vertices.len() }
+        FacePoint {
+            first_col: first,
+            count: vertices.len(),
+        }
     }
 
     pub fn scalar(&mut self, sign: Sign) -> Scalar {
@@ -190,10 +193,15 @@ impl LpModel {
         let (r, n) = (self.rows(), self.ncols);
         let cost = optimise.then_some(&self.cost[..]);
         let cols = &self.cols;
-        let st = self.simplex.solve_with(|i, j| cols[j * r + i], &self.b, cost, r, n, FEAS_TOL * r as f64);
+        let st = self
+            .simplex
+            .solve_with(|i, j| cols[j * r + i], &self.b, cost, r, n, FEAS_TOL * r as f64);
         if st == LpStatus::Optimal {
             self.x.resize(n, 0.0);
-            if !self.simplex.refined_solution_with(|i, j| cols[j * r + i], &self.b, &mut self.x) {
+            if !self
+                .simplex
+                .refined_solution_with(|i, j| cols[j * r + i], &self.b, &mut self.x)
+            {
                 return LpStatus::Stalled;
             }
         }
@@ -263,7 +271,9 @@ impl LpModel {
     /// support fixed, the least-norm correction makes A x = b hold to rounding.
     fn solve_qp(&mut self) -> LpStatus {
         use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT};
+        use clarabel::solver::{
+            DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
+        };
         let (r, n) = (self.rows(), self.ncols);
         // P: upper triangle of Σ (x⁺ − x⁻)² ·2 (clarabel minimises ½ xᵀPx + qᵀx)
         let mut trip: Vec<(usize, usize, f64)> = Vec::new();
@@ -271,7 +281,11 @@ impl LpModel {
             let (a, b) = (s.col, s.col + 1);
             trip.extend([(a, a, 2.0), (b, b, 2.0), (a, b, -2.0)]);
         }
-        let (pi, pj, pv) = (trip.iter().map(|t| t.0).collect(), trip.iter().map(|t| t.1).collect(), trip.iter().map(|t| t.2).collect());
+        let (pi, pj, pv) = (
+            trip.iter().map(|t| t.0).collect(),
+            trip.iter().map(|t| t.1).collect(),
+            trip.iter().map(|t| t.2).collect(),
+        );
         let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
         let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
         for i in 0..r {
@@ -310,7 +324,11 @@ impl LpModel {
             _ => return LpStatus::Stalled,
         }
         self.x = solver.solution.x.iter().map(|v| v.max(0.0)).collect();
-        if self.polish() { LpStatus::Optimal } else { LpStatus::Stalled }
+        if self.polish() {
+            LpStatus::Optimal
+        } else {
+            LpStatus::Stalled
+        }
     }
 
     /// Least-norm correction of the current x on its support so that A x = b to rounding.
@@ -321,7 +339,9 @@ impl LpModel {
         let a_s = nalgebra::DMatrix::from_fn(r, support.len(), |i, k| self.a[i * n + support[k]]);
         let xs = nalgebra::DVector::from_iterator(support.len(), support.iter().map(|&j| self.x[j]));
         let resid = &a_s * &xs - nalgebra::DVector::from_column_slice(&self.b);
-        let Ok(pinv) = a_s.clone().pseudo_inverse(1e-12) else { return false };
+        let Ok(pinv) = a_s.clone().pseudo_inverse(1e-12) else {
+            return false;
+        };
         let fixed = xs - pinv * resid;
         for j in 0..n {
             self.x[j] = 0.0;
@@ -407,7 +427,10 @@ mod tests {
     fn the_certificate_decides_a_balanced_set_and_leaves_an_unbalanced_one_to_the_simplex() {
         // four squares about the origin with forces through their centres: balanced at the centres
         let sq = |c: Vec3, u: Vec3, v: Vec3| -> Vec<Vec3> {
-            [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)].iter().map(|&(a, b)| c + u * (0.1 * a) + v * (0.1 * b)).collect()
+            [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)]
+                .iter()
+                .map(|&(a, b)| c + u * (0.1 * a) + v * (0.1 * b))
+                .collect()
         };
         let polys = vec![
             sq(Vec3::x(), Vec3::y(), Vec3::z()),

@@ -169,7 +169,8 @@ impl PositionSolver {
         let mut best: Option<(usize, f64)> = None;
         for p in 0..PAIRINGS.len() {
             for sign in [1.0, -1.0] {
-                if let Some(c) = self.flat_pencil_with(g, sweep, p, Objective::Feasibility, Separation::Maximise(sign)) {
+                if let Some(c) = self.flat_pencil_with(g, sweep, p, Objective::Feasibility, Separation::Maximise(sign))
+                {
                     if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| clearly_greater(c.separation, b.1)) {
                         best = Some((p, c.separation));
                     }
@@ -187,7 +188,9 @@ impl PositionSolver {
                 for sign in [1.0, -1.0] {
                     let sep = Separation::Maximise(sign);
                     if let Some(c) = self.regulus_paper_with(g, p, orientation, Objective::Feasibility, sep) {
-                        if c.separation * sign > MIN_SEPARATION && best.is_none_or(|b| clearly_greater(c.separation, b.2)) {
+                        if c.separation * sign > MIN_SEPARATION
+                            && best.is_none_or(|b| clearly_greater(c.separation, b.2))
+                        {
                             best = Some((p, orientation, c.separation));
                         }
                     }
@@ -241,7 +244,14 @@ impl PositionSolver {
     }
 
     /// [`Self::flat_pencil`] with control over the separation s of the two meeting points along n_l.
-    pub fn flat_pencil_with(&mut self, g: &SetGeometry, sweep: Sweep, p: usize, objective: Objective, sep: Separation) -> Option<LpContacts> {
+    pub fn flat_pencil_with(
+        &mut self,
+        g: &SetGeometry,
+        sweep: Sweep,
+        p: usize,
+        objective: Objective,
+        sep: Separation,
+    ) -> Option<LpContacts> {
         let [j, k, r, h] = PAIRINGS[p];
         let nl = pencil_axis(g, p)?;
         let m = &mut self.model;
@@ -268,12 +278,21 @@ impl PositionSolver {
     /// s_rh ⊥ Π_rh with endpoints in the sweeps, of equal length, whose midpoints lie on a line ∥ n_l.
     /// Both relative orientations of the two perpendiculars are tried.
     pub fn regulus_paper(&mut self, g: &SetGeometry, p: usize, objective: Objective) -> Option<LpContacts> {
-        [1.0, -1.0].into_iter().find_map(|o| self.regulus_paper_with(g, p, o, objective, Separation::Free))
+        [1.0, -1.0]
+            .into_iter()
+            .find_map(|o| self.regulus_paper_with(g, p, o, objective, Separation::Free))
     }
 
     /// [`Self::regulus_paper`] for one relative orientation (±1) of the two perpendiculars, with
     /// control over their common signed length σ.
-    pub fn regulus_paper_with(&mut self, g: &SetGeometry, p: usize, orientation: f64, objective: Objective, sep: Separation) -> Option<LpContacts> {
+    pub fn regulus_paper_with(
+        &mut self,
+        g: &SetGeometry,
+        p: usize,
+        orientation: f64,
+        objective: Objective,
+        sep: Separation,
+    ) -> Option<LpContacts> {
         let [j, k, r, h] = PAIRINGS[p];
         let nl = pencil_axis(g, p)?;
         let ujk = g.forces[j].cross(&g.forces[k]).try_normalize(1e-12)?;
@@ -386,7 +405,14 @@ enum SepHandle {
     None,
 }
 
-fn solve_points(m: &mut LpModel, pts: &[FacePoint; 4], g: &SetGeometry, objective: Objective, construction: GraspType, sep: SepHandle) -> Option<LpContacts> {
+fn solve_points(
+    m: &mut LpModel,
+    pts: &[FacePoint; 4],
+    g: &SetGeometry,
+    objective: Objective,
+    construction: GraspType,
+    sep: SepHandle,
+) -> Option<LpContacts> {
     if let Objective::Linear(f) | Objective::NearComTilted(f) = objective {
         for i in 0..4 {
             m.cost_point(pts[i], g.polygons[i], |v| v.dot(&f[i]));
@@ -402,7 +428,11 @@ fn solve_points(m: &mut LpModel, pts: &[FacePoint; 4], g: &SetGeometry, objectiv
         SepHandle::Unknown(s) => m.scalar_value(s),
         SepHandle::None => 0.0,
     };
-    Some(LpContacts { points, construction, separation })
+    Some(LpContacts {
+        points,
+        construction,
+        separation,
+    })
 }
 
 #[cfg(test)]
@@ -413,7 +443,10 @@ mod tests {
     fn cube_sides() -> Vec<Vec<Vec3>> {
         let s = 3f64.sqrt();
         let sq = |c: Vec3, u: Vec3, v: Vec3| -> Vec<Vec3> {
-            [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)].iter().map(|&(a, b)| (c + u * (0.9 * a) + v * (0.9 * b)) / s).collect()
+            [(-1., -1.), (1., -1.), (1., 1.), (-1., 1.)]
+                .iter()
+                .map(|&(a, b)| (c + u * (0.9 * a) + v * (0.9 * b)) / s)
+                .collect()
         };
         vec![
             sq(Vec3::new(-1., 0., 0.), Vec3::y(), Vec3::z()),
@@ -438,7 +471,11 @@ mod tests {
         let polys = cube_sides();
         let forces = tilted_forces();
         let magnitudes = crate::orientation::positive_dependency(&forces).unwrap();
-        let g = SetGeometry { polygons: std::array::from_fn(|i| &polys[i][..]), forces, magnitudes };
+        let g = SetGeometry {
+            polygons: std::array::from_fn(|i| &polys[i][..]),
+            forces,
+            magnitudes,
+        };
         let mut s = PositionSolver::new();
         assert!(s.admits(&g, PositionMode::Exact));
         assert!(s.admits(&g, PositionMode::Paper));
@@ -461,7 +498,11 @@ mod tests {
         polys[1].iter_mut().for_each(|p| p.y -= 10.0);
         let forces = tilted_forces();
         let magnitudes = crate::orientation::positive_dependency(&forces).unwrap();
-        let g = SetGeometry { polygons: std::array::from_fn(|i| &polys[i][..]), forces, magnitudes };
+        let g = SetGeometry {
+            polygons: std::array::from_fn(|i| &polys[i][..]),
+            forces,
+            magnitudes,
+        };
         let mut s = PositionSolver::new();
         assert!(!s.admits(&g, PositionMode::Exact));
         assert!(!s.admits(&g, PositionMode::Paper));

@@ -187,10 +187,7 @@ impl TriMesh {
     /// A closed prism of radius `r` from `a` to `b`.
     fn prism(&mut self, a: &Vec3, b: &Vec3, r: f64, sides: usize) {
         let axis = (b - a).normalize();
-        let (ra, rb) = (
-            Self::ring(a, &axis, r, sides),
-            Self::ring(b, &axis, r, sides),
-        );
+        let (ra, rb) = (Self::ring(a, &axis, r, sides), Self::ring(b, &axis, r, sides));
         for k in 0..sides {
             let j = (k + 1) % sides;
             self.tri(ra[k], ra[j], rb[j]);
@@ -249,11 +246,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
     meshes.push(("object".into(), 0, object));
 
     if let Some(k) = grasp {
-        let mu = if report.mu.is_finite() {
-            report.mu.max(0.0)
-        } else {
-            0.0
-        };
+        let mu = if report.mu.is_finite() { report.mu.max(0.0) } else { 0.0 };
         for (finger, c) in report.grasps[k].contacts.iter().enumerate() {
             let colour = finger_colour(finger);
             let rgb = [colour.0, colour.1, colour.2];
@@ -302,12 +295,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
     };
     let mut gltf_meshes = Vec::new();
     for (name, mat, m) in &meshes {
-        let floats = |v: &[[f32; 3]]| {
-            v.iter()
-                .flatten()
-                .flat_map(|x| x.to_le_bytes())
-                .collect::<Vec<u8>>()
-        };
+        let floats = |v: &[[f32; 3]]| v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
         let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
         for p in &m.positions {
             for i in 0..3 {
@@ -387,9 +375,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         materials,
         accessors,
         buffer_views: views,
-        buffers: vec![Buffer {
-            byte_length: bin.len(),
-        }],
+        buffers: vec![Buffer { byte_length: bin.len() }],
     };
     let mut json = serde_json::to_vec(&root).expect("glTF JSON of plain structs always serialises");
     while json.len() % 4 != 0 {

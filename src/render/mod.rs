@@ -157,12 +157,7 @@ pub struct Camera {
 impl Camera {
     /// The camera of a `width`×`height` panel: the legend band at the bottom is kept free, and the scale is
     /// fixed by a sphere that holds the object and its friction cones, so it does not change with the view.
-    pub fn fit(
-        report: &PlanReport,
-        view: View,
-        width: f64,
-        height: f64,
-    ) -> Result<Camera, RenderError> {
+    pub fn fit(report: &PlanReport, view: View, width: f64, height: f64) -> Result<Camera, RenderError> {
         let bbox = Aabb::of_report(report)?;
         let layout = PanelLayout::new(width, height);
         let (aw, ah) = (width, height - layout.legend_height);
@@ -175,11 +170,7 @@ impl Camera {
         let right = Vec3::new(az.cos(), az.sin(), 0.0);
         let up = toward_viewer.cross(&right);
         let diag = bbox.diagonal();
-        let mu = if report.mu.is_finite() {
-            report.mu.max(0.0)
-        } else {
-            0.0
-        };
+        let mu = if report.mu.is_finite() { report.mu.max(0.0) } else { 0.0 };
         let radius = diag / 2.0 + CONE_LENGTH * diag * (1.0 + mu * mu).sqrt();
         Ok(Camera {
             right,
@@ -231,11 +222,7 @@ impl PanelLayout {
 
 /// Grasps shown by `opts`: one, or every grasp of the best-ranked face set for a contact sheet.
 /// An empty list (a report without grasps) draws the object alone.
-fn selected_grasps(
-    report: &PlanReport,
-    opts_grasp: usize,
-    all: bool,
-) -> Result<Vec<usize>, RenderError> {
+fn selected_grasps(report: &PlanReport, opts_grasp: usize, all: bool) -> Result<Vec<usize>, RenderError> {
     let count = report.grasps.len();
     if all {
         let best = report.grasps.iter().map(|g| g.face_set_rank).min();
@@ -264,21 +251,13 @@ pub fn sheet_grid(n: usize) -> (usize, usize) {
 
 /// SVG text of the picture.
 pub fn render_svg(report: &PlanReport, opts: &RenderOptions) -> Result<String, RenderError> {
-    let scene = scene::build(
-        report,
-        opts,
-        &selected_grasps(report, opts.grasp, opts.all)?,
-    )?;
+    let scene = scene::build(report, opts, &selected_grasps(report, opts.grasp, opts.all)?)?;
     Ok(svg::write(&scene))
 }
 
 /// PNG bytes of the same scene as [`render_svg`], `width`×`height` pixels.
 pub fn render_png(report: &PlanReport, opts: &RenderOptions) -> Result<Vec<u8>, RenderError> {
-    let scene = scene::build(
-        report,
-        opts,
-        &selected_grasps(report, opts.grasp, opts.all)?,
-    )?;
+    let scene = scene::build(report, opts, &selected_grasps(report, opts.grasp, opts.all)?)?;
     raster::write(&scene)
 }
 
@@ -325,25 +304,12 @@ mod tests {
     #[test]
     fn liang_barsky_clips_to_the_box() {
         let (lo, hi) = (Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0));
-        let (t0, t1) =
-            clip_line_to_box(&Vec3::zeros(), &Vec3::new(1.0, 0.5, 0.0), &lo, &hi).unwrap();
+        let (t0, t1) = clip_line_to_box(&Vec3::zeros(), &Vec3::new(1.0, 0.5, 0.0), &lo, &hi).unwrap();
         assert_eq!((t0, t1), (-1.0, 1.0));
-        let diagonal = clip_line_to_box(
-            &Vec3::new(-1.0, 0.0, 0.0),
-            &Vec3::new(1.0, 1.0, 0.0),
-            &lo,
-            &hi,
-        )
-        .unwrap();
+        let diagonal = clip_line_to_box(&Vec3::new(-1.0, 0.0, 0.0), &Vec3::new(1.0, 1.0, 0.0), &lo, &hi).unwrap();
         assert_eq!(diagonal, (0.0, 1.0));
         assert!(clip_line_to_box(&Vec3::new(0.0, 2.0, 0.0), &Vec3::x(), &lo, &hi).is_none());
-        assert!(clip_line_to_box(
-            &Vec3::new(3.0, 0.0, 0.0),
-            &Vec3::new(1.0, 1.0, 0.0),
-            &lo,
-            &hi
-        )
-        .is_none());
+        assert!(clip_line_to_box(&Vec3::new(3.0, 0.0, 0.0), &Vec3::new(1.0, 1.0, 0.0), &lo, &hi).is_none());
     }
 
     #[test]

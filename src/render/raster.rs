@@ -1,14 +1,9 @@
 //! PNG writer: rasterises the scene with tiny-skia (pure Rust, anti-aliased), text with a built-in bitmap font.
 
-use tiny_skia::{
-    Color, FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash,
-    Transform,
-};
+use tiny_skia::{Color, FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform};
 
 use super::font;
-use super::scene::{
-    finger_colour, Panel, Pt, Rgb, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT,
-};
+use super::scene::{finger_colour, Panel, Pt, Rgb, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
 use super::RenderError;
 
 fn paint(c: Rgb, alpha: f64) -> Paint<'static> {
@@ -60,12 +55,7 @@ fn text(pixmap: &mut Pixmap, text: &str, x: f64, baseline: f64, font: f64, centr
     for (i, c) in text.chars().enumerate() {
         for (col, row) in font::glyph(c) {
             let px = x + i as f64 * advance + col as f64 * cell;
-            if let Some(r) = Rect::from_xywh(
-                px as f32,
-                (top + row as f64 * cell) as f32,
-                cell as f32,
-                cell as f32,
-            ) {
+            if let Some(r) = Rect::from_xywh(px as f32, (top + row as f64 * cell) as f32, cell as f32, cell as f32) {
                 pixmap.fill_rect(r, &ink, Transform::identity(), None);
             }
         }
@@ -78,13 +68,7 @@ fn overlay(pixmap: &mut Pixmap, panel: &Panel, hidden: bool, t: Transform) {
     for c in panel.cones.iter().filter(|c| c.hidden == hidden) {
         let colour = finger_colour(c.finger);
         if let Some(path) = polyline(&c.outline, true) {
-            pixmap.fill_path(
-                &path,
-                &paint(colour, CONE_ALPHA),
-                FillRule::Winding,
-                t,
-                None,
-            );
+            pixmap.fill_path(&path, &paint(colour, CONE_ALPHA), FillRule::Winding, t, None);
             pixmap.stroke_path(&path, &paint(colour, 1.0), &edge, t, None);
         }
         if let Some(path) = polyline(&c.rim, true) {
@@ -93,26 +77,12 @@ fn overlay(pixmap: &mut Pixmap, panel: &Panel, hidden: bool, t: Transform) {
     }
     for f in panel.forces.iter().filter(|f| f.hidden == hidden) {
         if let Some(path) = f.head.as_ref().and_then(|h| polyline(h, true)) {
-            pixmap.fill_path(
-                &path,
-                &paint(finger_colour(f.finger), 1.0),
-                FillRule::Winding,
-                t,
-                None,
-            );
+            pixmap.fill_path(&path, &paint(finger_colour(f.finger), 1.0), FillRule::Winding, t, None);
         }
     }
     for c in panel.contacts.iter().filter(|c| c.hidden == hidden) {
-        if let Some(path) =
-            PathBuilder::from_circle(c.center.0 as f32, c.center.1 as f32, c.radius as f32)
-        {
-            pixmap.fill_path(
-                &path,
-                &paint(finger_colour(c.finger), 1.0),
-                FillRule::Winding,
-                t,
-                None,
-            );
+        if let Some(path) = PathBuilder::from_circle(c.center.0 as f32, c.center.1 as f32, c.radius as f32) {
+            pixmap.fill_path(&path, &paint(finger_colour(c.finger), 1.0), FillRule::Winding, t, None);
             pixmap.stroke_path(&path, &paint(EDGE, 1.0), &edge, t, None);
         }
     }
@@ -132,13 +102,7 @@ pub(crate) fn write(scene: &Scene) -> Result<Vec<u8>, RenderError> {
         overlay(&mut pixmap, panel, true, t);
         for f in &panel.faces {
             if let Some(path) = polyline(&f.points, true) {
-                pixmap.fill_path(
-                    &path,
-                    &paint(f.fill, FACE_ALPHA),
-                    FillRule::Winding,
-                    t,
-                    None,
-                );
+                pixmap.fill_path(&path, &paint(f.fill, FACE_ALPHA), FillRule::Winding, t, None);
                 pixmap.stroke_path(&path, &paint(EDGE, 1.0), &edge, t, None);
             }
         }
@@ -147,43 +111,22 @@ pub(crate) fn write(scene: &Scene) -> Result<Vec<u8>, RenderError> {
         dashed.dash = StrokeDash::new(vec![6.0, 3.0], 0.0);
         for f in &panel.forces {
             if let Some(path) = polyline(&[f.from, f.to], false) {
-                pixmap.stroke_path(
-                    &path,
-                    &paint(finger_colour(f.finger), 1.0),
-                    &dashed,
-                    t,
-                    None,
-                );
+                pixmap.stroke_path(&path, &paint(finger_colour(f.finger), 1.0), &dashed, t, None);
             }
         }
         overlay(&mut pixmap, panel, false, t);
         let font = panel.legend.font;
         for l in &panel.labels {
-            text(
-                &mut pixmap,
-                &l.id.to_string(),
-                ox + l.at.0,
-                oy + l.at.1,
-                font,
-                true,
-            );
+            text(&mut pixmap, &l.id.to_string(), ox + l.at.0, oy + l.at.1, font, true);
         }
         for (finger, c, r) in &panel.legend.swatches {
             if let Some(path) = PathBuilder::from_circle(c.0 as f32, c.1 as f32, *r as f32) {
-                pixmap.fill_path(
-                    &path,
-                    &paint(finger_colour(*finger), 1.0),
-                    FillRule::Winding,
-                    t,
-                    None,
-                );
+                pixmap.fill_path(&path, &paint(finger_colour(*finger), 1.0), FillRule::Winding, t, None);
             }
         }
         for ((x, y), line) in &panel.legend.lines {
             text(&mut pixmap, line, ox + x, oy + y, font, false);
         }
     }
-    pixmap
-        .encode_png()
-        .map_err(|e| RenderError::Png(e.to_string()))
+    pixmap.encode_png().map_err(|e| RenderError::Png(e.to_string()))
 }

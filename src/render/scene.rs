@@ -1,9 +1,6 @@
 //! The 2-D scene shared by the SVG and PNG writers: projected, shaded and ordered once, so both show the same.
 
-use super::{
-    clip_line_to_box, sheet_grid, Aabb, Camera, PanelLayout, RenderError, RenderOptions,
-    CONE_LENGTH,
-};
+use super::{clip_line_to_box, sheet_grid, Aabb, Camera, PanelLayout, RenderError, RenderOptions, CONE_LENGTH};
 use crate::geom::{from_array, tangent_basis, Vec3};
 use crate::report::{GraspJson, PlanReport};
 
@@ -19,12 +16,7 @@ impl Rgb {
 }
 
 /// One colour per finger, in contact order (colour-blind-safe Okabe–Ito hues).
-pub(crate) const FINGER_COLOURS: [Rgb; 4] = [
-    Rgb(213, 94, 0),
-    Rgb(0, 158, 115),
-    Rgb(0, 114, 178),
-    Rgb(204, 121, 167),
-];
+pub(crate) const FINGER_COLOURS: [Rgb; 4] = [Rgb(213, 94, 0), Rgb(0, 158, 115), Rgb(0, 114, 178), Rgb(204, 121, 167)];
 pub(crate) const BACKGROUND: Rgb = Rgb(255, 255, 255);
 pub(crate) const EDGE: Rgb = Rgb(40, 44, 52);
 pub(crate) const TEXT: Rgb = Rgb(20, 20, 20);
@@ -107,25 +99,14 @@ pub(crate) struct Scene {
 }
 
 /// The scene of `grasps` (indices into `report.grasps`): one panel each, or one panel of the object alone.
-pub(crate) fn build(
-    report: &PlanReport,
-    opts: &RenderOptions,
-    grasps: &[usize],
-) -> Result<Scene, RenderError> {
+pub(crate) fn build(report: &PlanReport, opts: &RenderOptions, grasps: &[usize]) -> Result<Scene, RenderError> {
     let slots: Vec<Option<usize>> = if grasps.is_empty() {
         vec![None]
     } else {
         grasps.iter().map(|&k| Some(k)).collect()
     };
-    let (cols, rows) = if opts.all {
-        sheet_grid(slots.len())
-    } else {
-        (1, 1)
-    };
-    let (pw, ph) = (
-        opts.width as f64 / cols as f64,
-        opts.height as f64 / rows as f64,
-    );
+    let (cols, rows) = if opts.all { sheet_grid(slots.len()) } else { (1, 1) };
+    let (pw, ph) = (opts.width as f64 / cols as f64, opts.height as f64 / rows as f64);
     let cam = Camera::fit(report, opts.view, pw, ph)?;
     let bbox = Aabb::of_report(report)?;
     let layout = PanelLayout::new(pw, ph);
@@ -156,14 +137,7 @@ pub(crate) fn build(
                     .collect();
             }
             if let Some(k) = grasp {
-                add_grasp(
-                    &mut panel,
-                    &report.grasps[k],
-                    report.mu,
-                    &cam,
-                    &bbox,
-                    pw.min(ph),
-                );
+                add_grasp(&mut panel, &report.grasps[k], report.mu, &cam, &bbox, pw.min(ph));
             }
             panel
         })
@@ -308,9 +282,7 @@ fn legend(report: &PlanReport, grasp: Option<usize>, layout: &PanelLayout, heigh
     let r = 0.32 * layout.font;
     let swatch_y = baseline(2) - 0.35 * layout.font;
     let swatches = match grasp {
-        Some(_) => (0..4)
-            .map(|i| (i, (x + r + i as f64 * 2.6 * r, swatch_y), r))
-            .collect(),
+        Some(_) => (0..4).map(|i| (i, (x + r + i as f64 * 2.6 * r, swatch_y), r)).collect(),
         None => Vec::new(),
     };
     let mu_x = if swatches.is_empty() {
@@ -361,9 +333,7 @@ fn convex_hull(mut pts: Vec<Pt>) -> Vec<Pt> {
             Box::new(pts.iter().rev())
         };
         for &p in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
                 hull.pop();
             }
             hull.push(p);

@@ -2,9 +2,7 @@
 
 use std::fmt::Write;
 
-use super::scene::{
-    finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT,
-};
+use super::scene::{finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
 
 fn n(x: f64) -> String {
     fixed(x, 2)
@@ -20,13 +18,7 @@ fn points(pts: &[Pt]) -> String {
 fn path(pts: &[Pt]) -> String {
     let mut d = String::new();
     for (i, p) in pts.iter().enumerate() {
-        let _ = write!(
-            d,
-            "{}{},{} ",
-            if i == 0 { 'M' } else { 'L' },
-            n(p.0),
-            n(p.1)
-        );
+        let _ = write!(d, "{}{},{} ", if i == 0 { 'M' } else { 'L' }, n(p.0), n(p.1));
     }
     d.push('Z');
     d
@@ -53,10 +45,7 @@ pub(crate) fn write(scene: &Scene) -> String {
         BACKGROUND.hex()
     );
     for panel in &scene.panels {
-        let grasp = panel
-            .grasp
-            .map(|k| format!(r#" data-grasp="{k}""#))
-            .unwrap_or_default();
+        let grasp = panel.grasp.map(|k| format!(r#" data-grasp="{k}""#)).unwrap_or_default();
         let _ = writeln!(
             s,
             r#"<g class="panel"{grasp} transform="translate({},{})">"#,
@@ -135,13 +124,7 @@ pub(crate) fn write(scene: &Scene) -> String {
             );
         }
         for (at, text) in &panel.legend.lines {
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}">{}</text>"#,
-                n(at.0),
-                n(at.1),
-                escape(text)
-            );
+            let _ = writeln!(s, r#"<text x="{}" y="{}">{}</text>"#, n(at.0), n(at.1), escape(text));
         }
         s.push_str("</g>\n</g>\n");
     }

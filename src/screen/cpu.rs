@@ -34,7 +34,12 @@ impl OrientationScreen for CpuScreen {
         self.progress = Some(progress);
     }
 
-    fn screen(&mut self, normals: &[Vec3], friction: &Friction, sink: &mut Sink<'_>) -> Result<ScreenStats, ScreenError> {
+    fn screen(
+        &mut self,
+        normals: &[Vec3],
+        friction: &Friction,
+        sink: &mut Sink<'_>,
+    ) -> Result<ScreenStats, ScreenError> {
         let n = normals.len();
         if n < 4 {
             return Err(ScreenError::TooFewFaces(n));
@@ -46,8 +51,10 @@ impl OrientationScreen for CpuScreen {
         let mut start = 0u64;
         while start < total {
             let end = (start + chunk).min(total);
-            let tasks: Vec<(u64, u64)> =
-                (start..end).step_by(TASK as usize).map(|s| (s, (s + TASK).min(end))).collect();
+            let tasks: Vec<(u64, u64)> = (start..end)
+                .step_by(TASK as usize)
+                .map(|s| (s, (s + TASK).min(end)))
+                .collect();
             let parts: Vec<(Vec<FaceSet>, u64)> = tasks
                 .par_iter()
                 .map(|&(s, e)| {
@@ -82,7 +89,14 @@ impl OrientationScreen for CpuScreen {
 /// sin α ([`triple_passes`]) the whole run passes; otherwise one f32 certificate for abc often
 /// certifies the fourth face with a single dot product, and the rest go through [`classify_set`]
 /// and the f64 test.
-pub fn screen_range(normals: &[Vec3], n32: &[V3], friction: &Friction, start: u64, end: u64, out: &mut Vec<FaceSet>) -> u64 {
+pub fn screen_range(
+    normals: &[Vec3],
+    n32: &[V3],
+    friction: &Friction,
+    start: u64,
+    end: u64,
+    out: &mut Vec<FaceSet>,
+) -> u64 {
     let n = normals.len();
     let s32 = friction.sin_alpha as f32;
     let mut set = unrank_set(n, start);
@@ -104,7 +118,11 @@ pub fn screen_range(normals: &[Vec3], n32: &[V3], friction: &Friction, start: u6
                 let word = classify_set(&[n32[a], n32[b], n32[c], n32[d]], s32);
                 if class_of(word) != CLASS_FAIL {
                     rechecked += 1;
-                    if passes_delta_hinted(&[normals[a], normals[b], normals[c], normals[d]], friction, hint_of(word)) {
+                    if passes_delta_hinted(
+                        &[normals[a], normals[b], normals[c], normals[d]],
+                        friction,
+                        hint_of(word),
+                    ) {
                         out.push([a32, b32, c32, d as u32]);
                     }
                 }

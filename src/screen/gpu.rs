@@ -7,12 +7,12 @@
 //! survivors. With [`GpuConfig::default`] (chunks of 2^22 sets) that is 64 MiB on the device and at
 //! most 64 MiB on the host, whatever the mesh.
 
+use super::cpu::TripleMemo;
 use super::kernel::{to_f32, CLASS_FAIL};
 use super::wgsl::{combin_debug_source, orientation_source, PER_THREAD, WORKGROUP};
 use super::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use crate::combin::set_count;
 use crate::geom::Vec3;
-use super::cpu::TripleMemo;
 use crate::orientation::Friction;
 use rayon::prelude::*;
 use std::collections::VecDeque;
@@ -58,7 +58,11 @@ impl GpuContext {
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
         let listed: Vec<String> = adapters.iter().map(|a| describe(&a.get_info())).collect();
         let score = |a: &wgpu::Adapter| -> Option<u8> {
-            if !a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS) {
+            if !a
+                .get_downlevel_capabilities()
+                .flags
+                .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+            {
                 return None;
             }
             match a.get_info().device_type {
@@ -124,7 +128,12 @@ impl GpuContext {
     }
 
     fn buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
-        self.device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage,
+            mapped_at_creation: false,
+        })
     }
 
     /// Blocks until `buf[0..size]` can be read and copies it out.
@@ -197,7 +206,11 @@ pub struct GpuConfig {
 
 impl Default for GpuConfig {
     fn default() -> GpuConfig {
-        GpuConfig { chunk_sets: 1 << 22, capacity: 1 << 22, max_capacity: 1 << 22 }
+        GpuConfig {
+            chunk_sets: 1 << 22,
+            capacity: 1 << 22,
+            max_capacity: 1 << 22,
+        }
     }
 }
 
@@ -214,7 +227,10 @@ pub struct RawSurvivor {
 impl RawSurvivor {
     fn decode(x: u32, y: u32) -> RawSurvivor {
         let set = [(x >> 14) & 0x3fff, x & 0x3fff, y >> 18, (y >> 4) & 0x3fff];
-        RawSurvivor { set, word: ((x >> 28) & 3) | ((y & 15) << 2) }
+        RawSurvivor {
+            set,
+            word: ((x >> 28) & 3) | ((y & 15) << 2),
+        }
     }
 }
 
@@ -251,14 +267,21 @@ impl GpuScreen {
 
     pub fn with_config(ctx: &Arc<GpuContext>, config: GpuConfig) -> Result<GpuScreen, ScreenError> {
         let limits = ctx.device.limits();
-        let max_entries = (limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) / 8).min(u32::MAX as u64) as u32;
+        let max_entries =
+            (limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) / 8).min(u32::MAX as u64) as u32;
         let config = GpuConfig {
             chunk_sets: config.chunk_sets.clamp(1, 1 << 31),
             capacity: config.capacity.clamp(1, max_entries),
             max_capacity: config.max_capacity.clamp(1, max_entries),
         };
         let pipeline = ctx.pipeline(orientation_source(), "screen")?;
-        Ok(GpuScreen { ctx: ctx.clone(), pipeline, config, progress: None, retries: 0 })
+        Ok(GpuScreen {
+            ctx: ctx.clone(),
+            pipeline,
+            config,
+            progress: None,
+            retries: 0,
+        })
     }
 
     /// Overflows met so far (each one reran a chunk with a larger buffer or in halves).
@@ -268,34 +291,81 @@ impl GpuScreen {
 
     fn buffers(&self, normals: &[Vec3], capacity: u32) -> Buffers {
         let ctx = &self.ctx;
-        let data: Vec<GpuNormal> = to_f32(normals).iter().map(|v| GpuNormal([v[0], v[1], v[2], 0.0])).collect();
+        let data: Vec<GpuNormal> = to_f32(normals)
+            .iter()
+            .map(|v| GpuNormal([v[0], v[1], v[2], 0.0]))
+            .collect();
         let normals = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("normals"),
             contents: bytemuck::cast_slice(&data),
             usage: wgpu::BufferUsages::STORAGE,
         });
         let params = ctx.buffer("params", 32, wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
-        let counter = ctx.buffer("counter", 4, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST);
-        let counter_read = ctx.buffer("counter_read", 4, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+        let counter = ctx.buffer(
+            "counter",
+            4,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        );
+        let counter_read = ctx.buffer(
+            "counter_read",
+            4,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
         self.with_capacity(normals, params, counter, counter_read, capacity)
     }
 
-    fn with_capacity(&self, normals: wgpu::Buffer, params: wgpu::Buffer, counter: wgpu::Buffer, counter_read: wgpu::Buffer, capacity: u32) -> Buffers {
+    fn with_capacity(
+        &self,
+        normals: wgpu::Buffer,
+        params: wgpu::Buffer,
+        counter: wgpu::Buffer,
+        counter_read: wgpu::Buffer,
+        capacity: u32,
+    ) -> Buffers {
         let ctx = &self.ctx;
         let size = capacity as u64 * 8;
-        let out = ctx.buffer("survivors", size, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
-        let out_read = ctx.buffer("survivors_read", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+        let out = ctx.buffer(
+            "survivors",
+            size,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
+        let out_read = ctx.buffer(
+            "survivors_read",
+            size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("screen"),
             layout: &self.pipeline.get_bind_group_layout(0),
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: normals.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: counter.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: out.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: normals.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: counter.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: out.as_entire_binding(),
+                },
             ],
         });
-        Buffers { normals, params, counter, counter_read, out, out_read, capacity, bind }
+        Buffers {
+            normals,
+            params,
+            counter,
+            counter_read,
+            out,
+            out_read,
+            capacity,
+            bind,
+        }
     }
 
     fn grow(&self, b: Buffers, capacity: u32) -> Buffers {
@@ -317,9 +387,14 @@ impl GpuScreen {
         ctx.queue.write_buffer(&b.counter, 0, &[0u8; 4]);
         let groups = count.div_ceil(PER_THREAD).div_ceil(WORKGROUP);
         let (gx, gy) = ctx.grid(groups);
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("screen") });
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("screen") });
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("screen"), timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("screen"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &b.bind, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
@@ -334,12 +409,16 @@ impl GpuScreen {
             return Ok(Ran::Done(Vec::new()));
         }
         let size = found as u64 * 8;
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("read") });
         enc.copy_buffer_to_buffer(&b.out, 0, &b.out_read, 0, size);
         ctx.queue.submit([enc.finish()]);
         let bytes = ctx.read(&b.out_read, size)?;
         let words: &[[u32; 2]] = bytemuck::cast_slice(&bytes);
-        Ok(Ran::Done(words.iter().map(|w| RawSurvivor::decode(w[0], w[1])).collect()))
+        Ok(Ran::Done(
+            words.iter().map(|w| RawSurvivor::decode(w[0], w[1])).collect(),
+        ))
     }
 
     /// Kernel output for ranks `start..end` (any size: chunked, overflow handled), ascending, with
@@ -402,28 +481,53 @@ impl GpuScreen {
     pub fn unrank_check(&self, n: usize, start: u64, count: u32) -> Result<Vec<UnrankRow>, ScreenError> {
         let ctx = &self.ctx;
         let pipeline = ctx.pipeline(combin_debug_source(), "unrank_check")?;
-        let params = DebugParams { base: split64(start), total: split64(set_count(n)), count, n: n as u32, pad: [0; 2] };
+        let params = DebugParams {
+            base: split64(start),
+            total: split64(set_count(n)),
+            count,
+            n: n as u32,
+            pad: [0; 2],
+        };
         let params = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("debug_params"),
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let size = count as u64 * 32;
-        let out = ctx.buffer("debug_out", size, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
-        let read = ctx.buffer("debug_read", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+        let out = ctx.buffer(
+            "debug_out",
+            size,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
+        let read = ctx.buffer(
+            "debug_read",
+            size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("debug"),
             layout: &pipeline.get_bind_group_layout(0),
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: out.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: out.as_entire_binding(),
+                },
             ],
         });
         let (gx, gy) = ctx.grid(count.div_ceil(64));
         assert_eq!(gy, 1, "the debug kernel is 1-D");
-        let mut enc = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("debug") });
+        let mut enc = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("debug") });
         {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("debug"), timestamp_writes: None });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("debug"),
+                timestamp_writes: None,
+            });
             pass.set_pipeline(&pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(gx, 1, 1);
@@ -432,7 +536,16 @@ impl GpuScreen {
         ctx.queue.submit([enc.finish()]);
         let bytes = ctx.read(&read, size)?;
         let words: &[[u32; 8]] = bytemuck::cast_slice(&bytes);
-        Ok(words.iter().map(|w| ([w[0], w[1], w[2], w[3]], w[4] as u64 | (w[5] as u64) << 32, [w[6], w[7]])).collect())
+        Ok(words
+            .iter()
+            .map(|w| {
+                (
+                    [w[0], w[1], w[2], w[3]],
+                    w[4] as u64 | (w[5] as u64) << 32,
+                    [w[6], w[7]],
+                )
+            })
+            .collect())
     }
 }
 
@@ -445,7 +558,12 @@ impl OrientationScreen for GpuScreen {
         self.progress = Some(progress);
     }
 
-    fn screen(&mut self, normals: &[Vec3], friction: &Friction, sink: &mut Sink<'_>) -> Result<ScreenStats, ScreenError> {
+    fn screen(
+        &mut self,
+        normals: &[Vec3],
+        friction: &Friction,
+        sink: &mut Sink<'_>,
+    ) -> Result<ScreenStats, ScreenError> {
         let total = set_count(normals.len());
         let mut stats = ScreenStats::default();
         let mut progress = self.progress.take();

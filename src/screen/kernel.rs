@@ -37,7 +37,11 @@ fn dot(a: V3, b: V3) -> f32 {
 
 #[inline(always)]
 fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 #[inline(always)]
@@ -138,7 +142,9 @@ pub fn classify_set(n: &[V3; 4], s: f32) -> u32 {
     if best_wsum > 0.5 && sm > 0.0 && best_d2 < sm * sm * (best_wsum * best_wsum) {
         return CLASS_PASS | hint;
     }
-    let t = dot(best_q, n[0]).min(dot(best_q, n[1])).min(dot(best_q, n[2]).min(dot(best_q, n[3])));
+    let t = dot(best_q, n[0])
+        .min(dot(best_q, n[1]))
+        .min(dot(best_q, n[2]).min(dot(best_q, n[3])));
     let sp = s + MARGIN;
     if best_d2 > 1e-12 && t > 0.0 && t * t > sp * sp * best_d2 {
         return CLASS_FAIL | hint;
@@ -202,9 +208,19 @@ mod tests {
     #[test]
     fn clear_cases_are_certain() {
         let s = Friction::new(0.36).unwrap().sin_alpha as f32;
-        let inside = [unit([1., 1., 1.]), unit([1., -1., -1.]), unit([-1., 1., -1.]), unit([-1., -1., 1.])];
+        let inside = [
+            unit([1., 1., 1.]),
+            unit([1., -1., -1.]),
+            unit([-1., 1., -1.]),
+            unit([-1., -1., 1.]),
+        ];
         assert_eq!(classify_set(&f32s(&inside), s), CLASS_PASS | (HINT_INSIDE << 2));
-        let hemisphere = [unit([0., 0., 1.]), unit([1., 0., 1.]), unit([0., 1., 1.]), unit([-1., -1., 2.])];
+        let hemisphere = [
+            unit([0., 0., 1.]),
+            unit([1., 0., 1.]),
+            unit([0., 1., 1.]),
+            unit([-1., -1., 2.]),
+        ];
         assert_eq!(class_of(classify_set(&f32s(&hemisphere), s)), CLASS_FAIL);
         // cube side faces: coplanar through the origin, the origin on the hull's plane
         let sides = [Vec3::x(), -Vec3::x(), Vec3::y(), -Vec3::y()];

@@ -74,12 +74,16 @@ pub fn pick_backend(kind: BackendChoice) -> Result<Box<dyn OrientationScreen + S
     match kind {
         BackendChoice::Cpu => Ok(Box::new(cpu::CpuScreen::new())),
         #[cfg(feature = "gpu")]
-        BackendChoice::Gpu => Ok(Box::new(gpu::GpuScreen::new(&std::sync::Arc::new(gpu::GpuContext::new(true)?))?)),
+        BackendChoice::Gpu => Ok(Box::new(gpu::GpuScreen::new(&std::sync::Arc::new(
+            gpu::GpuContext::new(true)?,
+        ))?)),
         #[cfg(feature = "gpu")]
-        BackendChoice::Auto => match gpu::GpuContext::new(false).and_then(|ctx| gpu::GpuScreen::new(&std::sync::Arc::new(ctx))) {
-            Ok(screen) => Ok(Box::new(screen)),
-            Err(_) => Ok(Box::new(cpu::CpuScreen::new())),
-        },
+        BackendChoice::Auto => {
+            match gpu::GpuContext::new(false).and_then(|ctx| gpu::GpuScreen::new(&std::sync::Arc::new(ctx))) {
+                Ok(screen) => Ok(Box::new(screen)),
+                Err(_) => Ok(Box::new(cpu::CpuScreen::new())),
+            }
+        }
         #[cfg(not(feature = "gpu"))]
         BackendChoice::Gpu => Err(ScreenError::GpuDisabled),
         #[cfg(not(feature = "gpu"))]
@@ -100,7 +104,12 @@ pub trait OrientationScreen {
     /// Installs a progress callback for the following screens.
     fn set_progress(&mut self, progress: Progress);
     /// Screens all C(n,4) sets of `normals` (inward unit normals, face order).
-    fn screen(&mut self, normals: &[Vec3], friction: &Friction, sink: &mut Sink<'_>) -> Result<ScreenStats, ScreenError>;
+    fn screen(
+        &mut self,
+        normals: &[Vec3],
+        friction: &Friction,
+        sink: &mut Sink<'_>,
+    ) -> Result<ScreenStats, ScreenError>;
 }
 
 /// Convenience: all survivors in one vector.

@@ -41,7 +41,10 @@ pub fn obj_triangle_normals(text: &str) -> Result<Vec<Vec3>, String> {
         let bad = |what: &str| format!("line {}: {what}", no + 1);
         match it.next() {
             Some("v") => {
-                let c: Vec<f64> = it.take(3).map(|x| x.parse().map_err(|_| bad("bad vertex"))).collect::<Result<_, _>>()?;
+                let c: Vec<f64> = it
+                    .take(3)
+                    .map(|x| x.parse().map_err(|_| bad("bad vertex")))
+                    .collect::<Result<_, _>>()?;
                 if c.len() != 3 {
                     return Err(bad("vertex needs 3 coordinates"));
                 }
@@ -49,7 +52,12 @@ pub fn obj_triangle_normals(text: &str) -> Result<Vec<Vec3>, String> {
             }
             Some("f") => {
                 let i: Vec<usize> = it
-                    .map(|t| t.split('/').next().and_then(|x| x.parse::<usize>().ok()).filter(|&x| x >= 1 && x <= v.len()))
+                    .map(|t| {
+                        t.split('/')
+                            .next()
+                            .and_then(|x| x.parse::<usize>().ok())
+                            .filter(|&x| x >= 1 && x <= v.len())
+                    })
                     .map(|x| x.map(|x| x - 1).ok_or_else(|| bad("bad face index")))
                     .collect::<Result<_, _>>()?;
                 if i.len() != 3 {
@@ -84,7 +92,12 @@ impl Measurement {
 
 /// Screens `normals` until at least `max_sets` sets were examined (whole chunks) and times it.
 /// Installs its own progress callback on `screen` to know where to stop.
-pub fn measure(screen: &mut dyn OrientationScreen, normals: &[Vec3], fr: &Friction, max_sets: u64) -> Result<Measurement, super::ScreenError> {
+pub fn measure(
+    screen: &mut dyn OrientationScreen,
+    normals: &[Vec3],
+    fr: &Friction,
+    max_sets: u64,
+) -> Result<Measurement, super::ScreenError> {
     let examined = Arc::new(AtomicU64::new(0));
     let seen = examined.clone();
     screen.set_progress(Box::new(move |done, _| seen.store(done, Ordering::Relaxed)));
@@ -110,7 +123,9 @@ pub fn measure(screen: &mut dyn OrientationScreen, normals: &[Vec3], fr: &Fricti
 
 /// Markdown table of measurements.
 pub fn throughput_report(rows: &[(String, Measurement)]) -> String {
-    let mut s = String::from("| object | faces | sets | screened | backend | seconds | sets/s |\n|---|---|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "| object | faces | sets | screened | backend | seconds | sets/s |\n|---|---|---|---|---|---|---|\n",
+    );
     for (object, m) in rows {
         s += &format!(
             "| {object} | {} | {} | {} | {} | {:.3} | {:.3e} |\n",

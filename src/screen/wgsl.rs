@@ -35,7 +35,11 @@ mod tests {
     #[test]
     fn every_shader_parses_and_validates() {
         let m = validate("orientation", &orientation_source());
-        let ep = m.entry_points.iter().find(|e| e.name == "screen").expect("entry point screen");
+        let ep = m
+            .entry_points
+            .iter()
+            .find(|e| e.name == "screen")
+            .expect("entry point screen");
         assert_eq!(ep.workgroup_size, [WORKGROUP, 1, 1]);
         let per_thread = m
             .constants

@@ -7,7 +7,9 @@ use quadgrasp::screen::cpu::CpuScreen;
 use std::path::PathBuf;
 
 pub fn mesh_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/meshes").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("examples/meshes")
+        .join(name)
 }
 
 /// The bundled meshes up to 32 faces (icosphere_2/3 are for scale, not for per-grasp tests).
@@ -28,7 +30,10 @@ pub const SMALL_MESHES: [&str; 13] = [
 ];
 
 pub fn plan_object(object: &Object, options: PlanOptions) -> PlanReport {
-    Planner::new(object, options).unwrap().plan(&mut CpuScreen::default()).unwrap()
+    Planner::new(object, options)
+        .unwrap()
+        .plan(&mut CpuScreen::default())
+        .unwrap()
 }
 
 pub fn load(name: &str) -> Object {
