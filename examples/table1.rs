@@ -33,9 +33,8 @@ fn main() {
             let t = Instant::now();
             let report = planner.plan(&mut CpuScreen::default()).unwrap();
             plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
-            counts = Some(report.counts);
             let t = Instant::now();
-            planner.screen(&mut CpuScreen::default()).unwrap();
+            counts = Some(planner.screen(&mut CpuScreen::default()).unwrap().counts);
             screen_ms.push(t.elapsed().as_secs_f64() * 1e3);
         }
         let c = counts.unwrap();
@@ -43,8 +42,8 @@ fn main() {
             "| {mesh} | {} | {} | {} | {} | {:.1} | {:.1} | {paper} |",
             c.faces,
             c.sets,
-            c.orientation,
-            c.position,
+            c.orientation.unwrap_or_default(),
+            c.position.unwrap_or_default(),
             median(plan_ms),
             median(screen_ms)
         );

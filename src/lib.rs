@@ -21,4 +21,5 @@ pub mod quality;
 pub mod render;
 pub mod report;
 pub mod screen;
+pub mod search;
 pub mod verify;

@@ -4,7 +4,7 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use quadgrasp::geom::Vec3;
 use quadgrasp::optimize::ContactRule;
-use quadgrasp::plan::{Object, PlanOptions, Planner};
+use quadgrasp::plan::{Object, PlanOptions, Planner, SearchMode};
 use quadgrasp::position::PositionMode;
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
 use quadgrasp::report::PlanReport;
@@ -151,6 +151,10 @@ struct PlanArgs {
     /// Contacts: optimized (the paper-rule grasps plus one maximising ε_L1, listed first) or paper.
     #[arg(long, default_value = "optimized")]
     contacts: ContactRule,
+    /// How the best sets are found: best-first (exact bounds, touches few sets) or exhaustive (screens
+    /// and ranks every set: the reference, with Table 1's counts). Both give the same face sets.
+    #[arg(long, default_value = "best-first")]
+    search: SearchMode,
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
@@ -303,8 +307,10 @@ fn run_plan(a: PlanArgs) -> CliResult {
         top: a.top,
         position: a.position,
         contacts: a.contacts,
+        search: a.search,
     };
-    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    install_interrupt_handler();
+    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?.with_stop(&INTERRUPTED);
     let mut screen = make_screen(&a.common.backend)?;
     let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
     if report.grasps.is_empty() {
@@ -364,17 +370,31 @@ fn run_render(a: RenderArgs) -> CliResult {
 }
 
 fn print_plan_summary(r: &PlanReport) {
-    say!(
-        "{}: {} faces, {} sets, {} pass orientation, {} pass position ({} mode, backend {}), {:.1} ms",
-        r.mesh,
-        r.counts.faces,
-        r.counts.sets,
-        r.counts.orientation,
-        r.counts.position,
-        r.position_mode,
-        r.backend,
-        r.timings_ms.total
-    );
+    let c = &r.counts;
+    match (c.orientation, c.position, &c.search) {
+        (Some(o), Some(p), _) => say!(
+            "{}: {} faces, {} sets, {} pass orientation, {} pass position ({} mode, backend {}), {:.1} ms",
+            r.mesh,
+            c.faces,
+            c.sets,
+            o,
+            p,
+            r.position_mode,
+            r.backend,
+            r.timings_ms.total
+        ),
+        (_, _, search) => say!(
+            "{}: {} faces, {} sets, best-first search: {} bounded, {} hulls, {} position tests ({} mode), {:.1} ms",
+            r.mesh,
+            c.faces,
+            c.sets,
+            search.as_ref().map_or(0, |s| s.bounded),
+            search.as_ref().map_or(0, |s| s.hulls),
+            search.as_ref().map_or(0, |s| s.position_tests),
+            r.position_mode,
+            r.timings_ms.total
+        ),
+    }
     for s in &r.face_sets {
         let types: Vec<&str> = s.types.iter().map(|t| t.name()).collect();
         say!(

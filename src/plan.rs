@@ -19,6 +19,7 @@ use crate::verify::{verify_grasp, WrenchFrame};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +38,8 @@ pub enum PlanError {
     BadCenterOfMass([f64; 3]),
     #[error("the object has {0} planar faces; a four-finger grasp needs at least 4")]
     TooFewFaces(usize),
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// A loaded object: its mesh, planar convex faces and mass properties.
@@ -107,6 +110,27 @@ pub struct PlanOptions {
     pub position: PositionMode,
     /// How contacts are placed on the best set.
     pub contacts: ContactRule,
+    /// How the best sets are found.
+    pub search: SearchMode,
+}
+
+/// How `plan` finds its best face sets; both give the same sets and values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum SearchMode {
+    /// Exact best-first search with admissible bounds ([`crate::search`]): touches few sets.
+    #[default]
+    BestFirst,
+    /// Screens and keeps every valid set, then ranks them (the reference; Table 1's counts).
+    Exhaustive,
+}
+
+impl SearchMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            SearchMode::BestFirst => "best-first",
+            SearchMode::Exhaustive => "exhaustive",
+        }
+    }
 }
 
 impl Default for PlanOptions {
@@ -118,6 +142,7 @@ impl Default for PlanOptions {
             top: 10,
             position: PositionMode::Exact,
             contacts: ContactRule::Optimized,
+            search: SearchMode::BestFirst,
         }
     }
 }
@@ -160,6 +185,8 @@ pub struct Planner<'a> {
     /// Inset face polygons in scaled coordinates (x − c_m)/r_max.
     scaled: Vec<Vec<Vec3>>,
     normals: Vec<Vec3>,
+    /// Raised from outside (Ctrl-C, a time limit) to stop a search early.
+    stop: Option<&'a AtomicBool>,
 }
 
 impl<'a> Planner<'a> {
@@ -203,7 +230,14 @@ impl<'a> Planner<'a> {
             frame,
             scaled,
             normals,
+            stop: None,
         })
+    }
+
+    /// Lets `stop` end a best-first search early ([`PlanError::Interrupted`]).
+    pub fn with_stop(mut self, stop: &'a AtomicBool) -> Self {
+        self.stop = Some(stop);
+        self
     }
 
     fn geometry(&self, set: &FaceSet, d: &ForceDirections) -> SetGeometry<'_> {
@@ -214,8 +248,18 @@ impl<'a> Planner<'a> {
         }
     }
 
+    /// Inward unit normals of the faces, in face order.
+    pub(crate) fn normals(&self) -> &[Vec3] {
+        &self.normals
+    }
+
+    /// Lengths below this (relative to the object's size) are rounding: it sets the d_c grid of q1.
+    pub(crate) fn length_tolerance(&self) -> f64 {
+        1e-9 * self.object.mass.bbox_diagonal
+    }
+
     /// Position phase of one orientation survivor: its force directions if it passes.
-    fn position(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
+    pub(crate) fn position_of(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
         let n = set.map(|i| self.normals[i as usize]);
         let directions = force_directions(&n, &self.friction)?;
         solver
@@ -267,7 +311,7 @@ impl<'a> Planner<'a> {
                     let results: Vec<Option<Option<ValidSet>>> = part
                         .par_iter()
                         .map_init(PositionSolver::new, |solver, set| {
-                            self.position(solver, set)
+                            self.position_of(solver, set)
                                 .map(|d| keeping.then(|| self.valid_set(set, d)))
                         })
                         .collect();
@@ -299,8 +343,9 @@ impl<'a> Planner<'a> {
         let counts = Counts {
             faces: self.object.faces.len(),
             sets: set_count(self.object.faces.len()),
-            orientation: stats.survivors,
-            position: position_count,
+            orientation: Some(stats.survivors),
+            position: Some(position_count),
+            search: None,
         };
         Ok(ScreenOutcome {
             counts,
@@ -318,7 +363,7 @@ impl<'a> Planner<'a> {
     pub fn best_sets(&self, outcome: &ScreenOutcome, top: usize) -> Vec<FaceSetJson> {
         let Some(valid) = &outcome.valid else { return Vec::new() };
         let mut solver = PositionSolver::new();
-        rank(valid, &self.frame.center_of_mass, 1e-9 * self.object.mass.bbox_diagonal)
+        rank(valid, &self.frame.center_of_mass, self.length_tolerance())
             .iter()
             .take(top)
             .enumerate()
@@ -330,30 +375,57 @@ impl<'a> Planner<'a> {
             .collect()
     }
 
-    /// The full plan: both phases, ranking, contacts on the best set, verification of every grasp.
+    /// The full plan: the best sets (by [`SearchMode`]), contacts on the best set, verification of
+    /// every grasp.
     pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
         let t_total = Instant::now();
-        let outcome = self.screen(screen)?;
-        let valid = outcome.valid.as_deref().unwrap_or_default();
-        let t = Instant::now();
-        let ranked = rank(valid, &self.frame.center_of_mass, 1e-9 * self.object.mass.bbox_diagonal);
-        let ranking_ms = ms(t);
+        let top = self.options.top;
+        let (ranked, counts, backend, timings) = match self.options.search {
+            SearchMode::Exhaustive => {
+                let outcome = self.screen(screen)?;
+                let valid = outcome.valid.unwrap_or_default();
+                let t = Instant::now();
+                let order = rank(&valid, &self.frame.center_of_mass, self.length_tolerance());
+                let ranked: Vec<(ValidSet, Quality)> =
+                    order.into_iter().take(top).map(|(idx, q)| (valid[idx].clone(), q)).collect();
+                let timings = Timings {
+                    orientation: outcome.orientation_ms,
+                    position: outcome.position_ms,
+                    ranking: ms(t),
+                    ..Timings::default()
+                };
+                (ranked, outcome.counts, outcome.backend, timings)
+            }
+            SearchMode::BestFirst => {
+                let t = Instant::now();
+                let outcome = crate::search::best_sets(self, top, self.stop).map_err(|_| PlanError::Interrupted)?;
+                let n = self.object.faces.len();
+                let counts = Counts {
+                    faces: n,
+                    sets: set_count(n),
+                    orientation: None,
+                    position: None,
+                    search: Some(outcome.counts),
+                };
+                let timings = Timings { search: Some(ms(t)), ..Timings::default() };
+                (outcome.ranked, counts, "cpu".to_string(), timings)
+            }
+        };
 
         let t = Instant::now();
         let mut solver = PositionSolver::new();
         let mut face_sets = Vec::new();
-        for (rank, (idx, q)) in ranked.iter().enumerate().take(self.options.top) {
-            let v = &valid[*idx];
+        for (rank, (v, q)) in ranked.iter().enumerate() {
             let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
             face_sets.push(self.face_set_json(rank + 1, v, q, types));
         }
         let grasps = match ranked.first() {
-            Some((idx, _)) => {
-                let paper = self.grasps_on(&mut solver, &valid[*idx], 1);
+            Some((best, _)) => {
+                let paper = self.grasps_on(&mut solver, best, 1);
                 match self.options.contacts {
                     ContactRule::Paper => paper,
                     ContactRule::Optimized => self
-                        .optimized_grasp(&valid[*idx], 1, &paper)
+                        .optimized_grasp(best, 1, &paper)
                         .into_iter()
                         .chain(paper)
                         .collect(),
@@ -370,18 +442,17 @@ impl<'a> Planner<'a> {
             mu: self.options.mu,
             center_of_mass: to_array(&com),
             torque_scale: self.frame.torque_scale,
-            backend: outcome.backend.clone(),
+            backend,
             position_mode: self.options.position.name().to_string(),
             faces: self.object.face_json(),
-            counts: outcome.counts.clone(),
+            search: self.options.search.name().to_string(),
+            counts,
             timings_ms: Timings {
                 load: self.object.load_ms,
                 faces: self.object.faces_ms,
-                orientation: outcome.orientation_ms,
-                position: outcome.position_ms,
-                ranking: ranking_ms,
                 contacts: contacts_ms,
                 total: self.object.load_ms + self.object.faces_ms + ms(t_total),
+                ..timings
             },
             face_sets,
             grasps,
@@ -485,6 +556,11 @@ impl Planner<'_> {
     }
 }
 
+/// Q on the ranking's 1e-9 grid: sets whose keys are equal tie, and ties go to smaller face ids.
+pub fn quality_key(q: f64) -> i64 {
+    (q * 1e9).round() as i64
+}
+
 /// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic). Q is
 /// compared on a 1e-9 grid so that rounding noise (which differs between a mesh and its moved copy)
 /// cannot reorder sets whose quality is equal.
@@ -492,11 +568,8 @@ pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64) -> Vec<(usize, Qual
     let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
     let q = qualities(&shapes, com, length_tol);
     let mut order: Vec<(usize, Quality)> = q.into_iter().enumerate().collect();
-    let key = |q: &Quality| (q.q * 1e9).round() as i64;
     order.sort_by(|a, b| {
-        key(&b.1)
-            .cmp(&key(&a.1))
-            .then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
+        quality_key(b.1.q).cmp(&quality_key(a.1.q)).then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
     });
     order
 }

@@ -29,8 +29,14 @@ pub struct Quality {
 
 /// Volume and volume centroid of the convex hull of the four faces' vertices, and r_e of the forces.
 pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
+    let (hull_volume, hull_centroid) = faces_hull(faces);
+    SetShape { hull_volume, hull_centroid, inradius: inradius(forces) }
+}
+
+/// Volume and volume centroid of the convex hull C_D of four faces (what q1 and q2 need; no forces).
+pub fn faces_hull(faces: [&[Vec3]; 4]) -> (f64, Vec3) {
     let total: usize = faces.iter().map(|f| f.len()).sum();
-    let (hull_volume, hull_centroid) = if total <= MAX_POINTS {
+    if total <= MAX_POINTS {
         let mut pts = [Vec3::zeros(); MAX_POINTS];
         for (slot, v) in pts.iter_mut().zip(faces.iter().flat_map(|f| f.iter())) {
             *slot = *v;
@@ -38,11 +44,6 @@ pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
         hull_volume_centroid(&pts[..total])
     } else {
         hull_volume_centroid(&faces.iter().flat_map(|f| f.iter().copied()).collect::<Vec<_>>())
-    };
-    SetShape {
-        hull_volume,
-        hull_centroid,
-        inradius: inradius(forces),
     }
 }
 
@@ -168,38 +169,55 @@ pub fn inradius(f: &[Vec3; 4]) -> f64 {
     r
 }
 
-/// Q for every valid set, normalised over all of them. `length_tol` (relative to the object's size)
-/// absorbs rounding: distances d_c below it count as 0, and when every d_c lies within it of d_cmax
-/// the formula would give q1 = 0 to all sets (Q = 0 everywhere, e.g. on the octahedron, where all valid
-/// sets share one d_c) — then q1 = 1, since no set is farther from c_m than another.
+/// The normalisers of Q (paper §5): maxima over every valid set. `length_tol` (relative to the
+/// object's size) absorbs rounding: distances d_c below it count as 0, and when every d_c lies within
+/// it of d_cmax the formula would give q1 = 0 to all sets (Q = 0 everywhere, e.g. on the octahedron,
+/// where all valid sets share one d_c) — then q1 = 1, since no set is farther from c_m than another.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Normalizers {
+    /// d_cmax, after the rounding to 0 below `length_tol`.
+    pub dc_max: f64,
+    /// V_cmax.
+    pub v_max: f64,
+    /// Every valid set's d_c is within `length_tol` of `dc_max` (then q1 = 1).
+    pub dc_flat: bool,
+    pub length_tol: f64,
+}
+
+impl Normalizers {
+    /// From every valid set's shape (the exhaustive definition).
+    pub fn of_all(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) -> Normalizers {
+        let dc: Vec<f64> = shapes.iter().map(|s| centroid_distance(s, center_of_mass, length_tol)).collect();
+        let dc_max = dc.iter().cloned().fold(0.0, f64::max);
+        let dc_min = dc.iter().cloned().fold(f64::INFINITY, f64::min);
+        let v_max = shapes.iter().map(|s| s.hull_volume).fold(0.0, f64::max);
+        Normalizers { dc_max, v_max, dc_flat: dc_max - dc_min <= length_tol, length_tol }
+    }
+
+    /// Q of one valid set.
+    pub fn quality(&self, s: &SetShape, center_of_mass: &Vec3) -> Quality {
+        let d = centroid_distance(s, center_of_mass, self.length_tol);
+        let q1 = if self.dc_flat { 1.0 } else { ((self.dc_max - d) / self.dc_max).max(0.0) };
+        let q2 = if self.v_max > 0.0 { s.hull_volume / self.v_max } else { 0.0 };
+        let q3 = s.inradius / R_E_MAX;
+        Quality { q: q1 * q2 * q3, q1, q2, q3 }
+    }
+}
+
+/// d_c: the distance from the hull's volume centroid to c_m, 0 below `length_tol`.
+pub fn centroid_distance(s: &SetShape, center_of_mass: &Vec3, length_tol: f64) -> f64 {
+    let d = (s.hull_centroid - center_of_mass).norm();
+    if d < length_tol {
+        0.0
+    } else {
+        d
+    }
+}
+
+/// Q for every valid set, normalised over all of them ([`Normalizers::of_all`]).
 pub fn qualities(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) -> Vec<Quality> {
-    let dc: Vec<f64> = shapes
-        .iter()
-        .map(|s| (s.hull_centroid - center_of_mass).norm())
-        .map(|d| if d < length_tol { 0.0 } else { d })
-        .collect();
-    let dc_max = dc.iter().cloned().fold(0.0, f64::max);
-    let dc_min = dc.iter().cloned().fold(f64::INFINITY, f64::min);
-    let v_max = shapes.iter().map(|s| s.hull_volume).fold(0.0, f64::max);
-    shapes
-        .iter()
-        .zip(&dc)
-        .map(|(s, &d)| {
-            let q1 = if dc_max - dc_min <= length_tol {
-                1.0
-            } else {
-                ((dc_max - d) / dc_max).max(0.0)
-            };
-            let q2 = if v_max > 0.0 { s.hull_volume / v_max } else { 0.0 };
-            let q3 = s.inradius / R_E_MAX;
-            Quality {
-                q: q1 * q2 * q3,
-                q1,
-                q2,
-                q3,
-            }
-        })
-        .collect()
+    let norm = Normalizers::of_all(shapes, center_of_mass, length_tol);
+    shapes.iter().map(|s| norm.quality(s, center_of_mass)).collect()
 }
 
 #[cfg(test)]

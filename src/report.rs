@@ -1,10 +1,10 @@
-//! The plan report: typed results that serialise to the `quadgrasp.plan/1` JSON of METHOD.md §4.
+//! The plan report: typed results that serialise to the `quadgrasp.plan/2` JSON of METHOD.md §4.
 //! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
 
 use crate::optimize::ContactRule;
 use serde::{Deserialize, Serialize};
 
-pub const PLAN_SCHEMA: &str = "quadgrasp.plan/1";
+pub const PLAN_SCHEMA: &str = "quadgrasp.plan/2";
 
 /// The three classes of four-finger equilibrium grasps (Ponce et al. 1993).
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -41,8 +41,13 @@ pub struct FaceJson {
 pub struct Counts {
     pub faces: usize,
     pub sets: u64,
-    pub orientation: u64,
-    pub position: u64,
+    /// Orientation survivors N_OC; `null` when not every set was tested (best-first search).
+    pub orientation: Option<u64>,
+    /// Valid sets N_PC; `null` when not every survivor reached the position phase.
+    pub position: Option<u64>,
+    /// What the best-first search did (absent for the exhaustive screen).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<crate::search::SearchCounts>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
@@ -52,6 +57,9 @@ pub struct Timings {
     pub orientation: f64,
     pub position: f64,
     pub ranking: f64,
+    /// The best-first search (all of its four searches); absent for the exhaustive screen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<f64>,
     pub contacts: f64,
     pub total: f64,
 }
@@ -110,11 +118,18 @@ pub struct PlanReport {
     pub torque_scale: f64,
     pub backend: String,
     pub position_mode: String,
+    /// "best-first" or "exhaustive" (plans of schema 1 were exhaustive).
+    #[serde(default = "exhaustive")]
+    pub search: String,
     pub faces: Vec<FaceJson>,
     pub counts: Counts,
     pub timings_ms: Timings,
     pub face_sets: Vec<FaceSetJson>,
     pub grasps: Vec<GraspJson>,
+}
+
+fn exhaustive() -> String {
+    "exhaustive".to_string()
 }
 
 fn paper_rule() -> ContactRule {

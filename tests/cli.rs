@@ -57,7 +57,7 @@ fn plan_writes_the_json_contract() {
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(v["schema"], "quadgrasp.plan/1");
+    assert_eq!(v["schema"], "quadgrasp.plan/2");
     for key in [
         "mesh",
         "mu",

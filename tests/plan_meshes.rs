@@ -5,7 +5,7 @@ use common::*;
 use quadgrasp::combin::{next_set, set_count};
 use quadgrasp::geom::{angle_between, from_array};
 use quadgrasp::orientation::{passes_proposition1, Friction};
-use quadgrasp::plan::PlanOptions;
+use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
 use quadgrasp::report::GraspType;
 
@@ -32,10 +32,11 @@ fn orientation_counts_match_the_oracle_and_a_brute_force_recount() {
             &object,
             PlanOptions {
                 top: 1,
+                search: SearchMode::Exhaustive,
                 ..PlanOptions::default()
             },
         );
-        assert_eq!(report.counts.orientation, expected, "{name}");
+        assert_eq!(report.counts.orientation, Some(expected), "{name}");
         // recount with the paper's test (a different code path from the δ screen)
         let n = object.faces.len();
         let mut set = [0, 1, 2, 3];
@@ -114,10 +115,11 @@ fn every_emitted_grasp_verifies_in_both_position_modes() {
 #[test]
 fn the_regular_tetrahedron_grasps_at_its_face_centroids() {
     let object = load("tetrahedron.obj");
-    let report = plan_object(&object, PlanOptions::default());
+    let exhaustive = PlanOptions { search: SearchMode::Exhaustive, ..PlanOptions::default() };
+    let report = plan_object(&object, exhaustive);
     assert_eq!(
         (report.counts.sets, report.counts.orientation, report.counts.position),
-        (1, 1, 1)
+        (1, Some(1), Some(1))
     );
     let best = &report.face_sets[0];
     assert_eq!(best.types, GraspType::ALL.to_vec());
@@ -146,7 +148,8 @@ fn the_regular_tetrahedron_grasps_at_its_face_centroids() {
 #[test]
 fn the_cube_passes_every_set_and_its_concurrent_lines_meet_at_the_centre() {
     let object = load("cube.obj");
-    let report = plan_object(&object, PlanOptions::default());
+    let exhaustive = PlanOptions { search: SearchMode::Exhaustive, ..PlanOptions::default() };
+    let report = plan_object(&object, exhaustive);
     assert_eq!(
         (
             report.counts.faces,
@@ -154,7 +157,7 @@ fn the_cube_passes_every_set_and_its_concurrent_lines_meet_at_the_centre() {
             report.counts.orientation,
             report.counts.position
         ),
-        (6, 15, 15, 15)
+        (6, 15, Some(15), Some(15))
     );
     // every 4 of the 6 faces holds an opposite pair; by symmetry all sets tie on Q
     let q0 = report.face_sets[0].quality;
@@ -193,14 +196,16 @@ fn more_friction_never_loses_a_set() {
             PlanOptions {
                 mu,
                 top: 1,
+                search: SearchMode::Exhaustive,
                 ..PlanOptions::default()
             },
         );
+        let now = (r.counts.orientation.unwrap(), r.counts.position.unwrap());
         assert!(
-            r.counts.orientation >= last.0 && r.counts.position >= last.1,
+            now.0 >= last.0 && now.1 >= last.1,
             "mu {mu}: {:?}",
             r.counts
         );
-        last = (r.counts.orientation, r.counts.position);
+        last = now;
     }
 }

@@ -8,7 +8,7 @@ use quadgrasp::combin::next_set;
 use quadgrasp::geom::from_array;
 use quadgrasp::mesh::TriMesh;
 use quadgrasp::orientation::{hull_distance, Friction};
-use quadgrasp::plan::{Object, PlanOptions};
+use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
 
 fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
@@ -37,7 +37,7 @@ proptest! {
     ) {
         let Some(object) = random_polyhedron(&points) else { return Ok(()) };
         let position = if paper { PositionMode::Paper } else { PositionMode::Exact };
-        let report = plan_object(&object, PlanOptions { mu, position, top: 2, ..PlanOptions::default() });
+        let report = plan_object(&object, PlanOptions { mu, position, top: 2, search: SearchMode::Exhaustive, ..PlanOptions::default() });
         // brute-force δ recount of the orientation survivors
         let fr = Friction::new(mu).unwrap();
         let n = object.faces.len();
@@ -50,7 +50,7 @@ proptest! {
                 break;
             }
         }
-        prop_assert_eq!(report.counts.orientation, count);
+        prop_assert_eq!(report.counts.orientation, Some(count));
         for g in &report.grasps {
             prop_assert!(g.magnitudes.iter().all(|&l| l > 0.0));
             if !paper || g.grasp_type != quadgrasp::report::GraspType::Regulus {

@@ -1,0 +1,290 @@
+//! Admissible bounds on a face set's hull volume V_c, hull-centroid distance d_c and quality Q, from
+//! the faces' area centroids c_i and radii r_i (largest distance from c_i to a vertex of face i).
+//!
+//! Why they hold: T = conv(c_1..c_4) ⊆ C_D = conv(A_1..A_4) ⊆ T ⊕ B(R) with R = max r_i, since every
+//! centroid lies in its face and every vertex within r_i of it. So V_c ≤ vol(T ⊕ B(R)) = V_T + S_T R
+//! + M_T R² + (4π/3) R³ (Steiner), with M_T ≤ (π/2) Σ edge lengths. For d_c, the hull centroid g is
+//! the volume-weighted mean of T's centroid (the mean of the c_i) and of the rest's, which lies in
+//! T ⊕ B(R): |g − g_T| ≤ ΔV·D/(V_T + ΔV) with ΔV = vol(T ⊕ B(R)) − V_T and D the largest distance
+//! from g_T to T ⊕ B(R). Pair and triple bounds replace the missing centroids by the ball B(o, ρ)
+//! holding every centroid. Every bound is widened by a relative 1e-9 so rounding cannot make it
+//! smaller than the exact value it bounds.
+
+use super::stream::Bound;
+use crate::geom::Vec3;
+use crate::quality::{Normalizers, R_E_MAX};
+use crate::screen::kernel::{to_f32, V3};
+use std::f64::consts::PI;
+
+/// Relative widening of every bound (and narrowing of every lower bound).
+const SLACK: f64 = 1e-9;
+
+/// Per-face data of the bounds.
+pub(crate) struct Prep {
+    pub n: usize,
+    pub c: Vec<Vec3>,
+    pub r: Vec<f64>,
+    /// `r_from[m]` = max r_f over f ≥ m (0 past the end).
+    r_from: Vec<f64>,
+    /// Centre and radius of a ball holding every centroid.
+    o: Vec3,
+    rho: f64,
+    /// |c_f − o| + ρ: the longest segment from c_f to another centroid.
+    reach: Vec<f64>,
+    pub n32: Vec<V3>,
+    pub sin_alpha32: f32,
+    com: Vec3,
+    /// Absolute slack for lengths (volumes use its cube): rounding far below the object's size.
+    tiny: f64,
+}
+
+impl Prep {
+    pub fn new(faces: &[crate::faces::Face], normals: &[Vec3], sin_alpha: f64, com: Vec3, diagonal: f64) -> Prep {
+        let n = faces.len();
+        let c: Vec<Vec3> = faces.iter().map(|f| f.centroid).collect();
+        let r: Vec<f64> =
+            faces.iter().map(|f| f.vertices.iter().map(|v| (v - f.centroid).norm()).fold(0.0, f64::max)).collect();
+        let mut r_from = vec![0.0f64; n + 1];
+        for f in (0..n).rev() {
+            r_from[f] = r_from[f + 1].max(r[f]);
+        }
+        let (lo, hi) = c.iter().fold((c[0], c[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+        let o = (lo + hi) / 2.0;
+        let rho = c.iter().map(|p| (p - o).norm()).fold(0.0, f64::max);
+        let reach = c.iter().map(|p| (p - o).norm() + rho).collect();
+        Prep {
+            n,
+            c,
+            r,
+            r_from,
+            o,
+            rho,
+            reach,
+            n32: to_f32(normals),
+            sin_alpha32: sin_alpha as f32,
+            com,
+            tiny: 1e-12 * diagonal,
+        }
+    }
+
+    fn up_len(&self, x: f64) -> f64 {
+        x * (1.0 + SLACK) + self.tiny
+    }
+
+    fn up_vol(&self, x: f64) -> f64 {
+        x * (1.0 + SLACK) + self.tiny.powi(3)
+    }
+
+    fn down_len(&self, x: f64) -> f64 {
+        (x * (1.0 - SLACK) - self.tiny).max(0.0)
+    }
+}
+
+/// vol(T ⊕ B(R)) − V_T from T's surface area and total edge length.
+fn shell(s: f64, l: f64, r: f64) -> f64 {
+    s * r + PI / 2.0 * l * r * r + 4.0 * PI / 3.0 * r * r * r
+}
+
+/// What a triple's bounds share with its fourth faces.
+pub(crate) struct TripleGeo {
+    idx: [usize; 3],
+    e0: Vec3,
+    e1: Vec3,
+    /// (c_j − c_i) × (c_k − c_i): twice the area of triangle ijk, along its normal.
+    n01: Vec3,
+    area3: f64,
+    len3: f64,
+    r3: f64,
+}
+
+/// The exact geometry of a set's centroid tetrahedron: volume, surface area, edge length, radius.
+struct TetraGeo {
+    v: f64,
+    s: f64,
+    l: f64,
+    r: f64,
+}
+
+impl Prep {
+    fn triple_geo(&self, i: usize, j: usize, k: usize) -> TripleGeo {
+        let (ci, cj, ck) = (self.c[i], self.c[j], self.c[k]);
+        let (e0, e1) = (cj - ci, ck - ci);
+        let n01 = e0.cross(&e1);
+        TripleGeo {
+            idx: [i, j, k],
+            e0,
+            e1,
+            n01,
+            area3: n01.norm() / 2.0,
+            len3: e0.norm() + e1.norm() + (ck - cj).norm(),
+            r3: self.r[i].max(self.r[j]).max(self.r[k]),
+        }
+    }
+
+    fn tetra(&self, t: &TripleGeo, l: usize) -> TetraGeo {
+        let [i, j, k] = t.idx;
+        let cl = self.c[l];
+        let e2 = cl - self.c[i];
+        let ejl = cl - self.c[j];
+        let ekl = cl - self.c[k];
+        let v = t.n01.dot(&e2).abs() / 6.0;
+        let s = t.area3 + (t.e0.cross(&e2).norm() + t.e1.cross(&e2).norm() + (self.c[k] - self.c[j]).cross(&ejl).norm()) / 2.0;
+        let l_sum = t.len3 + e2.norm() + ejl.norm() + ekl.norm();
+        TetraGeo { v, s, l: l_sum, r: t.r3.max(self.r[l]) }
+    }
+
+    /// Bound on V_c over every set {i, j, k, l}, k > j.
+    fn volume_pair(&self, i: usize, j: usize) -> f64 {
+        let e = self.c[j] - self.c[i];
+        let len = e.norm();
+        let (ai, aj, rho) = (self.reach[i], self.reach[j], self.rho);
+        // the height over the line ij of the projected triangle's far vertices is at most d + ρ
+        let d_plus = if len > 0.0 { e.cross(&(self.o - self.c[i])).norm() / len + rho } else { 0.0 };
+        let v = len * d_plus * d_plus / 6.0;
+        let s = len * d_plus + (ai * ai + aj * aj) / 2.0;
+        let l = len + 2.0 * (ai + aj + rho);
+        let r = self.r[i].max(self.r[j]).max(self.r_from[j + 1]);
+        self.up_vol(v + shell(s, l, r))
+    }
+
+    /// Bound on V_c over every set {i, j, k, l}, l > k.
+    fn volume_triple(&self, t: &TripleGeo) -> f64 {
+        let [i, j, k] = t.idx;
+        let (oi, oj) = (self.o - self.c[i], self.o - self.c[j]);
+        let rho = self.rho;
+        let ejk = self.c[k] - self.c[j];
+        let v = (t.n01.dot(&oi).abs() + t.n01.norm() * rho) / 6.0;
+        let s = t.area3
+            + (t.e0.cross(&oi).norm() + t.e0.norm() * rho + t.e1.cross(&oi).norm() + t.e1.norm() * rho) / 2.0
+            + (ejk.cross(&oj).norm() + ejk.norm() * rho) / 2.0;
+        let l = t.len3 + self.reach[i] + self.reach[j] + self.reach[k];
+        let r = t.r3.max(self.r_from[k + 1]);
+        self.up_vol(v + shell(s, l, r))
+    }
+
+    fn volume_set(&self, g: &TetraGeo) -> f64 {
+        self.up_vol(g.v + shell(g.s, g.l, g.r))
+    }
+
+    /// Lower and upper bounds on d_c = |g − c_m| of a set.
+    fn centroid_distance_range(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> (f64, f64) {
+        let [i, j, k] = t.idx;
+        let pts = [self.c[i], self.c[j], self.c[k], self.c[l]];
+        let g_t = (pts[0] + pts[1] + pts[2] + pts[3]) / 4.0;
+        let far = pts.iter().map(|p| (p - g_t).norm()).fold(0.0, f64::max) + g.r;
+        let dv = shell(g.s, g.l, g.r);
+        let e = if g.v + dv > 0.0 { dv * far / (g.v + dv) } else { far };
+        let pbar = (g_t - self.com).norm();
+        // The centroid lies at depth ≥ width/4 in C_D (Minkowski–Radon): a second upper bound.
+        let radon = pts.iter().map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm()).fold(0.0, f64::max) + g.r;
+        (self.down_len(pbar - e), self.up_len((pbar + e).min(radon)))
+    }
+}
+
+/// V_c (paper §5's q2 before normalisation).
+pub(crate) struct VolumeBound<'a>(pub &'a Prep);
+
+impl Bound for VolumeBound<'_> {
+    type Triple = TripleGeo;
+    fn pair(&self, i: usize, j: usize) -> f64 {
+        self.0.volume_pair(i, j)
+    }
+    fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
+        let t = self.0.triple_geo(i, j, k);
+        (self.0.volume_triple(&t), t)
+    }
+    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
+        self.0.volume_set(&self.0.tetra(t, l))
+    }
+}
+
+/// d_c (q1 before normalisation); no useful bound above the set level.
+pub(crate) struct DistanceBound<'a>(pub &'a Prep);
+
+impl Bound for DistanceBound<'_> {
+    type Triple = TripleGeo;
+    fn pair(&self, _: usize, _: usize) -> f64 {
+        f64::INFINITY
+    }
+    fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
+        (f64::INFINITY, self.0.triple_geo(i, j, k))
+    }
+    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
+        self.0.centroid_distance_range(t, l, &self.0.tetra(t, l)).1
+    }
+}
+
+/// −d_c rounded as q1 rounds it (0 below the length tolerance): the sets nearest to c_m first.
+pub(crate) struct NearBound<'a> {
+    pub prep: &'a Prep,
+    pub length_tol: f64,
+}
+
+impl Bound for NearBound<'_> {
+    type Triple = TripleGeo;
+    fn pair(&self, _: usize, _: usize) -> f64 {
+        0.0
+    }
+    fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
+        (0.0, self.prep.triple_geo(i, j, k))
+    }
+    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
+        let lo = self.prep.centroid_distance_range(t, l, &self.prep.tetra(t, l)).0;
+        if lo < self.length_tol {
+            0.0
+        } else {
+            -lo
+        }
+    }
+}
+
+/// Q = q1·q2·q3 with the normalisers known: q2 from the volume bound, q1 from the lower bound on d_c
+/// (at the set level only), q3 ≤ (1/3)/0.333 (r_e ≤ the inradius of a tetrahedron inscribed in the
+/// unit sphere, at most 1/3).
+pub(crate) struct QualityBound<'a> {
+    pub prep: &'a Prep,
+    pub norm: Normalizers,
+}
+
+/// The largest q3: r_e ≤ 1/3.
+pub(crate) const Q3_MAX: f64 = (1.0 / 3.0) / R_E_MAX * (1.0 + SLACK);
+
+impl QualityBound<'_> {
+    fn from_volume(&self, v: f64) -> f64 {
+        if self.norm.v_max > 0.0 {
+            (v / self.norm.v_max).min(1.0) * Q3_MAX
+        } else {
+            0.0
+        }
+    }
+
+    /// q1 of a set whose d_c is at least `lo` (q1 decreases with d_c).
+    pub fn q1_at_least(&self, lo: f64) -> f64 {
+        let n = &self.norm;
+        let lo = if lo < n.length_tol { 0.0 } else { lo };
+        if n.dc_flat {
+            1.0
+        } else {
+            (((n.dc_max - lo) / n.dc_max).max(0.0) * (1.0 + SLACK)).min(1.0 + SLACK)
+        }
+    }
+}
+
+impl Bound for QualityBound<'_> {
+    type Triple = TripleGeo;
+    fn pair(&self, i: usize, j: usize) -> f64 {
+        self.from_volume(self.prep.volume_pair(i, j))
+    }
+    fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
+        let t = self.prep.triple_geo(i, j, k);
+        (self.from_volume(self.prep.volume_triple(&t)), t)
+    }
+    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
+        let g = self.prep.tetra(t, l);
+        let q2 = self.from_volume(self.prep.volume_set(&g));
+        if q2 == 0.0 {
+            return 0.0;
+        }
+        q2 * self.q1_at_least(self.prep.centroid_distance_range(t, l, &g).0)
+    }
+}

@@ -1,0 +1,423 @@
+//! Exact best-first search for the top-N face sets, for objects with hundreds of faces where
+//! screening all C(N, 4) sets is out of reach.
+//!
+//! Q = q1·q2·q3 is normalised by maxima over *every* valid set (paper §5), so the search runs four
+//! bounded searches, each over sets in descending order of an admissible bound ([`stream`]):
+//! 1. V_cmax: the largest hull volume of a valid set (bound: Steiner, [`bounds::VolumeBound`]);
+//! 2. d_cmax: the largest hull-centroid distance of a valid set ([`bounds::DistanceBound`]);
+//! 3. whether some valid set has d_c below d_cmax by more than the length tolerance (else q1 = 1,
+//!    as in [`crate::quality::Normalizers::of_all`]);
+//! 4. the top N by Q, with q1 and q2 exact from the hull before the force directions and the LP are
+//!    computed, and q3 ≤ 1/(3·0.333).
+//!
+//! A search stops as soon as the next bound cannot beat what it has, so every reported value equals
+//! the exhaustive one, with the ranking's ties (Q on a 1e-9 grid, then face ids) intact. Memory is the
+//! current batch of candidates, never the valid sets.
+
+pub(crate) mod bounds;
+pub(crate) mod stream;
+
+use crate::orientation::{passes_delta, ForceDirections};
+use crate::plan::{Planner, ValidSet};
+use crate::position::PositionSolver;
+use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape};
+use crate::screen::FaceSet;
+use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::cell::Cell;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+use stream::{Bound, Entry, Stopped, Stream, StreamStats};
+
+/// What the search did, for the report's `counts.search` (sums over the four searches).
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
+pub struct SearchCounts {
+    /// Sets left out with their face pair's bound, their triple's, or their own.
+    pub pruned_by_pair: u64,
+    pub pruned_by_triple: u64,
+    pub pruned_by_set: u64,
+    /// Sets the f32 orientation certificate rejected (they fail the orientation test for sure).
+    pub pruned_by_orientation: u64,
+    /// Sets whose own bound was computed.
+    pub bounded: u64,
+    /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
+    pub hulls: u64,
+    /// Sets whose orientation test, force directions and position LP ran (each set at most once).
+    pub position_tests: u64,
+    /// Valid sets met.
+    pub valid_seen: u64,
+    /// Passes over the set tree.
+    pub passes: u64,
+}
+
+impl SearchCounts {
+    fn add_stream(&mut self, s: &StreamStats) {
+        self.pruned_by_pair += s.pruned_pairs;
+        self.pruned_by_triple += s.pruned_triples;
+        self.pruned_by_set += s.pruned_sets;
+        self.pruned_by_orientation += s.pruned_orientation;
+        self.bounded += s.bounded;
+        self.passes += s.passes;
+    }
+}
+
+/// The best sets with their exact qualities, best first.
+pub struct SearchOutcome {
+    pub ranked: Vec<(ValidSet, Quality)>,
+    /// `None` when no set is valid.
+    pub normalizers: Option<Normalizers>,
+    pub counts: SearchCounts,
+}
+
+/// The search was stopped (Ctrl-C or a time limit) before it finished.
+#[derive(Debug, thiserror::Error)]
+#[error("the search was interrupted")]
+pub struct Interrupted;
+
+impl From<Stopped> for Interrupted {
+    fn from(_: Stopped) -> Self {
+        Interrupted
+    }
+}
+
+/// Hulls kept for the later searches (each about 80 bytes with the map's overhead): a bound on the
+/// memory that trades it for recomputation on large objects.
+const HULL_CACHE: usize = 1 << 21;
+
+/// Candidates evaluated in parallel at a time: small, so a rising threshold skips work soon.
+const EVAL_CHUNK: usize = 32;
+
+/// The exact per-set work, shared by the four searches: hulls, and the validity of each set decided
+/// once (orientation δ test, force directions, position LP — what the exhaustive screen decides).
+struct Evaluator<'p, 'a> {
+    planner: &'p Planner<'a>,
+    validity: Mutex<HashMap<FaceSet, Option<ForceDirections>>>,
+    /// Hulls already computed by an earlier search, up to [`HULL_CACHE`] of them.
+    hull_cache: Mutex<HashMap<FaceSet, (f64, crate::geom::Vec3)>>,
+    hulls: AtomicU64,
+    tests: AtomicU64,
+}
+
+impl Evaluator<'_, '_> {
+    fn hull(&self, set: &FaceSet) -> (f64, crate::geom::Vec3) {
+        self.hulls.fetch_add(1, Ordering::Relaxed);
+        if let Some(h) = self.hull_cache.lock().expect("hull cache").get(set) {
+            return *h;
+        }
+        let h = faces_hull(set.map(|i| &self.planner.object.faces[i as usize].vertices[..]));
+        let mut cache = self.hull_cache.lock().expect("hull cache");
+        if cache.len() < HULL_CACHE {
+            cache.insert(*set, h);
+        }
+        h
+    }
+
+    fn valid(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
+        if let Some(v) = self.validity.lock().expect("validity cache").get(set) {
+            return *v;
+        }
+        self.tests.fetch_add(1, Ordering::Relaxed);
+        let n = set.map(|i| self.planner.normals()[i as usize]);
+        let v = if passes_delta(&n, &self.planner.friction) { self.planner.position_of(solver, set) } else { None };
+        self.validity.lock().expect("validity cache").insert(*set, v);
+        v
+    }
+}
+
+/// Walks `stream` best first, evaluating candidates in parallel with `eval` (given the floor at the
+/// time) and handing results in order to `apply`, until the next bound is below `floor` (which
+/// `apply` may raise) or the stream is exhausted.
+fn scan<B: Bound, T: Send>(
+    stream: &mut Stream<'_, B>,
+    stop: Option<&AtomicBool>,
+    floor: &Cell<f64>,
+    eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
+    mut apply: impl FnMut(&Entry, T),
+) -> Result<(), Stopped> {
+    loop {
+        let batch = stream.next_batch(floor.get(), stop)?;
+        if batch.is_empty() {
+            return Ok(());
+        }
+        for chunk in batch.chunks(EVAL_CHUNK) {
+            if chunk[0].ub < floor.get() {
+                return Ok(());
+            }
+            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                return Err(Stopped);
+            }
+            let f = floor.get();
+            let results: Vec<T> = chunk.par_iter().map_init(PositionSolver::new, |s, e| eval(s, e, f)).collect();
+            for (e, r) in chunk.iter().zip(results) {
+                if e.ub < floor.get() {
+                    return Ok(());
+                }
+                apply(e, r);
+            }
+        }
+    }
+}
+
+/// First batch sizes: the volume and quality searches usually end within their first few dozen
+/// candidates; the distance searches have no pruning above the set level, so each pass walks every
+/// set and a large first batch saves passes.
+const K_VOLUME: usize = 256;
+const K_DISTANCE: usize = 1 << 16;
+const K_QUALITY: usize = 256;
+
+/// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
+pub fn best_sets(planner: &Planner<'_>, top: usize, stop: Option<&AtomicBool>) -> Result<SearchOutcome, Interrupted> {
+    let object = planner.object;
+    let com = planner.frame.center_of_mass;
+    let length_tol = planner.length_tolerance();
+    let prep = Prep::new(&object.faces, planner.normals(), planner.friction.sin_alpha, com, object.mass.bbox_diagonal);
+    let ev = Evaluator { planner, validity: Mutex::new(HashMap::new()),
+        hull_cache: Mutex::new(HashMap::new()),
+        hulls: AtomicU64::new(0), tests: AtomicU64::new(0) };
+    let mut counts = SearchCounts::default();
+    let t0 = std::time::Instant::now();
+    let debug = std::env::var_os("QUADGRASP_DEBUG_SEARCH").is_some();
+    let trace = |what: &str, c: &SearchCounts| {
+        if debug {
+            eprintln!("{what}: {:.1} ms, hulls {}, tests {}, {:?}", t0.elapsed().as_secs_f64() * 1e3, ev.hulls.load(Ordering::Relaxed), ev.tests.load(Ordering::Relaxed), c);
+        }
+    };
+    // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
+    let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
+    let dc_of = |g: &crate::geom::Vec3| {
+        centroid_distance(&SetShape { hull_volume: 0.0, hull_centroid: *g, inradius: 0.0 }, &com, length_tol)
+    };
+
+    // 1. V_cmax.
+    let v_star = Cell::new(0.0);
+    let volume = VolumeBound(&prep);
+    let mut s = Stream::new(&prep, &volume, K_VOLUME, true);
+    scan(
+        &mut s,
+        stop,
+        &v_star,
+        |solver, e, f| {
+            let (v, g) = ev.hull(&e.set);
+            (v, g, (v >= f).then(|| ev.valid(solver, &e.set).is_some()))
+        },
+        |_, (v, g, valid)| {
+            if valid == Some(true) {
+                known.push((v, g));
+                if v > v_star.get() {
+                    v_star.set(v);
+                }
+            }
+        },
+    )?;
+    counts.add_stream(&s.stats);
+    trace("volume", &counts);
+    if known.is_empty() {
+        counts.hulls = ev.hulls.load(Ordering::Relaxed);
+        counts.position_tests = ev.tests.load(Ordering::Relaxed);
+        return Ok(SearchOutcome { ranked: Vec::new(), normalizers: None, counts });
+    }
+    let v_max = v_star.get();
+
+    // 2. d_cmax.
+    let d_star = Cell::new(known.iter().map(|(_, g)| dc_of(g)).fold(0.0, f64::max));
+    let distance = DistanceBound(&prep);
+    let mut s = Stream::new(&prep, &distance, K_DISTANCE, true);
+    scan(
+        &mut s,
+        stop,
+        &d_star,
+        |solver, e, f| {
+            let (v, g) = ev.hull(&e.set);
+            let d = dc_of(&g);
+            (v, g, (d > f).then(|| ev.valid(solver, &e.set).is_some()))
+        },
+        |_, (v, g, valid)| {
+            if valid == Some(true) {
+                known.push((v, g));
+                d_star.set(d_star.get().max(dc_of(&g)));
+            }
+        },
+    )?;
+    counts.add_stream(&s.stats);
+    trace("distance", &counts);
+    let dc_max = d_star.get();
+
+    // 3. Is some valid set nearer to c_m than d_cmax − tol?
+    let below = dc_max - length_tol;
+    let mut dc_flat = !(dc_max > length_tol) || !known.iter().any(|(_, g)| dc_of(g) < below);
+    if dc_flat && dc_max > length_tol {
+        let near = NearBound { prep: &prep, length_tol };
+        let floor = Cell::new(-below);
+        let mut s = Stream::new(&prep, &near, K_DISTANCE, true);
+        scan(
+            &mut s,
+            stop,
+            &floor,
+            |solver, e, _| {
+                let (_, g) = ev.hull(&e.set);
+                dc_of(&g) < below && ev.valid(solver, &e.set).is_some()
+            },
+            |_, found| {
+                if found {
+                    dc_flat = false;
+                    floor.set(f64::INFINITY);
+                }
+            },
+        )?;
+        counts.add_stream(&s.stats);
+    }
+    let norm = Normalizers { dc_max, v_max, dc_flat, length_tol };
+    trace("near", &counts);
+
+    // 4. The top N by Q.
+    let quality = QualityBound { prep: &prep, norm };
+    let floor = Cell::new(0.0);
+    let mut best: Vec<(i64, ValidSet, Quality)> = Vec::with_capacity(top + 1);
+    let mut s = Stream::new(&prep, &quality, K_QUALITY.max(top), true);
+    if top > 0 {
+        scan(
+            &mut s,
+            stop,
+            &floor,
+            |solver, e, f| {
+                let (v, g) = ev.hull(&e.set);
+                let q12 = quality.q1_at_least(dc_of(&g)) * if v_max > 0.0 { v / v_max } else { 0.0 };
+                if q12 * Q3_MAX < f {
+                    return None;
+                }
+                let d = ev.valid(solver, &e.set)?;
+                let shape = SetShape { hull_volume: v, hull_centroid: g, inradius: inradius(&d.forces) };
+                let q = norm.quality(&shape, &com);
+                Some((ValidSet { faces: e.set, directions: d, shape }, q))
+            },
+            |_, r| {
+                let Some((v, q)) = r else { return };
+                let key = crate::plan::quality_key(q.q);
+                let pos = best.partition_point(|(k, b, _)| *k > key || (*k == key && b.faces < v.faces));
+                if pos < top {
+                    best.insert(pos, (key, v, q));
+                    best.truncate(top);
+                    if best.len() == top {
+                        // a set whose bound is below this cannot reach the N-th key
+                        floor.set(best[top - 1].2.q - 1e-9);
+                    }
+                }
+            },
+        )?;
+    }
+    counts.add_stream(&s.stats);
+    trace("quality", &counts);
+    counts.hulls = ev.hulls.load(Ordering::Relaxed);
+    counts.position_tests = ev.tests.load(Ordering::Relaxed);
+    counts.valid_seen = ev.validity.lock().expect("validity cache").values().filter(|v| v.is_some()).count() as u64;
+    Ok(SearchOutcome {
+        ranked: best.into_iter().map(|(_, v, q)| (v, q)).collect(),
+        normalizers: Some(norm),
+        counts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound};
+    use super::stream::Bound;
+    use super::*;
+    use crate::plan::{Object, PlanOptions};
+    use crate::screen::cpu::CpuScreen;
+    use std::path::Path;
+
+    fn object(name: &str) -> Object {
+        Object::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes").join(name)).expect("mesh")
+    }
+
+    /// Every bound, at every depth, is at least the exact value of every set below it.
+    fn assert_admissible(name: &str) {
+        let obj = object(name);
+        let planner = Planner::new(&obj, PlanOptions::default()).unwrap();
+        let com = planner.frame.center_of_mass;
+        let tol = planner.length_tolerance();
+        let outcome = planner.screen(&mut CpuScreen::new()).unwrap();
+        let valid = outcome.valid.unwrap();
+        let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
+        let norm = Normalizers::of_all(&shapes, &com, tol);
+        let prep = Prep::new(&obj.faces, planner.normals(), planner.friction.sin_alpha, com, obj.mass.bbox_diagonal);
+        let (vb, db, nb, qb) =
+            (VolumeBound(&prep), DistanceBound(&prep), NearBound { prep: &prep, length_tol: tol }, QualityBound { prep: &prep, norm });
+        let q_of: HashMap<FaceSet, f64> =
+            valid.iter().map(|v| (v.faces, norm.quality(&v.shape, &com).q)).collect();
+        let n = obj.faces.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                let (pv, pq) = (vb.pair(i, j), qb.pair(i, j));
+                for k in j + 1..n {
+                    let ((tv, t1), (tq, t2), (_, t3), (_, t4)) = (vb.triple(i, j, k), qb.triple(i, j, k), db.triple(i, j, k), nb.triple(i, j, k));
+                    for l in k + 1..n {
+                        let set = [i as u32, j as u32, k as u32, l as u32];
+                        let (v, g) = faces_hull(set.map(|f| &obj.faces[f as usize].vertices[..]));
+                        let d = (g - com).norm();
+                        let sv = vb.set(&t1, l);
+                        assert!(v <= sv && v <= tv && v <= pv, "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}");
+                        let sd = db.set(&t3, l);
+                        assert!(d <= sd, "{name} {set:?} d_c {d} > bound {sd}");
+                        let near = -nb.set(&t4, l);
+                        assert!(near <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {near}");
+                        if let Some(&q) = q_of.get(&set) {
+                            let sq = qb.set(&t2, l);
+                            assert!(q <= sq && q <= tq && q <= pq, "{name} {set:?} Q {q} set {sq} triple {tq} pair {pq}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bounds_are_admissible_on_every_set() {
+        for name in ["tetrakis_hexahedron.obj", "l_bracket.obj", "plate_with_hole.obj", "icosphere_1.obj"] {
+            assert_admissible(name);
+        }
+    }
+
+    #[test]
+    fn normalizers_equal_the_exhaustive_ones() {
+        for name in ["tetrakis_hexahedron.obj", "icosphere_1.obj", "l_bracket.obj"] {
+            let obj = object(name);
+            let planner = Planner::new(&obj, PlanOptions::default()).unwrap();
+            let com = planner.frame.center_of_mass;
+            let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
+            let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
+            let exhaustive = Normalizers::of_all(&shapes, &com, planner.length_tolerance());
+            let found = best_sets(&planner, 10, None).unwrap().normalizers.unwrap();
+            assert_eq!(found, exhaustive, "{name}");
+        }
+    }
+}
+#[cfg(test)]
+mod debug_tests {
+    use super::bounds::{Prep, QualityBound};
+    use super::stream::{Bound, Stream};
+    use super::*;
+    use crate::plan::{Object, PlanOptions};
+    use crate::screen::cpu::CpuScreen;
+    #[test]
+    #[ignore]
+    fn debug_ico() {
+        let obj = Object::load(std::path::Path::new("examples/meshes/icosphere_1.obj")).unwrap();
+        let planner = Planner::new(&obj, PlanOptions::default()).unwrap();
+        let com = planner.frame.center_of_mass;
+        let tol = planner.length_tolerance();
+        let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
+        let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
+        let norm = Normalizers::of_all(&shapes, &com, tol);
+        let prep = Prep::new(&obj.faces, planner.normals(), planner.friction.sin_alpha, com, obj.mass.bbox_diagonal);
+        let qb = QualityBound { prep: &prep, norm };
+        let (_, t) = qb.triple(3, 35, 47);
+        eprintln!("target ub {}", qb.set(&t, 79));
+        let mut s = Stream::new(&prep, &qb, 256, true);
+        let b = s.next_batch(0.0, None).unwrap();
+        eprintln!("first {:?} last {:?} len {}", b[0], b[b.len() - 1], b.len());
+        eprintln!("contains {:?}", b.iter().position(|e| e.set == [3, 35, 47, 79]));
+    }
+}

@@ -1,0 +1,215 @@
+//! Face sets in descending order of an upper bound, a batch at a time, without ever holding more than
+//! a batch: each pass walks the sets as a tree (face pairs, then triples, then the fourth face),
+//! cuts every subtree whose bound is below what still matters, and keeps the best `k` leaves in
+//! bounded heaps. The next pass resumes strictly after the last entry handed out.
+
+use super::bounds::Prep;
+use crate::combin::binomial;
+use crate::screen::kernel::{certifies, class_of, classify_set, triple_certificate, CLASS_FAIL};
+use crate::screen::FaceSet;
+use rayon::prelude::*;
+use std::cmp::{Ordering, Reverse};
+use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+
+/// An admissible upper bound on a score, at three depths of the set tree (faces i < j < k < l).
+/// Each depth must bound every set below it.
+pub(crate) trait Bound: Sync {
+    /// What a triple's bound computes once for all of its fourth faces.
+    type Triple;
+    /// Bound over every set {i, j, k, l} with j < k < l.
+    fn pair(&self, i: usize, j: usize) -> f64;
+    /// Bound over every set {i, j, k, l} with k < l, and the triple's shared terms.
+    fn triple(&self, i: usize, j: usize, k: usize) -> (f64, Self::Triple);
+    /// Bound of the set {i, j, k, l}.
+    fn set(&self, t: &Self::Triple, l: usize) -> f64;
+}
+
+/// A set with its bound. Ordered by priority: a larger bound first, then smaller face ids (the
+/// ranking's tie rule), so that a stream hands out ties in the order the ranking needs them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Entry {
+    pub ub: f64,
+    pub set: FaceSet,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.ub.total_cmp(&o.ub).then_with(|| o.set.cmp(&self.set))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// What a stream's passes did, summed over passes: sets cut with their pair, with their triple, by
+/// their own bound, by the f32 orientation certificate, and sets whose own bound was computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct StreamStats {
+    pub pruned_pairs: u64,
+    pub pruned_triples: u64,
+    pub pruned_sets: u64,
+    pub pruned_orientation: u64,
+    pub bounded: u64,
+    pub passes: u64,
+}
+
+impl StreamStats {
+    fn add(&mut self, o: &StreamStats) {
+        self.pruned_pairs += o.pruned_pairs;
+        self.pruned_triples += o.pruned_triples;
+        self.pruned_sets += o.pruned_sets;
+        self.pruned_orientation += o.pruned_orientation;
+        self.bounded += o.bounded;
+    }
+}
+
+pub(crate) struct Stream<'a, B: Bound> {
+    prep: &'a Prep,
+    bound: &'a B,
+    /// Whether sets the f32 orientation certificate rejects are left out (they can never be valid).
+    orientation: bool,
+    k: usize,
+    cursor: Option<Entry>,
+    exhausted: bool,
+    pub stats: StreamStats,
+}
+
+/// The search was stopped from outside (Ctrl-C, a time limit).
+#[derive(Debug)]
+pub(crate) struct Stopped;
+
+impl<'a, B: Bound> Stream<'a, B> {
+    pub fn new(prep: &'a Prep, bound: &'a B, k: usize, orientation: bool) -> Self {
+        Stream { prep, bound, orientation, k: k.max(1), cursor: None, exhausted: false, stats: StreamStats::default() }
+    }
+
+    /// The next at most `k` entries after the last one handed out whose bound is ≥ `floor`, best
+    /// first; empty once no such set is left. Each call after the first doubles `k` (up to 2^20):
+    /// a search that needs more than one batch usually needs many.
+    pub fn next_batch(&mut self, floor: f64, stop: Option<&AtomicBool>) -> Result<Vec<Entry>, Stopped> {
+        if self.exhausted {
+            return Ok(Vec::new());
+        }
+        let n = self.prep.n;
+        let k = self.k;
+        let cursor = self.cursor;
+        let stopped = AtomicBool::new(false);
+        // Uneven work per first face: rayon's stealing balances it. Each first face's subtree is cut
+        // with its own heap only, so what a pass does (and reports) does not depend on scheduling.
+        let locals: Vec<(Vec<Entry>, StreamStats)> = (0..n.saturating_sub(3))
+            .into_par_iter()
+            .with_max_len(1)
+            .map(|i| {
+                let mut heap = BinaryHeap::new();
+                let mut stats = StreamStats::default();
+                if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
+                    stopped.store(true, AtomicOrdering::Relaxed);
+                } else {
+                    self.walk(i, k, cursor, floor, &mut heap, &mut stats);
+                }
+                (heap.into_iter().map(|Reverse(e)| e).collect(), stats)
+            })
+            .collect();
+        if stopped.load(AtomicOrdering::Relaxed) {
+            return Err(Stopped);
+        }
+        let mut all = Vec::new();
+        for (entries, stats) in locals {
+            all.extend(entries);
+            self.stats.add(&stats);
+        }
+        self.stats.passes += 1;
+        if std::env::var_os("QUADGRASP_DEBUG_SEARCH").is_some() {
+            eprintln!("  pass {} k {} floor {floor:.6e} got {} {:?}", self.stats.passes, k, all.len(), self.stats);
+        }
+        all.sort_unstable_by(|a, b| b.cmp(a));
+        // Fewer than k leaves means no heap ever filled, so nothing was cut but by `floor`.
+        self.exhausted = all.len() < k;
+        all.truncate(k);
+        self.cursor = all.last().copied().or(self.cursor);
+        self.k = (k * 2).min(1 << 20);
+        Ok(all)
+    }
+
+    /// One first face's subtree: pushes its leaves that beat its own threshold into `heap`.
+    fn walk(
+        &self,
+        i: usize,
+        k: usize,
+        cursor: Option<Entry>,
+        floor: f64,
+        heap: &mut BinaryHeap<Reverse<Entry>>,
+        stats: &mut StreamStats,
+    ) {
+        let (p, n) = (self.prep, self.prep.n);
+        let s32 = p.sin_alpha32;
+        let mut threshold = floor;
+        for j in i + 1..n - 2 {
+            // Each depth's bound is capped by its parent's, so leaves come out in the order of the
+            // bounds the cuts use (a cut subtree never holds a leaf above the threshold).
+            let pb = self.bound.pair(i, j);
+            if pb < threshold {
+                stats.pruned_pairs += binomial((n - 1 - j) as u64, 2);
+                continue;
+            }
+            for kk in j + 1..n - 1 {
+                let (tb, t) = self.bound.triple(i, j, kk);
+                let tb = tb.min(pb);
+                if tb < threshold {
+                    stats.pruned_triples += (n - 1 - kk) as u64;
+                    continue;
+                }
+                let cert = if self.orientation { triple_certificate(p.n32[i], p.n32[j], p.n32[kk], s32) } else { None };
+                for l in kk + 1..n {
+                    if cert.is_some_and(|(m, c)| certifies(m, c, p.n32[l])) {
+                        stats.pruned_orientation += 1;
+                        continue;
+                    }
+                    stats.bounded += 1;
+                    let ub = self.bound.set(&t, l);
+                    let ub = if ub.is_nan() { tb } else { ub.min(tb) };
+                    if ub < threshold {
+                        stats.pruned_sets += 1;
+                        continue;
+                    }
+                    if self.orientation
+                        && class_of(classify_set(&[p.n32[i], p.n32[j], p.n32[kk], p.n32[l]], s32)) == CLASS_FAIL
+                    {
+                        stats.pruned_orientation += 1;
+                        continue;
+                    }
+                    let e = Entry { ub, set: [i as u32, j as u32, kk as u32, l as u32] };
+                    if cursor.is_some_and(|c| e >= c) {
+                        continue; // handed out by an earlier pass
+                    }
+                    heap.push(Reverse(e));
+                    if heap.len() > k {
+                        heap.pop();
+                    }
+                    if heap.len() == k {
+                        threshold = threshold.max(heap.peek().expect("full heap").0.ub);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entries_order_by_bound_then_smaller_faces_first() {
+        let a = Entry { ub: 1.0, set: [0, 1, 2, 3] };
+        let b = Entry { ub: 1.0, set: [0, 1, 2, 4] };
+        let c = Entry { ub: 2.0, set: [5, 6, 7, 8] };
+        assert!(c > a && a > b);
+    }
+}

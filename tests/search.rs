@@ -1,0 +1,90 @@
+//! The best-first search gives exactly what the exhaustive screen and ranking give: the same face
+//! sets in the same order, with the same Q, q1–q3, types and force directions, on every bundled mesh
+//! and on random convex polyhedra, for several μ, with and without a user-given centre of mass.
+
+mod common;
+use common::{load, plan_object, SMALL_MESHES};
+use proptest::prelude::*;
+use quadgrasp::geom::Vec3;
+use quadgrasp::mesh::TriMesh;
+use quadgrasp::optimize::ContactRule;
+use quadgrasp::plan::{Object, PlanOptions, SearchMode};
+
+/// The two searches' face sets, serialised (bit-exact comparison of every number).
+fn both(object: &Object, options: PlanOptions) -> (String, String) {
+    let run = |search| {
+        let r = plan_object(object, PlanOptions { search, contacts: ContactRule::Paper, ..options.clone() });
+        serde_json::to_string(&r.face_sets).unwrap()
+    };
+    (run(SearchMode::BestFirst), run(SearchMode::Exhaustive))
+}
+
+#[test]
+fn best_first_equals_exhaustive_on_every_bundled_mesh() {
+    for name in SMALL_MESHES.iter().chain(&["icosphere_1.obj"]) {
+        let object = load(name);
+        let off_centre = object.mass.center_of_mass + Vec3::new(0.1, -0.05, 0.02) * object.mass.bbox_diagonal;
+        for mu in [0.2, 0.36, 0.8] {
+            for com in [None, Some(off_centre)] {
+                if *name == "icosphere_1.obj" && (mu != 0.36 || com.is_some()) {
+                    continue; // 1.6 M sets: one setting is enough for the exhaustive reference
+                }
+                let options = PlanOptions { mu, center_of_mass: com, top: 10, ..PlanOptions::default() };
+                let (best_first, exhaustive) = both(&object, options);
+                assert_eq!(best_first, exhaustive, "{name} mu {mu} com {com:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn best_first_plans_equal_exhaustive_plans_apart_from_counts_and_timings() {
+    let object = load("truncated_icosahedron.obj");
+    let strip = |search| {
+        let mut r = plan_object(&object, PlanOptions { search, ..PlanOptions::default() });
+        r.timings_ms = Default::default();
+        r.counts = Default::default();
+        r.search = String::new();
+        r.backend = String::new();
+        serde_json::to_string(&r).unwrap()
+    };
+    assert_eq!(strip(SearchMode::BestFirst), strip(SearchMode::Exhaustive));
+}
+
+#[test]
+fn best_first_counts_say_what_was_not_counted() {
+    let object = load("truncated_icosahedron.obj");
+    let r = plan_object(&object, PlanOptions::default());
+    assert_eq!((r.counts.orientation, r.counts.position), (None, None));
+    let s = r.counts.search.clone().expect("search counts");
+    assert_eq!(r.search, "best-first");
+    // every set is either cut by a bound or bounded itself, in every pass
+    assert!(s.bounded > 0 && s.position_tests > 0 && s.position_tests < r.counts.sets);
+    let json = serde_json::to_value(&r).unwrap();
+    assert!(json["counts"]["orientation"].is_null() && json["counts"]["position"].is_null());
+    assert_eq!(json["schema"], "quadgrasp.plan/2");
+}
+
+fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
+    let pts: Vec<parry3d_f64::math::Point<f64>> =
+        points.iter().map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2])).collect();
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
+    let mesh = TriMesh::from_raw(v.iter().map(|p| p.coords).collect(), t.iter().map(|t| t.map(|i| i as usize)).collect())
+        .ok()?;
+    Object::from_mesh("random".into(), mesh).ok().filter(|o| o.faces.len() >= 4)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+    #[test]
+    fn best_first_equals_exhaustive_on_random_convex_polyhedra(
+        points in proptest::collection::vec(proptest::array::uniform3(-1.0f64..1.0), 8..60),
+        mu in prop::sample::select(vec![0.2, 0.36, 0.8]),
+        off in proptest::option::of(proptest::array::uniform3(-0.2f64..0.2)),
+    ) {
+        let Some(object) = random_polyhedron(&points) else { return Ok(()) };
+        let com = off.map(|o| object.mass.center_of_mass + Vec3::from(o));
+        let (best_first, exhaustive) = both(&object, PlanOptions { mu, center_of_mass: com, top: 10, ..PlanOptions::default() });
+        prop_assert_eq!(best_first, exhaustive, "{} faces", object.faces.len());
+    }
+}
