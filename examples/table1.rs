@@ -31,7 +31,7 @@ fn main() {
         let mut counts = None;
         for _ in 0..runs {
             let t = Instant::now();
-            let report = planner.plan(&mut CpuScreen::default()).unwrap();
+            planner.plan(&mut CpuScreen::default()).unwrap();
             plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
             let t = Instant::now();
             counts = Some(planner.screen(&mut CpuScreen::default()).unwrap().counts);
