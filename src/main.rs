@@ -1,7 +1,7 @@
 //! `quadgrasp` command line: a thin layer over the library (METHOD.md §4).
 
 use clap::{Args, Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{HumanCount, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use quadgrasp::geom::Vec3;
 use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, Planner, SearchMode};
@@ -310,9 +310,30 @@ fn run_plan(a: PlanArgs) -> CliResult {
         search: a.search,
     };
     install_interrupt_handler();
-    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?.with_stop(&INTERRUPTED);
+    let spinner = search_spinner(&object.name);
+    let show = |s: &quadgrasp::search::Status| {
+        spinner.set_message(format!(
+            "{}: searching {} (pass {}, {} sets bounded, {} evaluated)",
+            object.name,
+            s.stage.name(),
+            s.passes,
+            HumanCount(s.bounded),
+            HumanCount(s.evaluated)
+        ));
+        spinner.tick();
+    };
+    let planner = Planner::new(&object, options)
+        .map_err(|e| e.to_string())?
+        .with_stop(&INTERRUPTED)
+        .with_progress(&show);
     let mut screen = make_screen(&a.common.backend)?;
-    let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
+    if a.search == SearchMode::Exhaustive {
+        let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
+        screen.set_progress(Box::new(move |done, _| bar.set_position(done)));
+    }
+    let report = planner.plan(screen.as_mut());
+    spinner.finish_and_clear();
+    let report = report.map_err(|e| e.to_string())?;
     if report.grasps.is_empty() {
         eprintln!(
             "{}: no 4-face set admits a force-closure grasp with mu = {}",
@@ -435,6 +456,15 @@ static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+}
+
+/// A spinner on stderr for a best-first search, whose length is not known ahead; hidden when stderr
+/// is not a terminal.
+fn search_spinner(name: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg}  {elapsed}").expect("valid template"));
+    bar.set_message(format!("{name}: searching"));
+    bar
 }
 
 /// A progress bar on stderr with rate and ETA; hidden when stderr is not a terminal.

@@ -185,8 +185,8 @@ pub struct Planner<'a> {
     /// Inset face polygons in scaled coordinates (x − c_m)/r_max.
     scaled: Vec<Vec<Vec3>>,
     normals: Vec<Vec3>,
-    /// Raised from outside (Ctrl-C, a time limit) to stop a search early.
-    stop: Option<&'a AtomicBool>,
+    /// Stop flag and progress display of a best-first search.
+    control: crate::search::Control<'a>,
 }
 
 impl<'a> Planner<'a> {
@@ -230,13 +230,19 @@ impl<'a> Planner<'a> {
             frame,
             scaled,
             normals,
-            stop: None,
+            control: Default::default(),
         })
     }
 
     /// Lets `stop` end a best-first search early ([`PlanError::Interrupted`]).
     pub fn with_stop(mut self, stop: &'a AtomicBool) -> Self {
-        self.stop = Some(stop);
+        self.control.stop = Some(stop);
+        self
+    }
+
+    /// Reports the progress of a best-first search to `progress` (a few times a second at most).
+    pub fn with_progress(mut self, progress: &'a (dyn Fn(&crate::search::Status) + Sync)) -> Self {
+        self.control.progress = Some(progress);
         self
     }
 
@@ -398,7 +404,7 @@ impl<'a> Planner<'a> {
             }
             SearchMode::BestFirst => {
                 let t = Instant::now();
-                let outcome = crate::search::best_sets(self, top, self.stop).map_err(|_| PlanError::Interrupted)?;
+                let outcome = crate::search::best_sets(self, top, &self.control).map_err(|_| PlanError::Interrupted)?;
                 let n = self.object.faces.len();
                 let counts = Counts {
                     faces: n,

@@ -131,11 +131,14 @@ impl Evaluator<'_, '_> {
 /// `apply` may raise) or the stream is exhausted.
 fn scan<B: Bound, T: Send>(
     stream: &mut Stream<'_, B>,
-    stop: Option<&AtomicBool>,
+    ctl: &Control<'_>,
+    stage: Stage,
     floor: &Cell<f64>,
     eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
     mut apply: impl FnMut(&Entry, T),
 ) -> Result<(), Stopped> {
+    let stop = ctl.stop;
+    let mut evaluated = 0u64;
     loop {
         let batch = stream.next_batch(floor.get(), stop)?;
         if batch.is_empty() {
@@ -148,6 +151,10 @@ fn scan<B: Bound, T: Send>(
             if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                 return Err(Stopped);
             }
+            if let Some(report) = ctl.progress {
+                report(&Status { stage, passes: stream.stats.passes, bounded: stream.stats.bounded, evaluated });
+            }
+            evaluated += chunk.len() as u64;
             let f = floor.get();
             let results: Vec<T> = chunk.par_iter().map_init(PositionSolver::new, |s, e| eval(s, e, f)).collect();
             for (e, r) in chunk.iter().zip(results) {
@@ -160,6 +167,44 @@ fn scan<B: Bound, T: Send>(
     }
 }
 
+/// Which of the four searches is running.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    VolumeMax,
+    DistanceMax,
+    DistanceSpread,
+    TopSets,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::VolumeMax => "V_cmax",
+            Stage::DistanceMax => "d_cmax",
+            Stage::DistanceSpread => "d_c spread",
+            Stage::TopSets => "top sets",
+        }
+    }
+}
+
+/// Where a search stands, for a progress display.
+#[derive(Clone, Copy, Debug)]
+pub struct Status {
+    pub stage: Stage,
+    /// Passes over the set tree and sets bounded so far in this stage.
+    pub passes: u64,
+    pub bounded: u64,
+    /// Candidates evaluated (exact hull, then validity where it matters) so far in this stage.
+    pub evaluated: u64,
+}
+
+/// Outside control of a search: a stop flag and a progress callback.
+#[derive(Clone, Copy, Default)]
+pub struct Control<'a> {
+    pub stop: Option<&'a AtomicBool>,
+    pub progress: Option<&'a (dyn Fn(&Status) + Sync)>,
+}
+
 /// First batch sizes: the volume and quality searches usually end within their first few dozen
 /// candidates; the distance searches have no pruning above the set level, so each pass walks every
 /// set and a large first batch saves passes.
@@ -168,7 +213,7 @@ const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 256;
 
 /// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
-pub fn best_sets(planner: &Planner<'_>, top: usize, stop: Option<&AtomicBool>) -> Result<SearchOutcome, Interrupted> {
+pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
     let object = planner.object;
     let com = planner.frame.center_of_mass;
     let length_tol = planner.length_tolerance();
@@ -196,7 +241,8 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, stop: Option<&AtomicBool>) -
     let mut s = Stream::new(&prep, &volume, K_VOLUME, true);
     scan(
         &mut s,
-        stop,
+        ctl,
+        Stage::VolumeMax,
         &v_star,
         |solver, e, f| {
             let (v, g) = ev.hull(&e.set);
@@ -226,7 +272,8 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, stop: Option<&AtomicBool>) -
     let mut s = Stream::new(&prep, &distance, K_DISTANCE, true);
     scan(
         &mut s,
-        stop,
+        ctl,
+        Stage::DistanceMax,
         &d_star,
         |solver, e, f| {
             let (v, g) = ev.hull(&e.set);
@@ -253,7 +300,8 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, stop: Option<&AtomicBool>) -
         let mut s = Stream::new(&prep, &near, K_DISTANCE, true);
         scan(
             &mut s,
-            stop,
+            ctl,
+            Stage::DistanceSpread,
             &floor,
             |solver, e, _| {
                 let (_, g) = ev.hull(&e.set);
@@ -279,7 +327,8 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, stop: Option<&AtomicBool>) -
     if top > 0 {
         scan(
             &mut s,
-            stop,
+            ctl,
+            Stage::TopSets,
             &floor,
             |solver, e, f| {
                 let (v, g) = ev.hull(&e.set);
@@ -389,7 +438,7 @@ mod tests {
             let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
             let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
             let exhaustive = Normalizers::of_all(&shapes, &com, planner.length_tolerance());
-            let found = best_sets(&planner, 10, None).unwrap().normalizers.unwrap();
+            let found = best_sets(&planner, 10, &Control::default()).unwrap().normalizers.unwrap();
             assert_eq!(found, exhaustive, "{name}");
         }
     }
