@@ -2,18 +2,23 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use quadgrasp::combin::set_count;
+use quadgrasp::mesh::load_mesh;
 use quadgrasp::orientation::Friction;
 use quadgrasp::screen::cpu::CpuScreen;
-use quadgrasp::screen::throughput::{obj_triangle_normals, truncated_icosahedron_normals};
+use quadgrasp::screen::throughput::truncated_icosahedron_normals;
 use quadgrasp::screen::{FaceSet, OrientationScreen};
 use std::ops::ControlFlow;
 
 fn bench(c: &mut Criterion) {
     let fr = Friction::new(0.36).unwrap();
-    let mut objects = vec![("truncated_icosahedron_32", truncated_icosahedron_normals())];
-    if let Ok(text) = std::fs::read_to_string("/work/shared/meshes/icosphere_1.obj") {
-        objects.push(("icosphere_80", obj_triangle_normals(&text).expect("icosphere_1")));
-    }
+    let icosphere = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/meshes/icosphere_1.obj");
+    let objects = [
+        ("truncated_icosahedron_32", truncated_icosahedron_normals()),
+        (
+            "icosphere_80",
+            load_mesh(icosphere.as_ref()).expect("icosphere_1").triangle_normals(),
+        ),
+    ];
     let mut screens: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
     #[cfg(feature = "gpu")]
     if let Ok(ctx) = quadgrasp::screen::gpu::GpuContext::new(true) {

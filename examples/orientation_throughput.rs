@@ -2,10 +2,12 @@
 //! Objects: truncated icosahedron (32 faces) and the icospheres (80, 320, 1280 faces); each screen
 //! stops after about N sets (default 2·10⁸), so the 1280-face row measures a prefix.
 
+use quadgrasp::mesh::load_mesh;
 use quadgrasp::orientation::Friction;
 use quadgrasp::screen::cpu::CpuScreen;
-use quadgrasp::screen::throughput::{measure, obj_triangle_normals, throughput_report, truncated_icosahedron_normals};
+use quadgrasp::screen::throughput::{measure, throughput_report, truncated_icosahedron_normals};
 use quadgrasp::screen::OrientationScreen;
+use std::path::PathBuf;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -15,17 +17,11 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .map(|v| v.parse().expect("--max-sets takes a number"))
         .unwrap_or(200_000_000);
-    let meshes = std::env::var("QUADGRASP_MESHES").unwrap_or_else(|_| "/work/shared/meshes".to_string());
+    let meshes = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/meshes");
     let mut objects = vec![("truncated_icosahedron".to_string(), truncated_icosahedron_normals())];
     for name in ["icosphere_1", "icosphere_2", "icosphere_3"] {
-        let path = format!("{meshes}/{name}.obj");
-        match std::fs::read_to_string(&path)
-            .map_err(|e| e.to_string())
-            .and_then(|t| obj_triangle_normals(&t))
-        {
-            Ok(n) => objects.push((name.to_string(), n)),
-            Err(e) => eprintln!("skipping {path}: {e}"),
-        }
+        let mesh = load_mesh(&meshes.join(format!("{name}.obj"))).expect("bundled icosphere");
+        objects.push((name.to_string(), mesh.triangle_normals()));
     }
     let mut screens: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
     #[cfg(feature = "gpu")]

@@ -742,6 +742,18 @@ impl TriMesh {
         TriMesh { vertices, triangles }
     }
 
+    /// Inward unit normal of every triangle, in triangle order: the face normals of a mesh with no
+    /// coplanar neighbours (the icospheres) without running [`crate::faces::extract_faces`].
+    pub fn triangle_normals(&self) -> Vec<Vec3> {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let (a, b, c) = (self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]);
+                -(b - a).cross(&(c - a)).normalize()
+            })
+            .collect()
+    }
+
     /// Total surface area.
     pub fn surface_area(&self) -> f64 {
         self.triangles

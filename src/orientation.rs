@@ -199,9 +199,9 @@ const CANDIDATES: [u32; 15] = [15, 14, 13, 11, 7, 3, 5, 9, 6, 10, 12, 1, 2, 4, 8
 /// Sub-simplices of the first three normals, the triangle first.
 const TRIPLE_CANDIDATES: [u32; 7] = [7, 3, 5, 6, 1, 2, 4];
 
-/// Whether a candidate of [`passes_delta`] that involves only n[0], n[1], n[2] is below sin α. Those
-/// candidates do not read n[3], so when this holds `passes_delta` holds for every fourth normal: the
-/// screens decide whole runs of sets that share their first three faces at once.
+/// Whether a candidate of [`passes_delta`] that involves only `n[0]`, `n[1]`, `n[2]` is below sin α.
+/// Those candidates do not read `n[3]`, so when this holds `passes_delta` holds for every fourth normal:
+/// the screens decide whole runs of sets that share their first three faces at once.
 #[inline]
 pub fn triple_passes(n: &[Vec3; 4], fr: &Friction) -> bool {
     TRIPLE_CANDIDATES

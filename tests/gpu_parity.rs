@@ -2,8 +2,11 @@
 //! wherever wgpu finds an adapter (software ones included); without any adapter its tests print why
 //! they skipped.
 
+mod common;
+
 use quadgrasp::combin::{next_set, set_count};
 use quadgrasp::geom::Vec3;
+use quadgrasp::mesh::load_mesh;
 use quadgrasp::orientation::{passes_delta, Friction};
 use quadgrasp::screen::cpu::CpuScreen;
 use quadgrasp::screen::kernel::{class_of, classify_set, to_f32, CLASS_FAIL, CLASS_PASS};
@@ -14,32 +17,11 @@ use std::sync::{Arc, Mutex};
 #[cfg(feature = "gpu")]
 use quadgrasp::screen::gpu::{GpuConfig, GpuContext, GpuScreen};
 
-/// Inward unit normals of an OBJ triangle mesh (outward winding, one face per triangle).
-fn obj_normals(path: &str) -> Vec<Vec3> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let mut v = Vec::new();
-    let mut normals = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f64> = it.take(3).map(|x| x.parse().unwrap()).collect();
-                v.push(Vec3::new(c[0], c[1], c[2]));
-            }
-            Some("f") => {
-                let i: Vec<usize> = it
-                    .map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
-                    .collect();
-                normals.push(-(v[i[1]] - v[i[0]]).cross(&(v[i[2]] - v[i[0]])).normalize());
-            }
-            _ => {}
-        }
-    }
-    normals
-}
-
+/// Inward unit normals of a bundled icosphere, one face per triangle, read by the library's loader.
 fn mesh(name: &str) -> Vec<Vec3> {
-    obj_normals(&format!("/work/shared/meshes/{name}.obj"))
+    load_mesh(&common::mesh_path(&format!("{name}.obj")))
+        .unwrap()
+        .triangle_normals()
 }
 
 /// Survivors by the definition: every set, decided by `passes_delta` alone.

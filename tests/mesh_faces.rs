@@ -1,10 +1,10 @@
-//! Mesh loading/validation and convex face extraction on the shared meshes and on bad input.
+//! Mesh loading/validation and convex face extraction on the bundled meshes and on bad input.
 
 use quadgrasp::faces::{extract_faces, Face, FaceOptions};
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{load_mesh, parse_mesh, MeshError, TriMesh};
 
-const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/");
+const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/meshes/");
 
 fn path(name: &str) -> std::path::PathBuf {
     std::path::Path::new(MESHES).join(name)
@@ -132,6 +132,29 @@ fn shared_meshes_give_the_documented_planar_regions() {
             assert_eq!(faces.len(), regions, "{name}: every region is convex");
         }
         check_faces(name, &mesh, &faces);
+    }
+}
+
+#[test]
+fn triangle_normals_are_the_faces_of_a_mesh_without_coplanar_neighbours() {
+    let mesh = load("icosphere_1.obj");
+    let normals = mesh.triangle_normals();
+    let faces = faces_of(&mesh);
+    assert_eq!(normals.len(), 80);
+    assert_eq!(faces.len(), 80);
+    for face in &faces {
+        let nearest = normals
+            .iter()
+            .map(|n| (n - face.normal).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 1e-9,
+            "face {}: no triangle normal within {nearest:e}",
+            face.id
+        );
+    }
+    for (t, n) in normals.iter().enumerate() {
+        assert!((n.norm() - 1.0).abs() < 1e-12, "triangle {t}: |n| = {}", n.norm());
     }
 }
 

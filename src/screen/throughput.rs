@@ -31,46 +31,6 @@ pub fn truncated_icosahedron_normals() -> Vec<Vec3> {
     out
 }
 
-/// Inward unit normals of an OBJ triangle mesh with outward winding, one face per triangle (meshes
-/// without coplanar neighbours, such as icospheres).
-pub fn obj_triangle_normals(text: &str) -> Result<Vec<Vec3>, String> {
-    let mut v: Vec<Vec3> = Vec::new();
-    let mut normals = Vec::new();
-    for (no, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
-        let bad = |what: &str| format!("line {}: {what}", no + 1);
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f64> = it
-                    .take(3)
-                    .map(|x| x.parse().map_err(|_| bad("bad vertex")))
-                    .collect::<Result<_, _>>()?;
-                if c.len() != 3 {
-                    return Err(bad("vertex needs 3 coordinates"));
-                }
-                v.push(Vec3::new(c[0], c[1], c[2]));
-            }
-            Some("f") => {
-                let i: Vec<usize> = it
-                    .map(|t| {
-                        t.split('/')
-                            .next()
-                            .and_then(|x| x.parse::<usize>().ok())
-                            .filter(|&x| x >= 1 && x <= v.len())
-                    })
-                    .map(|x| x.map(|x| x - 1).ok_or_else(|| bad("bad face index")))
-                    .collect::<Result<_, _>>()?;
-                if i.len() != 3 {
-                    return Err(bad("only triangles are supported"));
-                }
-                normals.push(-(v[i[1]] - v[i[0]]).cross(&(v[i[2]] - v[i[0]])).normalize());
-            }
-            _ => {}
-        }
-    }
-    Ok(normals)
-}
-
 /// One timed screen.
 #[derive(Clone, Debug)]
 pub struct Measurement {
