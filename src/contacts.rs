@@ -3,7 +3,7 @@
 //! - Concurrent (§6.1): the point of ∩D_i nearest to c_m, projected back onto each face along n_fi.
 //! - Flat-pencil (§6.2): points P_11 ∈ D_11, P_12 ∈ D_12 on a line ∥ n_l, nearest to c_m.
 //! - Regulus: in paper mode §6.3's equal common perpendiculars (which do not give equilibrium,
-//!   METHOD.md F3: the residual is reported); in exact mode a solution of the equilibrium LP near c_m,
+//!   docs/method.md F3: the residual is reported); in exact mode a solution of the equilibrium LP near c_m,
 //!   moved into the relative interior of the feasible set when the nearest solution is degenerate
 //!   (its lines concurrent or a flat pencil), so that the grasp is a true regulus.
 //!

@@ -1,4 +1,4 @@
-//! Planar convex faces of a triangle mesh (METHOD.md §3): edge-adjacent coplanar triangles are merged
+//! Planar convex faces of a triangle mesh (docs/method.md §3): edge-adjacent coplanar triangles are merged
 //! into planar regions, and every non-convex region (holes included) is split into convex pieces
 //! with Hertel–Mehlhorn over the region's own triangles. Each convex piece is one face.
 

@@ -1,4 +1,36 @@
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
+//!
+//! The names a program needs are re-exported here: load an [`Object`], build a [`Planner`] with
+//! [`PlanOptions`] (friction, [`PositionMode`], [`ContactRule`], ...), choose the orientation screen with
+//! [`pick_backend`] and a [`BackendChoice`], and [`Planner::plan`] returns a [`PlanReport`] whose
+//! [`GraspJson`]s are verified; every failure is a [`PlanError`]. The method and the conventions behind
+//! the numbers are in `docs/method.md`.
+//!
+//! ```
+//! use quadgrasp::{pick_backend, BackendChoice, ContactRule, GraspType};
+//! use quadgrasp::{Object, PlanOptions, Planner, PositionMode};
+//!
+//! let object = Object::load(std::path::Path::new("examples/meshes/tetrahedron.obj"))?;
+//! let options = PlanOptions {
+//!     mu: 0.5,
+//!     position: PositionMode::Exact,
+//!     contacts: ContactRule::Paper,
+//!     ..PlanOptions::default()
+//! };
+//! let mut screen = pick_backend(BackendChoice::Cpu)?;
+//! let report = Planner::new(&object, options)?.plan(screen.as_mut())?;
+//! assert_eq!((report.counts.sets, report.counts.orientation), (1, 1));
+//! // The tetrahedron's one set admits all three classes; each grasp is verified, not assumed.
+//! assert_eq!(report.grasps[0].grasp_type, GraspType::Concurrent);
+//! for grasp in &report.grasps {
+//!     assert!(grasp.force_closure && grasp.equilibrium_residual <= 1e-9);
+//! }
+//! // Bad input is an error, never a panic.
+//! let bad = PlanOptions { mu: -1.0, ..PlanOptions::default() };
+//! assert!(Planner::new(&object, bad).is_err());
+//! # Ok::<(), quadgrasp::PlanError>(())
+//! ```
+//!
 #![doc = include_str!("../README.md")]
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN, which `x <= 0.0` would let through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -22,3 +54,9 @@ pub mod render;
 pub mod report;
 pub mod screen;
 pub mod verify;
+
+pub use optimize::ContactRule;
+pub use plan::{Object, PlanError, PlanOptions, Planner};
+pub use position::PositionMode;
+pub use report::{GraspJson, GraspType, PlanReport};
+pub use screen::{pick_backend, BackendChoice, OrientationScreen};

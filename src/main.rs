@@ -1,4 +1,4 @@
-//! `quadgrasp` command line: a thin layer over the library (METHOD.md §4).
+//! `quadgrasp` command line: a thin layer over the library (docs/method.md §4).
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -762,7 +762,7 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
     bar.finish_and_clear();
     let out = serde_json::json!({
         "schema": "quadgrasp.optimum/1", "mesh": object.name, "mu": a.mu, "points": a.points,
-        "conventions": "4-sided pyramid, torque about c_m divided by r_max, lattice inset 0.05 (METHOD.md §3)",
+        "conventions": "4-sided pyramid, torque about c_m divided by r_max, lattice inset 0.05 (docs/method.md §3)",
         "sets": results,
     });
     match &a.json {

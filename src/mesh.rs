@@ -2,7 +2,7 @@
 //!
 //! Everything downstream (faces, cones, wrenches) assumes a closed, 2-manifold, consistently and
 //! outward-wound surface, so every violation is rejected here with its own error rather than
-//! being repaired silently. Tolerances are relative to the bounding-box diagonal (METHOD.md §3).
+//! being repaired silently. Tolerances are relative to the bounding-box diagonal (docs/method.md §3).
 
 use std::collections::HashMap;
 use std::io::Cursor;
@@ -29,7 +29,7 @@ pub struct TriMesh {
 pub struct MassProperties {
     pub volume: f64,
     pub center_of_mass: Vec3,
-    /// Largest distance from the centre of mass to a vertex: the torque scale of METHOD.md §3.
+    /// Largest distance from the centre of mass to a vertex: the torque scale of docs/method.md §3.
     pub r_max: f64,
     pub bbox_min: Vec3,
     pub bbox_max: Vec3,

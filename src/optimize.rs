@@ -1,5 +1,5 @@
 //! Contact placement that maximises the Ferrari–Canny ε_L1 (4-sided pyramid) on a chosen face set
-//! (issue 4; METHOD.md F6: the paper's rule reaches 40 % of a brute-force optimum on the tetrahedron).
+//! (issue 4; docs/method.md F6: the paper's rule reaches 40 % of a brute-force optimum on the tetrahedron).
 //!
 //! ε_L1 depends only on the contact points and normals, so the force directions are left free inside
 //! their cones: any contacts with ε > 0 admit an equilibrium with every force strictly inside its cone.

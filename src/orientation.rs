@@ -1,13 +1,13 @@
 //! Orientation phase (paper §4.1): which 4-face sets admit forces f_i ∈ C_i that positively span R³,
 //! and the force directions n_fi used from then on.
 //!
-//! Two tests decide the same question (METHOD.md F1; a property test keeps them equal):
+//! Two tests decide the same question (docs/method.md F1; a property test keeps them equal):
 //! - [`passes_delta`]: the exact criterion δ = dist(0, conv(n_1..n_4)) < sin α;
 //! - [`passes_proposition1`]: the paper's test (0 ∈ conv, else Proposition 1 with the face nearest to
 //!   the origin taken by Euclidean distance to the triangle, not to its plane).
 //!
 //! Force directions follow the paper (auxiliary *n_i, trihedra T_i, largest cones *C_i ⊆ T_i ∩ C_i,
-//! axes n_fi) with one change, METHOD.md F2: *n_i = n_i only when the n_i already positively span R³
+//! axes n_fi) with one change, docs/method.md F2: *n_i = n_i only when the n_i already positively span R³
 //! with margin; otherwise *n_i are chosen strictly inside C_i so that they do (see [`star_normals`]),
 //! which makes every T_i ∩ C_i non-empty.
 
@@ -184,7 +184,7 @@ fn affine_minimiser(p: &[Vec3; 4], mask: u32) -> Option<([f64; 4], Vec3)> {
     Some((w, q))
 }
 
-/// The exact orientation criterion (METHOD.md F1): δ < sin α.
+/// The exact orientation criterion (docs/method.md F1): δ < sin α.
 ///
 /// Same answer as `hull_distance(n).distance < sin α` (a property test checks it): that minimum is
 /// below sin α iff some candidate is, so the candidates are tried in the order most likely to pass
@@ -319,7 +319,7 @@ pub struct ForceDirections {
     pub magnitudes: [f64; 4],
 }
 
-/// Chooses *n_i strictly inside C_i that positively span R³ (METHOD.md F2). Returns `None` when the
+/// Chooses *n_i strictly inside C_i that positively span R³ (docs/method.md F2). Returns `None` when the
 /// set fails the exact orientation test.
 ///
 /// Rule: let c be the point of conv(n_i) nearest to the origin (|c| = δ < sin α). Move it towards the

@@ -93,7 +93,7 @@ impl Object {
     }
 }
 
-/// Options of `plan` and `screen` (METHOD.md §4 flags).
+/// Options of `plan` and `screen` (docs/method.md §4 flags).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanOptions {
     pub mu: f64,
@@ -473,7 +473,7 @@ impl<'a> Planner<'a> {
 }
 
 impl Planner<'_> {
-    /// The standard metrics of a grasp (METHOD.md §3 conventions), as the report's JSON object.
+    /// The standard metrics of a grasp (docs/method.md §3 conventions), as the report's JSON object.
     pub fn metrics_of(&self, points: &[Vec3; 4], normals: &[Vec3; 4]) -> serde_json::Value {
         let contacts: Vec<ContactPoint> = (0..4)
             .map(|k| ContactPoint {

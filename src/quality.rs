@@ -3,7 +3,7 @@
 //! to c_m; q2 = V_c/V_cmax with V_c the volume of C_D; q3 = r_e/0.333 with r_e the radius of the
 //! largest origin-centred sphere inside conv(n_f1..n_f4). The maxima run over all valid sets.
 //!
-//! As METHOD.md F4 notes, q1's normalisation is affine, so — unlike the paper's remark — the choice of
+//! As docs/method.md F4 notes, q1's normalisation is affine, so — unlike the paper's remark — the choice of
 //! d_cmax can change the ranking; the paper's definition is kept.
 
 use crate::geom::Vec3;

@@ -1,4 +1,4 @@
-//! The plan report: typed results that serialise to the `quadgrasp.plan/1` JSON of METHOD.md §4.
+//! The plan report: typed results that serialise to the `quadgrasp.plan/1` JSON of docs/method.md §4.
 //! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
 
 use crate::optimize::ContactRule;

@@ -1,5 +1,5 @@
 //! Built-in verification of every emitted grasp: magnitudes from force balance, the equilibrium
-//! residual of METHOD.md §4, and a force-closure decision that is certified, never assumed.
+//! residual of docs/method.md §4, and a force-closure decision that is certified, never assumed.
 //!
 //! Force closure of four frictional point contacts holds iff the 6×12 contact wrench map M has rank 6
 //! and some forces strictly inside the friction cones are in equilibrium (M is then open onto R⁶, so
@@ -19,7 +19,7 @@ use crate::orientation::{positive_dependency, Friction};
 use nalgebra::{DMatrix, SMatrix};
 use serde::Serialize;
 
-/// Where torques are taken and how they are scaled (METHOD.md §3).
+/// Where torques are taken and how they are scaled (docs/method.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WrenchFrame {
     pub center_of_mass: Vec3,

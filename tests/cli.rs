@@ -1,4 +1,4 @@
-//! The command line contract (METHOD.md §4): outputs, exit codes, one clear message for bad input.
+//! The command line contract (docs/method.md §4): outputs, exit codes, one clear message for bad input.
 
 mod common;
 use common::mesh_path;

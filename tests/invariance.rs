@@ -17,7 +17,7 @@ fn rotation(axis: Vec3, angle: f64) -> nalgebra::Rotation3<f64> {
 fn plan_of(mesh: TriMesh) -> (Object, PlanReport) {
     let object = Object::from_mesh("m".into(), mesh).unwrap();
     // The paper-rule grasps only: the optimised grasp maximises ε on a pyramid turned in world axes
-    // (METHOD §3), so a rotated object has a different optimum (tests/quality.rs checks it under
+    // (docs/method.md §3), so a rotated object has a different optimum (tests/quality.rs checks it under
     // translation and scaling).
     let report = plan_object(
         &object,
@@ -51,7 +51,7 @@ fn assert_same_up_to(a: &PlanReport, b: &PlanReport, map: impl Fn(&Vec3) -> Vec3
             );
         }
         let (mg, mh) = (g.metrics.as_ref().unwrap(), h.metrics.as_ref().unwrap());
-        // ε with a linearised cone depends on how the pyramid is turned about the normal (METHOD §3
+        // ε with a linearised cone depends on how the pyramid is turned about the normal (docs/method.md §3
         // fixes its tangent basis in world axes), so compare the exact-cone margin instead
         let e = |m: &serde_json::Value| m["exact_cone_margin"].as_f64().unwrap();
         assert!((e(mg) - e(mh)).abs() < 1e-6, "margin {} vs {}", e(mg), e(mh));

@@ -39,7 +39,7 @@ fn winding_number(mesh: &TriMesh, p: &Vec3) -> f64 {
     total / (4.0 * std::f64::consts::PI)
 }
 
-/// Every property of METHOD.md §3 that a face list must have for this mesh.
+/// Every property of docs/method.md §3 that a face list must have for this mesh.
 fn check_faces(name: &str, mesh: &TriMesh, faces: &[Face]) {
     let mp = mesh.mass_properties();
     // The distance tolerance faces are built with: single-precision files are only that planar.
@@ -96,7 +96,7 @@ fn check_faces(name: &str, mesh: &TriMesh, faces: &[Face]) {
     }
 }
 
-/// (file, planar regions after merging, from METHOD.md §5).
+/// (file, planar regions after merging, from docs/method.md §5).
 const SHARED: &[(&str, usize)] = &[
     ("tetrahedron.obj", 4),
     ("cube.obj", 6),
@@ -116,7 +116,7 @@ const SHARED: &[(&str, usize)] = &[
     ("plate_with_hole.obj", 10),
 ];
 
-/// Regions that METHOD.md §5 says are not convex and so must split.
+/// Regions that docs/method.md §5 says are not convex and so must split.
 const NON_CONVEX: &[&str] = &["l_bracket.obj", "l_bracket.off", "plate_with_hole.obj"];
 
 #[test]

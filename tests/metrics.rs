@@ -1,7 +1,7 @@
 //! Wrench-space metrics against the independent oracle, and the hull against brute force.
 //!
 //! Reference numbers come from `tests/metrics_reference.py` (run as
-//! `python3 tests/metrics_reference.py /work/shared/oracle`), which calls the oracle's own
+//! `python3 tests/metrics_reference.py ../shared/oracle`), which calls the oracle's own
 //! `primitive_wrenches`, `epsilon_l1` (qhull) and `lattice`; ε_L∞ and the volume use scipy's qhull on the
 //! same wrenches, and min μ is bracketed by LPs on inscribed and circumscribed 512-sided pyramids.
 
@@ -134,7 +134,7 @@ fn check(name: &str, g: &[ContactPoint], frame: &WrenchFrame, r: &Reference) {
 #[test]
 fn tetrahedron_face_centroids_match_the_oracle() {
     let g = tet_centroid_grasp();
-    // METHOD F6 quotes 0.0755 for ε_L1 (m = 4).
+    // docs/method.md F6 quotes 0.0755 for ε_L1 (m = 4).
     let r = Reference {
         eps_l1_m4: 0.07554760805304091,
         eps_l1_m8: 0.08521824483144495,

@@ -1,6 +1,6 @@
-"""Reference numbers for tests/metrics.rs, from the independent oracle (/work/shared/oracle).
+"""Reference numbers for tests/metrics.rs, from the independent oracle (../shared/oracle, docs/method.md §5).
 
-Run: python3 tests/metrics_reference.py /work/shared/oracle   (numpy + scipy)
+Run: python3 tests/metrics_reference.py ../shared/oracle   (numpy + scipy)
 epsilon_l1 and primitive_wrenches are the oracle's own functions (qhull); eps_linf and the volume use
 scipy's qhull the same way; min_mu is bracketed by LPs on inscribed / circumscribed 512-sided pyramids.
 """

@@ -128,7 +128,7 @@ fn the_paper_rule_alone_and_old_reports_without_a_rule() {
 
 #[test]
 fn optimised_contacts_move_with_translation_and_units() {
-    // ε's pyramid is turned in world axes (METHOD §3), so only rotation-free motions keep the optimum
+    // ε's pyramid is turned in world axes (docs/method.md §3), so only rotation-free motions keep the optimum
     let object = load("cube.obj");
     let moved = quadgrasp::plan::Object::from_mesh(
         "m".into(),
@@ -290,7 +290,7 @@ fn evaluate_names_the_bad_contact() {
 
 #[test]
 fn optimum_reproduces_the_oracle_on_the_tetrahedron() {
-    // `optimum.py` on the shared tetrahedron gives 0.18785763101490208 for K = 8 (METHOD F6: 0.187;
+    // `optimum.py` on the shared tetrahedron gives 0.18785763101490208 for K = 8 (docs/method.md F6: 0.187;
     // tests/metrics.rs has 0.1874188 for the same solid with its faces' vertices in another order,
     // which moves the lattice)
     let mesh = mesh_path("tetrahedron.obj");

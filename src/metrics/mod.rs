@@ -1,4 +1,4 @@
-//! Grasp quality metrics in wrench space (METHOD.md §3): Ferrari–Canny ε with L1 and L∞ force bounds on
+//! Grasp quality metrics in wrench space (docs/method.md §3): Ferrari–Canny ε with L1 and L∞ force bounds on
 //! linearised cones, the grasp-wrench-space volume, and exact-cone force closure by second-order cone
 //! programming. Also the paper's Table 2 brute-force optimum over lattice contact points.
 
@@ -29,7 +29,7 @@ fn wrench(p: &Vec3, f: &Vec3, frame: &WrenchFrame) -> [f64; 6] {
 }
 
 /// m primitive forces f_k = n + μ(cos θ_k t1 + sin θ_k t2), θ_k = 2πk/m, per contact, contact-major,
-/// as wrenches (f, (p − c) × f / r_max) — METHOD §3. The pyramid is inscribed in the exact cone.
+/// as wrenches (f, (p − c) × f / r_max) — docs/method.md §3. The pyramid is inscribed in the exact cone.
 pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> Vec<[f64; 6]> {
     let mut out = Vec::with_capacity(contacts.len() * m);
     for c in contacts {

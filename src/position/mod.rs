@@ -2,7 +2,7 @@
 //! force directions n_fi give a force-closure grasp?
 //!
 //! Two modes:
-//! - [`PositionMode::Exact`] (default): the equilibrium LP of METHOD.md F3 — with λ fixed by
+//! - [`PositionMode::Exact`] (default): the equilibrium LP of docs/method.md F3 — with λ fixed by
 //!   Σ λ_i n_fi = 0, is there P_i on each inset face with Σ λ_i P_i × n_fi = 0? It covers all three
 //!   classes. The class LPs (concurrent, flat-pencil) then say which classes a set admits.
 //! - [`PositionMode::Paper`]: cases A, B, C of §4.2 with D_i the one-way sweep of A_i along n_fi,
