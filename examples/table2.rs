@@ -1,4 +1,4 @@
-//! The paper's Table 2, measured: for each shared object up to 32 faces, ε_L1 (m = 4) of the best
+//! The paper's Table 2, measured: for each bundled object up to 32 faces, ε_L1 (m = 4) of the best
 //! paper-rule grasp and of the optimised grasp on the best set, the brute-force optimum on that set
 //! with K = 8 and K = 12 lattice points per face, the ratios, and the times.
 //! `cargo run --release --example table2 [--no-default-features]`
