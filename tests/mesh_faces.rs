@@ -1,10 +1,10 @@
-//! Mesh loading/validation and convex face extraction on the shared meshes and on bad input.
+//! Mesh loading/validation and convex face extraction on the bundled meshes and on bad input.
 
 use quadgrasp::faces::{extract_faces, Face, FaceOptions};
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{load_mesh, parse_mesh, MeshError, TriMesh};
 
-const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/");
+const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/meshes/");
 
 fn path(name: &str) -> std::path::PathBuf {
     std::path::Path::new(MESHES).join(name)
@@ -39,7 +39,7 @@ fn winding_number(mesh: &TriMesh, p: &Vec3) -> f64 {
     total / (4.0 * std::f64::consts::PI)
 }
 
-/// Every property of METHOD.md §3 that a face list must have for this mesh.
+/// Every property of docs/method.md §3 that a face list must have for this mesh.
 fn check_faces(name: &str, mesh: &TriMesh, faces: &[Face]) {
     let mp = mesh.mass_properties();
     // The distance tolerance faces are built with: single-precision files are only that planar.
@@ -96,7 +96,7 @@ fn check_faces(name: &str, mesh: &TriMesh, faces: &[Face]) {
     }
 }
 
-/// (file, planar regions after merging, from METHOD.md §5).
+/// (file, planar regions after merging, from docs/method.md §5).
 const SHARED: &[(&str, usize)] = &[
     ("tetrahedron.obj", 4),
     ("cube.obj", 6),
@@ -116,7 +116,7 @@ const SHARED: &[(&str, usize)] = &[
     ("plate_with_hole.obj", 10),
 ];
 
-/// Regions that METHOD.md §5 says are not convex and so must split.
+/// Regions that docs/method.md §5 says are not convex and so must split.
 const NON_CONVEX: &[&str] = &["l_bracket.obj", "l_bracket.off", "plate_with_hole.obj"];
 
 #[test]
@@ -132,6 +132,29 @@ fn shared_meshes_give_the_documented_planar_regions() {
             assert_eq!(faces.len(), regions, "{name}: every region is convex");
         }
         check_faces(name, &mesh, &faces);
+    }
+}
+
+#[test]
+fn triangle_normals_are_the_faces_of_a_mesh_without_coplanar_neighbours() {
+    let mesh = load("icosphere_1.obj");
+    let normals = mesh.triangle_normals();
+    let faces = faces_of(&mesh);
+    assert_eq!(normals.len(), 80);
+    assert_eq!(faces.len(), 80);
+    for face in &faces {
+        let nearest = normals
+            .iter()
+            .map(|n| (n - face.normal).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 1e-9,
+            "face {}: no triangle normal within {nearest:e}",
+            face.id
+        );
+    }
+    for (t, n) in normals.iter().enumerate() {
+        assert!((n.norm() - 1.0).abs() < 1e-12, "triangle {t}: |n| = {}", n.norm());
     }
 }
 
