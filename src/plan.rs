@@ -392,8 +392,11 @@ impl<'a> Planner<'a> {
                 let valid = outcome.valid.unwrap_or_default();
                 let t = Instant::now();
                 let order = rank(&valid, &self.frame.center_of_mass, self.length_tolerance());
-                let ranked: Vec<(ValidSet, Quality)> =
-                    order.into_iter().take(top).map(|(idx, q)| (valid[idx].clone(), q)).collect();
+                let ranked: Vec<(ValidSet, Quality)> = order
+                    .into_iter()
+                    .take(top)
+                    .map(|(idx, q)| (valid[idx].clone(), q))
+                    .collect();
                 let timings = Timings {
                     orientation: outcome.orientation_ms,
                     position: outcome.position_ms,
@@ -413,7 +416,10 @@ impl<'a> Planner<'a> {
                     position: None,
                     search: Some(outcome.counts),
                 };
-                let timings = Timings { search: Some(ms(t)), ..Timings::default() };
+                let timings = Timings {
+                    search: Some(ms(t)),
+                    ..Timings::default()
+                };
                 (outcome.ranked, counts, "cpu".to_string(), timings)
             }
         };
@@ -430,11 +436,7 @@ impl<'a> Planner<'a> {
                 let paper = self.grasps_on(&mut solver, best, 1);
                 match self.options.contacts {
                     ContactRule::Paper => paper,
-                    ContactRule::Optimized => self
-                        .optimized_grasp(best, 1, &paper)
-                        .into_iter()
-                        .chain(paper)
-                        .collect(),
+                    ContactRule::Optimized => self.optimized_grasp(best, 1, &paper).into_iter().chain(paper).collect(),
                 }
             }
             None => Vec::new(),
@@ -575,7 +577,9 @@ pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64) -> Vec<(usize, Qual
     let q = qualities(&shapes, com, length_tol);
     let mut order: Vec<(usize, Quality)> = q.into_iter().enumerate().collect();
     order.sort_by(|a, b| {
-        quality_key(b.1.q).cmp(&quality_key(a.1.q)).then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
+        quality_key(b.1.q)
+            .cmp(&quality_key(a.1.q))
+            .then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
     });
     order
 }

@@ -30,7 +30,11 @@ pub struct Quality {
 /// Volume and volume centroid of the convex hull of the four faces' vertices, and r_e of the forces.
 pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
     let (hull_volume, hull_centroid) = faces_hull(faces);
-    SetShape { hull_volume, hull_centroid, inradius: inradius(forces) }
+    SetShape {
+        hull_volume,
+        hull_centroid,
+        inradius: inradius(forces),
+    }
 }
 
 /// Volume and volume centroid of the convex hull C_D of four faces (what q1 and q2 need; no forces).
@@ -187,20 +191,41 @@ pub struct Normalizers {
 impl Normalizers {
     /// From every valid set's shape (the exhaustive definition).
     pub fn of_all(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) -> Normalizers {
-        let dc: Vec<f64> = shapes.iter().map(|s| centroid_distance(s, center_of_mass, length_tol)).collect();
+        let dc: Vec<f64> = shapes
+            .iter()
+            .map(|s| centroid_distance(s, center_of_mass, length_tol))
+            .collect();
         let dc_max = dc.iter().cloned().fold(0.0, f64::max);
         let dc_min = dc.iter().cloned().fold(f64::INFINITY, f64::min);
         let v_max = shapes.iter().map(|s| s.hull_volume).fold(0.0, f64::max);
-        Normalizers { dc_max, v_max, dc_flat: dc_max - dc_min <= length_tol, length_tol }
+        Normalizers {
+            dc_max,
+            v_max,
+            dc_flat: dc_max - dc_min <= length_tol,
+            length_tol,
+        }
     }
 
     /// Q of one valid set.
     pub fn quality(&self, s: &SetShape, center_of_mass: &Vec3) -> Quality {
         let d = centroid_distance(s, center_of_mass, self.length_tol);
-        let q1 = if self.dc_flat { 1.0 } else { ((self.dc_max - d) / self.dc_max).max(0.0) };
-        let q2 = if self.v_max > 0.0 { s.hull_volume / self.v_max } else { 0.0 };
+        let q1 = if self.dc_flat {
+            1.0
+        } else {
+            ((self.dc_max - d) / self.dc_max).max(0.0)
+        };
+        let q2 = if self.v_max > 0.0 {
+            s.hull_volume / self.v_max
+        } else {
+            0.0
+        };
         let q3 = s.inradius / R_E_MAX;
-        Quality { q: q1 * q2 * q3, q1, q2, q3 }
+        Quality {
+            q: q1 * q2 * q3,
+            q1,
+            q2,
+            q3,
+        }
     }
 }
 

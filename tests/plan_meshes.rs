@@ -115,7 +115,10 @@ fn every_emitted_grasp_verifies_in_both_position_modes() {
 #[test]
 fn the_regular_tetrahedron_grasps_at_its_face_centroids() {
     let object = load("tetrahedron.obj");
-    let exhaustive = PlanOptions { search: SearchMode::Exhaustive, ..PlanOptions::default() };
+    let exhaustive = PlanOptions {
+        search: SearchMode::Exhaustive,
+        ..PlanOptions::default()
+    };
     let report = plan_object(&object, exhaustive);
     assert_eq!(
         (report.counts.sets, report.counts.orientation, report.counts.position),
@@ -148,7 +151,10 @@ fn the_regular_tetrahedron_grasps_at_its_face_centroids() {
 #[test]
 fn the_cube_passes_every_set_and_its_concurrent_lines_meet_at_the_centre() {
     let object = load("cube.obj");
-    let exhaustive = PlanOptions { search: SearchMode::Exhaustive, ..PlanOptions::default() };
+    let exhaustive = PlanOptions {
+        search: SearchMode::Exhaustive,
+        ..PlanOptions::default()
+    };
     let report = plan_object(&object, exhaustive);
     assert_eq!(
         (
@@ -201,11 +207,7 @@ fn more_friction_never_loses_a_set() {
             },
         );
         let now = (r.counts.orientation.unwrap(), r.counts.position.unwrap());
-        assert!(
-            now.0 >= last.0 && now.1 >= last.1,
-            "mu {mu}: {:?}",
-            r.counts
-        );
+        assert!(now.0 >= last.0 && now.1 >= last.1, "mu {mu}: {:?}", r.counts);
         last = now;
     }
 }

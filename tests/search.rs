@@ -13,7 +13,14 @@ use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 /// The two searches' face sets, serialised (bit-exact comparison of every number).
 fn both(object: &Object, options: PlanOptions) -> (String, String) {
     let run = |search| {
-        let r = plan_object(object, PlanOptions { search, contacts: ContactRule::Paper, ..options.clone() });
+        let r = plan_object(
+            object,
+            PlanOptions {
+                search,
+                contacts: ContactRule::Paper,
+                ..options.clone()
+            },
+        );
         serde_json::to_string(&r.face_sets).unwrap()
     };
     (run(SearchMode::BestFirst), run(SearchMode::Exhaustive))
@@ -29,7 +36,12 @@ fn best_first_equals_exhaustive_on_every_bundled_mesh() {
                 if *name == "icosphere_1.obj" && (mu != 0.36 || com.is_some()) {
                     continue; // 1.6 M sets: one setting is enough for the exhaustive reference
                 }
-                let options = PlanOptions { mu, center_of_mass: com, top: 10, ..PlanOptions::default() };
+                let options = PlanOptions {
+                    mu,
+                    center_of_mass: com,
+                    top: 10,
+                    ..PlanOptions::default()
+                };
                 let (best_first, exhaustive) = both(&object, options);
                 assert_eq!(best_first, exhaustive, "{name} mu {mu} com {com:?}");
             }
@@ -41,7 +53,13 @@ fn best_first_equals_exhaustive_on_every_bundled_mesh() {
 fn best_first_plans_equal_exhaustive_plans_apart_from_counts_and_timings() {
     let object = load("truncated_icosahedron.obj");
     let strip = |search| {
-        let mut r = plan_object(&object, PlanOptions { search, ..PlanOptions::default() });
+        let mut r = plan_object(
+            &object,
+            PlanOptions {
+                search,
+                ..PlanOptions::default()
+            },
+        );
         r.timings_ms = Default::default();
         r.counts = Default::default();
         r.search = String::new();
@@ -66,12 +84,19 @@ fn best_first_counts_say_what_was_not_counted() {
 }
 
 fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
-    let pts: Vec<parry3d_f64::math::Point<f64>> =
-        points.iter().map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2])).collect();
+    let pts: Vec<parry3d_f64::math::Point<f64>> = points
+        .iter()
+        .map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2]))
+        .collect();
     let (v, t) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
-    let mesh = TriMesh::from_raw(v.iter().map(|p| p.coords).collect(), t.iter().map(|t| t.map(|i| i as usize)).collect())
-        .ok()?;
-    Object::from_mesh("random".into(), mesh).ok().filter(|o| o.faces.len() >= 4)
+    let mesh = TriMesh::from_raw(
+        v.iter().map(|p| p.coords).collect(),
+        t.iter().map(|t| t.map(|i| i as usize)).collect(),
+    )
+    .ok()?;
+    Object::from_mesh("random".into(), mesh)
+        .ok()
+        .filter(|o| o.faces.len() >= 4)
 }
 
 proptest! {

@@ -42,8 +42,10 @@ impl Prep {
     pub fn new(faces: &[crate::faces::Face], normals: &[Vec3], sin_alpha: f64, com: Vec3, diagonal: f64) -> Prep {
         let n = faces.len();
         let c: Vec<Vec3> = faces.iter().map(|f| f.centroid).collect();
-        let r: Vec<f64> =
-            faces.iter().map(|f| f.vertices.iter().map(|v| (v - f.centroid).norm()).fold(0.0, f64::max)).collect();
+        let r: Vec<f64> = faces
+            .iter()
+            .map(|f| f.vertices.iter().map(|v| (v - f.centroid).norm()).fold(0.0, f64::max))
+            .collect();
         let mut r_from = vec![0.0f64; n + 1];
         for f in (0..n).rev() {
             r_from[f] = r_from[f + 1].max(r[f]);
@@ -128,9 +130,15 @@ impl Prep {
         let ejl = cl - self.c[j];
         let ekl = cl - self.c[k];
         let v = t.n01.dot(&e2).abs() / 6.0;
-        let s = t.area3 + (t.e0.cross(&e2).norm() + t.e1.cross(&e2).norm() + (self.c[k] - self.c[j]).cross(&ejl).norm()) / 2.0;
+        let s = t.area3
+            + (t.e0.cross(&e2).norm() + t.e1.cross(&e2).norm() + (self.c[k] - self.c[j]).cross(&ejl).norm()) / 2.0;
         let l_sum = t.len3 + e2.norm() + ejl.norm() + ekl.norm();
-        TetraGeo { v, s, l: l_sum, r: t.r3.max(self.r[l]) }
+        TetraGeo {
+            v,
+            s,
+            l: l_sum,
+            r: t.r3.max(self.r[l]),
+        }
     }
 
     /// Bound on V_c over every set {i, j, k, l}, k > j.
@@ -139,7 +147,11 @@ impl Prep {
         let len = e.norm();
         let (ai, aj, rho) = (self.reach[i], self.reach[j], self.rho);
         // the height over the line ij of the projected triangle's far vertices is at most d + ρ
-        let d_plus = if len > 0.0 { e.cross(&(self.o - self.c[i])).norm() / len + rho } else { 0.0 };
+        let d_plus = if len > 0.0 {
+            e.cross(&(self.o - self.c[i])).norm() / len + rho
+        } else {
+            0.0
+        };
         let v = len * d_plus * d_plus / 6.0;
         let s = len * d_plus + (ai * ai + aj * aj) / 2.0;
         let l = len + 2.0 * (ai + aj + rho);
@@ -176,7 +188,11 @@ impl Prep {
         let e = if g.v + dv > 0.0 { dv * far / (g.v + dv) } else { far };
         let pbar = (g_t - self.com).norm();
         // The centroid lies at depth ≥ width/4 in C_D (Minkowski–Radon): a second upper bound.
-        let radon = pts.iter().map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm()).fold(0.0, f64::max) + g.r;
+        let radon = pts
+            .iter()
+            .map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm())
+            .fold(0.0, f64::max)
+            + g.r;
         (self.down_len(pbar - e), self.up_len((pbar + e).min(radon)))
     }
 }

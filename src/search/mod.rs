@@ -120,7 +120,11 @@ impl Evaluator<'_, '_> {
         }
         self.tests.fetch_add(1, Ordering::Relaxed);
         let n = set.map(|i| self.planner.normals()[i as usize]);
-        let v = if passes_delta(&n, &self.planner.friction) { self.planner.position_of(solver, set) } else { None };
+        let v = if passes_delta(&n, &self.planner.friction) {
+            self.planner.position_of(solver, set)
+        } else {
+            None
+        };
         self.validity.lock().expect("validity cache").insert(*set, v);
         v
     }
@@ -152,11 +156,19 @@ fn scan<B: Bound, T: Send>(
                 return Err(Stopped);
             }
             if let Some(report) = ctl.progress {
-                report(&Status { stage, passes: stream.stats.passes, bounded: stream.stats.bounded, evaluated });
+                report(&Status {
+                    stage,
+                    passes: stream.stats.passes,
+                    bounded: stream.stats.bounded,
+                    evaluated,
+                });
             }
             evaluated += chunk.len() as u64;
             let f = floor.get();
-            let results: Vec<T> = chunk.par_iter().map_init(PositionSolver::new, |s, e| eval(s, e, f)).collect();
+            let results: Vec<T> = chunk
+                .par_iter()
+                .map_init(PositionSolver::new, |s, e| eval(s, e, f))
+                .collect();
             for (e, r) in chunk.iter().zip(results) {
                 if e.ub < floor.get() {
                     return Ok(());
@@ -217,22 +229,46 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
     let object = planner.object;
     let com = planner.frame.center_of_mass;
     let length_tol = planner.length_tolerance();
-    let prep = Prep::new(&object.faces, planner.normals(), planner.friction.sin_alpha, com, object.mass.bbox_diagonal);
-    let ev = Evaluator { planner, validity: Mutex::new(HashMap::new()),
+    let prep = Prep::new(
+        &object.faces,
+        planner.normals(),
+        planner.friction.sin_alpha,
+        com,
+        object.mass.bbox_diagonal,
+    );
+    let ev = Evaluator {
+        planner,
+        validity: Mutex::new(HashMap::new()),
         hull_cache: Mutex::new(HashMap::new()),
-        hulls: AtomicU64::new(0), tests: AtomicU64::new(0) };
+        hulls: AtomicU64::new(0),
+        tests: AtomicU64::new(0),
+    };
     let mut counts = SearchCounts::default();
     let t0 = std::time::Instant::now();
     let debug = std::env::var_os("QUADGRASP_DEBUG_SEARCH").is_some();
     let trace = |what: &str, c: &SearchCounts| {
         if debug {
-            eprintln!("{what}: {:.1} ms, hulls {}, tests {}, {:?}", t0.elapsed().as_secs_f64() * 1e3, ev.hulls.load(Ordering::Relaxed), ev.tests.load(Ordering::Relaxed), c);
+            eprintln!(
+                "{what}: {:.1} ms, hulls {}, tests {}, {:?}",
+                t0.elapsed().as_secs_f64() * 1e3,
+                ev.hulls.load(Ordering::Relaxed),
+                ev.tests.load(Ordering::Relaxed),
+                c
+            );
         }
     };
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
     let dc_of = |g: &crate::geom::Vec3| {
-        centroid_distance(&SetShape { hull_volume: 0.0, hull_centroid: *g, inradius: 0.0 }, &com, length_tol)
+        centroid_distance(
+            &SetShape {
+                hull_volume: 0.0,
+                hull_centroid: *g,
+                inradius: 0.0,
+            },
+            &com,
+            length_tol,
+        )
     };
 
     // 1. V_cmax.
@@ -262,7 +298,11 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
     if known.is_empty() {
         counts.hulls = ev.hulls.load(Ordering::Relaxed);
         counts.position_tests = ev.tests.load(Ordering::Relaxed);
-        return Ok(SearchOutcome { ranked: Vec::new(), normalizers: None, counts });
+        return Ok(SearchOutcome {
+            ranked: Vec::new(),
+            normalizers: None,
+            counts,
+        });
     }
     let v_max = v_star.get();
 
@@ -295,7 +335,10 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
     let below = dc_max - length_tol;
     let mut dc_flat = !(dc_max > length_tol) || !known.iter().any(|(_, g)| dc_of(g) < below);
     if dc_flat && dc_max > length_tol {
-        let near = NearBound { prep: &prep, length_tol };
+        let near = NearBound {
+            prep: &prep,
+            length_tol,
+        };
         let floor = Cell::new(-below);
         let mut s = Stream::new(&prep, &near, K_DISTANCE, true);
         scan(
@@ -316,7 +359,12 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         )?;
         counts.add_stream(&s.stats);
     }
-    let norm = Normalizers { dc_max, v_max, dc_flat, length_tol };
+    let norm = Normalizers {
+        dc_max,
+        v_max,
+        dc_flat,
+        length_tol,
+    };
     trace("near", &counts);
 
     // 4. The top N by Q.
@@ -337,9 +385,20 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
                     return None;
                 }
                 let d = ev.valid(solver, &e.set)?;
-                let shape = SetShape { hull_volume: v, hull_centroid: g, inradius: inradius(&d.forces) };
+                let shape = SetShape {
+                    hull_volume: v,
+                    hull_centroid: g,
+                    inradius: inradius(&d.forces),
+                };
                 let q = norm.quality(&shape, &com);
-                Some((ValidSet { faces: e.set, directions: d, shape }, q))
+                Some((
+                    ValidSet {
+                        faces: e.set,
+                        directions: d,
+                        shape,
+                    },
+                    q,
+                ))
             },
             |_, r| {
                 let Some((v, q)) = r else { return };
@@ -360,7 +419,13 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
     trace("quality", &counts);
     counts.hulls = ev.hulls.load(Ordering::Relaxed);
     counts.position_tests = ev.tests.load(Ordering::Relaxed);
-    counts.valid_seen = ev.validity.lock().expect("validity cache").values().filter(|v| v.is_some()).count() as u64;
+    counts.valid_seen = ev
+        .validity
+        .lock()
+        .expect("validity cache")
+        .values()
+        .filter(|v| v.is_some())
+        .count() as u64;
     Ok(SearchOutcome {
         ranked: best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),
@@ -391,30 +456,56 @@ mod tests {
         let valid = outcome.valid.unwrap();
         let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
         let norm = Normalizers::of_all(&shapes, &com, tol);
-        let prep = Prep::new(&obj.faces, planner.normals(), planner.friction.sin_alpha, com, obj.mass.bbox_diagonal);
-        let (vb, db, nb, qb) =
-            (VolumeBound(&prep), DistanceBound(&prep), NearBound { prep: &prep, length_tol: tol }, QualityBound { prep: &prep, norm });
-        let q_of: HashMap<FaceSet, f64> =
-            valid.iter().map(|v| (v.faces, norm.quality(&v.shape, &com).q)).collect();
+        let prep = Prep::new(
+            &obj.faces,
+            planner.normals(),
+            planner.friction.sin_alpha,
+            com,
+            obj.mass.bbox_diagonal,
+        );
+        let (vb, db, nb, qb) = (
+            VolumeBound(&prep),
+            DistanceBound(&prep),
+            NearBound {
+                prep: &prep,
+                length_tol: tol,
+            },
+            QualityBound { prep: &prep, norm },
+        );
+        let q_of: HashMap<FaceSet, f64> = valid
+            .iter()
+            .map(|v| (v.faces, norm.quality(&v.shape, &com).q))
+            .collect();
         let n = obj.faces.len();
         for i in 0..n {
             for j in i + 1..n {
                 let (pv, pq) = (vb.pair(i, j), qb.pair(i, j));
                 for k in j + 1..n {
-                    let ((tv, t1), (tq, t2), (_, t3), (_, t4)) = (vb.triple(i, j, k), qb.triple(i, j, k), db.triple(i, j, k), nb.triple(i, j, k));
+                    let ((tv, t1), (tq, t2), (_, t3), (_, t4)) = (
+                        vb.triple(i, j, k),
+                        qb.triple(i, j, k),
+                        db.triple(i, j, k),
+                        nb.triple(i, j, k),
+                    );
                     for l in k + 1..n {
                         let set = [i as u32, j as u32, k as u32, l as u32];
                         let (v, g) = faces_hull(set.map(|f| &obj.faces[f as usize].vertices[..]));
                         let d = (g - com).norm();
                         let sv = vb.set(&t1, l);
-                        assert!(v <= sv && v <= tv && v <= pv, "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}");
+                        assert!(
+                            v <= sv && v <= tv && v <= pv,
+                            "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}"
+                        );
                         let sd = db.set(&t3, l);
                         assert!(d <= sd, "{name} {set:?} d_c {d} > bound {sd}");
                         let near = -nb.set(&t4, l);
                         assert!(near <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {near}");
                         if let Some(&q) = q_of.get(&set) {
                             let sq = qb.set(&t2, l);
-                            assert!(q <= sq && q <= tq && q <= pq, "{name} {set:?} Q {q} set {sq} triple {tq} pair {pq}");
+                            assert!(
+                                q <= sq && q <= tq && q <= pq,
+                                "{name} {set:?} Q {q} set {sq} triple {tq} pair {pq}"
+                            );
                         }
                     }
                 }
@@ -424,7 +515,12 @@ mod tests {
 
     #[test]
     fn bounds_are_admissible_on_every_set() {
-        for name in ["tetrakis_hexahedron.obj", "l_bracket.obj", "plate_with_hole.obj", "icosphere_1.obj"] {
+        for name in [
+            "tetrakis_hexahedron.obj",
+            "l_bracket.obj",
+            "plate_with_hole.obj",
+            "icosphere_1.obj",
+        ] {
             assert_admissible(name);
         }
     }
@@ -438,7 +534,10 @@ mod tests {
             let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
             let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
             let exhaustive = Normalizers::of_all(&shapes, &com, planner.length_tolerance());
-            let found = best_sets(&planner, 10, &Control::default()).unwrap().normalizers.unwrap();
+            let found = best_sets(&planner, 10, &Control::default())
+                .unwrap()
+                .normalizers
+                .unwrap();
             assert_eq!(found, exhaustive, "{name}");
         }
     }
@@ -460,7 +559,13 @@ mod debug_tests {
         let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
         let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
         let norm = Normalizers::of_all(&shapes, &com, tol);
-        let prep = Prep::new(&obj.faces, planner.normals(), planner.friction.sin_alpha, com, obj.mass.bbox_diagonal);
+        let prep = Prep::new(
+            &obj.faces,
+            planner.normals(),
+            planner.friction.sin_alpha,
+            com,
+            obj.mass.bbox_diagonal,
+        );
         let qb = QualityBound { prep: &prep, norm };
         let (_, t) = qb.triple(3, 35, 47);
         eprintln!("target ub {}", qb.set(&t, 79));

@@ -86,7 +86,15 @@ pub(crate) struct Stopped;
 
 impl<'a, B: Bound> Stream<'a, B> {
     pub fn new(prep: &'a Prep, bound: &'a B, k: usize, orientation: bool) -> Self {
-        Stream { prep, bound, orientation, k: k.max(1), cursor: None, exhausted: false, stats: StreamStats::default() }
+        Stream {
+            prep,
+            bound,
+            orientation,
+            k: k.max(1),
+            cursor: None,
+            exhausted: false,
+            stats: StreamStats::default(),
+        }
     }
 
     /// The next at most `k` entries after the last one handed out whose bound is ≥ `floor`, best
@@ -126,7 +134,13 @@ impl<'a, B: Bound> Stream<'a, B> {
         }
         self.stats.passes += 1;
         if std::env::var_os("QUADGRASP_DEBUG_SEARCH").is_some() {
-            eprintln!("  pass {} k {} floor {floor:.6e} got {} {:?}", self.stats.passes, k, all.len(), self.stats);
+            eprintln!(
+                "  pass {} k {} floor {floor:.6e} got {} {:?}",
+                self.stats.passes,
+                k,
+                all.len(),
+                self.stats
+            );
         }
         all.sort_unstable_by(|a, b| b.cmp(a));
         // Fewer than k leaves means no heap ever filled, so nothing was cut but by `floor`.
@@ -165,7 +179,11 @@ impl<'a, B: Bound> Stream<'a, B> {
                     stats.pruned_triples += (n - 1 - kk) as u64;
                     continue;
                 }
-                let cert = if self.orientation { triple_certificate(p.n32[i], p.n32[j], p.n32[kk], s32) } else { None };
+                let cert = if self.orientation {
+                    triple_certificate(p.n32[i], p.n32[j], p.n32[kk], s32)
+                } else {
+                    None
+                };
                 for l in kk + 1..n {
                     if cert.is_some_and(|(m, c)| certifies(m, c, p.n32[l])) {
                         stats.pruned_orientation += 1;
@@ -184,7 +202,10 @@ impl<'a, B: Bound> Stream<'a, B> {
                         stats.pruned_orientation += 1;
                         continue;
                     }
-                    let e = Entry { ub, set: [i as u32, j as u32, kk as u32, l as u32] };
+                    let e = Entry {
+                        ub,
+                        set: [i as u32, j as u32, kk as u32, l as u32],
+                    };
                     if cursor.is_some_and(|c| e >= c) {
                         continue; // handed out by an earlier pass
                     }
@@ -207,9 +228,18 @@ mod tests {
 
     #[test]
     fn entries_order_by_bound_then_smaller_faces_first() {
-        let a = Entry { ub: 1.0, set: [0, 1, 2, 3] };
-        let b = Entry { ub: 1.0, set: [0, 1, 2, 4] };
-        let c = Entry { ub: 2.0, set: [5, 6, 7, 8] };
+        let a = Entry {
+            ub: 1.0,
+            set: [0, 1, 2, 3],
+        };
+        let b = Entry {
+            ub: 1.0,
+            set: [0, 1, 2, 4],
+        };
+        let c = Entry {
+            ub: 2.0,
+            set: [5, 6, 7, 8],
+        };
         assert!(c > a && a > b);
     }
 }
