@@ -174,3 +174,32 @@ fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, String>
         json!({"faces": s.faces, "rank": s.rank, "valid_sets": ranked.len(), "quality": s.quality, "q1": s.q1, "q2": s.q2, "q3": s.q3})
     }))
 }
+
+/// Adds `in_regions` to an evaluation `report` when `plan_text` is a plan whose grasp `grasp` (default the
+/// first) has certified regions (`plan --regions`): whether each contact lies in the region on its face
+/// (within 1e-9 of the bounding-box diagonal `diag`), and whether all do. Anything else adds nothing.
+pub fn add_region_check(report: &mut Value, plan_text: &str, grasp: Option<usize>, diag: f64) -> Result<(), String> {
+    let plan: Value = serde_json::from_str(plan_text).unwrap_or_default();
+    let k = grasp.unwrap_or(0);
+    let Some(regions) = plan["grasps"].get(k).and_then(|g| g.get("regions")) else {
+        return Ok(());
+    };
+    let regions: Vec<crate::report::RegionJson> =
+        serde_json::from_value(regions.clone()).map_err(|e| format!("grasp {k}: bad regions: {e}"))?;
+    let contacts = report["contacts"].as_array().cloned().unwrap_or_default();
+    let inside: Vec<bool> = contacts
+        .iter()
+        .map(|c| {
+            let point: Option<[f64; 3]> = serde_json::from_value(c["point"].clone()).ok();
+            let region = regions.iter().find(|r| Some(r.face as u64) == c["face"].as_u64());
+            match (point, region) {
+                (Some(p), Some(r)) => {
+                    crate::regions::inside_regions(std::slice::from_ref(r), &[from_array(p)], 1e-9 * diag)[0]
+                }
+                _ => false,
+            }
+        })
+        .collect();
+    report["in_regions"] = json!({"grasp": k, "inside": inside.iter().all(|&b| b), "contacts": inside});
+    Ok(())
+}

@@ -18,6 +18,7 @@ pub mod orientation;
 pub mod plan;
 pub mod position;
 pub mod quality;
+pub mod regions;
 pub mod render;
 pub mod report;
 pub mod screen;

@@ -6,6 +6,7 @@ use quadgrasp::geom::Vec3;
 use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::position::PositionMode;
+use quadgrasp::regions::{grasp_regions, inset_face, polygon_inradius, RegionOptions};
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
@@ -40,6 +41,37 @@ enum Command {
     Evaluate(EvaluateArgs),
     /// The paper's Table 2 brute-force optimum: K lattice points per face, every combination, best ε_L1.
     Optimum(OptimumArgs),
+    /// Certified independent contact regions of a saved plan's grasps (see `plan --regions`).
+    Regions(RegionsArgs),
+}
+
+#[derive(Args)]
+struct RegionArgs {
+    /// The certified margin as a fraction of the grasp's ε_L1 (every combination keeps ε_L1 ≥ it).
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    region_margin: f64,
+    /// Sides of the inscribed friction pyramids the regions are certified with.
+    #[arg(long, default_value_t = 8)]
+    region_sides: usize,
+}
+
+#[derive(Args)]
+struct RegionsArgs {
+    /// The mesh the plan was made for.
+    mesh: PathBuf,
+    /// Plan JSON written by `plan --json`.
+    plan: PathBuf,
+    /// Only this grasp of the plan (0 = the first; default: every grasp).
+    #[arg(long = "grasp", value_name = "K")]
+    grasp: Option<usize>,
+    /// The inset the plan's contacts were placed with (regions stay inside the inset faces).
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
+    inset: f64,
+    #[command(flatten)]
+    region: RegionArgs,
+    /// Write the plan with its regions as JSON to FILE, or to stdout with "-" (default: a summary).
+    #[arg(long)]
+    json: Option<String>,
 }
 
 #[derive(Args)]
@@ -57,6 +89,10 @@ struct EvaluateArgs {
     /// Centre of mass "X,Y,Z" (default: the plan's, else the volume centroid).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     com: Option<Vec3>,
+    /// A plan JSON with regions (`plan --regions`): report whether the contacts lie in its grasp's
+    /// regions (default: the grasp file itself, when it is such a plan).
+    #[arg(long, value_name = "PLAN")]
+    regions: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -154,6 +190,11 @@ struct PlanArgs {
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
+    /// Certified independent contact regions for every emitted grasp.
+    #[arg(long)]
+    regions: bool,
+    #[command(flatten)]
+    region: RegionArgs,
     #[command(flatten)]
     picture: PictureArgs,
 }
@@ -251,6 +292,7 @@ fn main() -> ExitCode {
         Command::Render(a) => run_render(a),
         Command::Evaluate(a) => run_evaluate(a),
         Command::Optimum(a) => run_optimum(a),
+        Command::Regions(a) => run_regions(a),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
@@ -306,12 +348,22 @@ fn run_plan(a: PlanArgs) -> CliResult {
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let mut screen = make_screen(&a.common.backend)?;
-    let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
+    let mut report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
     if report.grasps.is_empty() {
         eprintln!(
-            "{}: no 4-face set admits a force-closure grasp with mu = {}",
-            object.name, a.common.mu
+            "{}: no 4-face set admits a force-closure grasp with mu = {}{}",
+            object.name,
+            a.common.mu,
+            if a.regions { ", so there are no regions" } else { "" }
         );
+    }
+    if a.regions {
+        for k in 0..report.grasps.len() {
+            // a grasp whose regions cannot be certified keeps none; the others still get theirs
+            if let Err(e) = add_regions(&planner, &mut report, k, &a.region) {
+                eprintln!("grasp {k}: {e}");
+            }
+        }
     }
     match &a.json {
         Some(target) => write_output(
@@ -321,6 +373,102 @@ fn run_plan(a: PlanArgs) -> CliResult {
         None => print_plan_summary(&report),
     }
     write_pictures(&report, &a.picture)
+}
+
+fn region_options(r: &RegionArgs) -> Result<RegionOptions, String> {
+    if !(r.region_margin > 0.0 && r.region_margin < 1.0) {
+        return Err(format!("--region-margin must be in (0, 1), got {}", r.region_margin));
+    }
+    if !(3..=64).contains(&r.region_sides) {
+        return Err(format!("--region-sides must be in 3..=64, got {}", r.region_sides));
+    }
+    Ok(RegionOptions {
+        sides: r.region_sides,
+        margin_fraction: r.region_margin,
+    })
+}
+
+/// Certifies the regions of grasp `k` of `report` and stores them in it.
+fn add_regions(planner: &Planner, report: &mut PlanReport, k: usize, r: &RegionArgs) -> CliResult {
+    let g = &report.grasps[k];
+    let regions = grasp_regions(planner, g, &region_options(r)?).map_err(|e| e.to_string())?;
+    let (json, cert) = regions.to_json(&g.faces);
+    let g = &mut report.grasps[k];
+    g.regions = Some(json);
+    g.regions_certificate = Some(cert);
+    Ok(())
+}
+
+fn run_regions(a: RegionsArgs) -> CliResult {
+    let text = std::fs::read_to_string(&a.plan).map_err(|e| format!("{}: {e}", a.plan.display()))?;
+    let mut report: PlanReport =
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a quadgrasp plan: {e}", a.plan.display()))?;
+    let object = load(&a.mesh)?;
+    let options = PlanOptions {
+        mu: report.mu,
+        center_of_mass: Some(Vec3::from(report.center_of_mass)),
+        inset: a.inset,
+        ..PlanOptions::default()
+    };
+    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let chosen: Vec<usize> = match a.grasp {
+        Some(k) if k >= report.grasps.len() => {
+            return Err(format!(
+                "the plan has {} grasps; --grasp {k} does not exist",
+                report.grasps.len()
+            ))
+        }
+        Some(k) => vec![k],
+        None => (0..report.grasps.len()).collect(),
+    };
+    if chosen.is_empty() {
+        eprintln!("{}: the plan has no grasp, so there are no regions", a.plan.display());
+    }
+    for &k in &chosen {
+        let g = &report.grasps[k];
+        if let Some(f) = g.contacts.iter().find(|c| c.face >= object.faces.len()) {
+            return Err(format!("grasp {k}: face {} is not a face of {}", f.face, object.name));
+        }
+        if !g.force_closure {
+            return Err(format!("grasp {k} is not force closure: it has no regions"));
+        }
+        add_regions(&planner, &mut report, k, &a.region).map_err(|e| format!("grasp {k}: {e}"))?;
+    }
+    match &a.json {
+        Some(t) => write_output(
+            t,
+            &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),
+        ),
+        None => {
+            for &k in &chosen {
+                let g = &report.grasps[k];
+                let (Some(regions), Some(cert)) = (&g.regions, &g.regions_certificate) else {
+                    continue;
+                };
+                say!(
+                    "grasp {k} on {:?}: eps_L1 (m = {}) {:.4}, certified margin {:.4}, baseline disk {:.4}",
+                    g.faces,
+                    cert.pyramid_sides,
+                    cert.epsilon,
+                    cert.margin,
+                    cert.baseline_radius
+                );
+                for r in regions {
+                    let face = polygon_inradius(&inset_face(&planner, r.face));
+                    say!(
+                        "  face {:>4}: inradius {:.4} ({:.2} of the face's, {:.2} x baseline), area {:.4}, {} vertices",
+                        r.face,
+                        r.inradius,
+                        r.inradius / face,
+                        r.inradius / cert.baseline_radius,
+                        r.area,
+                        r.polygon.len()
+                    );
+                }
+            }
+            Ok(())
+        }
+    }
 }
 
 fn write_pictures(report: &PlanReport, p: &PictureArgs) -> CliResult {
@@ -696,7 +844,17 @@ fn run_evaluate(a: EvaluateArgs) -> CliResult {
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
-    let report = quadgrasp::evaluate::evaluate(&planner, &contacts)?;
+    let mut report = quadgrasp::evaluate::evaluate(&planner, &contacts)?;
+    let regions_text = match &a.regions {
+        Some(p) => Some(std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?),
+        None => None,
+    };
+    quadgrasp::evaluate::add_region_check(
+        &mut report,
+        regions_text.as_deref().unwrap_or(&text),
+        a.grasp_index,
+        object.mass.bbox_diagonal,
+    )?;
     write_output(
         "-",
         &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),

@@ -468,6 +468,8 @@ impl<'a> Planner<'a> {
             equilibrium_residual: check.equilibrium_residual,
             force_closure: check.force_closure,
             metrics: Some(self.metrics_of(&points, &normals)),
+            regions: None,
+            regions_certificate: None,
         }
     }
 }

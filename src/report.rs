@@ -99,6 +99,34 @@ pub struct GraspJson {
     /// Standard grasp metrics; absent only in reports written before they existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub metrics: Option<serde_json::Value>,
+    /// Independent contact regions, one per contact (`plan --regions`, see `regions`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regions: Option<Vec<RegionJson>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regions_certificate: Option<RegionCertificateJson>,
+}
+
+/// One finger's certified region: any point of it, with any points of the other regions, is force closure.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct RegionJson {
+    pub face: usize,
+    /// Convex polygon in the face plane, counter-clockwise seen from outside.
+    pub polygon: Vec<[f64; 3]>,
+    pub inradius: f64,
+    pub area: f64,
+}
+
+/// What certifies a grasp's regions.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct RegionCertificateJson {
+    pub method: String,
+    /// Every combination in the regions has ε_L1 (inscribed pyramids of `pyramid_sides`) ≥ margin.
+    pub margin: f64,
+    pub pyramid_sides: usize,
+    /// ε_L1 of the grasp itself with the same pyramids.
+    pub epsilon: f64,
+    /// Radius of the disks the perturbation bound (ε − margin)·r_max/√(1+μ²) certifies, for comparison.
+    pub baseline_radius: f64,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]

@@ -271,6 +271,16 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
             }
 
             let normal = from_array(c.normal);
+            if let Some(region) = report.grasps[k].regions.as_ref().and_then(|r| r.get(finger)) {
+                // lifted off the face by a hair so it does not z-fight with the object
+                let lift = -1e-3 * diag * normal.normalize();
+                let vs: Vec<Vec3> = region.polygon.iter().map(|&v| from_array(v) + lift).collect();
+                let region_material = materials.len();
+                materials.push(material(format!("region {finger}"), rgb, 0.6));
+                let mut patch = TriMesh::default();
+                patch.polygon(&vs, &(-normal).normalize());
+                meshes.push((format!("region {finger}"), region_material, patch));
+            }
             if normal.norm() > 1e-12 && mu > 0.0 {
                 let length = CONE_LENGTH * diag;
                 let mut cone = TriMesh::default();

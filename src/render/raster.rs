@@ -3,7 +3,9 @@
 use tiny_skia::{Color, FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash, Transform};
 
 use super::font;
-use super::scene::{finger_colour, Panel, Pt, Rgb, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
+use super::scene::{
+    finger_colour, Panel, Pt, Rgb, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, REGION_ALPHA, TEXT,
+};
 use super::RenderError;
 
 fn paint(c: Rgb, alpha: f64) -> Paint<'static> {
@@ -65,6 +67,13 @@ fn text(pixmap: &mut Pixmap, text: &str, x: f64, baseline: f64, font: f64, centr
 /// Cones, force heads and contact points whose contact is (`hidden`) or is not behind the object.
 fn overlay(pixmap: &mut Pixmap, panel: &Panel, hidden: bool, t: Transform) {
     let edge = stroke(panel.stroke);
+    for r in panel.regions.iter().filter(|r| r.hidden == hidden) {
+        if let Some(path) = polyline(&r.points, true) {
+            let colour = finger_colour(r.finger);
+            pixmap.fill_path(&path, &paint(colour, REGION_ALPHA), FillRule::Winding, t, None);
+            pixmap.stroke_path(&path, &paint(colour, 1.0), &edge, t, None);
+        }
+    }
     for c in panel.cones.iter().filter(|c| c.hidden == hidden) {
         let colour = finger_colour(c.finger);
         if let Some(path) = polyline(&c.outline, true) {

@@ -68,6 +68,16 @@ pub(crate) struct Contact {
     pub radius: f64,
 }
 
+/// A certified contact region (`plan --regions`), drawn on its face under the contact.
+pub(crate) struct RegionShape {
+    pub finger: usize,
+    pub hidden: bool,
+    pub points: Vec<Pt>,
+}
+
+/// Opacity of the contact regions' fill.
+pub(crate) const REGION_ALPHA: f64 = 0.45;
+
 pub(crate) struct Label {
     pub id: usize,
     pub at: Pt,
@@ -87,6 +97,7 @@ pub(crate) struct Panel {
     pub cones: Vec<Cone>,
     pub forces: Vec<Force>,
     pub contacts: Vec<Contact>,
+    pub regions: Vec<RegionShape>,
     pub labels: Vec<Label>,
     pub legend: Legend,
 }
@@ -123,6 +134,7 @@ pub(crate) fn build(report: &PlanReport, opts: &RenderOptions, grasps: &[usize])
                 cones: Vec::new(),
                 forces: Vec::new(),
                 contacts: Vec::new(),
+                regions: Vec::new(),
                 labels: Vec::new(),
                 legend: legend(report, grasp, &layout, ph),
             };
@@ -185,6 +197,17 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
     let (lo, hi) = (bbox.min - tol, bbox.max + tol);
     let length = CONE_LENGTH * diag;
     let mu = if mu.is_finite() { mu.max(0.0) } else { 0.0 };
+    for (finger, r) in grasp.regions.iter().flatten().enumerate() {
+        let normal = grasp
+            .contacts
+            .get(finger)
+            .map_or(Vec3::zeros(), |c| from_array(c.normal));
+        panel.regions.push(RegionShape {
+            finger,
+            hidden: normal.dot(&cam.toward_viewer) >= 0.0,
+            points: r.polygon.iter().map(|&v| cam.project(&from_array(v))).collect(),
+        });
+    }
     for (finger, c) in grasp.contacts.iter().enumerate() {
         let p = from_array(c.point);
         let normal = from_array(c.normal);

@@ -2,7 +2,9 @@
 
 use std::fmt::Write;
 
-use super::scene::{finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, TEXT};
+use super::scene::{
+    finger_colour, fixed, Panel, Pt, Scene, BACKGROUND, CONE_ALPHA, EDGE, FACE_ALPHA, REGION_ALPHA, TEXT,
+};
 
 fn n(x: f64) -> String {
     fixed(x, 2)
@@ -136,6 +138,16 @@ pub(crate) fn write(scene: &Scene) -> String {
 fn overlay(s: &mut String, panel: &Panel, hidden: bool) {
     let sw = n(panel.stroke);
     let flag = if hidden { r#" data-hidden="true""# } else { "" };
+    for r in panel.regions.iter().filter(|r| r.hidden == hidden) {
+        let colour = finger_colour(r.finger).hex();
+        let _ = writeln!(
+            s,
+            r#"<polygon class="region" data-finger="{}"{flag} points="{}" fill="{colour}" fill-opacity="{}" stroke="{colour}" stroke-width="{sw}"/>"#,
+            r.finger,
+            points(&r.points),
+            fixed(REGION_ALPHA, 2)
+        );
+    }
     for c in panel.cones.iter().filter(|c| c.hidden == hidden) {
         let colour = finger_colour(c.finger).hex();
         let _ = writeln!(
