@@ -1,8 +1,11 @@
 //! Region sizes and times on the bundled meshes: for every emitted grasp of `plan`, the smallest and
 //! largest region inradius relative to its inset face's inradius and to the baseline disk
-//! (ε − η)·r_max/√(1+μ²), and the median time per grasp.
+//! (ε − η)·r_max/√(1+μ²) — also clipped, min(baseline, the contact's distance to its face's edges), the
+//! largest disk about the contact any region inside the face can hold (over the contacts not on an edge;
+//! `inf` when all are) — and the median time per grasp.
 //! `cargo run --release --no-default-features --example regions [SIDES] [MARGIN_FRACTION]`
 
+use quadgrasp::geom::from_array;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::regions::{grasp_regions, inset_face, polygon_inradius, RegionOptions};
 use quadgrasp::screen::cpu::CpuScreen;
@@ -37,8 +40,8 @@ fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes");
     println!("pyramid sides {sides}, margin {margin_fraction} eps");
     println!(
-        "{:<26} {:>5} {:>8} {:>9} {:>9} {:>9} {:>9} {:>6} {:>8}",
-        "mesh", "grasp", "eps", "baseline", "min r", "min/base", "min/face", "cons", "ms"
+        "{:<26} {:>5} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6} {:>8}",
+        "mesh", "grasp", "eps", "baseline", "min r", "min/base", "min/clip", "min/face", "cons", "ms"
     );
     for name in MESHES {
         let object = Object::load(&dir.join(name)).unwrap();
@@ -62,14 +65,34 @@ fn main() {
                         .map(|(i, x)| (i, x.inradius))
                         .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
                     let face_r = polygon_inradius(&inset_face(&planner, g.contacts[imin].face));
+                    let vs_clipped = (0..4)
+                        .map(|i| {
+                            let face = inset_face(&planner, g.contacts[i].face);
+                            let p = from_array(g.contacts[i].point);
+                            let n = from_array(g.contacts[i].normal);
+                            let clearance = (0..face.len())
+                                .map(|j| {
+                                    let e = face[(j + 1) % face.len()] - face[j];
+                                    e.cross(&(p - face[j])).dot(&-n) / e.norm()
+                                })
+                                .fold(f64::INFINITY, f64::min);
+                            // a contact on its face's edge (optimised contacts) has no disk about it in the face
+                            if clearance > 1e-9 * object.mass.bbox_diagonal {
+                                r.regions[i].inradius / r.baseline_radius.min(clearance)
+                            } else {
+                                f64::INFINITY
+                            }
+                        })
+                        .fold(f64::INFINITY, f64::min);
                     println!(
-                        "{:<26} {:>5} {:>8.4} {:>9.4} {:>9.4} {:>9.2} {:>9.3} {:>6} {:>8.2}",
+                        "{:<26} {:>5} {:>8.4} {:>9.4} {:>9.4} {:>9.2} {:>9.2} {:>9.3} {:>6} {:>8.2}",
                         name,
                         k,
                         r.epsilon,
                         r.baseline_radius,
                         rmin,
                         rmin / r.baseline_radius,
+                        vs_clipped,
                         rmin / face_r,
                         r.constraints,
                         times[4]
