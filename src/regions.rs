@@ -28,8 +28,10 @@
 //! Robustness: the hull is the project's quickhull, whose facets are planes through input points and hold
 //! every input point to within 10 of its tolerances (≤ 1e-6 of the spread); (*) is imposed for every
 //! primitive within [`FACET_BAND`] of a facet plane (a superset of its vertices, so that a flat facet split
-//! into several simplices constrains all of its points). Sampled combinations are checked independently in
-//! `tests/regions.rs`.
+//! into several simplices constrains all of its points). What rests on the hull rather than on this
+//! module: that the normal cones of the computed facets cover every direction. That is exact for an exact
+//! hull; the computed one is off by at most its tolerance, many orders below the margin η (about 1e-2).
+//! Sampled combinations are checked independently, with their own LP, in `tests/regions.rs`.
 
 use crate::geom::{from_array, tangent_basis, to_array, Vec3};
 use crate::lp::{LpStatus, Simplex};
