@@ -68,7 +68,7 @@ fn wrenches(points: &[V3; 4], normals: &[V3; 4], mu: f64, m: usize, c: &V3, r: f
 /// (the origin strictly inside their hull).
 fn lp_force_closure(w: &DMatrix<f64>) -> bool {
     let sv = w.clone().svd(false, false).singular_values;
-    if !(sv.min() > 1e-9 * sv.max()) {
+    if sv.min() <= 1e-9 * sv.max() {
         return false;
     }
     let n = w.ncols();
