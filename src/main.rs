@@ -191,6 +191,10 @@ struct PlanArgs {
     /// and ranks every set: the reference, with Table 1's counts). Both give the same face sets.
     #[arg(long, default_value = "best-first")]
     search: SearchMode,
+    /// Fingertip radius in object units: faces narrower than the finger take no part, and contacts
+    /// keep this distance from every face edge (then --inset applies). 0 = point fingers.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    finger_radius: f64,
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
@@ -350,6 +354,7 @@ fn run_plan(a: PlanArgs) -> CliResult {
         position: a.position,
         contacts: a.contacts,
         search: a.search,
+        finger_radius: a.finger_radius,
     };
     install_interrupt_handler();
     let spinner = search_spinner(&object.name);
@@ -369,6 +374,15 @@ fn run_plan(a: PlanArgs) -> CliResult {
         .with_stop(&INTERRUPTED)
         .with_progress(&show);
     let mut screen = make_screen(&a.common.backend)?;
+    let too_small = planner.faces_too_small();
+    if too_small > 0 {
+        eprintln!(
+            "{}: {too_small} of {} faces are narrower than the finger (radius {}) and take no part",
+            object.name,
+            object.faces.len(),
+            a.finger_radius
+        );
+    }
     if a.search == SearchMode::Exhaustive {
         let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
         screen.set_progress(Box::new(move |done, _| bar.set_position(done)));

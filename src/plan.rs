@@ -40,6 +40,10 @@ pub enum PlanError {
     TooFewFaces(usize),
     #[error("interrupted")]
     Interrupted,
+    #[error("--top must be at least 1")]
+    NoSetsAsked,
+    #[error("--finger-radius must be a finite number >= 0, got {0}")]
+    BadFingerRadius(f64),
 }
 
 /// A loaded object: its mesh, planar convex faces and mass properties.
@@ -112,6 +116,10 @@ pub struct PlanOptions {
     pub contacts: ContactRule,
     /// How the best sets are found.
     pub search: SearchMode,
+    /// Fingertip radius (object units): a face takes part only if its polygon shrunk inwards by it is
+    /// non-empty, and contacts lie in that shrunk polygon (then `inset` applies inside it). 0 = the
+    /// paper's point fingers.
+    pub finger_radius: f64,
 }
 
 /// How `plan` finds its best face sets; both give the same sets and values.
@@ -143,6 +151,7 @@ impl Default for PlanOptions {
             position: PositionMode::Exact,
             contacts: ContactRule::Optimized,
             search: SearchMode::BestFirst,
+            finger_radius: 0.0,
         }
     }
 }
@@ -212,13 +221,28 @@ impl<'a> Planner<'a> {
             center_of_mass: com,
             torque_scale: r_max,
         };
+        if options.top == 0 {
+            return Err(PlanError::NoSetsAsked);
+        }
+        if !(options.finger_radius >= 0.0 && options.finger_radius.is_finite()) {
+            return Err(PlanError::BadFingerRadius(options.finger_radius));
+        }
+        // Contact polygons: each face shrunk by the finger radius (empty: the face takes no part),
+        // then about its centroid by the inset.
         let scaled = object
             .faces
             .iter()
             .map(|f| {
-                f.vertices
+                let (polygon, centroid) = if options.finger_radius > 0.0 {
+                    let p = shrink_polygon(&f.vertices, &f.normal, options.finger_radius);
+                    let c = polygon_centroid(&p);
+                    (p, c)
+                } else {
+                    (f.vertices.clone(), f.centroid)
+                };
+                polygon
                     .iter()
-                    .map(|v| ((f.centroid + (v - f.centroid) * (1.0 - options.inset)) - com) / r_max)
+                    .map(|v| ((centroid + (v - centroid) * (1.0 - options.inset)) - com) / r_max)
                     .collect()
             })
             .collect();
@@ -264,8 +288,16 @@ impl<'a> Planner<'a> {
         1e-9 * self.object.mass.bbox_diagonal
     }
 
+    /// Faces whose contact polygon is empty (narrower than the finger): no set with one is valid.
+    pub fn faces_too_small(&self) -> usize {
+        self.scaled.iter().filter(|p| p.is_empty()).count()
+    }
+
     /// Position phase of one orientation survivor: its force directions if it passes.
     pub(crate) fn position_of(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
+        if set.iter().any(|&i| self.scaled[i as usize].is_empty()) {
+            return None;
+        }
         let n = set.map(|i| self.normals[i as usize]);
         let directions = force_directions(&n, &self.friction)?;
         solver
@@ -454,6 +486,7 @@ impl<'a> Planner<'a> {
             position_mode: self.options.position.name().to_string(),
             faces: self.object.face_json(),
             search: self.options.search.name().to_string(),
+            finger_radius: self.options.finger_radius,
             counts,
             timings_ms: Timings {
                 load: self.object.load_ms,
@@ -584,6 +617,77 @@ pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64) -> Vec<(usize, Qual
             .then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
     });
     order
+}
+
+/// A convex polygon (counter-clockwise seen from outside, `normal` pointing inwards) shrunk inwards by
+/// `r`: the intersection of its edges' half-planes moved in by `r` (empty when it vanishes). The
+/// result keeps the orientation; near-duplicate vertices are merged.
+pub fn shrink_polygon(polygon: &[Vec3], normal: &Vec3, r: f64) -> Vec<Vec3> {
+    let n = polygon.len();
+    let centre = polygon.iter().sum::<Vec3>() / n as f64;
+    let scale = polygon.iter().map(|v| (v - centre).norm()).fold(0.0, f64::max);
+    let mut out: Vec<Vec3> = polygon.to_vec();
+    for e in 0..n {
+        let (a, b) = (polygon[e], polygon[(e + 1) % n]);
+        let Some(mut m) = normal.cross(&(b - a)).try_normalize(1e-300) else {
+            continue;
+        };
+        if m.dot(&(centre - a)) < 0.0 {
+            m = -m;
+        }
+        // keep m·(x − a) ≥ r (Sutherland–Hodgman against one line)
+        let side = |x: &Vec3| m.dot(&(x - a)) - r;
+        let mut next = Vec::with_capacity(out.len() + 1);
+        for k in 0..out.len() {
+            let (p, q) = (out[k], out[(k + 1) % out.len()]);
+            let (sp, sq) = (side(&p), side(&q));
+            if sp >= 0.0 {
+                next.push(p);
+            }
+            if (sp >= 0.0) != (sq >= 0.0) {
+                next.push(p + (q - p) * (sp / (sp - sq)));
+            }
+        }
+        next.dedup_by(|x, y| (*x - *y).norm() <= 1e-12 * scale);
+        if next.len() > 1 && (next[0] - next[next.len() - 1]).norm() <= 1e-12 * scale {
+            next.pop();
+        }
+        out = next;
+        if out.len() < 3 {
+            return Vec::new();
+        }
+    }
+    if polygon_area(&out, normal) <= 1e-18 * scale * scale {
+        return Vec::new();
+    }
+    out
+}
+
+/// Area of a planar polygon with normal `normal`.
+fn polygon_area(p: &[Vec3], normal: &Vec3) -> f64 {
+    let mut twice = Vec3::zeros();
+    for k in 0..p.len() {
+        twice += p[k].cross(&p[(k + 1) % p.len()]);
+    }
+    (twice.dot(normal) / 2.0).abs()
+}
+
+/// Area centroid of a convex planar polygon (the vertex mean if it has no area).
+fn polygon_centroid(p: &[Vec3]) -> Vec3 {
+    if p.is_empty() {
+        return Vec3::zeros();
+    }
+    let (mut area, mut moment) = (0.0, Vec3::zeros());
+    for k in 1..p.len().saturating_sub(1) {
+        let a = (p[k] - p[0]).cross(&(p[k + 1] - p[0])).norm() / 2.0;
+        area += a;
+        moment += (p[0] + p[k] + p[k + 1]) / 3.0 * a;
+    }
+    if area > 0.0 {
+        moment / area
+    } else {
+        p.iter().sum::<Vec3>() / p.len() as f64
+    }
 }
 
 fn ms(t: Instant) -> f64 {

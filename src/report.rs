@@ -149,6 +149,9 @@ pub struct PlanReport {
     /// "best-first" or "exhaustive" (plans of schema 1 were exhaustive).
     #[serde(default = "exhaustive")]
     pub search: String,
+    /// Fingertip radius the contact polygons were shrunk by (0: point fingers).
+    #[serde(default)]
+    pub finger_radius: f64,
     pub faces: Vec<FaceJson>,
     pub counts: Counts,
     pub timings_ms: Timings,

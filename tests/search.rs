@@ -113,3 +113,75 @@ proptest! {
         prop_assert_eq!(best_first, exhaustive, "{} faces", object.faces.len());
     }
 }
+
+#[test]
+fn shrinking_a_polygon_by_the_finger_radius() {
+    use quadgrasp::plan::shrink_polygon;
+    let n = Vec3::new(0.0, 0.0, -1.0); // inward normal of a face seen from +z
+    let square = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]].map(|[x, y]| Vec3::new(x, y, 0.0));
+    let s = shrink_polygon(&square, &n, 0.25);
+    assert_eq!(s.len(), 4);
+    for v in &s {
+        assert!((v.x - 0.25).abs() < 1e-12 || (v.x - 1.75).abs() < 1e-12, "{v:?}");
+        assert!((v.y - 0.25).abs() < 1e-12 || (v.y - 1.75).abs() < 1e-12, "{v:?}");
+    }
+    assert!(
+        shrink_polygon(&square, &n, 1.0).is_empty(),
+        "a 2-wide square holds no finger of radius 1"
+    );
+    // an equilateral triangle of inradius 1: shrunk by 0.5 it is the same triangle scaled by 1/2
+    let tri: Vec<Vec3> = (0..3)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / 3.0;
+            Vec3::new(2.0 * t.cos(), 2.0 * t.sin(), 0.0)
+        })
+        .collect();
+    let s = shrink_polygon(&tri, &n, 0.5);
+    assert_eq!(s.len(), 3);
+    for v in &s {
+        assert!((v.norm() - 1.0).abs() < 1e-12, "{v:?}");
+    }
+    assert!(shrink_polygon(&tri, &n, 1.0 + 1e-9).is_empty());
+}
+
+#[test]
+fn contacts_keep_the_finger_radius_from_every_face_edge() {
+    let object = load("l_bracket.obj");
+    let r = 0.05 * object.mass.bbox_diagonal;
+    for search in [SearchMode::BestFirst, SearchMode::Exhaustive] {
+        let report = plan_object(
+            &object,
+            PlanOptions {
+                finger_radius: r,
+                search,
+                ..PlanOptions::default()
+            },
+        );
+        assert_eq!(report.finger_radius, r);
+        assert!(!report.grasps.is_empty());
+        for g in &report.grasps {
+            for c in &g.contacts {
+                let f = &object.faces[c.face];
+                let p = Vec3::from(c.point);
+                for k in 0..f.vertices.len() {
+                    let (a, b) = (f.vertices[k], f.vertices[(k + 1) % f.vertices.len()]);
+                    let d = (p - a).cross(&(b - a)).norm() / (b - a).norm();
+                    assert!(
+                        d >= r * (1.0 - 1e-9),
+                        "{search:?}: contact {d} from an edge of face {}",
+                        c.face
+                    );
+                }
+            }
+        }
+    }
+    // a finger wider than every face leaves no set: a valid, empty answer
+    let report = plan_object(
+        &object,
+        PlanOptions {
+            finger_radius: object.mass.bbox_diagonal,
+            ..PlanOptions::default()
+        },
+    );
+    assert!(report.face_sets.is_empty() && report.grasps.is_empty());
+}

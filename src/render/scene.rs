@@ -319,7 +319,15 @@ fn legend(report: &PlanReport, grasp: Option<usize>, layout: &PanelLayout, heigh
         .map(|(i, s)| ((x, baseline(i)), s))
         .chain(std::iter::once((
             (mu_x, baseline(2)),
-            format!("μ = {}", fixed(report.mu, 3)),
+            if report.finger_radius > 0.0 {
+                format!(
+                    "μ = {}, finger radius {}",
+                    fixed(report.mu, 3),
+                    fixed(report.finger_radius, 4)
+                )
+            } else {
+                format!("μ = {}", fixed(report.mu, 3))
+            },
         )))
         .collect();
     Legend {
