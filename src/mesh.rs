@@ -10,6 +10,9 @@ use std::path::Path;
 
 use crate::geom::Vec3;
 
+mod ply;
+mod solid;
+
 /// Vertices closer than this fraction of the bounding-box diagonal are the same vertex.
 pub const WELD_TOLERANCE: f64 = 1e-9;
 /// A triangle whose area is below this fraction of diagonal² has no usable normal.
@@ -92,7 +95,37 @@ pub enum MeshError {
     },
     #[error("the mesh encloses (almost) no volume: |{volume:e}| <= {tolerance:e}")]
     ZeroVolume { volume: f64, tolerance: f64 },
+    #[error(
+        "the object's size (bounding-box diagonal {diagonal:e}) is outside the supported range \
+         {MIN_DIAGONAL:e} to {MAX_DIAGONAL:e}: rescale it (change its units)"
+    )]
+    SizeOutOfRange { diagonal: f64 },
+    #[error(
+        "the object lies {ratio:.1e} of its own size from the origin (limit {MAX_OFFSET_RATIO:e}): coordinates \
+         this far out keep too few digits of its shape to place contacts on it; move it near the origin"
+    )]
+    FarFromOrigin { ratio: f64 },
+    #[error("the surface pinches at vertex {vertex} ({p:?}): solids touching at a point are not one solid")]
+    PinchedVertex { vertex: usize, p: [f64; 3] },
+    #[error("the mesh holds {count} separate solids: quadgrasp grasps one solid; split the file")]
+    SeparateSolids { count: usize },
+    #[error(
+        "the mesh has {count} closed surfaces, one inside another (a cavity or a nested solid): only the \
+         outer surface can be touched; remove the inner one (a cavity also moves the centre of mass: give --com)"
+    )]
+    NestedShells { count: usize },
+    #[error("self-intersecting surface: triangles {a} and {b} cross each other")]
+    SelfIntersection { a: usize, b: usize },
 }
+
+/// Smallest and largest bounding-box diagonal accepted: volumes (diagonal³) and wrench products stay
+/// far from underflow and overflow, and any physical unit fits.
+pub const MIN_DIAGONAL: f64 = 1e-30;
+pub const MAX_DIAGONAL: f64 = 1e30;
+/// Largest distance of the bounding-box centre from the origin, in diagonals: a world coordinate then
+/// carries the object's shape to 1e6 × 2.2e-16 ≈ 2e-10 of its size, well inside the 1e-7 the
+/// verification allows (at 1e12 diagonals contacts would be 3.5e-5 off the surface).
+pub const MAX_OFFSET_RATIO: f64 = 1e6;
 
 /// Reads a mesh file and returns it welded, validated and oriented outward.
 pub fn load_mesh(path: &Path) -> Result<TriMesh, MeshError> {
@@ -112,12 +145,24 @@ pub fn parse_mesh(bytes: &[u8], file_name: &str) -> Result<TriMesh, MeshError> {
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(MeshError::Empty);
     }
-    let (vertices, triangles) = match detect_format(bytes, file_name) {
+    let format = detect_format(bytes, file_name);
+    // A UTF-8 byte-order mark is not part of any text format (a binary STL header may start with anything).
+    let bytes = match format {
+        Some(Format::BinaryStl) => bytes,
+        _ => bytes.strip_prefix(BOM).unwrap_or(bytes),
+    };
+    let (vertices, triangles) = match format {
         Some(Format::BinaryStl) => read_binary_stl(bytes, file_name)?,
         Some(Format::AsciiStl) => read_ascii_stl(bytes, file_name)?,
         Some(Format::Obj) => read_obj(bytes, file_name)?,
         Some(Format::Off) => read_off(bytes, file_name)?,
-        Some(Format::Ply) => read_ply(bytes, file_name)?,
+        Some(Format::Ply) => ply::read_ply(
+            bytes,
+            Fmt {
+                file: file_name,
+                format: "PLY",
+            },
+        )?,
         None => {
             return Err(MeshError::UnknownFormat {
                 file: file_name.to_string(),
@@ -126,6 +171,8 @@ pub fn parse_mesh(bytes: &[u8], file_name: &str) -> Result<TriMesh, MeshError> {
     };
     TriMesh::from_raw(vertices, triangles)
 }
+
+const BOM: &[u8] = b"\xEF\xBB\xBF";
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Format {
@@ -141,6 +188,7 @@ fn detect_format(bytes: &[u8], file_name: &str) -> Option<Format> {
     if binary_stl_count(bytes).is_some_and(|n| bytes.len() as u64 == 84 + 50 * n as u64) {
         return Some(Format::BinaryStl);
     }
+    let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
     let prefix = &bytes[..bytes.len().min(512)];
     let text_start = String::from_utf8_lossy(prefix).trim_start().to_ascii_lowercase();
     let first_token = text_start.split_whitespace().next().unwrap_or("");
@@ -158,21 +206,22 @@ fn detect_format(bytes: &[u8], file_name: &str) -> Option<Format> {
     if first_token == "ply" {
         return Some(Format::Ply);
     }
+    // by content before the extension: OBJ text saved as ".stl" is still OBJ
+    if looks_like_obj(bytes) {
+        return Some(Format::Obj);
+    }
     match ext.as_deref() {
         Some("obj") => Some(Format::Obj),
         Some("stl") => Some(Format::BinaryStl),
         Some("off") => Some(Format::Off),
         Some("ply") => Some(Format::Ply),
-        _ if looks_like_obj(bytes) => Some(Format::Obj),
         _ => None,
     }
 }
 
 /// An extension-less file is OBJ when it is text whose records are OBJ records and has a face.
 fn looks_like_obj(bytes: &[u8]) -> bool {
-    let Ok(text) = std::str::from_utf8(bytes) else {
-        return false;
-    };
+    let text = String::from_utf8_lossy(bytes);
     let mut has_face = false;
     for line in text
         .lines()
@@ -238,11 +287,12 @@ struct Fmt<'a> {
 }
 
 impl Fmt<'_> {
+    /// Details may quote a parser crate's text: kept to one short printable line.
     fn parse(self, detail: impl Into<String>) -> MeshError {
         MeshError::Parse {
             file: self.file.to_string(),
             format: self.format,
-            detail: detail.into(),
+            detail: one_line(&detail.into()),
         }
     }
 
@@ -250,9 +300,41 @@ impl Fmt<'_> {
         MeshError::Truncated {
             file: self.file.to_string(),
             format: self.format,
-            detail: detail.into(),
+            detail: one_line(&detail.into()),
         }
     }
+}
+
+/// The longest message detail kept; past it the text is cut with an ellipsis.
+const MAX_DETAIL: usize = 200;
+
+/// `text` as one line of printable characters: line breaks become spaces, other control characters
+/// (NUL, escape sequences) are written as `\u{..}` escapes, and the result is cut at [`MAX_DETAIL`]
+/// characters. Every error message that may quote input goes through it.
+pub fn one_line(text: &str) -> String {
+    let mut out = String::new();
+    for (n, c) in text.chars().enumerate() {
+        if n == MAX_DETAIL {
+            out.push('…');
+            break;
+        }
+        match c {
+            '\n' | '\r' | '\t' => out.push(' '),
+            c if c.is_control() => out.extend(c.escape_default()),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A few bytes of the input quoted in a message: lossy UTF-8, one line, at most 40 characters.
+fn shown(bytes: &[u8]) -> String {
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(160)]);
+    let mut s: String = one_line(&text).chars().take(40).collect();
+    if text.chars().count() > 40 {
+        s.push('…');
+    }
+    format!("\"{s}\"")
 }
 
 fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
@@ -266,6 +348,17 @@ fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     })?;
     let expected = 84 + 50 * count as u64;
     let actual = bytes.len() as u64;
+    if actual != expected
+        && !bytes[..bytes.len().min(512)]
+            .iter()
+            .any(|&b| matches!(b, 0..=8 | 14..=31 | 127))
+    {
+        return Err(Fmt {
+            file: file_name,
+            format: "STL",
+        }
+        .parse("text that is neither ASCII STL (it would start with \"solid\") nor OBJ, OFF or PLY"));
+    }
     if actual < expected {
         return Err(Fmt {
             file: file_name,
@@ -324,7 +417,9 @@ fn read_obj(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
         single_index: false,
         ..Default::default()
     };
-    let mut reader = std::io::BufReader::new(bytes);
+    // Non-UTF-8 bytes (a Latin-1 comment) become U+FFFD: harmless in a comment, a parse error in data.
+    let text = String::from_utf8_lossy(bytes);
+    let mut reader = std::io::BufReader::new(text.as_bytes());
     // Materials are irrelevant to geometry; a missing .mtl must not fail the load.
     let (models, _materials) = tobj::load_obj_buf(&mut reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
         .map_err(|e| match e {
@@ -452,89 +547,6 @@ fn read_off(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     Ok((vertices, triangles))
 }
 
-fn read_ply(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
-    use ply_rs::ply::Property;
-    let format = "PLY";
-    let parse_err = |detail: String| {
-        Fmt {
-            file: file_name,
-            format,
-        }
-        .parse(detail)
-    };
-    let parser = ply_rs::parser::Parser::<ply_rs::ply::DefaultElement>::new();
-    let mut cursor = Cursor::new(bytes);
-    let ply = parser.read_ply(&mut cursor).map_err(|e| {
-        // ply-rs folds the cause of a failed element read into its message text.
-        if e.kind() == std::io::ErrorKind::UnexpectedEof || e.to_string().contains("UnexpectedEof") {
-            Fmt {
-                file: file_name,
-                format,
-            }
-            .truncated(e.to_string())
-        } else {
-            parse_err(e.to_string())
-        }
-    })?;
-
-    fn scalar(p: &Property) -> Option<f64> {
-        Some(match *p {
-            Property::Char(v) => v as f64,
-            Property::UChar(v) => v as f64,
-            Property::Short(v) => v as f64,
-            Property::UShort(v) => v as f64,
-            Property::Int(v) => v as f64,
-            Property::UInt(v) => v as f64,
-            Property::Float(v) => v as f64,
-            Property::Double(v) => v,
-            _ => return None,
-        })
-    }
-    /// Negative indices become `usize::MAX` so that validation reports them as out of range.
-    fn index_list(p: &Property) -> Option<Vec<usize>> {
-        fn conv<T: Copy + TryInto<usize>>(v: &[T]) -> Vec<usize> {
-            v.iter().map(|&x| x.try_into().unwrap_or(usize::MAX)).collect()
-        }
-        Some(match p {
-            Property::ListChar(v) => conv(v),
-            Property::ListUChar(v) => conv(v),
-            Property::ListShort(v) => conv(v),
-            Property::ListUShort(v) => conv(v),
-            Property::ListInt(v) => conv(v),
-            Property::ListUInt(v) => conv(v),
-            _ => return None,
-        })
-    }
-
-    let empty = Vec::new();
-    let vertex_elems = ply.payload.get("vertex").unwrap_or(&empty);
-    let mut vertices = Vec::with_capacity(vertex_elems.len());
-    for (i, e) in vertex_elems.iter().enumerate() {
-        let coord = |name: &str| {
-            e.get(name)
-                .and_then(scalar)
-                .ok_or_else(|| parse_err(format!("vertex {i} has no numeric {name}")))
-        };
-        vertices.push(Vec3::new(coord("x")?, coord("y")?, coord("z")?));
-    }
-    let mut triangles = Vec::new();
-    for (i, e) in ply.payload.get("face").unwrap_or(&empty).iter().enumerate() {
-        let idx = e
-            .get("vertex_indices")
-            .or_else(|| e.get("vertex_index"))
-            .and_then(index_list)
-            .ok_or_else(|| parse_err(format!("face {i} has no integer vertex_indices list")))?;
-        if idx.len() < 3 {
-            return Err(parse_err(format!(
-                "face {i} has {} vertices, needs at least 3",
-                idx.len()
-            )));
-        }
-        triangles.extend((1..idx.len() - 1).map(|j| [idx[0], idx[j], idx[j + 1]]));
-    }
-    Ok((vertices, triangles))
-}
-
 fn arr(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
@@ -651,7 +663,17 @@ impl TriMesh {
             }
         }
         let (lo, hi) = bbox(used.iter().copied());
-        let diag = (hi - lo).norm();
+        // the diagonal from scaled extents, so that a huge object reports its size instead of inf
+        let extent = hi - lo;
+        let big = extent.amax();
+        let diag = if big > 0.0 { big * (extent / big).norm() } else { 0.0 };
+        if !(MIN_DIAGONAL..=MAX_DIAGONAL).contains(&diag) {
+            return Err(MeshError::SizeOutOfRange { diagonal: diag });
+        }
+        let ratio = ((hi + lo) * 0.5).amax() / diag;
+        if ratio > MAX_OFFSET_RATIO {
+            return Err(MeshError::FarFromOrigin { ratio });
+        }
         let (welded, weld_map) = weld(&used, WELD_TOLERANCE * diag);
         let mut tris: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| weld_map[remap[i]])).collect();
 
@@ -677,12 +699,17 @@ impl TriMesh {
         }
 
         check_topology(&welded, &tris)?;
+        solid::check_vertex_fans(&welded, &tris)?;
+        solid::check_one_shell(&welded, &tris)?;
 
         let volume6 = signed_volume6(&welded, &tris, &((lo + hi) * 0.5));
         let tolerance = ZERO_VOLUME_TOLERANCE * diag.powi(3);
         let volume = volume6 / 6.0;
         if volume.is_nan() || volume.abs() <= tolerance {
             return Err(MeshError::ZeroVolume { volume, tolerance });
+        }
+        if let Some((a, b)) = solid::self_intersection(&welded, &tris, diag) {
+            return Err(MeshError::SelfIntersection { a, b });
         }
         if volume6 < 0.0 {
             for t in &mut tris {

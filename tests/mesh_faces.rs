@@ -4,7 +4,7 @@ use quadgrasp::faces::{extract_faces, Face, FaceOptions};
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{load_mesh, parse_mesh, MeshError, TriMesh};
 
-const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes/");
+const MESHES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/meshes/");
 
 fn path(name: &str) -> std::path::PathBuf {
     std::path::Path::new(MESHES).join(name)
