@@ -53,8 +53,9 @@ pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInp
     Ok(list)
 }
 
-/// Distances relative to the bounding-box diagonal within which a point counts as on a face.
-const ON_FACE: f64 = 1e-6;
+/// Distances relative to the bounding-box diagonal within which a point counts as on a face: a face's
+/// plane and its real triangles differ by up to twice the face distance tolerance (1e-6, METHOD.md §3).
+const ON_FACE: f64 = 3e-6;
 /// Largest angle (radians) between a given normal and its face's.
 const NORMAL_ANGLE: f64 = 1e-4;
 

@@ -769,6 +769,23 @@ impl TriMesh {
         TriMesh { vertices, triangles }
     }
 
+    /// The point nearest to `p` on the triangles whose inward normal is within [`SNAP_ANGLE`] of `inward`
+    /// (the real triangles of a face), or `p` itself when there are none. A planar face merges triangles
+    /// that are only coplanar within the face tolerances (METHOD.md §3), so a point placed on the merged
+    /// polygon can be off the real surface by up to that tolerance; this puts it back on.
+    pub fn snap_to_surface(&self, p: &Vec3, inward: &Vec3) -> Vec3 {
+        let cos = SNAP_ANGLE.cos();
+        self.triangles
+            .iter()
+            .filter_map(|t| {
+                let (a, b, c) = (self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]);
+                let n = (c - a).cross(&(b - a)); // inward for an outward-wound triangle
+                (n.dot(inward) >= cos * n.norm() * inward.norm()).then(|| closest_on_triangle(p, &a, &b, &c))
+            })
+            .min_by(|x, y| (x - p).norm_squared().total_cmp(&(y - p).norm_squared()))
+            .unwrap_or(*p)
+    }
+
     /// Total surface area.
     pub fn surface_area(&self) -> f64 {
         self.triangles
@@ -779,6 +796,44 @@ impl TriMesh {
             })
             .sum()
     }
+}
+
+/// Largest angle (radians) between a face's normal and the triangles [`TriMesh::snap_to_surface`] puts
+/// points on: twice the face angle tolerance (a triangle is within it of its region's seed, the face
+/// normal is the region's mean).
+pub const SNAP_ANGLE: f64 = 2e-5;
+
+/// The point of triangle abc nearest to p (Ericson, Real-Time Collision Detection, 5.1.5).
+fn closest_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return *a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return *b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return *c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
 }
 
 /// Every undirected edge must have exactly two triangles that traverse it in opposite directions.

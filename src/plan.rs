@@ -446,8 +446,10 @@ impl<'a> Planner<'a> {
         rule: ContactRule,
     ) -> GraspJson {
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
-        let points: [Vec3; 4] = scaled.map(|p| com + p * r);
         let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
+        // on the real triangles, not just on the merged face polygon
+        let points: [Vec3; 4] =
+            std::array::from_fn(|k| self.object.mesh.snap_to_surface(&(com + scaled[k] * r), &normals[k]));
         let check = verify_grasp(&points, &normals, forces, &self.friction, &self.frame);
         // the class is what the lines actually form, not what the construction aimed at
         let grasp_type = classify_lines(scaled, forces);
