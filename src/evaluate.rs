@@ -4,9 +4,10 @@
 //! is an error naming the contact.
 
 use crate::geom::{from_array, to_array, Vec3};
-use crate::metrics::{grasp_metrics, ContactPoint};
+use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
 use crate::orientation::Friction;
 use crate::plan::{Object, Planner};
+use crate::position::PositionMode;
 use crate::screen::cpu::CpuScreen;
 use crate::verify::verify_grasp;
 use serde::Deserialize;
@@ -51,6 +52,46 @@ pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInp
         }
     }
     Ok(list)
+}
+
+/// The settings a plan JSON records, each `None` when absent.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlanSettings {
+    pub mu: Option<f64>,
+    pub center_of_mass: Option<Vec3>,
+    pub position: Option<PositionMode>,
+}
+
+/// Reads `mu`, `center_of_mass` and `position_mode` of a plan (or contacts file); a field that is present
+/// but malformed is an error, never silently replaced by the default.
+pub fn plan_settings(v: &Value) -> Result<PlanSettings, String> {
+    let mu = match v.get("mu") {
+        None | Some(Value::Null) => None,
+        Some(m) => Some(m.as_f64().ok_or_else(|| format!("\"mu\" must be a number, got {m}"))?),
+    };
+    let center_of_mass = match v.get("center_of_mass") {
+        None | Some(Value::Null) => None,
+        Some(c) => {
+            let xyz: Option<Vec<f64>> = c.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect());
+            match xyz.as_deref() {
+                Some(&[x, y, z]) if c.as_array().is_some_and(|a| a.len() == 3) => Some(Vec3::new(x, y, z)),
+                _ => return Err(format!("\"center_of_mass\" must be [x, y, z] numbers, got {c}")),
+            }
+        }
+    };
+    let position = match v.get("position_mode") {
+        None | Some(Value::Null) => None,
+        Some(p) => Some(
+            p.as_str()
+                .and_then(|s| s.parse::<PositionMode>().ok())
+                .ok_or_else(|| format!("\"position_mode\" must be \"exact\" or \"paper\", got {p}"))?,
+        ),
+    };
+    Ok(PlanSettings {
+        mu,
+        center_of_mass,
+        position,
+    })
 }
 
 /// Distances relative to the bounding-box diagonal within which a point counts as on a face: a face's
@@ -132,7 +173,7 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
         "center_of_mass": to_array(&planner.frame.center_of_mass),
         "torque_scale": planner.frame.torque_scale,
         "contacts": (0..4).map(|k| json!({"face": faces[k], "point": contacts[k].point, "normal": to_array(&normals[k])})).collect::<Vec<_>>(),
-        "force_closure": metrics.exact_cone_margin > 0.0,
+        "force_closure": force_closure(&metrics),
         "metrics": metrics,
     });
     match contacts.iter().filter(|c| c.force.is_some()).count() {
@@ -141,6 +182,13 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
             let forces: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].force.unwrap_or_default()));
             if let Some(k) = forces.iter().position(|f| !(f.norm() > 0.0)) {
                 return Err(format!("contact {k}: force direction is zero"));
+            }
+            // [1e308, 1e308, 1e308] is finite but its length is not: no direction can be taken from it
+            if let Some(k) = forces.iter().position(|f| !f.norm().is_finite()) {
+                return Err(format!(
+                    "contact {k}: force {:?} is out of range (its length overflows)",
+                    to_array(&forces[k])
+                ));
             }
             let forces = forces.map(|f| f.normalize());
             let fr = Friction::new(planner.options.mu).ok_or("bad friction coefficient")?;
@@ -158,6 +206,17 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
     }
     out["face_set"] = face_set_quality(planner, &faces)?;
     Ok(out)
+}
+
+/// Margins below this are within the exact-cone solver's accuracy (about 3e-9 seen at μ ≈ 1e-5): they
+/// decide nothing.
+pub const CLOSURE_TOLERANCE: f64 = 1e-8;
+
+/// One rule for the verdict: force closure when the inscribed 4-sided pyramid proves it (ε_L1 > tol;
+/// pyramid closure implies cone closure) or the exact-cone margin does (> tol). So ε_L1 clearly above 0
+/// can never come with `force_closure: false`.
+pub fn force_closure(m: &GraspMetrics) -> bool {
+    m.epsilon_l1_m4.max(m.exact_cone_margin) > CLOSURE_TOLERANCE
 }
 
 /// Q (and its factors and rank) of the grasp's face set among all valid sets, or `null` when the faces

@@ -154,6 +154,9 @@ struct PlanArgs {
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     json: Option<String>,
+    /// Give up after SECONDS: one-line error, exit 1, no output file.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    time_limit: Option<f64>,
     #[command(flatten)]
     picture: PictureArgs,
 }
@@ -187,6 +190,9 @@ struct ScreenArgs {
     /// Best face sets listed per mesh.
     #[arg(long, default_value_t = 5)]
     top: usize,
+    /// Give up after SECONDS: one-line error, exit 1, no partial output (a batch keeps its whole lines).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    time_limit: Option<f64>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -294,7 +300,42 @@ fn write_output(target: &str, text: &str) -> CliResult {
         .map_err(|e| format!("{target}: {e}"))
 }
 
+/// Set once outputs start being written: from then on the time limit no longer applies, so a run ends
+/// either with every output in place or with none (the watchdog holds the gate while it exits).
+static OUTPUT_GATE: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
+/// Temporary files being written during the run (survivors); removed if the time limit ends it.
+static PARTIAL_FILES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Starts the `--time-limit` watchdog: when the limit passes before outputs begin, it removes the
+/// temporary files, prints one line and exits with status 1 (whatever phase is running).
+fn start_time_limit(limit: Option<f64>, what: &str, left: &'static str) -> CliResult {
+    let Some(secs) = limit else { return Ok(()) };
+    if !(secs.is_finite() && secs > 0.0 && secs < 1e9) {
+        return Err(format!("--time-limit must be a positive number of seconds, got {secs}"));
+    }
+    let what = what.to_string();
+    std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_secs_f64(secs));
+        let gate = OUTPUT_GATE.lock().unwrap_or_else(|e| e.into_inner());
+        if *gate {
+            return;
+        }
+        for p in PARTIAL_FILES.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+            let _ = std::fs::remove_file(p);
+        }
+        eprintln!("error: {what}: time limit of {secs} s reached; {left}");
+        std::process::exit(1);
+    });
+    Ok(())
+}
+
+/// Closes the time-limit window: called before the first output is written.
+fn begin_output() {
+    *OUTPUT_GATE.lock().unwrap_or_else(|e| e.into_inner()) = true;
+}
+
 fn run_plan(a: PlanArgs) -> CliResult {
+    start_time_limit(a.time_limit, &a.common.mesh.display().to_string(), "nothing written")?;
     let object = load(&a.common.mesh)?;
     let options = PlanOptions {
         mu: a.common.mu,
@@ -307,6 +348,7 @@ fn run_plan(a: PlanArgs) -> CliResult {
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let mut screen = make_screen(&a.common.backend)?;
     let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
+    begin_output();
     if report.grasps.is_empty() {
         eprintln!(
             "{}: no 4-face set admits a force-closure grasp with mu = {}",
@@ -472,6 +514,7 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
         return Err("interrupted".to_string()); // the partial survivors file is dropped (removed)
     }
     if let Some(w) = writer {
+        begin_output();
         w.commit()?;
     }
     let c = &out.counts;
@@ -507,6 +550,10 @@ impl PartialFile {
     fn create(target: &Path) -> Result<PartialFile, String> {
         let tmp = target.with_extension("partial");
         let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        PARTIAL_FILES
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(tmp.clone());
         Ok(PartialFile {
             file: std::io::BufWriter::new(file),
             tmp,
@@ -559,14 +606,20 @@ fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
             out.push(p.to_path_buf());
         }
     }
-    // a mesh named twice (a folder and a glob over it) is screened once
+    // a mesh named twice (a folder and a glob over it, `./d` and `/abs/d`) is screened once
     let mut seen = std::collections::HashSet::new();
-    out.retain(|p| seen.insert(p.clone()));
+    out.retain(|p| seen.insert(canonical_key(p)));
     Ok(out)
 }
 
 fn run_screen(a: ScreenArgs) -> CliResult {
     install_interrupt_handler();
+    let left = if a.jsonl.is_some() {
+        "the batch file keeps the meshes finished so far (rerun to resume)"
+    } else {
+        "nothing written"
+    };
+    start_time_limit(a.time_limit, "screen", left)?;
     let inputs = expand_inputs(&a.meshes)?;
     let Some(jsonl) = &a.jsonl else {
         let [path] = &inputs[..] else {
@@ -576,6 +629,7 @@ fn run_screen(a: ScreenArgs) -> CliResult {
             ));
         };
         let summary = screen_one(path, &a, a.survivors.as_deref())?;
+        begin_output();
         return match &a.json {
             Some(t) => write_output(
                 t,
@@ -611,34 +665,24 @@ fn run_screen(a: ScreenArgs) -> CliResult {
     if a.survivors.is_some() || a.json.is_some() {
         return Err("--jsonl writes one line per mesh; --json and --survivors go with a single mesh".to_string());
     }
-    // resume: meshes already recorded are skipped
-    let done: std::collections::HashSet<String> = std::fs::read_to_string(jsonl)
-        .unwrap_or_default()
-        .lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter_map(|v| v["mesh"].as_str().map(String::from))
-        .collect();
-    let mut out = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(jsonl)
-        .map_err(|e| format!("{}: {e}", jsonl.display()))?;
+    let (mut out, done) = open_batch(jsonl)?;
     let (mut screened, mut failed) = (0, 0);
     for path in &inputs {
-        let key = path.to_string_lossy().into_owned();
+        let key = canonical_key(path);
         if done.contains(&key) {
             continue;
         }
-        let line = match screen_one(path, &a, None) {
+        let mut line = match screen_one(path, &a, None) {
             Ok(v) => v,
             Err(e) if INTERRUPTED.load(Ordering::SeqCst) => return Err(e),
             Err(e) => {
                 failed += 1;
-                serde_json::json!({"schema": "quadgrasp.screen/1", "mesh": key, "ok": false, "error": e})
+                serde_json::json!({"schema": "quadgrasp.screen/1", "mesh": path.to_string_lossy(), "ok": false, "error": e})
             }
         };
-        writeln!(out, "{line}")
-            .and_then(|_| out.flush())
+        line["path"] = serde_json::Value::String(key);
+        // one write() of the whole line (O_APPEND): a kill leaves whole lines or one torn tail
+        out.write_all(format!("{line}\n").as_bytes())
             .map_err(|e| format!("{}: {e}", jsonl.display()))?;
         screened += 1;
     }
@@ -648,6 +692,61 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         jsonl.display()
     );
     Ok(())
+}
+
+/// The resume key of a mesh: its canonical absolute path (`./in/a.obj` and `/abs/in/a.obj` are one mesh),
+/// the path as given when it cannot be resolved (a missing file).
+fn canonical_key(path: &Path) -> String {
+    std::fs::canonicalize(path)
+        .unwrap_or_else(|_| path.to_path_buf())
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Opens a batch file for appending, holding an exclusive lock until the run ends (a second run on the
+/// same file waits, then resumes after the first), cuts a torn last line left by a killed run, and returns
+/// the keys of the meshes already recorded.
+fn open_batch(jsonl: &Path) -> Result<(std::fs::File, std::collections::HashSet<String>), String> {
+    use std::io::{Read, Seek};
+    let err = |e: std::io::Error| format!("{}: {e}", jsonl.display());
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .append(true)
+        .create(true)
+        .open(jsonl)
+        .map_err(err)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            eprintln!(
+                "{}: another run is writing it; waiting for it to finish",
+                jsonl.display()
+            );
+            file.lock().map_err(err)?;
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(err(e)),
+    }
+    let mut text = Vec::new();
+    file.seek(std::io::SeekFrom::Start(0)).map_err(err)?;
+    file.read_to_end(&mut text).map_err(err)?;
+    let whole = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    if whole < text.len() {
+        eprintln!(
+            "{}: removing a torn last line ({} bytes) left by an interrupted run",
+            jsonl.display(),
+            text.len() - whole
+        );
+        file.set_len(whole as u64).map_err(err)?;
+    }
+    let done = String::from_utf8_lossy(&text[..whole])
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|v| match v["path"].as_str() {
+            Some(p) => Some(p.to_string()),
+            None => v["mesh"].as_str().map(|m| canonical_key(Path::new(m))),
+        })
+        .collect();
+    Ok((file, done))
 }
 
 fn run_faces(a: FacesArgs) -> CliResult {
@@ -683,16 +782,14 @@ fn run_evaluate(a: EvaluateArgs) -> CliResult {
     let text = std::fs::read_to_string(&a.grasp).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
     let contacts =
         quadgrasp::evaluate::parse_contacts(&text, a.grasp_index).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
-    // a plan's own μ and c_m, so that its grasps score as they were reported
+    // a plan's own μ, c_m and position mode, so that its grasps score as they were reported
     let plan: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-    let plan_com = plan["center_of_mass"].as_array().and_then(|c| match c[..] {
-        [ref x, ref y, ref z] => Some(Vec3::new(x.as_f64()?, y.as_f64()?, z.as_f64()?)),
-        _ => None,
-    });
+    let fields = quadgrasp::evaluate::plan_settings(&plan).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
     let object = load(&a.mesh)?;
     let options = PlanOptions {
-        mu: a.mu.or(plan["mu"].as_f64()).unwrap_or(0.36),
-        center_of_mass: a.com.or(plan_com),
+        mu: a.mu.or(fields.mu).unwrap_or(0.36),
+        center_of_mass: a.com.or(fields.center_of_mass),
+        position: fields.position.unwrap_or_default(),
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;

@@ -29,7 +29,7 @@ pub enum PlanError {
     Faces(#[from] FaceError),
     #[error("{0}")]
     Screen(#[from] ScreenError),
-    #[error("friction coefficient must be a finite number > 0, got {0}")]
+    #[error("friction coefficient must be a number > 0 and <= {MAX_MU:e}, got {0}")]
     BadFriction(f64),
     #[error("--inset must be in [0, 1), got {0}")]
     BadInset(f64),
@@ -38,6 +38,10 @@ pub enum PlanError {
     #[error("the object has {0} planar faces; a four-finger grasp needs at least 4")]
     TooFewFaces(usize),
 }
+
+/// Largest friction coefficient accepted: the cone's half-angle is then 90° − 1e-6 rad; beyond about
+/// 1e15 the exact-cone programme fails outright (closure false while ε > 0).
+pub const MAX_MU: f64 = 1e6;
 
 /// A loaded object: its mesh, planar convex faces and mass properties.
 #[derive(Clone, Debug)]
@@ -164,7 +168,9 @@ pub struct Planner<'a> {
 
 impl<'a> Planner<'a> {
     pub fn new(object: &'a Object, options: PlanOptions) -> Result<Planner<'a>, PlanError> {
-        let friction = Friction::new(options.mu).ok_or(PlanError::BadFriction(options.mu))?;
+        let friction = Friction::new(options.mu)
+            .filter(|_| options.mu <= MAX_MU)
+            .ok_or(PlanError::BadFriction(options.mu))?;
         if !(options.inset >= 0.0 && options.inset < 1.0) {
             return Err(PlanError::BadInset(options.inset));
         }
