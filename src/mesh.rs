@@ -339,6 +339,16 @@ fn shown(bytes: &[u8]) -> String {
 
 fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     let format = "binary STL";
+    // lines of text, unlike the free 80-byte header of a (truncated) binary file
+    let prefix = &bytes[..bytes.len().min(512)];
+    let textual = prefix.contains(&b'\n') && !prefix.iter().any(|&b| matches!(b, 0..=8 | 14..=31 | 127));
+    if textual && binary_stl_count(bytes).is_none_or(|n| bytes.len() as u64 != 84 + 50 * n as u64) {
+        return Err(Fmt {
+            file: file_name,
+            format: "STL",
+        }
+        .parse("text that is neither ASCII STL (it would start with \"solid\") nor OBJ, OFF or PLY"));
+    }
     let count = binary_stl_count(bytes).ok_or_else(|| {
         Fmt {
             file: file_name,
@@ -348,17 +358,6 @@ fn read_binary_stl(bytes: &[u8], file_name: &str) -> Result<Raw, MeshError> {
     })?;
     let expected = 84 + 50 * count as u64;
     let actual = bytes.len() as u64;
-    if actual != expected
-        && !bytes[..bytes.len().min(512)]
-            .iter()
-            .any(|&b| matches!(b, 0..=8 | 14..=31 | 127))
-    {
-        return Err(Fmt {
-            file: file_name,
-            format: "STL",
-        }
-        .parse("text that is neither ASCII STL (it would start with \"solid\") nor OBJ, OFF or PLY"));
-    }
     if actual < expected {
         return Err(Fmt {
             file: file_name,
