@@ -769,12 +769,15 @@ impl TriMesh {
     }
 
     /// The point nearest to `p` on the triangles whose inward normal is within [`SNAP_ANGLE`] of `inward`
-    /// (the real triangles of a face), or `p` itself when there are none. A planar face merges triangles
-    /// that are only coplanar within the face tolerances (METHOD.md §3), so a point placed on the merged
-    /// polygon can be off the real surface by up to that tolerance; this puts it back on.
-    pub fn snap_to_surface(&self, p: &Vec3, inward: &Vec3) -> Vec3 {
+    /// (the real triangles of a face) when `p` is farther than `keep_within` from them; `p` itself
+    /// otherwise, or when there are none. A planar face merges triangles that are only coplanar within
+    /// the face tolerances (METHOD.md §3), so a point placed on the merged polygon can be off the real
+    /// surface by up to that tolerance; this puts it back on, and leaves points that are already close
+    /// (exactly planar faces, float32 rounding) as constructed.
+    pub fn snap_to_surface(&self, p: &Vec3, inward: &Vec3, keep_within: f64) -> Vec3 {
         let cos = SNAP_ANGLE.cos();
-        self.triangles
+        let nearest = self
+            .triangles
             .iter()
             .filter_map(|t| {
                 let (a, b, c) = (self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]);
@@ -782,7 +785,12 @@ impl TriMesh {
                 (n.dot(inward) >= cos * n.norm() * inward.norm()).then(|| closest_on_triangle(p, &a, &b, &c))
             })
             .min_by(|x, y| (x - p).norm_squared().total_cmp(&(y - p).norm_squared()))
-            .unwrap_or(*p)
+            .unwrap_or(*p);
+        if (nearest - p).norm() > keep_within {
+            nearest
+        } else {
+            *p
+        }
     }
 
     /// Total surface area.

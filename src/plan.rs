@@ -43,6 +43,10 @@ pub enum PlanError {
 /// 1e15 the exact-cone programme fails outright (closure false while ε > 0).
 pub const MAX_MU: f64 = 1e6;
 
+/// Contacts farther than this fraction of the bounding-box diagonal from the real triangles of their face
+/// are moved onto them (half the 1e-7 the independent verification allows); closer ones stay as built.
+pub const CONTACT_SURFACE_TOLERANCE: f64 = 5e-8;
+
 /// A loaded object: its mesh, planar convex faces and mass properties.
 #[derive(Clone, Debug)]
 pub struct Object {
@@ -454,8 +458,12 @@ impl<'a> Planner<'a> {
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
         let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
         // on the real triangles, not just on the merged face polygon
-        let points: [Vec3; 4] =
-            std::array::from_fn(|k| self.object.mesh.snap_to_surface(&(com + scaled[k] * r), &normals[k]));
+        let keep = CONTACT_SURFACE_TOLERANCE * self.object.mass.bbox_diagonal;
+        let points: [Vec3; 4] = std::array::from_fn(|k| {
+            self.object
+                .mesh
+                .snap_to_surface(&(com + scaled[k] * r), &normals[k], keep)
+        });
         let check = verify_grasp(&points, &normals, forces, &self.friction, &self.frame);
         // the class is what the lines actually form, not what the construction aimed at
         let grasp_type = classify_lines(scaled, forces);

@@ -256,7 +256,7 @@ fn surface_distance(mesh: &quadgrasp::mesh::TriMesh, p: &quadgrasp::geom::Vec3) 
 
 #[test]
 fn contacts_lie_on_the_real_triangles_of_a_merged_face() {
-    // faces merged within 1e-6 x diagonal: the contacts must still be on the triangles to 1e-7
+    // faces merged within 1e-6 x diagonal (contacts were 4.2e-7 off): now within the stated 5e-8
     let mesh = load_mesh(&repro("tol_perturb_1e-05_triangular_prism.obj")).unwrap();
     let object = quadgrasp::plan::Object::from_mesh("p".into(), mesh.clone()).unwrap();
     let options = quadgrasp::plan::PlanOptions {
@@ -270,8 +270,9 @@ fn contacts_lie_on_the_real_triangles_of_a_merged_face() {
     for g in &report.grasps {
         for c in &g.contacts {
             let d = surface_distance(&mesh, &quadgrasp::geom::from_array(c.point));
+            let tol = quadgrasp::plan::CONTACT_SURFACE_TOLERANCE * (1.0 + 1e-6);
             assert!(
-                d <= 1e-9 * diag,
+                d <= tol * diag,
                 "contact {:?} is {:e} x diagonal off",
                 c.point,
                 d / diag
