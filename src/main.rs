@@ -277,7 +277,19 @@ fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen + Send>, String> 
 }
 
 fn load(path: &Path) -> Result<Object, String> {
-    Object::load(path).map_err(|e| format!("{}: {e}", path.display()))
+    Object::load(path).map_err(|e| {
+        // reader errors name the file already; say it once
+        let msg = e.to_string();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        format!(
+            "{}: {}",
+            path.display(),
+            msg.strip_prefix(&format!("{name}: ")).unwrap_or(&msg)
+        )
+    })
 }
 
 /// Writes `text` to FILE atomically (temp file + rename, so an interrupted run leaves no partial
