@@ -408,7 +408,7 @@ fn glb_parses_back_with_every_part() {
         let normals: Vec<[f32; 3]> = reader.read_normals().unwrap().collect();
         let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
         assert_eq!(positions.len(), normals.len());
-        assert!(!indices.is_empty() && indices.len() % 3 == 0);
+        assert!(!indices.is_empty() && indices.len().is_multiple_of(3));
         assert!(indices.iter().all(|&i| (i as usize) < positions.len()));
         if mesh.name() == Some("object") {
             assert_eq!((bounds.min, bounds.max), ([-1.0; 3], [1.0; 3]));

@@ -346,7 +346,7 @@ fn one_closure_rule_at_extreme_friction() {
         let closure = v["force_closure"].as_bool().unwrap();
         // the inscribed pyramid's closure implies the cone's
         assert!(
-            !(eps > quadgrasp::evaluate::CLOSURE_TOLERANCE) || closure,
+            eps <= quadgrasp::evaluate::CLOSURE_TOLERANCE || closure,
             "mu {mu}: eps {eps} but no closure"
         );
     }

@@ -332,7 +332,7 @@ fn check_range(v: f64, ty: Scalar) -> bool {
 }
 
 struct Ascii<'a> {
-    tokens: std::iter::Peekable<std::slice::Split<'a, u8, fn(&u8) -> bool>>,
+    tokens: std::slice::Split<'a, u8, fn(&u8) -> bool>,
     remaining: usize,
     fmt: Fmt<'a>,
 }
@@ -341,7 +341,7 @@ impl<'a> Ascii<'a> {
     fn new(body: &'a [u8], fmt: Fmt<'a>) -> Ascii<'a> {
         let is_space: fn(&u8) -> bool = |b| b.is_ascii_whitespace();
         Ascii {
-            tokens: body.split(is_space).peekable(),
+            tokens: body.split(is_space),
             remaining: body.len(),
             fmt,
         }

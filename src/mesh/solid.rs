@@ -32,8 +32,7 @@ pub(super) fn check_vertex_fans(vertices: &[Vec3], tris: &[[usize; 3]]) -> Resul
             seen[v] = true;
             let start = t[(k + 1) % 3];
             let (mut b, mut len) = (start, 0u32);
-            loop {
-                let Some(&c) = next.get(&(v, b)) else { break };
+            while let Some(&c) = next.get(&(v, b)) {
                 b = c;
                 len += 1;
                 if b == start || len > star[v] {

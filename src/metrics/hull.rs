@@ -468,7 +468,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
             }
         }
         ridges.sort_unstable_by_key(|r| r.0);
-        if ridges.len() % 2 != 0 {
+        if !ridges.len().is_multiple_of(2) {
             return Err(HullError::Inconsistent);
         }
         for pair in ridges.chunks(2) {

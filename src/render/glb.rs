@@ -360,7 +360,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         children: Vec::new(),
         rotation: None,
     }));
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let root = Root {
@@ -378,7 +378,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
         buffers: vec![Buffer { byte_length: bin.len() }],
     };
     let mut json = serde_json::to_vec(&root).expect("glTF JSON of plain structs always serialises");
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();
