@@ -30,7 +30,7 @@ pub enum PlanError {
     Faces(#[from] FaceError),
     #[error("{0}")]
     Screen(#[from] ScreenError),
-    #[error("friction coefficient must be a finite number > 0, got {0}")]
+    #[error("friction coefficient must be a number > 0 and <= {MAX_MU:e}, got {0}")]
     BadFriction(f64),
     #[error("--inset must be in [0, 1), got {0}")]
     BadInset(f64),
@@ -45,6 +45,14 @@ pub enum PlanError {
     #[error("--finger-radius must be a finite number >= 0, got {0}")]
     BadFingerRadius(f64),
 }
+
+/// Largest friction coefficient accepted: the cone's half-angle is then 90° − 1e-6 rad; beyond about
+/// 1e15 the exact-cone programme fails outright (closure false while ε > 0).
+pub const MAX_MU: f64 = 1e6;
+
+/// Contacts farther than this fraction of the bounding-box diagonal from the real triangles of their face
+/// are moved onto them (half the 1e-7 the independent verification allows); closer ones stay as built.
+pub const CONTACT_SURFACE_TOLERANCE: f64 = 5e-8;
 
 /// A loaded object: its mesh, planar convex faces and mass properties.
 #[derive(Clone, Debug)]
@@ -200,7 +208,9 @@ pub struct Planner<'a> {
 
 impl<'a> Planner<'a> {
     pub fn new(object: &'a Object, options: PlanOptions) -> Result<Planner<'a>, PlanError> {
-        let friction = Friction::new(options.mu).ok_or(PlanError::BadFriction(options.mu))?;
+        let friction = Friction::new(options.mu)
+            .filter(|_| options.mu <= MAX_MU)
+            .ok_or(PlanError::BadFriction(options.mu))?;
         if !(options.inset >= 0.0 && options.inset < 1.0) {
             return Err(PlanError::BadInset(options.inset));
         }
@@ -558,8 +568,14 @@ impl<'a> Planner<'a> {
         rule: ContactRule,
     ) -> GraspJson {
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
-        let points: [Vec3; 4] = scaled.map(|p| com + p * r);
         let normals = v.faces.map(|i| self.object.faces[i as usize].normal);
+        // on the real triangles, not just on the merged face polygon
+        let keep = CONTACT_SURFACE_TOLERANCE * self.object.mass.bbox_diagonal;
+        let points: [Vec3; 4] = std::array::from_fn(|k| {
+            self.object
+                .mesh
+                .snap_to_surface(&(com + scaled[k] * r), &normals[k], keep)
+        });
         let check = verify_grasp(&points, &normals, forces, &self.friction, &self.frame);
         // the class is what the lines actually form, not what the construction aimed at
         let grasp_type = classify_lines(scaled, forces);
