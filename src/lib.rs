@@ -5,6 +5,7 @@
 // Index loops over the four fingers read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod batch;
 pub mod combin;
 pub mod contacts;
 pub mod evaluate;

@@ -2,13 +2,13 @@
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use quadgrasp::batch::{expand_inputs, load, make_screen, Shard};
 use quadgrasp::geom::Vec3;
 use quadgrasp::optimize::ContactRule;
-use quadgrasp::plan::{Object, PlanOptions, Planner};
+use quadgrasp::plan::{PlanOptions, Planner};
 use quadgrasp::position::PositionMode;
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
-use quadgrasp::report::PlanReport;
-use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
+use quadgrasp::report::{PlanReport, PLAN_SCHEMA};
 use std::io::Write;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -122,7 +122,7 @@ struct RenderArgs {
 
 #[derive(Args)]
 struct Common {
-    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY (with --jsonl also a folder or a glob).
     mesh: PathBuf,
     /// Coulomb friction coefficient μ (> 0).
     #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
@@ -156,6 +156,21 @@ struct PlanArgs {
     json: Option<String>,
     #[command(flatten)]
     picture: PictureArgs,
+    /// More meshes, folders of meshes or glob patterns (batch mode, with --jsonl).
+    more: Vec<String>,
+    #[command(flatten)]
+    batch: BatchArgs,
+}
+
+#[derive(Args)]
+struct BatchArgs {
+    /// Batch mode: append one JSON line per mesh to FILE; meshes already in FILE are skipped.
+    #[arg(long)]
+    jsonl: Option<PathBuf>,
+    /// With --jsonl: process only shard I of N (0 <= I < N), a deterministic part of the inputs by a
+    /// hash of their paths, so an array job splits a data set with no coordination.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
 }
 
 #[derive(Args)]
@@ -181,9 +196,8 @@ struct ScreenArgs {
     /// Write one line "i j k l p" per orientation survivor (p = 1 if it passes the position phase).
     #[arg(long)]
     survivors: Option<PathBuf>,
-    /// Batch mode: append one JSON line per mesh to FILE; meshes already in FILE are skipped.
-    #[arg(long)]
-    jsonl: Option<PathBuf>,
+    #[command(flatten)]
+    batch: BatchArgs,
     /// Best face sets listed per mesh.
     #[arg(long, default_value_t = 5)]
     top: usize,
@@ -265,15 +279,6 @@ fn main() -> ExitCode {
     }
 }
 
-fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen + Send>, String> {
-    let choice: BackendChoice = name.parse()?;
-    pick_backend(choice).map_err(|e| e.to_string())
-}
-
-fn load(path: &Path) -> Result<Object, String> {
-    Object::load(path).map_err(|e| format!("{}: {e}", path.display()))
-}
-
 /// Writes `text` to FILE atomically (temp file + rename, so an interrupted run leaves no partial
 /// file), or to stdout for "-".
 fn write_output(target: &str, text: &str) -> CliResult {
@@ -295,7 +300,6 @@ fn write_output(target: &str, text: &str) -> CliResult {
 }
 
 fn run_plan(a: PlanArgs) -> CliResult {
-    let object = load(&a.common.mesh)?;
     let options = PlanOptions {
         mu: a.common.mu,
         center_of_mass: a.com,
@@ -304,6 +308,23 @@ fn run_plan(a: PlanArgs) -> CliResult {
         position: a.position,
         contacts: a.contacts,
     };
+    if let Some(jsonl) = &a.batch.jsonl {
+        let p = &a.picture;
+        if a.json.is_some() || p.svg.is_some() || p.png.is_some() || p.gltf.is_some() {
+            return Err("--jsonl writes one line per mesh; --json and pictures go with a single mesh".to_string());
+        }
+        let mut args = vec![quadgrasp::batch::key_of(&a.common.mesh)];
+        args.extend(a.more.iter().cloned());
+        let inputs = select_shard(expand_inputs(&args)?, a.batch.shard);
+        return run_batch(&inputs, jsonl, PLAN_SCHEMA, "planned", |path| {
+            quadgrasp::batch::plan_file(path, &options, &a.common.backend)
+                .map(|r| quadgrasp::batch::plan_record(&quadgrasp::batch::key_of(path), &Ok(r)))
+        });
+    }
+    if !a.more.is_empty() || a.batch.shard.is_some() {
+        return Err("several meshes and --shard need --jsonl FILE".to_string());
+    }
+    let object = load(&a.common.mesh)?;
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
     let mut screen = make_screen(&a.common.backend)?;
     let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
@@ -474,26 +495,15 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
     if let Some(w) = writer {
         w.commit()?;
     }
-    let c = &out.counts;
     let best = if out.position_ran {
         planner.best_sets(&out, a.top)
     } else {
         Vec::new()
     };
-    Ok(serde_json::json!({
-        "schema": "quadgrasp.screen/1",
-        "mesh": path.to_string_lossy(),
-        "ok": true,
-        "mu": a.mu,
-        "backend": out.backend,
-        "phase": if out.position_ran { "both" } else { "orientation" },
-        "position_mode": a.position.name(),
-        "counts": {"faces": c.faces, "sets": c.sets, "orientation": c.orientation,
-                   "position": if out.position_ran { Some(c.position) } else { None }},
-        "timings_ms": {"load": object.load_ms, "faces": object.faces_ms, "orientation": out.orientation_ms, "position": out.position_ms},
-        "best_sets": best,
-        "best_sets_omitted": out.position_ran && out.valid.is_none(),
-    }))
+    let key = quadgrasp::batch::key_of(path);
+    Ok(quadgrasp::batch::screen_record(
+        &key, &object, a.mu, a.position, &out, &best,
+    ))
 }
 
 /// A file written under a temporary name and renamed into place only when complete.
@@ -530,45 +540,13 @@ impl Drop for PartialFile {
     }
 }
 
-/// Mesh files named by the arguments: files as given, folders' mesh files, glob matches; sorted.
-fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
-    let is_mesh = |p: &Path| {
-        p.extension()
-            .and_then(|e| e.to_str())
-            .is_some_and(|e| ["obj", "stl", "off", "ply"].contains(&e.to_ascii_lowercase().as_str()))
-    };
-    let mut out = Vec::new();
-    for arg in args {
-        let p = Path::new(arg);
-        if p.is_dir() {
-            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{arg}: {e}"))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.is_file() && is_mesh(f))
-                .collect();
-            files.sort();
-            out.extend(files);
-        } else if arg.contains(['*', '?', '[']) {
-            let mut files: Vec<PathBuf> = glob::glob(arg)
-                .map_err(|e| format!("{arg}: {e}"))?
-                .filter_map(Result::ok)
-                .collect();
-            files.sort();
-            out.extend(files);
-        } else {
-            out.push(p.to_path_buf());
-        }
-    }
-    // a mesh named twice (a folder and a glob over it) is screened once
-    let mut seen = std::collections::HashSet::new();
-    out.retain(|p| seen.insert(p.clone()));
-    Ok(out)
-}
-
 fn run_screen(a: ScreenArgs) -> CliResult {
     install_interrupt_handler();
     let inputs = expand_inputs(&a.meshes)?;
-    let Some(jsonl) = &a.jsonl else {
+    let Some(jsonl) = &a.batch.jsonl else {
+        if a.batch.shard.is_some() {
+            return Err("--shard needs --jsonl FILE".to_string());
+        }
         let [path] = &inputs[..] else {
             return Err(format!(
                 "{} meshes given: screening several needs --jsonl FILE",
@@ -611,6 +589,32 @@ fn run_screen(a: ScreenArgs) -> CliResult {
     if a.survivors.is_some() || a.json.is_some() {
         return Err("--jsonl writes one line per mesh; --json and --survivors go with a single mesh".to_string());
     }
+    let inputs = select_shard(inputs, a.batch.shard);
+    run_batch(&inputs, jsonl, quadgrasp::batch::SCREEN_SCHEMA, "screened", |path| {
+        screen_one(path, &a, None)
+    })
+}
+
+/// The inputs of shard `shard` (all of them without `--shard`), in their order.
+fn select_shard(inputs: Vec<PathBuf>, shard: Option<Shard>) -> Vec<PathBuf> {
+    match shard {
+        Some(s) => inputs
+            .into_iter()
+            .filter(|p| s.contains(&quadgrasp::batch::key_of(p)))
+            .collect(),
+        None => inputs,
+    }
+}
+
+/// Batch mode of `screen` and `plan`: one JSON line per input from `one` (an error line when it
+/// fails, and the batch goes on), appended to `jsonl`; inputs already recorded there are skipped.
+fn run_batch(
+    inputs: &[PathBuf],
+    jsonl: &Path,
+    schema: &str,
+    verb: &str,
+    mut one: impl FnMut(&Path) -> Result<serde_json::Value, String>,
+) -> CliResult {
     // resume: meshes already recorded are skipped
     let done: std::collections::HashSet<String> = std::fs::read_to_string(jsonl)
         .unwrap_or_default()
@@ -624,17 +628,17 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         .open(jsonl)
         .map_err(|e| format!("{}: {e}", jsonl.display()))?;
     let (mut screened, mut failed) = (0, 0);
-    for path in &inputs {
-        let key = path.to_string_lossy().into_owned();
+    for path in inputs {
+        let key = quadgrasp::batch::key_of(path);
         if done.contains(&key) {
             continue;
         }
-        let line = match screen_one(path, &a, None) {
+        let line = match one(path) {
             Ok(v) => v,
             Err(e) if INTERRUPTED.load(Ordering::SeqCst) => return Err(e),
             Err(e) => {
                 failed += 1;
-                serde_json::json!({"schema": "quadgrasp.screen/1", "mesh": key, "ok": false, "error": e})
+                quadgrasp::batch::error_record(schema, &key, &e)
             }
         };
         writeln!(out, "{line}")
@@ -643,7 +647,7 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         screened += 1;
     }
     eprintln!(
-        "{screened} meshes screened ({failed} with errors), {} already in {}",
+        "{screened} meshes {verb} ({failed} with errors), {} already in {}",
         inputs.len() - screened,
         jsonl.display()
     );

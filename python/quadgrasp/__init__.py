@@ -1,0 +1,340 @@
+"""quadgrasp: four-finger force-closure grasps on polyhedral objects (Prado & Suárez 2008).
+
+The planner is the Rust library behind the ``quadgrasp`` command line; this package calls it with
+the GIL released and returns typed results whose ``to_dict()`` / ``to_json()`` are the CLI's JSON::
+
+    import quadgrasp
+    obj = quadgrasp.load("examples/meshes/cuboctahedron.obj")
+    plan = obj.plan(mu=0.36)
+    best = plan.grasps[0]
+    print(best.type, best.points, best.metrics["epsilon_l1_m4"])
+
+Bad meshes and bad arguments raise ``ValueError`` with the CLI's message; Ctrl-C interrupts a
+long screen with ``KeyboardInterrupt``. ``quadgrasp.ray`` plans many objects on a Ray cluster.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _native
+
+__all__ = [
+    "Counts",
+    "Face",
+    "FaceSet",
+    "Grasp",
+    "Object",
+    "Plan",
+    "Screen",
+    "evaluate",
+    "load",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+@dataclass(frozen=True)
+class Face:
+    """A planar convex face: ``normal`` is the inward unit normal, ``vertices`` (k, 3) are
+    counter-clockwise seen from outside."""
+
+    id: int
+    normal: np.ndarray
+    vertices: np.ndarray
+
+    @classmethod
+    def _from(cls, d: Dict[str, Any]) -> "Face":
+        return cls(d["id"], np.array(d["normal"], dtype=float), np.array(d["vertices"], dtype=float))
+
+
+@dataclass(frozen=True)
+class Counts:
+    """Table 1 of the paper: faces (N_C), 4-face sets (N_SC), orientation survivors (N_OC) and sets
+    passing the position phase too (N_PC; ``None`` when only the orientation phase ran)."""
+
+    faces: int
+    sets: int
+    orientation: int
+    position: Optional[int]
+
+
+@dataclass(frozen=True)
+class FaceSet:
+    """A valid set of four faces with its quality Q = q1·q2·q3 and force directions n_f (4, 3)."""
+
+    rank: int
+    faces: Tuple[int, int, int, int]
+    quality: float
+    q1: float
+    q2: float
+    q3: float
+    types: List[str]
+    force_directions: np.ndarray
+
+    @classmethod
+    def _from(cls, d: Dict[str, Any]) -> "FaceSet":
+        return cls(
+            d["rank"],
+            tuple(d["faces"]),
+            d["quality"],
+            d["q1"],
+            d["q2"],
+            d["q3"],
+            list(d["types"]),
+            np.array(d["force_directions"], dtype=float),
+        )
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """A verified grasp: contacts ``points`` (4, 3) on ``faces``, the faces' inward ``normals``
+    (4, 3), unit ``forces`` (4, 3) and their ``magnitudes`` (4,) (Σ λ_i n_fi = 0, Σ λ_i = 4)."""
+
+    face_set_rank: int
+    type: str
+    rule: str
+    faces: Tuple[int, int, int, int]
+    points: np.ndarray
+    normals: np.ndarray
+    forces: np.ndarray
+    magnitudes: np.ndarray
+    equilibrium_residual: float
+    force_closure: bool
+    metrics: Optional[Dict[str, Any]]
+
+    @classmethod
+    def _from(cls, d: Dict[str, Any]) -> "Grasp":
+        c = d["contacts"]
+        return cls(
+            d["face_set_rank"],
+            d["type"],
+            d.get("rule", "paper"),
+            tuple(d["faces"]),
+            np.array([x["point"] for x in c], dtype=float),
+            np.array([x["normal"] for x in c], dtype=float),
+            np.array([x["force"] for x in c], dtype=float),
+            np.array(d["magnitudes"], dtype=float),
+            d["equilibrium_residual"],
+            d["force_closure"],
+            d.get("metrics"),
+        )
+
+
+class _Report:
+    """Results backed by the JSON the CLI writes: ``to_json()`` is that text, ``to_dict()`` its value."""
+
+    def __init__(self, text: str):
+        self._text = text
+        self._dict = json.loads(text)
+
+    def to_json(self) -> str:
+        """The CLI's JSON (``--json``), pretty-printed, without the final newline."""
+        return self._text
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The CLI's JSON as Python values (a fresh copy)."""
+        return json.loads(self._text)
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self._dict.get('mesh')!r}: {self.counts}>"
+
+    @property
+    def mesh(self) -> str:
+        return self._dict["mesh"]
+
+    @property
+    def mu(self) -> float:
+        return self._dict["mu"]
+
+    @property
+    def backend(self) -> str:
+        return self._dict["backend"]
+
+    @property
+    def position_mode(self) -> str:
+        return self._dict["position_mode"]
+
+    @property
+    def counts(self) -> Counts:
+        return Counts(**self._dict["counts"])
+
+    @property
+    def timings_ms(self) -> Dict[str, float]:
+        return dict(self._dict["timings_ms"])
+
+
+class Plan(_Report):
+    """The result of :meth:`Object.plan`: the ``quadgrasp plan --json`` report, typed."""
+
+    def __init__(self, text: str):
+        super().__init__(text)
+        d = self._dict
+        self.center_of_mass: np.ndarray = np.array(d["center_of_mass"], dtype=float)
+        self.torque_scale: float = d["torque_scale"]
+        self.faces: List[Face] = [Face._from(f) for f in d["faces"]]
+        self.face_sets: List[FaceSet] = [FaceSet._from(s) for s in d["face_sets"]]
+        self.grasps: List[Grasp] = [Grasp._from(g) for g in d["grasps"]]
+
+
+class Screen(_Report):
+    """The result of :meth:`Object.screen`: the ``quadgrasp screen --json`` summary, typed."""
+
+    def __init__(self, text: str):
+        super().__init__(text)
+        self.best_sets: List[FaceSet] = [FaceSet._from(s) for s in self._dict["best_sets"]]
+
+
+def _vec3(value: Any, what: str) -> Optional[Tuple[float, float, float]]:
+    if value is None:
+        return None
+    a = np.asarray(value, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be three finite numbers, got {value!r}")
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def _points(value: Any, what: str) -> Optional[List[List[float]]]:
+    if value is None:
+        return None
+    a = np.asarray(value, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{what} must be an (k, 3) array, got shape {a.shape}")
+    return a.tolist()
+
+
+def _count(value: Any, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{what} must be a non-negative integer, got {value!r}")
+    return int(value)
+
+
+class Object:
+    """A polyhedral object: a closed, manifold triangle mesh split into planar convex faces.
+
+    ``Object(vertices, faces)`` takes an (n, 3) float array of vertices and an (m, 3) integer array
+    of triangles (any winding: the mesh is oriented outward); it is validated like a mesh file.
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, vertices: Any, faces: Any, name: str = "object"):
+        v = np.ascontiguousarray(vertices, dtype=np.float64)
+        f = np.asarray(faces)
+        if v.ndim != 2 or v.shape[1] != 3:
+            raise ValueError(f"vertices must be an (n, 3) array, got shape {v.shape}")
+        if f.ndim != 2 or f.shape[1] != 3:
+            raise ValueError(f"faces must be an (m, 3) array of vertex indices, got shape {f.shape}")
+        if f.size and f.dtype.kind not in "iu":
+            raise ValueError(f"faces must hold integer vertex indices, got dtype {f.dtype}")
+        if f.dtype.kind == "u" and f.size and f.max() > np.iinfo(np.int64).max:
+            raise ValueError("vertex index out of range")
+        f = np.ascontiguousarray(f, dtype=np.int64)
+        self._native = _native.from_arrays(v, f, str(name))
+
+    @classmethod
+    def _wrap(cls, native: Any) -> "Object":
+        obj = cls.__new__(cls)
+        obj._native = native
+        return obj
+
+    @classmethod
+    def from_trimesh(cls, mesh: Any, name: Optional[str] = None) -> "Object":
+        """An object from a ``trimesh.Trimesh`` (its ``vertices`` and ``faces``)."""
+        if name is None:
+            name = (getattr(mesh, "metadata", None) or {}).get("file_name") or "object"
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), name=name)
+
+    def __reduce__(self):
+        # pickled as its welded mesh (for Ray and multiprocessing); rebuilt and re-validated on load
+        return (Object, (self.vertices, self.triangles, self.name))
+
+    def __repr__(self) -> str:
+        return f"<quadgrasp.Object {self.name!r}: {len(self)} faces>"
+
+    def __len__(self) -> int:
+        return self._native.face_count
+
+    @property
+    def name(self) -> str:
+        """File name for a loaded object; the given name otherwise (the report's ``mesh``)."""
+        return self._native.name
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """Welded vertices, (n, 3) float64."""
+        return self._native.vertices
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """Outward-wound triangles, (m, 3) int64."""
+        return self._native.triangles
+
+    @property
+    def center_of_mass(self) -> np.ndarray:
+        """Volume centroid (uniform density)."""
+        return self._native.center_of_mass
+
+    @property
+    def volume(self) -> float:
+        return self._native.volume
+
+    def faces(self) -> List[Face]:
+        """The planar convex faces, as ``quadgrasp faces --json`` lists them."""
+        return [Face._from(f) for f in json.loads(self._native.faces_json())]
+
+    def plan(
+        self,
+        mu: float = 0.36,
+        top: int = 10,
+        com: Optional[Sequence[float]] = None,
+        position: str = "exact",
+        contacts: str = "optimized",
+        backend: str = "auto",
+        inset: float = 0.05,
+    ) -> Plan:
+        """Plans grasps like ``quadgrasp plan``: screens every 4-face set, ranks the valid ones,
+        places and verifies contacts on the best. Options and defaults are the CLI's."""
+        return Plan(
+            self._native.plan_json(
+                float(mu), _count(top, "top"), _vec3(com, "com"), position, contacts, backend, float(inset)
+            )
+        )
+
+    def screen(
+        self,
+        mu: float = 0.36,
+        backend: str = "auto",
+        position: str = "exact",
+        phase: str = "both",
+        top: int = 5,
+    ) -> Screen:
+        """Runs the screening phases like ``quadgrasp screen``: the Table 1 counts, timings and the
+        ``top`` best face sets."""
+        return Screen(self._native.screen_json(float(mu), backend, position, phase, _count(top, "top")))
+
+
+def load(path: PathLike) -> Object:
+    """Loads a mesh file (OBJ, STL, OFF or PLY); ``ValueError`` for a bad mesh."""
+    return Object._wrap(_native.load(os.fspath(path)))
+
+
+def evaluate(
+    obj: Object,
+    points: Any,
+    normals: Any = None,
+    forces: Any = None,
+    mu: float = 0.36,
+    com: Optional[Sequence[float]] = None,
+) -> Dict[str, Any]:
+    """Scores four given contacts (points (4, 3), optional normals and forces) like
+    ``quadgrasp evaluate``: metrics, force closure, and Q of their face set; returns its JSON."""
+    text = obj._native.evaluate_json(
+        _points(points, "points"), _points(normals, "normals"), _points(forces, "forces"), float(mu), _vec3(com, "com")
+    )
+    return json.loads(text)

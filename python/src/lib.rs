@@ -1,0 +1,403 @@
+//! `quadgrasp._native`: the PyO3 layer under the `quadgrasp` Python package. It calls the library
+//! (`Object::load`, `Object::from_mesh`, `Planner`) with the GIL released and hands results back as
+//! the JSON the CLI writes (the same serde structs), which `quadgrasp/__init__.py` turns into typed
+//! objects. Argument and mesh errors become `ValueError` with the CLI's message.
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::{PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use quadgrasp::batch;
+use quadgrasp::evaluate::ContactInput;
+use quadgrasp::geom::Vec3;
+use quadgrasp::mesh::{MeshError, TriMesh};
+use quadgrasp::orientation::Friction;
+use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner};
+use quadgrasp::report::PlanReport;
+use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
+use std::ops::ControlFlow;
+use std::panic::AssertUnwindSafe;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Valid sets `screen` keeps for ranking (as the CLI's `screen`): beyond it they are counted only.
+const VALID_BUDGET: usize = 3_000_000;
+
+const INTERNAL: &str = "internal error (a bug: please report it with the input file)";
+
+/// Runs `f` with the GIL released; a panic becomes a `RuntimeError`, never a crash of the interpreter.
+fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> PyResult<T> + Send) -> PyResult<T> {
+    py.detach(|| {
+        std::panic::catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(PyRuntimeError::new_err(INTERNAL)))
+    })
+}
+
+fn value_error(e: impl ToString) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A backend whose sink also runs Python's signal handlers between chunks, so Ctrl-C (a
+/// `KeyboardInterrupt` from the handler) stops a long screen; the error is kept to be raised.
+struct Interruptible {
+    inner: Box<dyn OrientationScreen + Send>,
+    error: Option<PyErr>,
+}
+
+impl Interruptible {
+    fn new(backend: &str) -> PyResult<Interruptible> {
+        Ok(Interruptible {
+            inner: batch::make_screen(backend).map_err(screen_error)?,
+            error: None,
+        })
+    }
+
+    /// `result` unless a signal handler raised during the screen (then its exception).
+    fn finish<T>(&mut self, result: Result<T, PlanError>) -> PyResult<T> {
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => result.map_err(plan_error),
+        }
+    }
+}
+
+impl OrientationScreen for Interruptible {
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+    fn set_progress(&mut self, progress: Progress) {
+        self.inner.set_progress(progress)
+    }
+    fn screen(
+        &mut self,
+        normals: &[Vec3],
+        friction: &Friction,
+        sink: &mut Sink<'_>,
+    ) -> Result<ScreenStats, ScreenError> {
+        let error = &mut self.error;
+        self.inner.screen(normals, friction, &mut |chunk| {
+            if sink(chunk).is_break() {
+                return ControlFlow::Break(());
+            }
+            match Python::attach(|py| py.check_signals()) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    *error = Some(e);
+                    ControlFlow::Break(())
+                }
+            }
+        })
+    }
+}
+
+/// A bad backend name is a bad argument; a missing GPU is a runtime condition.
+fn screen_error(message: String) -> PyErr {
+    if message.starts_with("unknown backend") {
+        PyValueError::new_err(message)
+    } else {
+        PyRuntimeError::new_err(message)
+    }
+}
+
+fn plan_error(e: PlanError) -> PyErr {
+    match e {
+        PlanError::Screen(s) => PyRuntimeError::new_err(s.to_string()),
+        e => value_error(e),
+    }
+}
+
+fn plan_options(
+    mu: f64,
+    top: usize,
+    com: Option<[f64; 3]>,
+    position: &str,
+    contacts: &str,
+    inset: f64,
+) -> PyResult<PlanOptions> {
+    Ok(PlanOptions {
+        mu,
+        center_of_mass: com.map(Vec3::from),
+        inset,
+        top,
+        position: position.parse().map_err(value_error)?,
+        contacts: contacts.parse().map_err(value_error)?,
+    })
+}
+
+fn plan_object(object: &Object, options: PlanOptions, backend: &str) -> PyResult<PlanReport> {
+    let planner = Planner::new(object, options).map_err(plan_error)?;
+    let mut screen = Interruptible::new(backend)?;
+    let report = planner.plan(&mut screen);
+    screen.finish(report)
+}
+
+fn to_json(v: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string_pretty(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// A loaded object (mesh, planar convex faces, mass properties); immutable, shareable across threads.
+#[pyclass(name = "NativeObject", module = "quadgrasp._native", frozen)]
+struct NativeObject {
+    inner: Arc<Object>,
+}
+
+#[pymethods]
+impl NativeObject {
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+
+    /// Welded vertices, (n, 3) float64.
+    #[getter]
+    fn vertices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v = &self.inner.mesh.vertices;
+        let flat: Vec<f64> = v.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+        Array2::from_shape_vec((v.len(), 3), flat)
+            .expect("n x 3")
+            .into_pyarray(py)
+    }
+
+    /// Outward-wound triangles, (m, 3) int64.
+    #[getter]
+    fn triangles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i64>> {
+        let t = &self.inner.mesh.triangles;
+        let flat: Vec<i64> = t.iter().flat_map(|t| t.map(|i| i as i64)).collect();
+        Array2::from_shape_vec((t.len(), 3), flat)
+            .expect("m x 3")
+            .into_pyarray(py)
+    }
+
+    /// Volume centroid (uniform density).
+    #[getter]
+    fn center_of_mass<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let c = self.inner.mass.center_of_mass;
+        PyArray1::from_slice(py, &[c.x, c.y, c.z])
+    }
+
+    #[getter]
+    fn volume(&self) -> f64 {
+        self.inner.mass.volume
+    }
+
+    #[getter]
+    fn face_count(&self) -> usize {
+        self.inner.faces.len()
+    }
+
+    /// The faces as `faces --json` lists them.
+    fn faces_json(&self) -> PyResult<String> {
+        to_json(&self.inner.face_json())
+    }
+
+    /// The `plan --json` report.
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset))]
+    #[allow(clippy::too_many_arguments)]
+    fn plan_json(
+        &self,
+        py: Python<'_>,
+        mu: f64,
+        top: usize,
+        com: Option<[f64; 3]>,
+        position: &str,
+        contacts: &str,
+        backend: &str,
+        inset: f64,
+    ) -> PyResult<String> {
+        let options = plan_options(mu, top, com, position, contacts, inset)?;
+        let object = self.inner.clone();
+        detached(py, || to_json(&plan_object(&object, options, backend)?))
+    }
+
+    /// The `screen --json` summary (`mesh` is the object's name).
+    #[pyo3(signature = (mu, backend, position, phase, top))]
+    fn screen_json(
+        &self,
+        py: Python<'_>,
+        mu: f64,
+        backend: &str,
+        position: &str,
+        phase: &str,
+        top: usize,
+    ) -> PyResult<String> {
+        let both = match phase {
+            "both" => true,
+            "orientation" => false,
+            _ => {
+                return Err(value_error(format!(
+                    "unknown phase '{phase}' (expected orientation or both)"
+                )))
+            }
+        };
+        let options = plan_options(mu, top, None, position, "optimized", 0.05)?;
+        let position = options.position;
+        let object = self.inner.clone();
+        detached(py, || {
+            let planner = Planner::new(&object, options).map_err(plan_error)?;
+            let mut screen = Interruptible::new(backend)?;
+            let out = planner.screen_stream(&mut screen, both, VALID_BUDGET, &mut |_| ControlFlow::Continue(()));
+            let out = screen.finish(out)?;
+            let best = if out.position_ran {
+                planner.best_sets(&out, top)
+            } else {
+                Vec::new()
+            };
+            to_json(&batch::screen_record(&object.name, &object, mu, position, &out, &best))
+        })
+    }
+
+    /// The `evaluate` report of four contacts.
+    #[pyo3(signature = (points, normals, forces, mu, com))]
+    fn evaluate_json(
+        &self,
+        py: Python<'_>,
+        points: Vec<[f64; 3]>,
+        normals: Option<Vec<[f64; 3]>>,
+        forces: Option<Vec<[f64; 3]>>,
+        mu: f64,
+        com: Option<[f64; 3]>,
+    ) -> PyResult<String> {
+        for (what, list) in [("normals", &normals), ("forces", &forces)] {
+            if let Some(l) = list.as_ref().filter(|l| l.len() != points.len()) {
+                return Err(value_error(format!("{} points but {} {what}", points.len(), l.len())));
+            }
+        }
+        if points.len() != 4 {
+            return Err(value_error(format!(
+                "a four-finger grasp needs 4 contacts, got {}",
+                points.len()
+            )));
+        }
+        let contacts: Vec<ContactInput> = (0..4)
+            .map(|k| ContactInput {
+                point: points[k],
+                normal: normals.as_ref().map(|n| n[k]),
+                force: forces.as_ref().map(|f| f[k]),
+            })
+            .collect();
+        // the check `parse_contacts` makes on the CLI's input
+        for (k, c) in contacts.iter().enumerate() {
+            let finite = |a: &[f64; 3]| a.iter().all(|x| x.is_finite());
+            if !finite(&c.point) || !c.normal.as_ref().is_none_or(finite) || !c.force.as_ref().is_none_or(finite) {
+                return Err(value_error(format!("contact {k}: coordinates must be finite numbers")));
+            }
+        }
+        let options = PlanOptions {
+            mu,
+            center_of_mass: com.map(Vec3::from),
+            ..PlanOptions::default()
+        };
+        let object = self.inner.clone();
+        detached(py, || {
+            let planner = Planner::new(&object, options).map_err(plan_error)?;
+            let report = quadgrasp::evaluate::evaluate(&planner, &contacts).map_err(value_error)?;
+            to_json(&report)
+        })
+    }
+}
+
+/// Loads a mesh file (OBJ, STL, OFF, PLY); errors carry the CLI's message.
+#[pyfunction]
+fn load(py: Python<'_>, path: PathBuf) -> PyResult<NativeObject> {
+    detached(py, || match Object::load(&path) {
+        Ok(o) => Ok(NativeObject { inner: Arc::new(o) }),
+        Err(e) => {
+            let message = format!("{}: {e}", path.display());
+            Err(match e {
+                PlanError::Mesh(MeshError::Unreadable { source, .. }) => match source.kind() {
+                    std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+                    _ => PyOSError::new_err(message),
+                },
+                _ => PyValueError::new_err(message),
+            })
+        }
+    })
+}
+
+/// An object from a vertex array (n, 3) and a triangle array (m, 3), validated like a file.
+#[pyfunction]
+fn from_arrays(
+    py: Python<'_>,
+    vertices: PyReadonlyArray2<'_, f64>,
+    triangles: PyReadonlyArray2<'_, i64>,
+    name: String,
+) -> PyResult<NativeObject> {
+    let (v, t) = (vertices.as_array(), triangles.as_array());
+    if v.ncols() != 3 {
+        return Err(value_error(format!(
+            "vertices must be an (n, 3) array, got shape {:?}",
+            v.shape()
+        )));
+    }
+    if t.ncols() != 3 {
+        return Err(value_error(format!(
+            "faces must be an (m, 3) array of vertex indices, got shape {:?}",
+            t.shape()
+        )));
+    }
+    let points: Vec<Vec3> = v.rows().into_iter().map(|r| Vec3::new(r[0], r[1], r[2])).collect();
+    // a negative index is reported as such by `from_raw`
+    let tris: Vec<[usize; 3]> = t
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2]].map(|i| usize::try_from(i).unwrap_or(usize::MAX)))
+        .collect();
+    detached(py, || {
+        let mesh = TriMesh::from_raw(points, tris).map_err(value_error)?;
+        let object = Object::from_mesh(name, mesh).map_err(plan_error)?;
+        Ok(NativeObject {
+            inner: Arc::new(object),
+        })
+    })
+}
+
+/// One line of `quadgrasp plan --jsonl` for a mesh file, or for an object keyed by `key`: a failing
+/// mesh gives its error line (the batch goes on); only bad option names raise.
+#[pyfunction]
+#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset))]
+#[allow(clippy::too_many_arguments)]
+fn plan_record(
+    py: Python<'_>,
+    key: String,
+    path: Option<PathBuf>,
+    object: Option<PyRef<'_, NativeObject>>,
+    mu: f64,
+    top: usize,
+    com: Option<[f64; 3]>,
+    position: &str,
+    contacts: &str,
+    backend: &str,
+    inset: f64,
+) -> PyResult<String> {
+    let options = plan_options(mu, top, com, position, contacts, inset)?;
+    let object = object.map(|o| o.inner.clone());
+    detached(py, || {
+        let result = match (&path, &object) {
+            (Some(p), None) => batch::plan_file(p, &options, backend),
+            (None, Some(o)) => match plan_object(o, options, backend) {
+                Ok(r) => Ok(r),
+                // Ctrl-C stops the batch; anything else is this object's error line
+                Err(e) => Err(Python::attach(|py| {
+                    if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+                        Err(e)
+                    } else {
+                        Ok(e.value(py).to_string())
+                    }
+                })?),
+            },
+            _ => return Err(value_error("give exactly one of path and object")),
+        };
+        Ok(batch::plan_record(&key, &result).to_string())
+    })
+}
+
+/// Validates plan option names (what the CLI rejects before it starts a batch).
+#[pyfunction]
+fn check_plan_options(position: &str, contacts: &str) -> PyResult<()> {
+    plan_options(0.36, 0, None, position, contacts, 0.05).map(|_| ())
+}
+
+#[pymodule]
+mod _native {
+    #[pymodule_export]
+    use super::{check_plan_options, from_arrays, load, plan_record, NativeObject};
+}

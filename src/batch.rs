@@ -1,0 +1,195 @@
+//! Batch runs over many meshes: input expansion, `--shard I/N` selection and the JSONL records of
+//! `screen --jsonl` and `plan --jsonl`. The CLI and the Python package (`quadgrasp.ray`) both build
+//! their lines here, so a line is the same whichever front end wrote it.
+
+use crate::plan::{Object, PlanOptions, Planner, ScreenOutcome};
+use crate::position::PositionMode;
+use crate::report::{FaceSetJson, PlanReport, PLAN_SCHEMA};
+use crate::screen::{pick_backend, BackendChoice, OrientationScreen};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+pub const SCREEN_SCHEMA: &str = "quadgrasp.screen/1";
+
+/// Mesh files named by the arguments: files as given, folders' mesh files, glob matches; sorted
+/// within each argument, a mesh named twice kept once.
+pub fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
+    let is_mesh = |p: &Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| ["obj", "stl", "off", "ply"].contains(&e.to_ascii_lowercase().as_str()))
+    };
+    let mut out = Vec::new();
+    for arg in args {
+        let p = Path::new(arg);
+        if p.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| format!("{arg}: {e}"))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.is_file() && is_mesh(f))
+                .collect();
+            files.sort();
+            out.extend(files);
+        } else if arg.contains(['*', '?', '[']) {
+            let mut files: Vec<PathBuf> = glob::glob(arg)
+                .map_err(|e| format!("{arg}: {e}"))?
+                .filter_map(Result::ok)
+                .collect();
+            files.sort();
+            out.extend(files);
+        } else {
+            out.push(p.to_path_buf());
+        }
+    }
+    // a mesh named twice (a folder and a glob over it) is screened once
+    let mut seen = std::collections::HashSet::new();
+    out.retain(|p| seen.insert(p.clone()));
+    Ok(out)
+}
+
+/// `--shard I/N`: the inputs whose key hashes to I modulo N (0 ≤ I < N). The key is the path as the
+/// JSONL records it, so every job of an array started with the same arguments from the same folder
+/// sees the same partition, with no coordination and independent of which other files exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || format!("expected I/N with 0 <= I < N (e.g. 0/4), got '{s}'");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count): (u64, u64) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    pub fn contains(&self, key: &str) -> bool {
+        fnv1a(key.as_bytes()) % self.count == self.index
+    }
+}
+
+/// 64-bit FNV-1a: stable across runs, platforms and Rust versions (unlike `std`'s hasher).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The key of a mesh in a JSONL file (its `mesh` field): the path as given.
+pub fn key_of(path: &Path) -> String {
+    path.to_string_lossy().into_owned()
+}
+
+/// Loads a mesh file; the message names the file (what the CLI prints after "error: ").
+pub fn load(path: &Path) -> Result<Object, String> {
+    Object::load(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The screening backend `--backend NAME` asks for.
+pub fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen + Send>, String> {
+    let choice: BackendChoice = name.parse()?;
+    pick_backend(choice).map_err(|e| e.to_string())
+}
+
+/// The plan of one mesh file, as `plan` computes it.
+pub fn plan_file(path: &Path, options: &PlanOptions, backend: &str) -> Result<PlanReport, String> {
+    let object = load(path)?;
+    let planner = Planner::new(&object, options.clone()).map_err(|e| e.to_string())?;
+    let mut screen = make_screen(backend)?;
+    planner.plan(screen.as_mut()).map_err(|e| e.to_string())
+}
+
+/// A line of `plan --jsonl`: the `plan --json` report (compact) with `mesh` set to the key and
+/// `ok: true`, or an error record.
+pub fn plan_record(key: &str, result: &Result<PlanReport, String>) -> Value {
+    match result {
+        Ok(report) => {
+            let mut v = serde_json::to_value(report).expect("a plan report serialises");
+            v["mesh"] = json!(key);
+            v["ok"] = json!(true);
+            v
+        }
+        Err(e) => error_record(PLAN_SCHEMA, key, e),
+    }
+}
+
+/// The line recording a mesh that failed: the batch goes on with the others.
+pub fn error_record(schema: &str, key: &str, error: &str) -> Value {
+    json!({"schema": schema, "mesh": key, "ok": false, "error": error})
+}
+
+/// The summary of one screened mesh: the `screen --json` object and the line of `screen --jsonl`.
+pub fn screen_record(
+    key: &str,
+    object: &Object,
+    mu: f64,
+    position: PositionMode,
+    out: &ScreenOutcome,
+    best: &[FaceSetJson],
+) -> Value {
+    let c = &out.counts;
+    json!({
+        "schema": SCREEN_SCHEMA,
+        "mesh": key,
+        "ok": true,
+        "mu": mu,
+        "backend": out.backend,
+        "phase": if out.position_ran { "both" } else { "orientation" },
+        "position_mode": position.name(),
+        "counts": {"faces": c.faces, "sets": c.sets, "orientation": c.orientation,
+                   "position": if out.position_ran { Some(c.position) } else { None }},
+        "timings_ms": {"load": object.load_ms, "faces": object.faces_ms, "orientation": out.orientation_ms, "position": out.position_ms},
+        "best_sets": best,
+        "best_sets_omitted": out.position_ran && out.valid.is_none(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_parses_and_rejects() {
+        assert_eq!("1/4".parse::<Shard>(), Ok(Shard { index: 1, count: 4 }));
+        for bad in ["4/4", "1", "a/2", "0/0", "-1/2", "1/2/3"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn shards_partition_the_keys() {
+        let keys: Vec<String> = (0..500).map(|i| format!("data/mesh_{i}.obj")).collect();
+        let n = 7;
+        let shards: Vec<Shard> = (0..n).map(|index| Shard { index, count: n }).collect();
+        for k in &keys {
+            assert_eq!(shards.iter().filter(|s| s.contains(k)).count(), 1, "{k}");
+        }
+        // roughly balanced: every shard gets something, none more than twice its share
+        for s in &shards {
+            let size = keys.iter().filter(|k| s.contains(k)).count();
+            assert!(
+                size > 0 && size < 2 * keys.len() / n as usize,
+                "shard {} has {size}",
+                s.index
+            );
+        }
+    }
+
+    #[test]
+    fn fnv1a_is_the_published_function() {
+        // test vectors of the FNV reference implementation
+        assert_eq!(fnv1a(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x85944171f73967e8);
+    }
+}
