@@ -396,8 +396,30 @@ fn check_plan_options(position: &str, contacts: &str) -> PyResult<()> {
     plan_options(0.36, 0, None, position, contacts, 0.05).map(|_| ())
 }
 
+/// The mesh files the CLI's batch mode reads for these arguments (files, folders, globs), as keys.
+#[pyfunction]
+fn expand_inputs(args: Vec<String>) -> PyResult<Vec<String>> {
+    let paths = batch::expand_inputs(&args).map_err(value_error)?;
+    Ok(paths.iter().map(|p| batch::key_of(p)).collect())
+}
+
+/// The error line of `plan --jsonl` for `key`.
+#[pyfunction]
+fn error_record(key: &str, message: &str) -> String {
+    batch::error_record(quadgrasp::report::PLAN_SCHEMA, key, message).to_string()
+}
+
+/// Whether `key` belongs to shard "I/N" (the CLI's `--shard`).
+#[pyfunction]
+fn shard_contains(key: &str, shard: &str) -> PyResult<bool> {
+    let shard: batch::Shard = shard.parse().map_err(value_error)?;
+    Ok(shard.contains(key))
+}
+
 #[pymodule]
 mod _native {
     #[pymodule_export]
-    use super::{check_plan_options, from_arrays, load, plan_record, NativeObject};
+    use super::{
+        check_plan_options, error_record, expand_inputs, from_arrays, load, plan_record, shard_contains, NativeObject,
+    };
 }
