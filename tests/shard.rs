@@ -4,8 +4,15 @@ use std::path::Path;
 use std::process::Command;
 
 fn run(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_quadgrasp")).args(args).output().expect("runs");
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
+        .args(args)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// The lines of a JSONL file without their timings (which differ between runs), sorted.
@@ -28,7 +35,13 @@ fn shards_union_equals_the_whole_batch() {
     let dir = tempfile::tempdir().unwrap();
     let meshes = dir.path().join("meshes");
     std::fs::create_dir(&meshes).unwrap();
-    for name in ["tetrahedron.obj", "cube.obj", "octahedron.obj", "triangular_prism.obj", "l_bracket.off"] {
+    for name in [
+        "tetrahedron.obj",
+        "cube.obj",
+        "octahedron.obj",
+        "triangular_prism.obj",
+        "l_bracket.off",
+    ] {
         std::fs::copy(Path::new("examples/meshes").join(name), meshes.join(name)).unwrap();
     }
     std::fs::write(meshes.join("broken.obj"), "v 0 0 0\nf 1 1 1\n").unwrap();
@@ -40,7 +53,16 @@ fn shards_union_equals_the_whole_batch() {
         for i in 0..3 {
             let part = dir.path().join(format!("{command}{i}.jsonl"));
             let shard = format!("{i}/3");
-            run(&[command, d, "--jsonl", part.to_str().unwrap(), "--backend", "cpu", "--shard", &shard]);
+            run(&[
+                command,
+                d,
+                "--jsonl",
+                part.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "--shard",
+                &shard,
+            ]);
             union.extend(lines(&part));
         }
         union.sort();
