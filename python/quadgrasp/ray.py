@@ -160,6 +160,9 @@ def plan_many(
         pending = list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
+            if pending:  # and whatever else has finished meanwhile, without waiting
+                more, pending = ray.wait(pending, num_returns=len(pending), timeout=0)
+                ready += more
             for ref in ready:
                 i = index[ref]
                 try:
