@@ -2,6 +2,7 @@
 
 use super::{wrench, ContactPoint, WrenchFrame};
 use crate::geom::{tangent_basis, Vec3};
+use crate::lp::{LpStatus, Simplex};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SecondOrderConeT, SolverStatus, SupportedConeT,
@@ -161,15 +162,36 @@ fn margin_solution(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> O
     }
 }
 
-/// Smallest μ giving exact-cone force closure, by bisection on the margin's sign (the margin grows with μ
-/// and cannot be positive at μ = 0, so the root lies in (0, MIN_MU_CAP]), to 1e-9 relative. `None` when the
-/// contacts are collinear or the grasp is not force-closure even at `MIN_MU_CAP`.
+/// Bisection on the margin's sign stops when the bracket is this narrow relative to its top, or when its
+/// top falls below `MIN_MU_FLOOR`.
+const MIN_MU_REL_TOL: f64 = 1e-9;
+
+/// Absolute floor of the bisection: a min μ below it is reported as the bracket's top (≤ the floor).
+const MIN_MU_FLOOR: f64 = 1e-9;
+
+/// Net-wrench residual (Σ |components|, Σ λ_i = 1) within which normal forces alone count as balancing.
+const NORMAL_BALANCE_TOL: f64 = 1e-10;
+
+/// Smallest μ giving exact-cone force closure. `Some(0.0)` when normal forces alone balance with every
+/// contact pushing (`normal_forces_balance`) and the wrench map has rank 6: the grasp is then force-closure
+/// for every μ > 0, so 0 is the infimum, not attained. Otherwise bisection on the margin's sign (the margin
+/// grows with μ) in (0, MIN_MU_CAP], to 1e-9 relative or down to the absolute floor `MIN_MU_FLOOR`: at
+/// most ~35 cone programs. When a normal balance exists only with some normal force zero, the infimum may
+/// still be 0; the bisection then returns the smallest μ at which the solver's margin is positive (the
+/// same verdict `exact_cone_margin` reports), which is small but solver-dependent. `None` when the contacts are collinear or the grasp is not force-closure even
+/// at `MIN_MU_CAP`.
 pub fn min_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<f64> {
-    if wrench_map_rank(contacts, frame) < 6 || margin_socp(contacts, MIN_MU_CAP, frame) <= 0.0 {
+    if wrench_map_rank(contacts, frame) < 6 {
+        return None;
+    }
+    if normal_forces_balance(contacts, frame) {
+        return Some(0.0);
+    }
+    if margin_socp(contacts, MIN_MU_CAP, frame) <= 0.0 {
         return None;
     }
     let (mut lo, mut hi) = (0.0, MIN_MU_CAP);
-    while hi - lo > 1e-9 * hi {
+    while hi - lo > MIN_MU_REL_TOL * hi && hi > MIN_MU_FLOOR {
         let mid = 0.5 * (lo + hi);
         if margin_socp(contacts, mid, frame) > 0.0 {
             hi = mid;
@@ -178,4 +200,123 @@ pub fn min_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<f64> {
         }
     }
     Some(hi)
+}
+
+/// Whether normal forces λ_i n_i with every λ_i > 0 balance (net wrench within `NORMAL_BALANCE_TOL`):
+/// the LP max t s.t. Σ λ_i w(n_i) = 0, Σ λ_i = 1, λ_i ≥ t, as λ_i = t + y_i with t, y ≥ 0, solved by the
+/// dense simplex; the answer's residual is re-checked from the data.
+fn normal_forces_balance(contacts: &[ContactPoint], frame: &WrenchFrame) -> bool {
+    let n = contacts.len();
+    if n == 0 {
+        return false;
+    }
+    let w: Vec<[f64; 6]> = contacts.iter().map(|c| wrench(&c.point, &c.normal, frame)).collect();
+    // Column 0 is t (coefficient Σ_i of row), column 1 + i is y_i; rows 0..6 the wrench, row 6 Σ λ = 1.
+    let a = |r: usize, col: usize| -> f64 {
+        match (r, col) {
+            (6, 0) => n as f64,
+            (6, _) => 1.0,
+            (_, 0) => w.iter().map(|wi| wi[r]).sum(),
+            _ => w[col - 1][r],
+        }
+    };
+    let b = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let mut cost = vec![0.0; n + 1];
+    cost[0] = -1.0;
+    let mut lp = Simplex::new();
+    if lp.solve_with(a, &b, Some(&cost), 7, n + 1, NORMAL_BALANCE_TOL) != LpStatus::Optimal {
+        return false;
+    }
+    let mut x = vec![0.0; n + 1];
+    if !lp.refined_solution_with(a, &b, &mut x) || !(x[0] > NORMAL_BALANCE_TOL) {
+        return false;
+    }
+    let total: f64 = x[0] * n as f64 + x[1..].iter().sum::<f64>();
+    let residual: f64 = (0..6)
+        .map(|r| (0..n).map(|i| (x[0] + x[1 + i]) * w[i][r]).sum::<f64>().abs())
+        .sum();
+    residual <= NORMAL_BALANCE_TOL * total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame() -> WrenchFrame {
+        WrenchFrame {
+            center_of_mass: Vec3::zeros(),
+            torque_scale: 1.0,
+        }
+    }
+
+    fn contact(p: [f64; 3], n: [f64; 3]) -> ContactPoint {
+        ContactPoint {
+            point: Vec3::from(p),
+            normal: Vec3::from(n).normalize(),
+        }
+    }
+
+    /// Four contacts at the bottom of the unit sphere whose inward normals lean `tilt` from +z at
+    /// azimuths 0°, 90°, 180°, 270°. Every force must have a non-positive z component in some contact,
+    /// so min μ = cot(tilt), reached by horizontal forces on the cones' boundaries.
+    fn sphere_cap(tilt: f64) -> Vec<ContactPoint> {
+        (0..4)
+            .map(|k| {
+                let phi = std::f64::consts::FRAC_PI_2 * k as f64;
+                let n = [tilt.sin() * phi.cos(), tilt.sin() * phi.sin(), tilt.cos()];
+                contact([-n[0], -n[1], -n[2]], n)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn balanced_normal_forces_give_min_mu_zero() {
+        let g = [
+            contact([1., 0., 0.], [-1., 0., 0.]),
+            contact([-1., 0., 0.], [1., 0., 0.]),
+            contact([0., 1., 0.], [0., -1., 0.]),
+            contact([0., -1., 0.], [0., 1., 0.]),
+        ];
+        assert!(normal_forces_balance(&g, &frame()));
+        assert_eq!(min_mu(&g, &frame()), Some(0.0));
+        // 0 is an infimum: closure at every small μ
+        assert!(exact_cone_margin(&g, 1e-3, &frame()) > 0.0);
+    }
+
+    #[test]
+    fn min_mu_of_a_sphere_cap_is_the_cotangent_of_the_tilt() {
+        let tilt = std::f64::consts::FRAC_PI_6;
+        let g = sphere_cap(tilt);
+        assert!(!normal_forces_balance(&g, &frame()));
+        let mm = min_mu(&g, &frame()).expect("closure below the cap");
+        let want = 1.0 / tilt.tan();
+        assert!((mm - want).abs() <= 1e-6 * want, "{mm} vs {want}");
+    }
+
+    #[test]
+    fn balance_that_needs_a_zero_normal_force_is_bisected_consistently_with_the_margin() {
+        // The x pair balances alone; the other two push with nothing opposite. Their normal forces can be
+        // made arbitrarily small against the pair's friction, so the infimum is 0 too, but no strictly
+        // positive normal balance exists: the bisection decides, and its answer agrees with the margin.
+        let g = [
+            contact([1., 0., 0.], [-1., 0., 0.]),
+            contact([-1., 0., 0.], [1., 0., 0.]),
+            contact([0., 1., 0.], [0., -1., 0.]),
+            contact([0., 0., 1.], [0., 0., -1.]),
+        ];
+        assert!(!normal_forces_balance(&g, &frame()));
+        let mm = min_mu(&g, &frame()).expect("closure below the cap");
+        assert!(mm > 0.0 && mm < 1e-3, "{mm}");
+        assert!(exact_cone_margin(&g, mm * 1.01, &frame()) > 0.0);
+        assert!(exact_cone_margin(&g, mm * 0.99, &frame()) <= 0.0);
+    }
+
+    #[test]
+    fn a_grasp_needing_more_friction_than_the_cap_has_no_min_mu() {
+        // cot 3° ≈ 19.1 > MIN_MU_CAP: closure exists, but only above the cap.
+        let g = sphere_cap(3f64.to_radians());
+        assert_eq!(min_mu(&g, &frame()), None);
+        assert!(exact_cone_margin(&g, 25.0, &frame()) > 0.0);
+        assert!(exact_cone_margin(&g, MIN_MU_CAP, &frame()) <= 0.0);
+    }
 }
