@@ -145,6 +145,9 @@ pub struct SearchOptions {
     pub min_step: f64,
     /// Pseudo-random 8-D poll directions per round, besides the axes and the radial move.
     pub random_directions: usize,
+    /// ε evaluations one local search may spend (a backstop: the clean and the rotated float32 cube
+    /// both need a few hundred).
+    pub max_evaluations: usize,
 }
 
 impl Default for SearchOptions {
@@ -155,6 +158,7 @@ impl Default for SearchOptions {
             first_step: 0.25,
             min_step: 2e-3,
             random_directions: 4,
+            max_evaluations: 4000,
         }
     }
 }
@@ -162,6 +166,12 @@ impl Default for SearchOptions {
 /// Relative gain an improvement must exceed: keeps ties on symmetric objects from being resolved by
 /// rounding noise.
 const GAIN: f64 = 1e-9;
+
+/// A poll move whose projection onto the faces travels less than this fraction of the step counts as no
+/// move. Without it a move pushing out of a face whose edge is not quite along a chart axis (a rotated
+/// float32 mesh) projects back onto the edge a few 1e-9 further along it, gains by rounding-level
+/// amounts, and repeats millions of times.
+const MIN_MOVE: f64 = 1e-2;
 
 /// Maximises ε_L1 (m = 4) over one contact per polygon (convex, any coordinates as long as `frame`
 /// matches them), from the `seeds` and the best coarse-lattice combinations. `None` when no
@@ -259,7 +269,8 @@ fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
 /// contact, the joint radial move of all four contacts (about their faces' centres) and
 /// `random_directions` pseudo-random 8-D directions (a fixed sequence, so runs repeat exactly): ε is
 /// a minimum over hull facets, and at its kinks only moves of several contacts together gain. A
-/// gaining move is repeated while it gains; the step halves when a round gains nothing.
+/// gaining move is repeated while it gains; the step halves when a round gains nothing. Ends after at
+/// most `opts.max_evaluations` evaluations.
 fn pattern_search(
     charts: &[Chart; 4],
     mut x: [[f64; 2]; 4],
@@ -271,7 +282,7 @@ fn pattern_search(
     let mut step = opts.first_step;
     let mut rng = 0x9e37_79b9_7f4a_7c15u64;
     let mut dirs: Vec<[[f64; 2]; 4]> = Vec::new();
-    while step >= opts.min_step {
+    'rounds: while step >= opts.min_step {
         dirs.clear();
         for i in 0..4 {
             for d in 0..2 {
@@ -305,8 +316,14 @@ fn pattern_search(
                         let h = sign * step * charts[i].radius;
                         charts[i].project([x[i][0] + h * u[i][0], x[i][1] + h * u[i][1]])
                     });
-                    if y == x {
+                    let moved = (0..4)
+                        .map(|i| sub2(y[i], x[i])[0].hypot(sub2(y[i], x[i])[1]) / charts[i].radius)
+                        .fold(0.0, f64::max);
+                    if !(moved >= MIN_MOVE * step) {
                         break;
+                    }
+                    if n >= opts.max_evaluations {
+                        break 'rounds;
                     }
                     let ey = eval(&y);
                     n += 1;

@@ -7,7 +7,7 @@ use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
 use crate::metrics::{grasp_metrics, ContactPoint};
-use crate::optimize::{optimize_contacts, ContactRule, SearchOptions};
+use crate::optimize::{optimize_contacts, ContactRule, OptimizedContacts, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections, Friction};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
@@ -414,6 +414,12 @@ impl<'a> Planner<'a> {
     /// their cones (`optimize`), seeded with the paper-rule grasps; verified like every other.
     /// `None` when the search finds no force-closure contacts.
     pub fn optimized_grasp(&self, v: &ValidSet, face_set_rank: usize, paper: &[GraspJson]) -> Option<GraspJson> {
+        let best = self.optimized_contacts(v, paper)?;
+        Some(self.grasp_json(v, face_set_rank, &best.points, &best.forces, ContactRule::Optimized))
+    }
+
+    /// The ε_L1-optimising search behind [`Self::optimized_grasp`] (contacts in scaled coordinates).
+    pub fn optimized_contacts(&self, v: &ValidSet, paper: &[GraspJson]) -> Option<OptimizedContacts> {
         let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
         let seeds: Vec<[Vec3; 4]> = paper
             .iter()
@@ -425,15 +431,14 @@ impl<'a> Planner<'a> {
             torque_scale: 1.0,
         };
         let polygons = v.faces.map(|i| &self.scaled[i as usize][..]);
-        let best = optimize_contacts(
+        optimize_contacts(
             polygons,
             &normals,
             self.options.mu,
             &unit,
             &seeds,
             &SearchOptions::default(),
-        )?;
-        Some(self.grasp_json(v, face_set_rank, &best.points, &best.forces, ContactRule::Optimized))
+        )
     }
 
     /// A grasp on `v` from contacts in scaled coordinates and unit force directions, verified.
