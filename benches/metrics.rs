@@ -24,6 +24,27 @@ fn cube_sides() -> (Vec<ContactPoint>, WrenchFrame) {
     )
 }
 
+/// Contacts on two opposite pairs of cube faces: normal forces alone balance, so min μ = 0.
+fn cube_opposite_pairs() -> (Vec<ContactPoint>, WrenchFrame) {
+    let p = [[1.0, 0.2, 0.1], [-1.0, 0.2, 0.1], [0.1, 1.0, -0.5], [0.1, -1.0, -0.5]];
+    let n = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
+    let g = p
+        .iter()
+        .zip(n.iter())
+        .map(|(p, n)| ContactPoint {
+            point: Vec3::from(*p),
+            normal: Vec3::from(*n),
+        })
+        .collect();
+    (
+        g,
+        WrenchFrame {
+            center_of_mass: Vec3::zeros(),
+            torque_scale: 3f64.sqrt(),
+        },
+    )
+}
+
 fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
     let v = [
         Vec3::new(1.0, 1.0, 1.0),
@@ -58,6 +79,11 @@ fn bench(c: &mut Criterion) {
         b.iter(|| exact_cone_margin(black_box(&g), mu, &frame))
     });
     c.bench_function("min_mu", |b| b.iter(|| min_mu(black_box(&g), &frame)));
+    let (g0, frame0) = cube_opposite_pairs();
+    c.bench_function("min_mu (normal forces balance: 0)", |b| {
+        b.iter(|| min_mu(black_box(&g0), &frame0))
+    });
+    c.bench_function("grasp_metrics", |b| b.iter(|| grasp_metrics(black_box(&g), mu, &frame)));
     let tet = tetrahedron();
     let tframe = WrenchFrame {
         center_of_mass: Vec3::zeros(),

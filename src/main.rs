@@ -8,7 +8,7 @@ use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::position::PositionMode;
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions, View};
 use quadgrasp::report::PlanReport;
-use quadgrasp::screen::{pick_backend, BackendChoice, OrientationScreen};
+use quadgrasp::screen::{pick_backend_for, BackendChoice, OrientationScreen};
 use std::io::Write;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -265,9 +265,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen + Send>, String> {
+/// The backend for a screen of `sets` sets (`auto` takes the CPU on small work without loading Vulkan).
+fn make_screen(name: &str, sets: u64) -> Result<Box<dyn OrientationScreen + Send>, String> {
     let choice: BackendChoice = name.parse()?;
-    pick_backend(choice).map_err(|e| e.to_string())
+    pick_backend_for(choice, sets).map_err(|e| e.to_string())
 }
 
 fn load(path: &Path) -> Result<Object, String> {
@@ -305,8 +306,12 @@ fn run_plan(a: PlanArgs) -> CliResult {
         contacts: a.contacts,
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
-    let mut screen = make_screen(&a.common.backend)?;
-    let report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
+    let t = std::time::Instant::now();
+    let mut screen = make_screen(&a.common.backend, quadgrasp::combin::set_count(object.faces.len()))?;
+    let backend_ms = t.elapsed().as_secs_f64() * 1e3;
+    let mut report = planner.plan(screen.as_mut()).map_err(|e| e.to_string())?;
+    report.timings_ms.backend = backend_ms;
+    report.timings_ms.total += backend_ms;
     if report.grasps.is_empty() {
         eprintln!(
             "{}: no 4-face set admits a force-closure grasp with mu = {}",
@@ -438,7 +443,7 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
-    let mut screen = make_screen(&a.backend)?;
+    let mut screen = make_screen(&a.backend, quadgrasp::combin::set_count(object.faces.len()))?;
     let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
     let progress_handle = bar.clone();
     screen.set_progress(Box::new(move |done, _| progress_handle.set_position(done)));

@@ -347,13 +347,14 @@ impl<'a> Planner<'a> {
             let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
             face_sets.push(self.face_set_json(rank + 1, v, q, types));
         }
-        let grasps = match ranked.first() {
+        let mut grasps = match ranked.first() {
             Some((idx, _)) => {
-                let paper = self.grasps_on(&mut solver, &valid[*idx], 1);
+                let paper = self.unscored_grasps_on(&mut solver, &valid[*idx], 1);
                 match self.options.contacts {
                     ContactRule::Paper => paper,
                     ContactRule::Optimized => self
-                        .optimized_grasp(&valid[*idx], 1, &paper)
+                        .optimized_contacts(&valid[*idx], &paper)
+                        .map(|best| self.optimized_json(&valid[*idx], 1, &best))
                         .into_iter()
                         .chain(paper)
                         .collect(),
@@ -361,6 +362,8 @@ impl<'a> Planner<'a> {
             }
             None => Vec::new(),
         };
+        // the metrics of every emitted grasp at once, in parallel (they dominate the contact step)
+        self.score(&mut grasps);
         let contacts_ms = ms(t);
 
         let com = self.frame.center_of_mass;
@@ -381,6 +384,7 @@ impl<'a> Planner<'a> {
                 position: outcome.position_ms,
                 ranking: ranking_ms,
                 contacts: contacts_ms,
+                backend: 0.0,
                 total: self.object.load_ms + self.object.faces_ms + ms(t_total),
             },
             face_sets,
@@ -403,6 +407,13 @@ impl<'a> Planner<'a> {
 
     /// One verified grasp of every class the set admits.
     pub fn grasps_on(&self, solver: &mut PositionSolver, v: &ValidSet, face_set_rank: usize) -> Vec<GraspJson> {
+        let mut grasps = self.unscored_grasps_on(solver, v, face_set_rank);
+        self.score(&mut grasps);
+        grasps
+    }
+
+    /// [`Self::grasps_on`] without the metrics.
+    fn unscored_grasps_on(&self, solver: &mut PositionSolver, v: &ValidSet, face_set_rank: usize) -> Vec<GraspJson> {
         let g = self.geometry(&v.faces, &v.directions);
         grasps_for_set(solver, &g, self.options.position)
             .into_par_iter()
@@ -410,12 +421,29 @@ impl<'a> Planner<'a> {
             .collect()
     }
 
+    /// Fills in the metrics of `grasps` (from their contacts), all grasps in parallel.
+    fn score(&self, grasps: &mut [GraspJson]) {
+        grasps.par_iter_mut().for_each(|g| {
+            let points: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].point));
+            let normals: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].normal));
+            g.metrics = Some(self.metrics_of(&points, &normals));
+        });
+    }
+
     /// The grasp on `v` whose contacts maximise ε_L1 (m = 4) on the inset faces, forces free inside
     /// their cones (`optimize`), seeded with the paper-rule grasps; verified like every other.
     /// `None` when the search finds no force-closure contacts.
     pub fn optimized_grasp(&self, v: &ValidSet, face_set_rank: usize, paper: &[GraspJson]) -> Option<GraspJson> {
         let best = self.optimized_contacts(v, paper)?;
-        Some(self.grasp_json(v, face_set_rank, &best.points, &best.forces, ContactRule::Optimized))
+        let mut g = [self.optimized_json(v, face_set_rank, &best)];
+        self.score(&mut g);
+        let [g] = g;
+        Some(g)
+    }
+
+    /// The verified grasp of a search result, without its metrics.
+    fn optimized_json(&self, v: &ValidSet, face_set_rank: usize, best: &OptimizedContacts) -> GraspJson {
+        self.grasp_json(v, face_set_rank, &best.points, &best.forces, ContactRule::Optimized)
     }
 
     /// The ε_L1-optimising search behind [`Self::optimized_grasp`] (contacts in scaled coordinates).
@@ -441,7 +469,8 @@ impl<'a> Planner<'a> {
         )
     }
 
-    /// A grasp on `v` from contacts in scaled coordinates and unit force directions, verified.
+    /// A grasp on `v` from contacts in scaled coordinates and unit force directions, verified; its
+    /// metrics are left to [`Self::score`].
     fn grasp_json(
         &self,
         v: &ValidSet,
@@ -472,7 +501,7 @@ impl<'a> Planner<'a> {
             magnitudes: check.magnitudes,
             equilibrium_residual: check.equilibrium_residual,
             force_closure: check.force_closure,
-            metrics: Some(self.metrics_of(&points, &normals)),
+            metrics: None,
         }
     }
 }

@@ -53,6 +53,9 @@ pub struct Timings {
     pub position: f64,
     pub ranking: f64,
     pub contacts: f64,
+    /// Starting the screening backend (the CLI measures it; 0 when the caller made the backend).
+    #[serde(default)]
+    pub backend: f64,
     pub total: f64,
 }
 

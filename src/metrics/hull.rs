@@ -305,6 +305,16 @@ fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
 /// Convex hull facets of `pts` (2 ≤ D ≤ 6, fewer than 2³² points). Points within tolerance of the hull
 /// may be left out of it; no point is farther than 10 tolerances outside any facet (checked).
 pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
+    convex_hull_with_support(pts, |n| pts.iter().map(|p| dot(n, p)).fold(f64::NEG_INFINITY, f64::max))
+}
+
+/// [`convex_hull`] whose final check asks `support(normal)` for max over `pts` of normal · p instead of
+/// scanning every point for every facet: a Minkowski sum answers it from its summands (sum of their
+/// maxima) at a fraction of the cost.
+pub fn convex_hull_with_support<const D: usize>(
+    pts: &[[f64; D]],
+    support: impl Fn(&[f64; D]) -> f64,
+) -> Result<Vec<Facet<D>>, HullError> {
     assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
     assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
     if pts.len() < D + 1 {
@@ -321,9 +331,7 @@ pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, Hu
     for rel in REL_TOLS {
         let tol = rel * spread;
         if let Ok(facets) = quickhull(pts, &simplex, tol) {
-            let contains_all = facets
-                .iter()
-                .all(|f| pts.iter().all(|p| dot(&f.normal, p) <= f.offset + 10.0 * tol));
+            let contains_all = facets.iter().all(|f| support(&f.normal) <= f.offset + 10.0 * tol);
             if contains_all {
                 return Ok(facets);
             }

@@ -47,7 +47,11 @@ pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &
 /// or the points do not span 6-D, NaN when the hull cannot be built reliably (`HullError::Inconsistent`,
 /// which happens on some inputs that are near-degenerate at 1e-7: a wrong 0 would read "not closure").
 fn origin_depth(points: &[[f64; 6]]) -> f64 {
-    match hull::convex_hull(points) {
+    depth_of(hull::convex_hull(points))
+}
+
+fn depth_of(hull: Result<Vec<hull::Facet<6>>, hull::HullError>) -> f64 {
+    match hull {
         Ok(facets) => facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min).max(0.0),
         Err(hull::HullError::Degenerate { .. }) => 0.0,
         Err(hull::HullError::Inconsistent) => f64::NAN,
@@ -63,7 +67,20 @@ pub fn epsilon_l1(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFr
 /// Ferrari–Canny ε with each normal force ≤ 1: the same depth for the Minkowski sum over contacts of
 /// conv(0, w_i1..w_im). The sum's vertices are among the (m+1)^n sums of one choice per contact.
 pub fn epsilon_linf(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
-    origin_depth(&minkowski_points(&primitive_wrenches(contacts, mu, m, frame), m))
+    let w = primitive_wrenches(contacts, mu, m, frame);
+    // the sum's support is the sum of the summands' (each max(0, max_k n·w_k)): (m+1)·n dot products
+    // per facet in the hull's final check instead of (m+1)^n
+    let support = |n: &[f64; 6]| -> f64 {
+        w.chunks(m)
+            .map(|contact| {
+                contact
+                    .iter()
+                    .map(|wk| (0..6).map(|i| n[i] * wk[i]).sum::<f64>())
+                    .fold(0.0, f64::max)
+            })
+            .sum()
+    };
+    depth_of(hull::convex_hull_with_support(&minkowski_points(&w, m), support))
 }
 
 fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
@@ -108,14 +125,32 @@ pub struct GraspMetrics {
     pub exact_cone_margin: f64,
 }
 
+/// Every metric of one grasp; ε_L∞ (the costliest) runs beside the others on the rayon pool.
 pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
+    let (epsilon_linf_m4, (min_mu, rest)) = rayon::join(
+        || epsilon_linf(contacts, mu, 4, frame),
+        || {
+            rayon::join(
+                || min_mu(contacts, frame),
+                || {
+                    (
+                        epsilon_l1(contacts, mu, 4, frame),
+                        epsilon_l1(contacts, mu, 8, frame),
+                        gws_volume(contacts, mu, 8, frame),
+                        exact_cone_margin(contacts, mu, frame),
+                    )
+                },
+            )
+        },
+    );
+    let (epsilon_l1_m4, epsilon_l1_m8, gws_volume_m8, exact_cone_margin) = rest;
     GraspMetrics {
-        epsilon_l1_m4: epsilon_l1(contacts, mu, 4, frame),
-        epsilon_l1_m8: epsilon_l1(contacts, mu, 8, frame),
-        epsilon_linf_m4: epsilon_linf(contacts, mu, 4, frame),
-        gws_volume_m8: gws_volume(contacts, mu, 8, frame),
-        min_mu: min_mu(contacts, frame),
-        exact_cone_margin: exact_cone_margin(contacts, mu, frame),
+        epsilon_l1_m4,
+        epsilon_l1_m8,
+        epsilon_linf_m4,
+        gws_volume_m8,
+        min_mu,
+        exact_cone_margin,
     }
 }
 

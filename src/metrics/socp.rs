@@ -169,22 +169,20 @@ const MIN_MU_REL_TOL: f64 = 1e-9;
 /// Absolute floor of the bisection: a min μ below it is reported as the bracket's top (≤ the floor).
 const MIN_MU_FLOOR: f64 = 1e-9;
 
-/// Net-wrench residual (Σ |components|, Σ λ_i = 1) within which normal forces alone count as balancing.
+/// Net-wrench residual (Σ |components|, Σ λ_i = 1) within which normal forces alone count as balancing,
+/// and the share below which a contact counts as unloaded.
 const NORMAL_BALANCE_TOL: f64 = 1e-10;
 
-/// Smallest μ giving exact-cone force closure. `Some(0.0)` when normal forces alone balance with every
-/// contact pushing (`normal_forces_balance`) and the wrench map has rank 6: the grasp is then force-closure
-/// for every μ > 0, so 0 is the infimum, not attained. Otherwise bisection on the margin's sign (the margin
-/// grows with μ) in (0, MIN_MU_CAP], to 1e-9 relative or down to the absolute floor `MIN_MU_FLOOR`: at
-/// most ~35 cone programs. When a normal balance exists only with some normal force zero, the infimum may
-/// still be 0; the bisection then returns the smallest μ at which the solver's margin is positive (the
-/// same verdict `exact_cone_margin` reports), which is small but solver-dependent. `None` when the contacts are collinear or the grasp is not force-closure even
-/// at `MIN_MU_CAP`.
+/// Smallest μ giving exact-cone force closure. `Some(0.0)` when the grasp is force-closure for every μ > 0
+/// (`closure_for_every_mu`: 0 is then the infimum, not attained). Otherwise bisection on the margin's
+/// sign (the margin grows with μ) in (0, MIN_MU_CAP], to 1e-9 relative or down to the absolute floor
+/// `MIN_MU_FLOOR`: at most ~35 cone programs. `None` when the contacts are collinear or the grasp is not
+/// force-closure even at `MIN_MU_CAP`.
 pub fn min_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<f64> {
     if wrench_map_rank(contacts, frame) < 6 {
         return None;
     }
-    if normal_forces_balance(contacts, frame) {
+    if closure_for_every_mu(contacts, frame) {
         return Some(0.0);
     }
     if margin_socp(contacts, MIN_MU_CAP, frame) <= 0.0 {
@@ -202,40 +200,83 @@ pub fn min_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<f64> {
     Some(hi)
 }
 
-/// Whether normal forces λ_i n_i with every λ_i > 0 balance (net wrench within `NORMAL_BALANCE_TOL`):
-/// the LP max t s.t. Σ λ_i w(n_i) = 0, Σ λ_i = 1, λ_i ≥ t, as λ_i = t + y_i with t, y ≥ 0, solved by the
-/// dense simplex; the answer's residual is re-checked from the data.
-fn normal_forces_balance(contacts: &[ContactPoint], frame: &WrenchFrame) -> bool {
-    let n = contacts.len();
-    if n == 0 {
-        return false;
-    }
+/// Whether a rank-6 grasp is force-closure for every μ > 0, decided by linear algebra alone. Let P be
+/// the contacts that some balance of normal forces λ ≥ 0 (Σ λ = 1) loads, Z the others. As μ → 0 every
+/// equilibrium tends to such a balance; the Z contacts can then push with normal forces b_i μ, b_i > 0,
+/// balanced at first order by any forces at the P contacts (their friction grows with λ_i > 0). So the
+/// grasp is closure for all small μ (hence all μ) iff P is non-empty and Σ_Z b_i w(n_i) lies in the span
+/// of the P contacts' wrench columns for some b > 0: a positive balance of the Z normal wrenches
+/// projected off that span. With Z empty this is a strictly positive balance of normal forces.
+fn closure_for_every_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> bool {
     let w: Vec<[f64; 6]> = contacts.iter().map(|c| wrench(&c.point, &c.normal, frame)).collect();
-    // Column 0 is t (coefficient Σ_i of row), column 1 + i is y_i; rows 0..6 the wrench, row 6 Σ λ = 1.
-    let a = |r: usize, col: usize| -> f64 {
-        match (r, col) {
-            (6, 0) => n as f64,
-            (6, _) => 1.0,
-            (_, 0) => w.iter().map(|wi| wi[r]).sum(),
-            _ => w[col - 1][r],
-        }
-    };
-    let b = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-    let mut cost = vec![0.0; n + 1];
-    cost[0] = -1.0;
     let mut lp = Simplex::new();
-    if lp.solve_with(a, &b, Some(&cost), 7, n + 1, NORMAL_BALANCE_TOL) != LpStatus::Optimal {
+    let loaded: Vec<bool> = (0..w.len())
+        .map(|i| max_share(&mut lp, &w, i) > NORMAL_BALANCE_TOL)
+        .collect();
+    if !loaded.contains(&true) {
         return false;
     }
-    let mut x = vec![0.0; n + 1];
-    if !lp.refined_solution_with(a, &b, &mut x) || !(x[0] > NORMAL_BALANCE_TOL) {
-        return false;
+    // orthonormal basis of the span of the loaded contacts' force → wrench columns
+    let mut basis: Vec<[f64; 6]> = Vec::new();
+    for (c, _) in contacts.iter().zip(&loaded).filter(|(_, &l)| l) {
+        for e in [Vec3::x(), Vec3::y(), Vec3::z()] {
+            let mut v = wrench(&c.point, &e, frame);
+            let len0 = dot6(&v, &v).sqrt();
+            for _ in 0..2 {
+                for q in &basis {
+                    let s = dot6(&v, q);
+                    (0..6).for_each(|k| v[k] -= s * q[k]);
+                }
+            }
+            let len = dot6(&v, &v).sqrt();
+            if len > 1e-9 * len0 {
+                basis.push(v.map(|x| x / len));
+            }
+        }
     }
-    let total: f64 = x[0] * n as f64 + x[1..].iter().sum::<f64>();
-    let residual: f64 = (0..6)
-        .map(|r| (0..n).map(|i| (x[0] + x[1 + i]) * w[i][r]).sum::<f64>().abs())
-        .sum();
-    residual <= NORMAL_BALANCE_TOL * total
+    let rest: Vec<[f64; 6]> = w
+        .iter()
+        .zip(&loaded)
+        .filter(|(_, &l)| !l)
+        .map(|(wi, _)| {
+            let mut v = *wi;
+            for q in &basis {
+                let s = dot6(&v, q);
+                (0..6).for_each(|k| v[k] -= s * q[k]);
+            }
+            v
+        })
+        .collect();
+    rest.is_empty() || (0..rest.len()).all(|i| max_share(&mut lp, &rest, i) > NORMAL_BALANCE_TOL)
+}
+
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (0..6).map(|k| a[k] * b[k]).sum()
+}
+
+/// max λ_i over λ ≥ 0 with Σ λ = 1 and Σ λ_j w_j = 0 (net residual re-checked from the data, within
+/// `NORMAL_BALANCE_TOL`); 0 when no such balance exists. Every contact with a positive maximum can be
+/// loaded at once (average the maximisers).
+fn max_share(lp: &mut Simplex, w: &[[f64; 6]], i: usize) -> f64 {
+    let n = w.len();
+    let a = |r: usize, col: usize| if r == 6 { 1.0 } else { w[col][r] };
+    let b = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let mut cost = vec![0.0; n];
+    cost[i] = -1.0;
+    if lp.solve_with(a, &b, Some(&cost), 7, n, NORMAL_BALANCE_TOL) != LpStatus::Optimal {
+        return 0.0;
+    }
+    let mut x = vec![0.0; n];
+    if !lp.refined_solution_with(a, &b, &mut x) {
+        return 0.0;
+    }
+    let total: f64 = x.iter().sum();
+    let residual: f64 = (0..6).map(|r| (0..n).map(|j| x[j] * w[j][r]).sum::<f64>().abs()).sum();
+    if residual <= NORMAL_BALANCE_TOL * total {
+        x[i]
+    } else {
+        0.0
+    }
 }
 
 #[cfg(test)]
@@ -277,7 +318,7 @@ mod tests {
             contact([0., 1., 0.], [0., -1., 0.]),
             contact([0., -1., 0.], [0., 1., 0.]),
         ];
-        assert!(normal_forces_balance(&g, &frame()));
+        assert!(closure_for_every_mu(&g, &frame()));
         assert_eq!(min_mu(&g, &frame()), Some(0.0));
         // 0 is an infimum: closure at every small μ
         assert!(exact_cone_margin(&g, 1e-3, &frame()) > 0.0);
@@ -287,26 +328,42 @@ mod tests {
     fn min_mu_of_a_sphere_cap_is_the_cotangent_of_the_tilt() {
         let tilt = std::f64::consts::FRAC_PI_6;
         let g = sphere_cap(tilt);
-        assert!(!normal_forces_balance(&g, &frame()));
+        assert!(!closure_for_every_mu(&g, &frame()));
         let mm = min_mu(&g, &frame()).expect("closure below the cap");
         let want = 1.0 / tilt.tan();
         assert!((mm - want).abs() <= 1e-6 * want, "{mm} vs {want}");
     }
 
     #[test]
-    fn balance_that_needs_a_zero_normal_force_is_bisected_consistently_with_the_margin() {
-        // The x pair balances alone; the other two push with nothing opposite. Their normal forces can be
-        // made arbitrarily small against the pair's friction, so the infimum is 0 too, but no strictly
-        // positive normal balance exists: the bisection decides, and its answer agrees with the margin.
+    fn a_balance_that_leaves_contacts_unloaded_still_gives_min_mu_zero() {
+        // The x pair balances alone; the other two push with nothing opposite, but their normal forces can
+        // be made arbitrarily small against the pair's friction: closure for every μ > 0.
         let g = [
             contact([1., 0., 0.], [-1., 0., 0.]),
             contact([-1., 0., 0.], [1., 0., 0.]),
             contact([0., 1., 0.], [0., -1., 0.]),
             contact([0., 0., 1.], [0., 0., -1.]),
         ];
-        assert!(!normal_forces_balance(&g, &frame()));
+        assert_eq!(min_mu(&g, &frame()), Some(0.0));
+        assert!(exact_cone_margin(&g, 1e-2, &frame()) > 0.0);
+    }
+
+    #[test]
+    fn unloaded_contacts_whose_torque_the_pair_cannot_resist_need_friction() {
+        // The z-axis pair balances alone but exerts no torque about its own axis. The other two both
+        // turn the object the same way about it with their normal forces; only D's friction (tangent
+        // (cos β, sin β, 0), torque −sin β per unit) can undo it, so min μ = cot β.
+        let beta = std::f64::consts::FRAC_PI_3;
+        let g = [
+            contact([0., 0., 1.], [0., 0., -1.]),
+            contact([0., 0., -1.], [0., 0., 1.]),
+            contact([1., 0., 0.], [0., 1., 0.]),
+            contact([-1., 0., 0.], [beta.sin(), -beta.cos(), 0.]),
+        ];
+        assert!(!closure_for_every_mu(&g, &frame()));
         let mm = min_mu(&g, &frame()).expect("closure below the cap");
-        assert!(mm > 0.0 && mm < 1e-3, "{mm}");
+        let want = 1.0 / beta.tan();
+        assert!((mm - want).abs() <= 1e-4 * want, "{mm} vs {want}");
         assert!(exact_cone_margin(&g, mm * 1.01, &frame()) > 0.0);
         assert!(exact_cone_margin(&g, mm * 0.99, &frame()) <= 0.0);
     }

@@ -91,6 +91,30 @@ pub fn pick_backend(kind: BackendChoice) -> Result<Box<dyn OrientationScreen + S
     }
 }
 
+/// CPU orientation rate per thread, sets/s: the low end of `examples/orientation_throughput` on the
+/// 2-core development machine (6–10 M sets/s with both threads).
+const CPU_SETS_PER_S_PER_THREAD: f64 = 3.0e6;
+
+/// What starting a GPU backend costs before it screens anything: loading Vulkan, the drivers and
+/// compiling the kernels (≈ 40 ms measured on the development machine, even when only lavapipe exists).
+const GPU_START_S: f64 = 0.04;
+
+/// Whether the CPU screens `sets` sets before a GPU backend could even start, at the rate above times
+/// the rayon threads: then `Auto` takes the CPU without touching Vulkan.
+pub fn cpu_is_faster_for(sets: u64) -> bool {
+    let rate = CPU_SETS_PER_S_PER_THREAD * rayon::current_num_threads() as f64;
+    sets as f64 / rate <= GPU_START_S
+}
+
+/// [`pick_backend`] for a screen of `sets` sets: `Auto` on small work is the CPU, decided by
+/// [`cpu_is_faster_for`] before any GPU library is loaded.
+pub fn pick_backend_for(kind: BackendChoice, sets: u64) -> Result<Box<dyn OrientationScreen + Send>, ScreenError> {
+    if kind == BackendChoice::Auto && cpu_is_faster_for(sets) {
+        return Ok(Box::new(cpu::CpuScreen::new()));
+    }
+    pick_backend(kind)
+}
+
 /// Receives survivors chunk by chunk (ascending); `Break` stops the screen.
 pub type Sink<'a> = dyn FnMut(&[FaceSet]) -> ControlFlow<()> + 'a;
 
