@@ -177,7 +177,9 @@ const NORMAL_BALANCE_TOL: f64 = 1e-10;
 /// (`closure_for_every_mu`: 0 is then the infimum, not attained). Otherwise bisection on the margin's
 /// sign (the margin grows with μ) in (0, MIN_MU_CAP], to 1e-9 relative or down to the absolute floor
 /// `MIN_MU_FLOOR`: at most ~35 cone programs. `None` when the contacts are collinear or the grasp is not
-/// force-closure even at `MIN_MU_CAP`.
+/// force-closure even at `MIN_MU_CAP`. Resolution: near a balance that leaves contacts unloaded the margin
+/// grows like μ², so it reaches the solver's accuracy (~1e-8) at μ ≈ 1e-4; a bisected value below that
+/// (e.g. a float32 cube whose opposite faces are 1e-7 off parallel) is an upper bound of solver size.
 pub fn min_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<f64> {
     if wrench_map_rank(contacts, frame) < 6 {
         return None;
