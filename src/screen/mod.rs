@@ -149,3 +149,19 @@ pub fn collect_survivors(
     })?;
     Ok((all, stats))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_takes_the_cpu_for_small_work_and_leaves_large_work_to_the_probe() {
+        // the 14-face cuboctahedron: 1 001 sets, far below what the CPU screens in a GPU's start-up time
+        assert!(cpu_is_faster_for(1001));
+        assert_eq!(pick_backend_for(BackendChoice::Auto, 1001).unwrap().name(), "cpu");
+        // C(320, 4) ≈ 4.3e8 sets: minutes on the CPU, so a GPU is worth probing for
+        assert!(!cpu_is_faster_for(crate::combin::set_count(320)));
+        // an explicit choice is never overridden
+        assert_eq!(pick_backend_for(BackendChoice::Cpu, u64::MAX).unwrap().name(), "cpu");
+    }
+}
