@@ -5,7 +5,7 @@
 use crate::plan::{Object, PlanOptions, Planner, ScreenOutcome};
 use crate::position::PositionMode;
 use crate::report::{FaceSetJson, PlanReport, PLAN_SCHEMA};
-use crate::screen::{pick_backend, BackendChoice, OrientationScreen};
+use crate::screen::{pick_backend_for, BackendChoice, OrientationScreen};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -108,17 +108,26 @@ pub fn load(path: &Path) -> Result<Object, String> {
     })
 }
 
-/// The screening backend `--backend NAME` asks for.
-pub fn make_screen(name: &str) -> Result<Box<dyn OrientationScreen + Send>, String> {
+/// The screening backend `--backend NAME` asks for, for a screen of `sets` sets (`auto` takes the CPU
+/// on small work without loading a GPU driver).
+pub fn make_screen(name: &str, sets: u64) -> Result<Box<dyn OrientationScreen + Send>, String> {
     let choice: BackendChoice = name.parse()?;
-    pick_backend(choice).map_err(|e| e.to_string())
+    pick_backend_for(choice, sets).map_err(|e| e.to_string())
+}
+
+/// How many sets a plan with `options` screens on `object` (none for a best-first search).
+pub fn screened_sets(object: &Object, options: &PlanOptions) -> u64 {
+    match options.search {
+        crate::plan::SearchMode::Exhaustive => crate::combin::set_count(object.faces.len()),
+        crate::plan::SearchMode::BestFirst => 0,
+    }
 }
 
 /// The plan of one mesh file, as `plan` computes it.
 pub fn plan_file(path: &Path, options: &PlanOptions, backend: &str) -> Result<PlanReport, String> {
     let object = load(path)?;
     let planner = Planner::new(&object, options.clone()).map_err(|e| e.to_string())?;
-    let mut screen = make_screen(backend)?;
+    let mut screen = make_screen(backend, screened_sets(&object, options))?;
     planner.plan(screen.as_mut()).map_err(|e| e.to_string())
 }
 

@@ -435,7 +435,13 @@ fn run_plan(a: PlanArgs) -> CliResult {
         .map_err(|e| e.to_string())?
         .with_stop(&INTERRUPTED)
         .with_progress(&show);
-    let mut screen = make_screen(&a.common.backend)?;
+    // a best-first search screens nothing: `auto` then never loads a GPU driver
+    let t = std::time::Instant::now();
+    let mut screen = make_screen(
+        &a.common.backend,
+        quadgrasp::batch::screened_sets(&object, &planner.options),
+    )?;
+    let backend_ms = t.elapsed().as_secs_f64() * 1e3;
     let too_small = planner.faces_too_small();
     if too_small > 0 {
         eprintln!(
@@ -452,6 +458,8 @@ fn run_plan(a: PlanArgs) -> CliResult {
     let report = planner.plan(screen.as_mut());
     spinner.finish_and_clear();
     let mut report = report.map_err(|e| e.to_string())?;
+    report.timings_ms.backend = backend_ms;
+    report.timings_ms.total += backend_ms;
     begin_output();
     if report.grasps.is_empty() {
         eprintln!(
@@ -713,7 +721,7 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
-    let mut screen = make_screen(&a.backend)?;
+    let mut screen = make_screen(&a.backend, quadgrasp::combin::set_count(object.faces.len()))?;
     let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
     let progress_handle = bar.clone();
     screen.set_progress(Box::new(move |done, _| progress_handle.set_position(done)));

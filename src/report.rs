@@ -61,6 +61,9 @@ pub struct Timings {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub search: Option<f64>,
     pub contacts: f64,
+    /// Starting the screening backend (the CLI measures it; 0 when the caller made the backend).
+    #[serde(default)]
+    pub backend: f64,
     pub total: f64,
 }
 

@@ -44,9 +44,9 @@ struct Interruptible {
 }
 
 impl Interruptible {
-    fn new(backend: &str) -> PyResult<Interruptible> {
+    fn new(backend: &str, sets: u64) -> PyResult<Interruptible> {
         Ok(Interruptible {
-            inner: batch::make_screen(backend).map_err(screen_error)?,
+            inner: batch::make_screen(backend, sets).map_err(screen_error)?,
             error: None,
         })
     }
@@ -120,12 +120,14 @@ fn plan_options(
         top,
         position: position.parse().map_err(value_error)?,
         contacts: contacts.parse().map_err(value_error)?,
+        ..PlanOptions::default()
     })
 }
 
 fn plan_object(object: &Object, options: PlanOptions, backend: &str) -> PyResult<PlanReport> {
+    let sets = batch::screened_sets(object, &options);
     let planner = Planner::new(object, options).map_err(plan_error)?;
-    let mut screen = Interruptible::new(backend)?;
+    let mut screen = Interruptible::new(backend, sets)?;
     let report = planner.plan(&mut screen);
     screen.finish(report)
 }
@@ -233,7 +235,7 @@ impl NativeObject {
         let object = self.inner.clone();
         detached(py, || {
             let planner = Planner::new(&object, options).map_err(plan_error)?;
-            let mut screen = Interruptible::new(backend)?;
+            let mut screen = Interruptible::new(backend, quadgrasp::combin::set_count(object.faces.len()))?;
             let out = planner.screen_stream(&mut screen, both, VALID_BUDGET, &mut |_| ControlFlow::Continue(()));
             let out = screen.finish(out)?;
             let best = if out.position_ran {
