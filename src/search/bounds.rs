@@ -2,8 +2,8 @@
 //! the faces' area centroids c_i and radii r_i (largest distance from c_i to a vertex of face i).
 //!
 //! Why they hold: T = conv(c_1..c_4) ⊆ C_D = conv(A_1..A_4) ⊆ T ⊕ B(R) with R = max r_i, since every
-//! centroid lies in its face and every vertex within r_i of it. So V_c ≤ vol(T ⊕ B(R)) = V_T + S_T R
-//! + M_T R² + (4π/3) R³ (Steiner), with M_T ≤ (π/2) Σ edge lengths. For d_c, the hull centroid g is
+//! centroid lies in its face and every vertex within r_i of it. So V_c ≤ vol(T ⊕ B(R)), which is
+//! V_T + S_T R + M_T R² + (4π/3) R³ (Steiner), with M_T ≤ (π/2) Σ edge lengths. For d_c, the hull centroid g is
 //! the volume-weighted mean of T's centroid (the mean of the c_i) and of the rest's, which lies in
 //! T ⊕ B(R): |g − g_T| ≤ ΔV·D/(V_T + ΔV) with ΔV = vol(T ⊕ B(R)) − V_T and D the largest distance
 //! from g_T to T ⊕ B(R). Pair and triple bounds replace the missing centroids by the ball B(o, ρ)
@@ -266,7 +266,7 @@ pub(crate) struct QualityBound<'a> {
 pub(crate) const Q3_MAX: f64 = (1.0 / 3.0) / R_E_MAX * (1.0 + SLACK);
 
 impl QualityBound<'_> {
-    fn from_volume(&self, v: f64) -> f64 {
+    fn q2_bound(&self, v: f64) -> f64 {
         if self.norm.v_max > 0.0 {
             (v / self.norm.v_max).min(1.0) * Q3_MAX
         } else {
@@ -289,15 +289,15 @@ impl QualityBound<'_> {
 impl Bound for QualityBound<'_> {
     type Triple = TripleGeo;
     fn pair(&self, i: usize, j: usize) -> f64 {
-        self.from_volume(self.prep.volume_pair(i, j))
+        self.q2_bound(self.prep.volume_pair(i, j))
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         let t = self.prep.triple_geo(i, j, k);
-        (self.from_volume(self.prep.volume_triple(&t)), t)
+        (self.q2_bound(self.prep.volume_triple(&t)), t)
     }
     fn set(&self, t: &TripleGeo, l: usize) -> f64 {
         let g = self.prep.tetra(t, l);
-        let q2 = self.from_volume(self.prep.volume_set(&g));
+        let q2 = self.q2_bound(self.prep.volume_set(&g));
         if q2 == 0.0 {
             return 0.0;
         }

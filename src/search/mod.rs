@@ -244,19 +244,6 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         tests: AtomicU64::new(0),
     };
     let mut counts = SearchCounts::default();
-    let t0 = std::time::Instant::now();
-    let debug = std::env::var_os("QUADGRASP_DEBUG_SEARCH").is_some();
-    let trace = |what: &str, c: &SearchCounts| {
-        if debug {
-            eprintln!(
-                "{what}: {:.1} ms, hulls {}, tests {}, {:?}",
-                t0.elapsed().as_secs_f64() * 1e3,
-                ev.hulls.load(Ordering::Relaxed),
-                ev.tests.load(Ordering::Relaxed),
-                c
-            );
-        }
-    };
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
     let dc_of = |g: &crate::geom::Vec3| {
@@ -294,7 +281,6 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         },
     )?;
     counts.add_stream(&s.stats);
-    trace("volume", &counts);
     if known.is_empty() {
         counts.hulls = ev.hulls.load(Ordering::Relaxed);
         counts.position_tests = ev.tests.load(Ordering::Relaxed);
@@ -328,7 +314,6 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         },
     )?;
     counts.add_stream(&s.stats);
-    trace("distance", &counts);
     let dc_max = d_star.get();
 
     // 3. Is some valid set nearer to c_m than d_cmax − tol?
@@ -365,7 +350,6 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         dc_flat,
         length_tol,
     };
-    trace("near", &counts);
 
     // 4. The top N by Q.
     let quality = QualityBound { prep: &prep, norm };
@@ -416,7 +400,6 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         )?;
     }
     counts.add_stream(&s.stats);
-    trace("quality", &counts);
     counts.hulls = ev.hulls.load(Ordering::Relaxed);
     counts.position_tests = ev.tests.load(Ordering::Relaxed);
     counts.valid_seen = ev
@@ -540,38 +523,5 @@ mod tests {
                 .unwrap();
             assert_eq!(found, exhaustive, "{name}");
         }
-    }
-}
-#[cfg(test)]
-mod debug_tests {
-    use super::bounds::{Prep, QualityBound};
-    use super::stream::{Bound, Stream};
-    use super::*;
-    use crate::plan::{Object, PlanOptions};
-    use crate::screen::cpu::CpuScreen;
-    #[test]
-    #[ignore]
-    fn debug_ico() {
-        let obj = Object::load(std::path::Path::new("examples/meshes/icosphere_1.obj")).unwrap();
-        let planner = Planner::new(&obj, PlanOptions::default()).unwrap();
-        let com = planner.frame.center_of_mass;
-        let tol = planner.length_tolerance();
-        let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
-        let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
-        let norm = Normalizers::of_all(&shapes, &com, tol);
-        let prep = Prep::new(
-            &obj.faces,
-            planner.normals(),
-            planner.friction.sin_alpha,
-            com,
-            obj.mass.bbox_diagonal,
-        );
-        let qb = QualityBound { prep: &prep, norm };
-        let (_, t) = qb.triple(3, 35, 47);
-        eprintln!("target ub {}", qb.set(&t, 79));
-        let mut s = Stream::new(&prep, &qb, 256, true);
-        let b = s.next_batch(0.0, None).unwrap();
-        eprintln!("first {:?} last {:?} len {}", b[0], b[b.len() - 1], b.len());
-        eprintln!("contains {:?}", b.iter().position(|e| e.set == [3, 35, 47, 79]));
     }
 }

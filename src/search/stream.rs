@@ -133,15 +133,6 @@ impl<'a, B: Bound> Stream<'a, B> {
             self.stats.add(&stats);
         }
         self.stats.passes += 1;
-        if std::env::var_os("QUADGRASP_DEBUG_SEARCH").is_some() {
-            eprintln!(
-                "  pass {} k {} floor {floor:.6e} got {} {:?}",
-                self.stats.passes,
-                k,
-                all.len(),
-                self.stats
-            );
-        }
         all.sort_unstable_by(|a, b| b.cmp(a));
         // Fewer than k leaves means no heap ever filled, so nothing was cut but by `floor`.
         self.exhausted = all.len() < k;

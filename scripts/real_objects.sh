@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Benchmark `plan` on real objects: the 1 000 procedurally generated meshes that ship in the pybullet
+# wheel (pybullet_data/random_urdfs, zlib licence). The wheel is fetched with `pip download` into a
+# cache (not committed); each object is planned with a time limit and the table is printed.
+#
+#   scripts/real_objects.sh [COUNT=20] [LIMIT_S=60] [CACHE=~/.cache/quadgrasp-real]
+#
+# Columns: faces, C(N,4) sets, exact hulls and position tests of the search, plan wall time, peak RSS,
+# Q and ε_L1 (m = 4) of the best grasp, and the independent oracle's verdict when ../shared/oracle is
+# there (or QUADGRASP_ORACLE points at it).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+count="${1:-20}"
+limit="${2:-60}"
+cache="${3:-$HOME/.cache/quadgrasp-real}"
+oracle="${QUADGRASP_ORACLE:-$PWD/../shared/oracle}"
+mkdir -p "$cache"
+if [ ! -d "$cache/pybullet_data/random_urdfs" ]; then
+  ls "$cache"/pybullet-*.whl >/dev/null 2>&1 || python3 -m pip download -q --no-deps pybullet -d "$cache"
+  python3 - "$cache" <<'PY'
+import sys, zipfile, glob
+cache = sys.argv[1]
+wheel = sorted(glob.glob(cache + "/pybullet-*.whl"))[-1]
+with zipfile.ZipFile(wheel) as z:
+    for n in z.namelist():
+        if "random_urdfs" in n and n.endswith(".obj"):
+            z.extract(n, cache)
+PY
+fi
+cargo build --release --quiet
+bin=target/release/quadgrasp
+out=$(mktemp -d)
+printf '| object | faces | sets | hulls | position tests | plan s | peak RSS MB | Q | ε_L1 | oracle |\n|---|---|---|---|---|---|---|---|---|---|\n'
+for f in $(ls "$cache"/pybullet_data/random_urdfs/*/*.obj | head -n "$count"); do
+  name=$(basename "$f")
+  plan="$out/$name.json"
+  start=$(date +%s.%N)
+  if /usr/bin/time -f "%M" -o "$out/rss" "$bin" plan "$f" --json "$plan" --time-limit "$limit" 2>"$out/err" >/dev/null; then
+    wall=$(echo "$(date +%s.%N) - $start" | bc)
+    verdict="-"
+    if [ -f "$oracle/verify.py" ]; then
+      verdict=$(timeout 120 python3 "$oracle/verify.py" "$f" "$plan" 2>&1 | tail -1 | cut -c1-40)
+    fi
+    python3 - "$plan" "$name" "$wall" "$(tail -1 "$out/rss")" "$verdict" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1])); c = p["counts"]; s = c.get("search") or {}
+g = p["grasps"][0] if p["grasps"] else None
+q = p["face_sets"][0]["quality"] if p["face_sets"] else float("nan")
+eps = (g or {}).get("metrics", {}).get("epsilon_l1_m4", float("nan")) if g else float("nan")
+print(f"| {sys.argv[2]} | {c['faces']} | {c['sets']} | {s.get('hulls', '-')} | {s.get('position_tests', '-')} | "
+      f"{float(sys.argv[3]):.1f} | {int(sys.argv[4]) / 1024:.0f} | {q:.4f} | {eps:.4f} | {sys.argv[5]} |")
+PY
+  else
+    faces=$("$bin" faces "$f" --json - 2>/dev/null | python3 -c "import json,sys; print(len(json.load(sys.stdin)['faces']))" || echo "?")
+    printf '| %s | %s | | | | %s | | | | %s |\n' "$name" "$faces" "> $limit" "$(head -c 60 "$out/err" | tr '\n' ' ')"
+  fi
+done
+rm -rf "$out"
