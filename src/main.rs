@@ -897,7 +897,7 @@ fn run_batch(
         if done.contains(&canonical_key(path)) {
             continue;
         }
-        let mut line = match one(path) {
+        let line = match one(path) {
             Ok(v) => v,
             Err(e) if INTERRUPTED.load(Ordering::SeqCst) => return Err(e),
             Err(e) => {
@@ -905,7 +905,6 @@ fn run_batch(
                 quadgrasp::batch::error_record(schema, &key, &e)
             }
         };
-        line["path"] = serde_json::Value::String(canonical_key(path));
         // one write() of the whole line (O_APPEND): a kill leaves whole lines or one torn tail
         out.write_all(format!("{line}\n").as_bytes())
             .map_err(|e| format!("{}: {e}", jsonl.display()))?;

@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::mesh::TriMesh;
 use quadgrasp::optimize::ContactRule;
-use quadgrasp::plan::{Object, PlanOptions};
+use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 use quadgrasp::report::PlanReport;
 
 fn rotation(axis: Vec3, angle: f64) -> nalgebra::Rotation3<f64> {
@@ -15,6 +15,10 @@ fn rotation(axis: Vec3, angle: f64) -> nalgebra::Rotation3<f64> {
 }
 
 fn plan_of(mesh: TriMesh) -> (Object, PlanReport) {
+    plan_with(mesh, SearchMode::BestFirst)
+}
+
+fn plan_with(mesh: TriMesh, search: SearchMode) -> (Object, PlanReport) {
     let object = Object::from_mesh("m".into(), mesh).unwrap();
     // The paper-rule grasps only: the optimised grasp maximises ε on a pyramid turned in world axes
     // (docs/method.md §3), so a rotated object has a different optimum (tests/quality.rs checks it under
@@ -24,6 +28,7 @@ fn plan_of(mesh: TriMesh) -> (Object, PlanReport) {
         PlanOptions {
             top: 5,
             contacts: ContactRule::Paper,
+            search,
             ..PlanOptions::default()
         },
     );
@@ -97,11 +102,15 @@ fn triangle_relabelling_keeps_counts_and_qualities() {
 
 fn relabelled_plan_matches(name: &str) {
     let base = load(name);
-    let (_, a) = plan_of(base.mesh.clone());
+    // exhaustive: its counts are every set's verdict, which must not depend on the labelling
+    let (_, a) = plan_with(base.mesh.clone(), SearchMode::Exhaustive);
     let mut tris = base.mesh.triangles.clone();
     tris.reverse();
     let tris: Vec<[usize; 3]> = tris.into_iter().map(|[x, y, z]| [y, z, x]).collect();
-    let (_, b) = plan_of(TriMesh::from_raw(base.mesh.vertices.clone(), tris).unwrap());
+    let (_, b) = plan_with(
+        TriMesh::from_raw(base.mesh.vertices.clone(), tris).unwrap(),
+        SearchMode::Exhaustive,
+    );
     assert_eq!(a.counts, b.counts);
     let qa: Vec<f64> = a.face_sets.iter().map(|s| s.quality).collect();
     let qb: Vec<f64> = b.face_sets.iter().map(|s| s.quality).collect();

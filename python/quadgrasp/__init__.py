@@ -60,8 +60,11 @@ class Counts:
 
     faces: int
     sets: int
-    orientation: int
+    orientation: Optional[int]
     position: Optional[int]
+    #: What a best-first plan's search did (``None`` for screens and exhaustive plans): then
+    #: ``orientation`` and ``position`` are ``None``, since not every set reached those tests.
+    search: Optional[dict] = None
 
 
 @dataclass(frozen=True)
@@ -297,12 +300,23 @@ class Object:
         contacts: str = "optimized",
         backend: str = "auto",
         inset: float = 0.05,
+        search: str = "best-first",
+        finger_radius: float = 0.0,
     ) -> Plan:
-        """Plans grasps like ``quadgrasp plan``: screens every 4-face set, ranks the valid ones,
-        places and verifies contacts on the best. Options and defaults are the CLI's."""
+        """Plans grasps like ``quadgrasp plan``: finds the best face sets (an exact best-first search,
+        or ``search="exhaustive"`` to screen and rank every set), places and verifies contacts on the
+        best. Options and defaults are the CLI's."""
         return Plan(
             self._native.plan_json(
-                float(mu), _count(top, "top"), _vec3(com, "com"), position, contacts, backend, float(inset)
+                float(mu),
+                _count(top, "top"),
+                _vec3(com, "com"),
+                position,
+                contacts,
+                backend,
+                float(inset),
+                search,
+                float(finger_radius),
             )
         )
 

@@ -21,7 +21,16 @@ class NativeObject:
     def face_count(self) -> int: ...
     def faces_json(self) -> str: ...
     def plan_json(
-        self, mu: float, top: int, com: Optional[_Vec3], position: str, contacts: str, backend: str, inset: float
+        self,
+        mu: float,
+        top: int,
+        com: Optional[_Vec3],
+        position: str,
+        contacts: str,
+        backend: str,
+        inset: float,
+        search: str = "best-first",
+        finger_radius: float = 0.0,
     ) -> str: ...
     def screen_json(self, mu: float, backend: str, position: str, phase: str, top: int) -> str: ...
     def evaluate_json(

@@ -12,13 +12,14 @@ use quadgrasp::evaluate::ContactInput;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{MeshError, TriMesh};
 use quadgrasp::orientation::Friction;
-use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner};
+use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner, SearchMode};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use std::ops::ControlFlow;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// Valid sets `screen` keeps for ranking (as the CLI's `screen`): beyond it they are counted only.
 const VALID_BUDGET: usize = 3_000_000;
@@ -126,9 +127,24 @@ fn plan_options(
 
 fn plan_object(object: &Object, options: PlanOptions, backend: &str) -> PyResult<PlanReport> {
     let sets = batch::screened_sets(object, &options);
-    let planner = Planner::new(object, options).map_err(plan_error)?;
+    // a best-first search runs Python's signal handlers between its batches of candidates
+    let stop = AtomicBool::new(false);
+    let interrupt: Mutex<Option<PyErr>> = Mutex::new(None);
+    let check = |_: &quadgrasp::search::Status| {
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            *interrupt.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            stop.store(true, Ordering::Relaxed);
+        }
+    };
+    let planner = Planner::new(object, options)
+        .map_err(plan_error)?
+        .with_stop(&stop)
+        .with_progress(&check);
     let mut screen = Interruptible::new(backend, sets)?;
     let report = planner.plan(&mut screen);
+    if let Some(e) = interrupt.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        return Err(e);
+    }
     screen.finish(report)
 }
 
@@ -192,7 +208,7 @@ impl NativeObject {
     }
 
     /// The `plan --json` report.
-    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset))]
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="best-first", finger_radius=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn plan_json(
         &self,
@@ -204,8 +220,20 @@ impl NativeObject {
         contacts: &str,
         backend: &str,
         inset: f64,
+        search: &str,
+        finger_radius: f64,
     ) -> PyResult<String> {
-        let options = plan_options(mu, top, com, position, contacts, inset)?;
+        let mut options = plan_options(mu, top, com, position, contacts, inset)?;
+        options.search = match search {
+            "best-first" => SearchMode::BestFirst,
+            "exhaustive" => SearchMode::Exhaustive,
+            _ => {
+                return Err(value_error(format!(
+                    "unknown search {search:?}: expected best-first or exhaustive"
+                )))
+            }
+        };
+        options.finger_radius = finger_radius;
         let object = self.inner.clone();
         detached(py, || to_json(&plan_object(&object, options, backend)?))
     }

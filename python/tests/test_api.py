@@ -147,7 +147,7 @@ def test_bad_files_and_arguments(tmp_path):
         quadgrasp.load(bad)
     cube = quadgrasp.load(CUBE)
     for kwargs, message in [
-        (dict(mu=-1), "friction coefficient must be a finite number > 0"),
+        (dict(mu=-1), "friction coefficient must be a number > 0"),
         (dict(mu=float("nan")), "friction coefficient"),
         (dict(inset=1.5), "--inset must be in"),
         (dict(position="nope"), "unknown position mode"),
@@ -203,7 +203,7 @@ def test_ctrl_c_interrupts_a_long_plan():
         "import sys, quadgrasp\n"
         f"o = quadgrasp.load({str(MESHES / 'icosphere_3.obj')!r})\n"
         "print('started', flush=True)\n"
-        "o.plan(backend='cpu')\n"
+        "o.plan(backend='cpu', search='exhaustive')\n"
     )
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
