@@ -19,7 +19,7 @@
 //! };
 //! let mut screen = pick_backend(BackendChoice::Cpu)?;
 //! let report = Planner::new(&object, options)?.plan(screen.as_mut())?;
-//! assert_eq!((report.counts.sets, report.counts.orientation), (1, 1));
+//! assert_eq!((report.counts.sets, report.face_sets.len()), (1, 1));
 //! // The tetrahedron's one set admits all three classes; each grasp is verified, not assumed.
 //! assert_eq!(report.grasps[0].grasp_type, GraspType::Concurrent);
 //! for grasp in &report.grasps {

@@ -36,7 +36,9 @@ fn plan_with(mesh: TriMesh, search: SearchMode) -> (Object, PlanReport) {
 }
 
 fn assert_same_up_to(a: &PlanReport, b: &PlanReport, map: impl Fn(&Vec3) -> Vec3, scale: f64) {
-    assert_eq!(a.counts, b.counts);
+    // what a best-first search evaluated depends on rounding that a motion changes; what it finds does not
+    let verdicts = |r: &PlanReport| (r.counts.faces, r.counts.sets, r.counts.orientation, r.counts.position);
+    assert_eq!(verdicts(a), verdicts(b));
     assert_eq!(a.face_sets.len(), b.face_sets.len());
     for (x, y) in a.face_sets.iter().zip(&b.face_sets) {
         assert!((x.quality - y.quality).abs() < 1e-8, "Q {} vs {}", x.quality, y.quality);

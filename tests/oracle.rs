@@ -126,7 +126,8 @@ fn default_plans_of_every_bundled_mesh_pass_the_oracle() {
     let dir = tempfile::tempdir().unwrap();
     for name in SMALL_MESHES {
         let mesh = mesh_path(name);
-        let (file, plan) = plan(dir.path(), &mesh, &[]);
+        // exhaustive, so that the plan counts the orientation survivors (the grasps are the same)
+        let (file, plan) = plan(dir.path(), &mesh, &["--search", "exhaustive"]);
         // The brute-force recount takes the oracle ~15 s on the 32-face object; its count (26 890) is
         // checked in tests/plan_meshes.rs, so the recount runs on the others.
         let recount = plan["faces"].as_array().unwrap().len() <= 24;
