@@ -117,9 +117,9 @@ pub fn make_screen(name: &str, sets: u64) -> Result<Box<dyn OrientationScreen + 
 
 /// How many sets a plan with `options` screens on `object` (none for a best-first search).
 pub fn screened_sets(object: &Object, options: &PlanOptions) -> u64 {
-    match options.search {
+    match options.search.resolve(object.faces.len()) {
         crate::plan::SearchMode::Exhaustive => crate::combin::set_count(object.faces.len()),
-        crate::plan::SearchMode::BestFirst => 0,
+        _ => 0,
     }
 }
 

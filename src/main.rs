@@ -187,9 +187,10 @@ struct PlanArgs {
     /// Contacts: optimized (the paper-rule grasps plus one maximising ε_L1, listed first) or paper.
     #[arg(long, default_value = "optimized")]
     contacts: ContactRule,
-    /// How the best sets are found: best-first (exact bounds, touches few sets) or exhaustive (screens
-    /// and ranks every set: the reference, with Table 1's counts). Both give the same face sets.
-    #[arg(long, default_value = "best-first")]
+    /// How the best sets are found: best-first (exact bounds, bounded memory), exhaustive (screens and
+    /// ranks every set: the reference, with Table 1's counts), or auto (exhaustive up to 2 M sets,
+    /// best-first beyond). All give the same face sets.
+    #[arg(long, default_value = "auto")]
     search: SearchMode,
     /// Fingertip radius in object units: faces narrower than the finger take no part, and contacts
     /// keep this distance from every face edge (then --inset applies). 0 = point fingers.
@@ -451,7 +452,7 @@ fn run_plan(a: PlanArgs) -> CliResult {
             a.finger_radius
         );
     }
-    if a.search == SearchMode::Exhaustive {
+    if a.search.resolve(object.faces.len()) == SearchMode::Exhaustive {
         let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
         screen.set_progress(Box::new(move |done, _| bar.set_position(done)));
     }

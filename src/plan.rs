@@ -130,11 +130,15 @@ pub struct PlanOptions {
     pub finger_radius: f64,
 }
 
-/// How `plan` finds its best face sets; both give the same sets and values.
+/// How `plan` finds its best face sets; all give the same sets and values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum SearchMode {
-    /// Exact best-first search with admissible bounds ([`crate::search`]): touches few sets.
+    /// Exhaustive up to [`AUTO_EXHAUSTIVE_SETS`] sets (faster there, and its memory is bounded by
+    /// the set count), best-first beyond.
     #[default]
+    Auto,
+    /// Exact best-first search with admissible bounds ([`crate::search`]): memory bounded whatever
+    /// the object.
     BestFirst,
     /// Screens and keeps every valid set, then ranks them (the reference; Table 1's counts).
     Exhaustive,
@@ -143,11 +147,27 @@ pub enum SearchMode {
 impl SearchMode {
     pub fn name(self) -> &'static str {
         match self {
+            SearchMode::Auto => "auto",
             SearchMode::BestFirst => "best-first",
             SearchMode::Exhaustive => "exhaustive",
         }
     }
+
+    /// The mode that runs on an object of `faces` faces (`Auto` resolved).
+    pub fn resolve(self, faces: usize) -> SearchMode {
+        match self {
+            SearchMode::Auto if set_count(faces) <= AUTO_EXHAUSTIVE_SETS => SearchMode::Exhaustive,
+            SearchMode::Auto => SearchMode::BestFirst,
+            m => m,
+        }
+    }
 }
+
+/// `--search auto` screens exhaustively up to this many sets (about 80 faces): there the exhaustive
+/// screen is as fast or faster (measured on the bundled meshes) and keeps at most this many valid sets.
+pub const AUTO_EXHAUSTIVE_SETS: u64 = 2_000_000;
+
+impl SearchMode {}
 
 impl Default for PlanOptions {
     fn default() -> Self {
@@ -158,7 +178,7 @@ impl Default for PlanOptions {
             top: 10,
             position: PositionMode::Exact,
             contacts: ContactRule::Optimized,
-            search: SearchMode::BestFirst,
+            search: SearchMode::Auto,
             finger_radius: 0.0,
         }
     }
@@ -428,7 +448,8 @@ impl<'a> Planner<'a> {
     pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
         let t_total = Instant::now();
         let top = self.options.top;
-        let (ranked, counts, backend, timings) = match self.options.search {
+        let search = self.options.search.resolve(self.object.faces.len());
+        let (ranked, counts, backend, timings) = match search {
             SearchMode::Exhaustive => {
                 let outcome = self.screen(screen)?;
                 let valid = outcome.valid.unwrap_or_default();
@@ -447,7 +468,7 @@ impl<'a> Planner<'a> {
                 };
                 (ranked, outcome.counts, outcome.backend, timings)
             }
-            SearchMode::BestFirst => {
+            SearchMode::BestFirst | SearchMode::Auto => {
                 let t = Instant::now();
                 let outcome = crate::search::best_sets(self, top, &self.control).map_err(|_| PlanError::Interrupted)?;
                 let n = self.object.faces.len();
@@ -502,7 +523,7 @@ impl<'a> Planner<'a> {
             backend,
             position_mode: self.options.position.name().to_string(),
             faces: self.object.face_json(),
-            search: self.options.search.name().to_string(),
+            search: search.name().to_string(),
             finger_radius: self.options.finger_radius,
             counts,
             timings_ms: Timings {

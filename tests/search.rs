@@ -72,7 +72,13 @@ fn best_first_plans_equal_exhaustive_plans_apart_from_counts_and_timings() {
 #[test]
 fn best_first_counts_say_what_was_not_counted() {
     let object = load("truncated_icosahedron.obj");
-    let r = plan_object(&object, PlanOptions::default());
+    let r = plan_object(
+        &object,
+        PlanOptions {
+            search: SearchMode::BestFirst,
+            ..PlanOptions::default()
+        },
+    );
     assert_eq!((r.counts.orientation, r.counts.position), (None, None));
     let s = r.counts.search.clone().expect("search counts");
     assert_eq!(r.search, "best-first");

@@ -300,12 +300,12 @@ class Object:
         contacts: str = "optimized",
         backend: str = "auto",
         inset: float = 0.05,
-        search: str = "best-first",
+        search: str = "auto",
         finger_radius: float = 0.0,
     ) -> Plan:
-        """Plans grasps like ``quadgrasp plan``: finds the best face sets (an exact best-first search,
-        or ``search="exhaustive"`` to screen and rank every set), places and verifies contacts on the
-        best. Options and defaults are the CLI's."""
+        """Plans grasps like ``quadgrasp plan``: finds the best face sets (``search``: "auto", an
+        exact "best-first" search with bounded memory, or "exhaustive" screening of every set), places
+        and verifies contacts on the best. Options and defaults are the CLI's."""
         return Plan(
             self._native.plan_json(
                 float(mu),

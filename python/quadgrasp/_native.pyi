@@ -29,7 +29,7 @@ class NativeObject:
         contacts: str,
         backend: str,
         inset: float,
-        search: str = "best-first",
+        search: str = "auto",
         finger_radius: float = 0.0,
     ) -> str: ...
     def screen_json(self, mu: float, backend: str, position: str, phase: str, top: int) -> str: ...

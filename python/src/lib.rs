@@ -208,7 +208,7 @@ impl NativeObject {
     }
 
     /// The `plan --json` report.
-    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="best-first", finger_radius=0.0))]
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn plan_json(
         &self,
@@ -225,11 +225,12 @@ impl NativeObject {
     ) -> PyResult<String> {
         let mut options = plan_options(mu, top, com, position, contacts, inset)?;
         options.search = match search {
+            "auto" => SearchMode::Auto,
             "best-first" => SearchMode::BestFirst,
             "exhaustive" => SearchMode::Exhaustive,
             _ => {
                 return Err(value_error(format!(
-                    "unknown search {search:?}: expected best-first or exhaustive"
+                    "unknown search {search:?}: expected auto, best-first or exhaustive"
                 )))
             }
         };

@@ -46,7 +46,7 @@ pub struct SearchCounts {
     pub hulls: u64,
     /// Sets whose orientation test, force directions and position LP ran (each set at most once).
     pub position_tests: u64,
-    /// Valid sets met.
+    /// Valid sets met (among the verdicts kept, at most 2^21).
     pub valid_seen: u64,
     /// Passes over the set tree.
     pub passes: u64,
@@ -82,12 +82,14 @@ impl From<Stopped> for Interrupted {
     }
 }
 
-/// Hulls kept for the later searches (each about 80 bytes with the map's overhead): a bound on the
-/// memory that trades it for recomputation on large objects.
+/// Hulls (and verdicts) kept for the later searches, each about 80 bytes (200 for a verdict) with the
+/// map's overhead: a bound on the memory that trades it for recomputation on large objects.
 const HULL_CACHE: usize = 1 << 21;
 
-/// Candidates evaluated in parallel at a time: small, so a rising threshold skips work soon.
+/// Candidates evaluated in parallel at a time: few at first, so a rising threshold skips work soon,
+/// then more while the floor stays put (each parallel step has a fixed cost).
 const EVAL_CHUNK: usize = 32;
+const EVAL_CHUNK_MAX: usize = 4096;
 
 /// The exact per-set work, shared by the four searches: hulls, and the validity of each set decided
 /// once (orientation δ test, force directions, position LP — what the exhaustive screen decides).
@@ -125,7 +127,10 @@ impl Evaluator<'_, '_> {
         } else {
             None
         };
-        self.validity.lock().expect("validity cache").insert(*set, v);
+        let mut cache = self.validity.lock().expect("validity cache");
+        if cache.len() < HULL_CACHE {
+            cache.insert(*set, v);
+        }
         v
     }
 }
@@ -148,7 +153,11 @@ fn scan<B: Bound, T: Send>(
         if batch.is_empty() {
             return Ok(());
         }
-        for chunk in batch.chunks(EVAL_CHUNK) {
+        let mut size = EVAL_CHUNK;
+        let mut rest = &batch[..];
+        while !rest.is_empty() {
+            let (chunk, tail) = rest.split_at(size.min(rest.len()));
+            rest = tail;
             if chunk[0].ub < floor.get() {
                 return Ok(());
             }
@@ -175,6 +184,11 @@ fn scan<B: Bound, T: Send>(
                 }
                 apply(e, r);
             }
+            size = if floor.get() > f {
+                EVAL_CHUNK
+            } else {
+                (size * 2).min(EVAL_CHUNK_MAX)
+            };
         }
     }
 }
@@ -220,9 +234,9 @@ pub struct Control<'a> {
 /// First batch sizes: the volume and quality searches usually end within their first few dozen
 /// candidates; the distance searches have no pruning above the set level, so each pass walks every
 /// set and a large first batch saves passes.
-const K_VOLUME: usize = 256;
+const K_VOLUME: usize = 1024;
 const K_DISTANCE: usize = 1 << 16;
-const K_QUALITY: usize = 256;
+const K_QUALITY: usize = 1024;
 
 /// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
 pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {

@@ -69,6 +69,11 @@ impl StreamStats {
     }
 }
 
+/// First faces walked in parallel between two merges of their leaves.
+const BLOCK: usize = 8;
+/// The largest batch: with BLOCK it bounds a pass's leaves to 9 · 2^18 (about 75 MB).
+const K_MAX: usize = 1 << 18;
+
 pub(crate) struct Stream<'a, B: Bound> {
     prep: &'a Prep,
     bound: &'a B,
@@ -98,7 +103,7 @@ impl<'a, B: Bound> Stream<'a, B> {
     }
 
     /// The next at most `k` entries after the last one handed out whose bound is ≥ `floor`, best
-    /// first; empty once no such set is left. Each call after the first doubles `k` (up to 2^20):
+    /// first; empty once no such set is left. Each call after the first quadruples `k` (up to [`K_MAX`]):
     /// a search that needs more than one batch usually needs many.
     pub fn next_batch(&mut self, floor: f64, stop: Option<&AtomicBool>) -> Result<Vec<Entry>, Stopped> {
         if self.exhausted {
@@ -108,37 +113,46 @@ impl<'a, B: Bound> Stream<'a, B> {
         let k = self.k;
         let cursor = self.cursor;
         let stopped = AtomicBool::new(false);
-        // Uneven work per first face: rayon's stealing balances it. Each first face's subtree is cut
-        // with its own heap only, so what a pass does (and reports) does not depend on scheduling.
-        let locals: Vec<(Vec<Entry>, StreamStats)> = (0..n.saturating_sub(3))
-            .into_par_iter()
-            .with_max_len(1)
-            .map(|i| {
-                let mut heap = BinaryHeap::new();
-                let mut stats = StreamStats::default();
-                if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
-                    stopped.store(true, AtomicOrdering::Relaxed);
-                } else {
-                    self.walk(i, k, cursor, floor, &mut heap, &mut stats);
-                }
-                (heap.into_iter().map(|Reverse(e)| e).collect(), stats)
-            })
-            .collect();
-        if stopped.load(AtomicOrdering::Relaxed) {
-            return Err(Stopped);
-        }
-        let mut all = Vec::new();
-        for (entries, stats) in locals {
-            all.extend(entries);
-            self.stats.add(&stats);
+        // First faces in blocks: each first face's subtree is cut with its own heap and the floor
+        // the blocks before it raised, and the best k so far are kept between blocks. So what a pass
+        // does (and reports) does not depend on scheduling, and it holds at most (BLOCK + 1)·k leaves.
+        let mut all: Vec<Entry> = Vec::new();
+        let mut block_floor = floor;
+        let firsts: Vec<usize> = (0..n.saturating_sub(3)).collect();
+        for block in firsts.chunks(BLOCK) {
+            let locals: Vec<(Vec<Entry>, StreamStats)> = block
+                .par_iter()
+                .with_max_len(1)
+                .map(|&i| {
+                    let mut heap = BinaryHeap::new();
+                    let mut stats = StreamStats::default();
+                    if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
+                        stopped.store(true, AtomicOrdering::Relaxed);
+                    } else {
+                        self.walk(i, k, cursor, block_floor, &mut heap, &mut stats);
+                    }
+                    (heap.into_iter().map(|Reverse(e)| e).collect(), stats)
+                })
+                .collect();
+            if stopped.load(AtomicOrdering::Relaxed) {
+                return Err(Stopped);
+            }
+            for (entries, stats) in locals {
+                all.extend(entries);
+                self.stats.add(&stats);
+            }
+            if all.len() >= k {
+                all.select_nth_unstable_by(k - 1, |a, b| b.cmp(a));
+                all.truncate(k);
+                block_floor = block_floor.max(all[k - 1].ub);
+            }
         }
         self.stats.passes += 1;
         all.sort_unstable_by(|a, b| b.cmp(a));
         // Fewer than k leaves means no heap ever filled, so nothing was cut but by `floor`.
         self.exhausted = all.len() < k;
-        all.truncate(k);
         self.cursor = all.last().copied().or(self.cursor);
-        self.k = (k * 2).min(1 << 20);
+        self.k = (k * 4).min(K_MAX);
         Ok(all)
     }
 
