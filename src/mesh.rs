@@ -309,7 +309,7 @@ impl Fmt<'_> {
 const MAX_DETAIL: usize = 200;
 
 /// `text` as one line of printable characters: line breaks become spaces, other control characters
-/// (NUL, escape sequences) are written as `\u{..}` escapes, and the result is cut at [`MAX_DETAIL`]
+/// (NUL, escape sequences) are written as `\u{..}` escapes, and the result is cut at `MAX_DETAIL`
 /// characters. Every error message that may quote input goes through it.
 pub fn one_line(text: &str) -> String {
     let mut out = String::new();

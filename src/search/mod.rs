@@ -2,9 +2,9 @@
 //! screening all C(N, 4) sets is out of reach.
 //!
 //! Q = q1·q2·q3 is normalised by maxima over *every* valid set (paper §5), so the search runs four
-//! bounded searches, each over sets in descending order of an admissible bound ([`stream`]):
-//! 1. V_cmax: the largest hull volume of a valid set (bound: Steiner, [`bounds::VolumeBound`]);
-//! 2. d_cmax: the largest hull-centroid distance of a valid set ([`bounds::DistanceBound`]);
+//! bounded searches, each over sets in descending order of an admissible bound (`stream`):
+//! 1. V_cmax: the largest hull volume of a valid set (bound: Steiner, `bounds::VolumeBound`);
+//! 2. d_cmax: the largest hull-centroid distance of a valid set (`bounds::DistanceBound`);
 //! 3. whether some valid set has d_c below d_cmax by more than the length tolerance (else q1 = 1,
 //!    as in [`crate::quality::Normalizers::of_all`]);
 //! 4. the top N by Q, with q1 and q2 exact from the hull before the force directions and the LP are
