@@ -2,30 +2,13 @@
 //! residuals stay ≤ 1e-9, and the orientation count equals a brute-force δ recount.
 
 mod common;
-use common::plan_object;
+use common::{plan_object, random_polyhedron};
 use proptest::prelude::*;
 use quadgrasp::combin::next_set;
 use quadgrasp::geom::from_array;
-use quadgrasp::mesh::TriMesh;
 use quadgrasp::orientation::{hull_distance, Friction};
-use quadgrasp::plan::{Object, PlanOptions, SearchMode};
+use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
-
-fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
-    let pts: Vec<parry3d_f64::math::Point<f64>> = points
-        .iter()
-        .map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2]))
-        .collect();
-    let (v, t) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
-    let mesh = TriMesh::from_raw(
-        v.iter().map(|p| p.coords).collect(),
-        t.iter().map(|t| t.map(|i| i as usize)).collect(),
-    )
-    .ok()?;
-    Object::from_mesh("random".into(), mesh)
-        .ok()
-        .filter(|o| o.faces.len() >= 4)
-}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]

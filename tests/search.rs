@@ -3,10 +3,9 @@
 //! and on random convex polyhedra, for several μ, with and without a user-given centre of mass.
 
 mod common;
-use common::{load, plan_object, SMALL_MESHES};
+use common::{load, plan_object, random_polyhedron, SMALL_MESHES};
 use proptest::prelude::*;
 use quadgrasp::geom::Vec3;
-use quadgrasp::mesh::TriMesh;
 use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 
@@ -87,22 +86,6 @@ fn best_first_counts_say_what_was_not_counted() {
     let json = serde_json::to_value(&r).unwrap();
     assert!(json["counts"]["orientation"].is_null() && json["counts"]["position"].is_null());
     assert_eq!(json["schema"], "quadgrasp.plan/2");
-}
-
-fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
-    let pts: Vec<parry3d_f64::math::Point<f64>> = points
-        .iter()
-        .map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2]))
-        .collect();
-    let (v, t) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
-    let mesh = TriMesh::from_raw(
-        v.iter().map(|p| p.coords).collect(),
-        t.iter().map(|t| t.map(|i| i as usize)).collect(),
-    )
-    .ok()?;
-    Object::from_mesh("random".into(), mesh)
-        .ok()
-        .filter(|o| o.faces.len() >= 4)
 }
 
 proptest! {

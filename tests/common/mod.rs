@@ -39,3 +39,20 @@ pub fn plan_object(object: &Object, options: PlanOptions) -> PlanReport {
 pub fn load(name: &str) -> Object {
     Object::load(&mesh_path(name)).unwrap()
 }
+
+/// The convex hull of `points` as an object (None when it is degenerate or has fewer than 4 faces).
+pub fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
+    let pts: Vec<parry3d_f64::math::Point<f64>> = points
+        .iter()
+        .map(|p| parry3d_f64::math::Point::new(p[0], p[1], p[2]))
+        .collect();
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(&pts).ok()?;
+    let mesh = quadgrasp::mesh::TriMesh::from_raw(
+        v.iter().map(|p| p.coords).collect(),
+        t.iter().map(|t| t.map(|i| i as usize)).collect(),
+    )
+    .ok()?;
+    Object::from_mesh("random".into(), mesh)
+        .ok()
+        .filter(|o| o.faces.len() >= 4)
+}
