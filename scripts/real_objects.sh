@@ -51,8 +51,13 @@ print(f"| {sys.argv[2]} | {c['faces']} | {c['sets']} | {s.get('hulls', '-')} | {
       f"{float(sys.argv[3]):.1f} | {int(sys.argv[4]) / 1024:.0f} | {q:.4f} | {eps:.4f} | {sys.argv[5]} |")
 PY
   else
-    faces=$("$bin" faces "$f" --json - 2>/dev/null | python3 -c "import json,sys; print(len(json.load(sys.stdin)['faces']))" || echo "?")
-    printf '| %s | %s | | | | %s | | | | %s |\n' "$name" "$faces" "> $limit" "$(head -c 60 "$out/err" | tr '\n' ' ')"
+    faces=$("$bin" faces "$f" --json - 2>/dev/null | python3 -c "import json,sys; print(len(json.load(sys.stdin)['faces']))" 2>/dev/null || echo "-")
+    if grep -q "time limit" "$out/err"; then
+      printf '| %s | %s | | | | > %s | | | | |\n' "$name" "$faces" "$limit"
+    else
+      # refused: the reason, without the path
+      printf '| %s | %s | | | | | | | | refused: %s |\n' "$name" "$faces" "$(sed 's/^error: [^:]*: //' "$out/err" | head -c 70)"
+    fi
   fi
 done
 rm -rf "$out"
