@@ -4,12 +4,11 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::*;
 
-fn cube_sides() -> (Vec<ContactPoint>, WrenchFrame) {
-    let p = [[1.0, 0.2, 0.1], [-1.0, -0.3, 0.4], [0.1, 1.0, -0.5], [-0.2, -1.0, 0.3]];
-    let n = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
+/// Four contacts on the cube [-1, 1]³ with their inward normals, torques about its centre.
+fn cube_grasp(p: [[f64; 3]; 4], n: [[f64; 3]; 4]) -> (Vec<ContactPoint>, WrenchFrame) {
     let g = p
         .iter()
-        .zip(n.iter())
+        .zip(&n)
         .map(|(p, n)| ContactPoint {
             point: Vec3::from(*p),
             normal: Vec3::from(*n),
@@ -24,25 +23,17 @@ fn cube_sides() -> (Vec<ContactPoint>, WrenchFrame) {
     )
 }
 
+fn cube_sides() -> (Vec<ContactPoint>, WrenchFrame) {
+    let p = [[1.0, 0.2, 0.1], [-1.0, -0.3, 0.4], [0.1, 1.0, -0.5], [-0.2, -1.0, 0.3]];
+    let n = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
+    cube_grasp(p, n)
+}
+
 /// Contacts on two opposite pairs of cube faces: normal forces alone balance, so min μ = 0.
 fn cube_opposite_pairs() -> (Vec<ContactPoint>, WrenchFrame) {
     let p = [[1.0, 0.2, 0.1], [-1.0, 0.2, 0.1], [0.1, 1.0, -0.5], [0.1, -1.0, -0.5]];
     let n = [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
-    let g = p
-        .iter()
-        .zip(n.iter())
-        .map(|(p, n)| ContactPoint {
-            point: Vec3::from(*p),
-            normal: Vec3::from(*n),
-        })
-        .collect();
-    (
-        g,
-        WrenchFrame {
-            center_of_mass: Vec3::zeros(),
-            torque_scale: 3f64.sqrt(),
-        },
-    )
+    cube_grasp(p, n)
 }
 
 fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {

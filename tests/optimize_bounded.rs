@@ -3,6 +3,9 @@
 //! meshes whose vertices were jittered by 1e-7 × diagonal. Each used to take 39–348 s (millions of ε
 //! evaluations sliding along a face edge by rounding-level steps).
 
+mod common;
+use common::{mesh_path, repro_path};
+
 use quadgrasp::optimize::SearchOptions;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::screen::cpu::CpuScreen;
@@ -24,21 +27,9 @@ fn evaluations(path: PathBuf) -> usize {
     found.evaluations
 }
 
-fn fixture(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/repro")
-        .join(name)
-}
-
-fn bundled(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("examples/meshes")
-        .join(name)
-}
-
 /// Far below the per-search cap times the number of starts: the fix, not the backstop, ends the search.
 fn assert_like_clean(repro: &str, clean: &str) {
-    let (n, n0) = (evaluations(fixture(repro)), evaluations(bundled(clean)));
+    let (n, n0) = (evaluations(repro_path(repro)), evaluations(mesh_path(clean)));
     let cap = SearchOptions::default().max_evaluations;
     assert!(
         n <= 3 * n0.max(500) && n < cap,

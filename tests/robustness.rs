@@ -1,21 +1,12 @@
 //! Regression tests for the reliability issue (13): each reproducer in `tests/fixtures/repro/` gives its
 //! stated answer, through the library and through the built binary (one line on stderr, exit 1).
 
+mod common;
+use common::{mesh_path, repro_path};
+
 use quadgrasp::mesh::{load_mesh, parse_mesh, MeshError};
 use std::path::PathBuf;
 use std::process::{Command, Output};
-
-fn repro(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/repro")
-        .join(name)
-}
-
-fn bundled(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("examples/meshes")
-        .join(name)
-}
 
 fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_quadgrasp"))
@@ -39,7 +30,7 @@ fn rejected(args: &[&str], needle: &str) {
 }
 
 fn load_err(name: &str) -> MeshError {
-    load_mesh(&repro(name)).expect_err(name)
+    load_mesh(&repro_path(name)).expect_err(name)
 }
 
 #[test]
@@ -82,18 +73,18 @@ fn ply_nan_is_a_non_finite_coordinate_and_nul_bytes_are_not_echoed() {
     let e = load_err("multiline_ply_nul_bytes.ply").to_string();
     assert!(!e.contains('\0') && !e.contains('\n'), "{e:?}");
     rejected(
-        &["plan", repro("multiline_ply_nan.ply").to_str().unwrap()],
+        &["plan", repro_path("multiline_ply_nan.ply").to_str().unwrap()],
         "vertex 6 has a non-finite coordinate",
     );
     rejected(
-        &["plan", repro("multiline_ply_nul_bytes.ply").to_str().unwrap()],
+        &["plan", repro_path("multiline_ply_nul_bytes.ply").to_str().unwrap()],
         "\"ply\"",
     );
 }
 
 #[test]
 fn ply_reads_the_three_encodings_alike() {
-    let cube = load_mesh(&bundled("cube.obj")).unwrap();
+    let cube = load_mesh(&mesh_path("cube.obj")).unwrap();
     let header = |format: &str| {
         format!(
             "ply\nformat {format} 1.0\ncomment x\nelement vertex {}\nproperty double x\nproperty double y\n\
@@ -144,7 +135,10 @@ fn ply_reads_the_three_encodings_alike() {
 fn scale_out_of_range_says_so() {
     for f in ["misleading_scale_1e150_cube.obj", "misleading_scale_1e-100_cube.obj"] {
         assert!(matches!(load_err(f), MeshError::SizeOutOfRange { .. }), "{f}");
-        rejected(&["plan", repro(f).to_str().unwrap()], "outside the supported range");
+        rejected(
+            &["plan", repro_path(f).to_str().unwrap()],
+            "outside the supported range",
+        );
     }
 }
 
@@ -152,7 +146,7 @@ fn scale_out_of_range_says_so() {
 fn text_quirks_are_accepted() {
     // a Latin-1 byte in a comment, an OFF with a byte-order mark, OBJ text in a file named .stl
     for f in ["reject_latin1_comment.obj", "bom_tetrahedron.off", "obj_text_in_a.stl"] {
-        load_mesh(&repro(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        load_mesh(&repro_path(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
     }
     // text that is no mesh format, named .stl
     let e = parse_mesh(b"hello world\nthis is not a mesh\n", "x.stl").unwrap_err();
@@ -178,12 +172,12 @@ fn only_one_solid_is_accepted() {
         MeshError::SelfIntersection { .. }
     ));
     rejected(
-        &["plan", repro("accepted_two_disjoint_cubes.obj").to_str().unwrap()],
+        &["plan", repro_path("accepted_two_disjoint_cubes.obj").to_str().unwrap()],
         "2 separate solids",
     );
     // Filed as self-intersecting, but no two of its triangles cross (checked independently: the
     // winding number of 300 000 random points is 0 or 1 everywhere): a non-convex solid, accepted.
-    load_mesh(&repro("accepted_selfintersecting_cube.obj")).unwrap();
+    load_mesh(&repro_path("accepted_selfintersecting_cube.obj")).unwrap();
 }
 
 #[test]
@@ -198,10 +192,10 @@ fn no_bundled_mesh_is_refused_by_the_solid_checks() {
 fn far_from_the_origin_is_refused() {
     for f in ["offset_1e12_tetrahedron.obj", "offset_1e15_tetrahedron.obj"] {
         assert!(matches!(load_err(f), MeshError::FarFromOrigin { .. }), "{f}");
-        rejected(&["plan", repro(f).to_str().unwrap()], "from the origin");
+        rejected(&["plan", repro_path(f).to_str().unwrap()], "from the origin");
     }
     // within the limit (1e5 diagonals) the plan verifies: contacts on the faces to 1e-9 of the size
-    let text = std::fs::read_to_string(bundled("tetrahedron.obj")).unwrap();
+    let text = std::fs::read_to_string(mesh_path("tetrahedron.obj")).unwrap();
     let moved: String = text
         .lines()
         .map(|l| match l.strip_prefix("v ") {
@@ -257,7 +251,7 @@ fn surface_distance(mesh: &quadgrasp::mesh::TriMesh, p: &quadgrasp::geom::Vec3) 
 #[test]
 fn contacts_lie_on_the_real_triangles_of_a_merged_face() {
     // faces merged within 1e-6 x diagonal (contacts were 4.2e-7 off): now within the stated 5e-8
-    let mesh = load_mesh(&repro("tol_perturb_1e-05_triangular_prism.obj")).unwrap();
+    let mesh = load_mesh(&repro_path("tol_perturb_1e-05_triangular_prism.obj")).unwrap();
     let object = quadgrasp::plan::Object::from_mesh("p".into(), mesh.clone()).unwrap();
     let options = quadgrasp::plan::PlanOptions {
         contacts: quadgrasp::optimize::ContactRule::Paper,
@@ -283,10 +277,10 @@ fn contacts_lie_on_the_real_triangles_of_a_merged_face() {
 
 #[test]
 fn evaluate_rejects_what_it_used_to_replace() {
-    let cube = bundled("cube.obj");
+    let cube = mesh_path("cube.obj");
     let cube = cube.to_str().unwrap();
     rejected(
-        &["evaluate", cube, repro("eval_force_1e308.json").to_str().unwrap()],
+        &["evaluate", cube, repro_path("eval_force_1e308.json").to_str().unwrap()],
         "out of range",
     );
     let dir = tempfile::tempdir().unwrap();
@@ -328,7 +322,7 @@ fn evaluate_rejects_what_it_used_to_replace() {
 
 #[test]
 fn one_closure_rule_at_extreme_friction() {
-    let cube = bundled("cube.obj");
+    let cube = mesh_path("cube.obj");
     let cube = cube.to_str().unwrap();
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("plan.json");
@@ -357,7 +351,7 @@ fn time_limit_ends_the_run_with_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("o.json");
     let o = out_path.to_str().unwrap();
-    let ico = bundled("icosphere_2.obj");
+    let ico = mesh_path("icosphere_2.obj");
     rejected(
         &[
             "plan",
@@ -391,7 +385,7 @@ fn time_limit_ends_the_run_with_nothing_written() {
         "--time-limit must be a positive number",
     );
     // a run that finishes within its limit is unaffected
-    let cube = bundled("cube.obj");
+    let cube = mesh_path("cube.obj");
     let out = run(&[
         "plan",
         cube.to_str().unwrap(),
@@ -438,7 +432,7 @@ fn batch_file_with_concurrent_writers_a_torn_tail_and_another_spelling_of_the_pa
         "cuboctahedron.obj",
     ];
     for n in names {
-        std::fs::copy(bundled(n), meshes.join(n)).unwrap();
+        std::fs::copy(mesh_path(n), meshes.join(n)).unwrap();
     }
     let out = dir.path().join("out.jsonl");
     let screen = |folder: &str| {

@@ -29,6 +29,13 @@ pub const SMALL_MESHES: [&str; 13] = [
     "plate_with_hole.obj",
 ];
 
+/// A reproducer copied from the reliability report (`tests/fixtures/repro/`).
+pub fn repro_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/repro")
+        .join(name)
+}
+
 pub fn plan_object(object: &Object, options: PlanOptions) -> PlanReport {
     Planner::new(object, options)
         .unwrap()
