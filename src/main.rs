@@ -443,6 +443,15 @@ fn run_plan(a: PlanArgs) -> CliResult {
         quadgrasp::batch::screened_sets(&object, &planner.options),
     )?;
     let backend_ms = t.elapsed().as_secs_f64() * 1e3;
+    if object.inner_faces > 0 {
+        eprintln!(
+            "{}: the union of {} convex pieces; {} of their {} faces are not on its convex hull and take no part",
+            object.name,
+            object.mesh.pieces(),
+            object.inner_faces,
+            object.inner_faces + object.faces.len()
+        );
+    }
     let too_small = planner.faces_too_small();
     if too_small > 0 {
         eprintln!(

@@ -10,8 +10,11 @@ use std::path::Path;
 
 use crate::geom::Vec3;
 
+mod compound;
 mod ply;
 mod solid;
+
+pub use compound::{CONVEX_PIECE_TOLERANCE, MAX_PIECE_INTERSECTIONS, PIECE_GAP_TOLERANCE};
 
 /// Vertices closer than this fraction of the bounding-box diagonal are the same vertex.
 pub const WELD_TOLERANCE: f64 = 1e-9;
@@ -107,8 +110,11 @@ pub enum MeshError {
     FarFromOrigin { ratio: f64 },
     #[error("the surface pinches at vertex {vertex} ({p:?}): solids touching at a point are not one solid")]
     PinchedVertex { vertex: usize, p: [f64; 3] },
-    #[error("the mesh holds {count} separate solids: quadgrasp grasps one solid; split the file")]
-    SeparateSolids { count: usize },
+    #[error(
+        "the mesh holds {count} separate solids ({detail}): quadgrasp grasps one solid, or the union of \
+         convex pieces that meet; split the file"
+    )]
+    SeparateSolids { count: usize, detail: String },
     #[error(
         "the mesh has {count} closed surfaces, one inside another (a cavity or a nested solid): only the \
          outer surface can be touched; remove the inner one (a cavity also moves the centre of mass: give --com)"
@@ -562,17 +568,17 @@ fn bbox(points: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
 
 /// Six times the signed volume, with the tetrahedra apexed at `origin` to limit cancellation.
 fn signed_volume6(vertices: &[Vec3], triangles: &[[usize; 3]], origin: &Vec3) -> f64 {
-    triangles
-        .iter()
-        .map(|t| {
-            let (a, b, c) = (
-                vertices[t[0]] - origin,
-                vertices[t[1]] - origin,
-                vertices[t[2]] - origin,
-            );
-            a.dot(&b.cross(&c))
-        })
-        .sum()
+    triangles.iter().map(|t| tet6(vertices, t, origin)).sum()
+}
+
+/// Six times the signed volume of the tetrahedron (origin, triangle).
+fn tet6(vertices: &[Vec3], t: &[usize; 3], origin: &Vec3) -> f64 {
+    let (a, b, c) = (
+        vertices[t[0]] - origin,
+        vertices[t[1]] - origin,
+        vertices[t[2]] - origin,
+    );
+    a.dot(&b.cross(&c))
 }
 
 /// Merges vertices within `tol` of an earlier one, hashing on a grid of cell `tol` and checking the
@@ -699,15 +705,19 @@ impl TriMesh {
 
         check_topology(&welded, &tris)?;
         solid::check_vertex_fans(&welded, &tris)?;
-        solid::check_one_shell(&welded, &tris)?;
+        let (shells, count) = compound::shell_labels(welded.len(), &tris);
+        let shell_volumes6 = compound::shell_volumes6(&welded, &tris, &shells, count, &((lo + hi) * 0.5));
+        if count > 1 {
+            compound::check_pieces(&welded, &tris, &shells, count, &shell_volumes6, diag)?;
+        }
 
-        let volume6 = signed_volume6(&welded, &tris, &((lo + hi) * 0.5));
+        let volume6: f64 = shell_volumes6.iter().sum();
         let tolerance = ZERO_VOLUME_TOLERANCE * diag.powi(3);
         let volume = volume6 / 6.0;
         if volume.is_nan() || volume.abs() <= tolerance {
             return Err(MeshError::ZeroVolume { volume, tolerance });
         }
-        if let Some((a, b)) = solid::self_intersection(&welded, &tris, diag) {
+        if let Some((a, b)) = solid::self_intersection(&welded, &tris, &shells, diag) {
             return Err(MeshError::SelfIntersection { a, b });
         }
         if volume6 < 0.0 {
@@ -721,37 +731,56 @@ impl TriMesh {
         })
     }
 
-    /// Volume, centroid, r_max and bounding box of the enclosed solid (uniform density).
+    /// Volume, centroid, r_max and bounding box of the enclosed solid (uniform density); for convex
+    /// pieces, of their union.
     pub fn mass_properties(&self) -> MassProperties {
         let (bbox_min, bbox_max) = bbox(self.vertices.iter().copied());
         let origin = (bbox_min + bbox_max) * 0.5;
-        let mut volume6 = 0.0;
-        let mut moment = Vec3::zeros();
-        for t in &self.triangles {
-            let (a, b, c) = (
-                self.vertices[t[0]] - origin,
-                self.vertices[t[1]] - origin,
-                self.vertices[t[2]] - origin,
-            );
-            let v6 = a.dot(&b.cross(&c));
-            volume6 += v6;
-            // Centroid of the tetrahedron (origin, a, b, c) is (a + b + c) / 4.
-            moment += (a + b + c) * (v6 / 4.0);
-        }
-        let center_of_mass = origin + moment / volume6;
+        let diag = (bbox_max - bbox_min).norm();
+        let (shells, count) = compound::shell_labels(self.vertices.len(), &self.triangles);
+        // Loading checked the pieces within the budget; a rigid motion or scaling keeps their overlaps.
+        let union = (count > 1)
+            .then(|| {
+                let budget = 2 * compound::MAX_PIECE_INTERSECTIONS;
+                compound::union_volume_centroid(&self.vertices, &self.triangles, &shells, count, diag, budget)
+            })
+            .flatten();
+        let (volume, center_of_mass) = union.unwrap_or_else(|| {
+            let mut volume6 = 0.0;
+            let mut moment = Vec3::zeros();
+            for t in &self.triangles {
+                let v6 = tet6(&self.vertices, t, &origin);
+                volume6 += v6;
+                // Centroid of the tetrahedron (origin, a, b, c) is (a + b + c) / 4.
+                let (a, b, c) = (self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]);
+                moment += (a + b + c - origin * 3.0) * (v6 / 4.0);
+            }
+            (volume6 / 6.0, origin + moment / volume6)
+        });
         let r_max = self
             .vertices
             .iter()
             .map(|v| (v - center_of_mass).norm())
             .fold(0.0, f64::max);
         MassProperties {
-            volume: volume6 / 6.0,
+            volume,
             center_of_mass,
             r_max,
             bbox_min,
             bbox_max,
             bbox_diagonal: (bbox_max - bbox_min).norm(),
         }
+    }
+
+    /// Number of shells: 1 for an ordinary solid, more for the union of convex pieces (`compound`).
+    pub fn pieces(&self) -> usize {
+        compound::shell_labels(self.vertices.len(), &self.triangles).1
+    }
+
+    /// Whether the plane `normal · x = offset` (inward `normal`) has the whole object on its inner side,
+    /// up to `tol`: a face in it lies on the boundary of the solid even when the solid is a union.
+    pub fn supported_by(&self, normal: &Vec3, offset: f64, tol: f64) -> bool {
+        compound::supports(&self.vertices, normal, offset, tol)
     }
 
     /// Applies `f` to every vertex; if `f` mirrors space the winding is flipped to stay outward.

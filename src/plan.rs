@@ -61,6 +61,9 @@ pub struct Object {
     pub mesh: TriMesh,
     pub faces: Vec<Face>,
     pub mass: MassProperties,
+    /// Faces of a union of convex pieces that are not on the object's convex hull (inside another piece
+    /// or in a concavity): left out of `faces`, since only hull faces are known to be on the surface.
+    pub inner_faces: usize,
     pub load_ms: f64,
     pub faces_ms: f64,
 }
@@ -83,12 +86,22 @@ impl Object {
     /// Splits an already validated mesh into faces.
     pub fn from_mesh(name: String, mesh: TriMesh) -> Result<Object, PlanError> {
         let t = Instant::now();
-        let faces = extract_faces(&mesh, &FaceOptions::default())?;
-        let faces_ms = ms(t);
+        let options = FaceOptions::default();
+        let mut faces = extract_faces(&mesh, &options)?;
         let mass = mesh.mass_properties();
+        let all = faces.len();
+        if mesh.pieces() > 1 {
+            let tol = options.distance_tolerance * mass.bbox_diagonal;
+            faces.retain(|f| mesh.supported_by(&f.normal, f.offset, tol));
+            for (id, f) in faces.iter_mut().enumerate() {
+                f.id = id;
+            }
+        }
+        let faces_ms = ms(t);
         Ok(Object {
             name,
             mesh,
+            inner_faces: all - faces.len(),
             faces,
             mass,
             load_ms: 0.0,

@@ -157,7 +157,7 @@ fn text_quirks_are_accepted() {
 fn only_one_solid_is_accepted() {
     assert!(matches!(
         load_err("accepted_two_disjoint_cubes.obj"),
-        MeshError::SeparateSolids { count: 2 }
+        MeshError::SeparateSolids { count: 2, .. }
     ));
     assert!(matches!(
         load_err("accepted_cube_with_cavity.obj"),

@@ -1,6 +1,6 @@
-//! Checks that a closed, edge-manifold, consistently wound surface bounds exactly one solid: every vertex
-//! is a single fan (two solids touching at a point are refused), the surface is one connected shell (two
-//! bodies, a cavity or a nested solid are refused), and no two non-adjacent triangles cross.
+//! Checks that a closed, edge-manifold, consistently wound surface bounds one solid: every vertex is a
+//! single fan (two solids touching at a point are refused) and no two non-adjacent triangles of one
+//! shell cross. Several shells are the business of `compound` (convex pieces of one union, or refused).
 
 use super::{arr, MeshError};
 use crate::geom::Vec3;
@@ -50,50 +50,16 @@ pub(super) fn check_vertex_fans(vertices: &[Vec3], tris: &[[usize; 3]]) -> Resul
     Ok(())
 }
 
-/// The surface must be one connected shell. Several shells are reported as a cavity / nested solid when
-/// one lies inside another's bounding box, as separate solids otherwise.
-pub(super) fn check_one_shell(vertices: &[Vec3], tris: &[[usize; 3]]) -> Result<(), MeshError> {
-    let mut parent: Vec<usize> = (0..vertices.len()).collect();
-    fn find(parent: &mut [usize], mut x: usize) -> usize {
-        while parent[x] != x {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        x
-    }
-    for t in tris {
-        let r0 = find(&mut parent, t[0]);
-        for &i in &t[1..] {
-            let r = find(&mut parent, i);
-            parent[r] = r0;
-        }
-    }
-    let mut boxes: HashMap<usize, (Vec3, Vec3)> = HashMap::new();
-    for t in tris {
-        let root = find(&mut parent, t[0]);
-        let b = boxes.entry(root).or_insert((vertices[t[0]], vertices[t[0]]));
-        for &i in t {
-            b.0 = b.0.inf(&vertices[i]);
-            b.1 = b.1.sup(&vertices[i]);
-        }
-    }
-    if boxes.len() == 1 {
-        return Ok(());
-    }
-    let list: Vec<(Vec3, Vec3)> = boxes.into_values().collect();
-    let inside = |a: &(Vec3, Vec3), b: &(Vec3, Vec3)| (0..3).all(|k| a.0[k] >= b.0[k] && a.1[k] <= b.1[k]);
-    let nested = (0..list.len()).any(|i| (0..list.len()).any(|j| i != j && inside(&list[i], &list[j])));
-    Err(if nested {
-        MeshError::NestedShells { count: list.len() }
-    } else {
-        MeshError::SeparateSolids { count: list.len() }
-    })
-}
-
-/// The first pair (lowest indices) of triangles sharing at most one vertex that properly cross, or `None`.
+/// The first pair (lowest indices) of triangles of one shell (`shells`: each triangle's) sharing at most
+/// one vertex that properly cross, or `None`; the pieces of a compound cross each other by design.
 /// Touching (within a relative 1e-12 of the orientation scale) is not crossing, and coplanar overlap is not
 /// detected; `None` too when the broad phase exceeds [`SELF_INTERSECTION_PAIR_LIMIT`].
-pub(super) fn self_intersection(vertices: &[Vec3], tris: &[[usize; 3]], diag: f64) -> Option<(usize, usize)> {
+pub(super) fn self_intersection(
+    vertices: &[Vec3],
+    tris: &[[usize; 3]],
+    shells: &[u32],
+    diag: f64,
+) -> Option<(usize, usize)> {
     let boxes: Vec<(Vec3, Vec3)> = tris
         .iter()
         .map(|t| {
@@ -111,7 +77,7 @@ pub(super) fn self_intersection(vertices: &[Vec3], tris: &[[usize; 3]], diag: f6
                 break;
             }
             let overlap = (1..3).all(|k| boxes[j].0[k] <= boxes[i].1[k] && boxes[i].0[k] <= boxes[j].1[k]);
-            if overlap && tris[i].iter().filter(|v| tris[j].contains(v)).count() < 2 {
+            if overlap && shells[i] == shells[j] && tris[i].iter().filter(|v| tris[j].contains(v)).count() < 2 {
                 pairs.push((i.min(j), i.max(j)));
                 if pairs.len() > SELF_INTERSECTION_PAIR_LIMIT {
                     return None;
