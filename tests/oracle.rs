@@ -175,6 +175,34 @@ fn default_plans_of_every_bundled_mesh_pass_the_oracle() {
     }
 }
 
+/// A convex decomposition from pybullet (three pieces with gaps between them) plans on its union; the
+/// oracle, which knows nothing of pieces, finds every contact on the mesh and every grasp in closure,
+/// and its plain volume centroid equals the union's (the pieces do not overlap).
+#[test]
+fn a_pybullet_decomposition_passes_the_oracle() {
+    let Some(oracle) = oracle("a_pybullet_decomposition_passes_the_oracle") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pybullet/random_807.obj");
+    let (file, plan) = plan(dir.path(), &mesh, &[]);
+    let v = python(&oracle.join("verify.py"), &[&mesh, &file], &[]);
+    let grasps = plan["grasps"].as_array().unwrap().len() as u64;
+    assert!(grasps > 0);
+    assert_eq!(count(&v, "grasps"), grasps);
+    for bad in [
+        "bad_surface",
+        "bad_normal",
+        "bad_cone",
+        "bad_lambda",
+        "not_force_closure",
+    ] {
+        assert_eq!(count(&v, bad), 0, "{bad}");
+    }
+    assert!(v["max_residual"].as_f64().unwrap() <= 1e-9);
+    assert!(v["com_error"].as_f64().unwrap() <= 1e-12);
+}
+
 #[test]
 fn paper_mode_residuals_match_the_oracle() {
     let Some(oracle) = oracle("paper_mode_residuals_match_the_oracle") else {
