@@ -43,6 +43,32 @@ fn boxes(list: &[([f64; 3], [f64; 3])]) -> String {
     s
 }
 
+/// `text` with the boxes from `first` on wound inwards (their faces reversed).
+fn inward_from(text: &str, first: usize) -> String {
+    let mut faces = 0;
+    let mut out = String::new();
+    for line in text.lines() {
+        match line.strip_prefix("f ") {
+            Some(rest) if faces / 12 >= first => {
+                faces += 1;
+                let i: Vec<&str> = rest.split(' ').collect();
+                out += &format!("f {} {} {}\n", i[0], i[2], i[1]);
+            }
+            Some(_) => {
+                faces += 1;
+                out += &format!("{line}\n");
+            }
+            None => out += &format!("{line}\n"),
+        }
+    }
+    out
+}
+
+fn mass(text: &str) -> (f64, Vec3) {
+    let m = parse_mesh(text.as_bytes(), "boxes.obj").unwrap().mass_properties();
+    (m.volume, m.center_of_mass)
+}
+
 /// Every face of the object lies in a plane with the whole object on its inner side.
 fn assert_hull_faces(object: &Object) {
     let tol = 1e-9 * object.mass.bbox_diagonal;
@@ -74,6 +100,33 @@ fn overlapping_boxes_are_one_solid_with_the_union_mass() {
 }
 
 #[test]
+fn the_union_volume_is_inclusion_exclusion_over_the_pieces() {
+    // an L: [0,2]³ ∪ [0.5,4]×[0.25,1]²: volumes 8 + 1.96875 − 0.84375 (the overlap [0.5,2]×[0.25,1]²)
+    let (v, c) = mass(&boxes(&[([0.0; 3], [2.0; 3]), ([0.5, 0.25, 0.25], [4.0, 1.0, 1.0])]));
+    let moment = Vec3::new(1.0, 1.0, 1.0) * 8.0 + Vec3::new(2.25, 0.625, 0.625) * 1.96875
+        - Vec3::new(1.25, 0.625, 0.625) * 0.84375;
+    assert!(
+        (v - 9.125).abs() < 1e-9 && (c - moment / 9.125).norm() < 1e-9,
+        "{v} {c}"
+    );
+    // a plus sign of three bars, every pair and all three meeting: 3·3 − 3·1 + 1 = 7 unit cubes
+    let (v, c) = mass(&boxes(&[
+        ([0.0; 3], [3.0, 1.0, 1.0]),
+        ([1.0, -1.0, 0.0], [2.0, 2.0, 1.0]),
+        ([1.0, 0.0, -1.0], [2.0, 1.0, 2.0]),
+    ]));
+    assert!(
+        (v - 7.0).abs() < 1e-9 && (c - Vec3::new(1.5, 0.5, 0.5)).norm() < 1e-9,
+        "{v} {c}"
+    );
+    // touching along a face, or 0.2 % of the size apart, as decompositions leave them: one solid
+    let (v, _) = mass(&boxes(&[([0.0; 3], [2.0; 3]), ([2.0, 0.5, 0.5], [3.0, 1.5, 1.5])]));
+    assert!((v - 9.0).abs() < 1e-9);
+    let (v, _) = mass(&boxes(&[([0.0; 3], [2.0; 3]), ([2.01, 0.5, 0.5], [3.0, 1.5, 1.5])]));
+    assert!((v - (8.0 + 0.99)).abs() < 1e-9);
+}
+
+#[test]
 fn pieces_that_do_not_meet_or_nest_are_refused() {
     let apart = boxes(&[([0.0; 3], [1.0; 3]), ([2.0, 0.0, 0.0], [3.0, 1.0, 1.0])]);
     let e = parse_mesh(apart.as_bytes(), "apart.obj").unwrap_err();
@@ -81,6 +134,14 @@ fn pieces_that_do_not_meet_or_nest_are_refused() {
     assert!(e.to_string().contains("2 separate solids"), "{e}");
     let nested = boxes(&[([0.0; 3], [3.0; 3]), ([1.0; 3], [2.0; 3])]);
     let e = parse_mesh(nested.as_bytes(), "nested.obj").unwrap_err();
+    assert!(matches!(e, MeshError::NestedShells { count: 2 }), "{e}");
+    // the inner box wound inwards: a cavity
+    let e = parse_mesh(inward_from(&nested, 1).as_bytes(), "cavity.obj").unwrap_err();
+    assert!(matches!(e, MeshError::NestedShells { count: 2 }), "{e}");
+    // overlapping boxes, one wound inwards
+    let mixed = boxes(&[([0.0; 3], [2.0; 3]), ([1.0; 3], [3.0; 3])]);
+    parse_mesh(mixed.as_bytes(), "mixed.obj").unwrap();
+    let e = parse_mesh(inward_from(&mixed, 1).as_bytes(), "mixed.obj").unwrap_err();
     assert!(matches!(e, MeshError::NestedShells { count: 2 }), "{e}");
     // an L-shaped (non-convex) shell beside a box it touches: the union is not computed
     let l = parse_mesh(

@@ -118,6 +118,25 @@ fn assert_rel(what: &str, got: f64, want: f64, rel: f64) {
     );
 }
 
+/// The oracle saw every grasp of the plan, found each contact on the surface, in its cone and in
+/// closure, the balance exact and the centre of mass the same.
+fn assert_every_grasp_checks_out(name: &str, plan: &Value, v: &Value) {
+    let grasps = plan["grasps"].as_array().unwrap().len() as u64;
+    assert!(grasps > 0, "{name}: no grasp");
+    assert_eq!(count(v, "grasps"), grasps, "{name}");
+    for bad in [
+        "bad_surface",
+        "bad_normal",
+        "bad_cone",
+        "bad_lambda",
+        "not_force_closure",
+    ] {
+        assert_eq!(count(v, bad), 0, "{name}: {bad}");
+    }
+    assert!(v["max_residual"].as_f64().unwrap() <= 1e-9, "{name}: residual");
+    assert!(v["com_error"].as_f64().unwrap() <= 1e-12, "{name}: centre of mass");
+}
+
 #[test]
 fn default_plans_of_every_bundled_mesh_pass_the_oracle() {
     let Some(oracle) = oracle("default_plans_of_every_bundled_mesh_pass_the_oracle") else {
@@ -134,20 +153,7 @@ fn default_plans_of_every_bundled_mesh_pass_the_oracle() {
         let flags: &[&str] = if recount { &["--orientation"] } else { &[] };
         let v = python(&oracle.join("verify.py"), &[&mesh, &file], flags);
         eprintln!("{name}: {v}");
-        let grasps = plan["grasps"].as_array().unwrap().len() as u64;
-        assert!(grasps > 0, "{name}: no grasp");
-        assert_eq!(count(&v, "grasps"), grasps, "{name}");
-        for bad in [
-            "bad_surface",
-            "bad_normal",
-            "bad_cone",
-            "bad_lambda",
-            "not_force_closure",
-        ] {
-            assert_eq!(count(&v, bad), 0, "{name}: {bad}");
-        }
-        assert!(v["max_residual"].as_f64().unwrap() <= 1e-9, "{name}: residual");
-        assert!(v["com_error"].as_f64().unwrap() <= 1e-12, "{name}: centre of mass");
+        assert_every_grasp_checks_out(name, &plan, &v);
         if recount {
             for bad in ["faces_off_mesh", "faces_bad_shape"] {
                 assert_eq!(count(&v, bad), 0, "{name}: {bad}");
@@ -187,20 +193,7 @@ fn a_pybullet_decomposition_passes_the_oracle() {
     let mesh = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pybullet/random_807.obj");
     let (file, plan) = plan(dir.path(), &mesh, &[]);
     let v = python(&oracle.join("verify.py"), &[&mesh, &file], &[]);
-    let grasps = plan["grasps"].as_array().unwrap().len() as u64;
-    assert!(grasps > 0);
-    assert_eq!(count(&v, "grasps"), grasps);
-    for bad in [
-        "bad_surface",
-        "bad_normal",
-        "bad_cone",
-        "bad_lambda",
-        "not_force_closure",
-    ] {
-        assert_eq!(count(&v, bad), 0, "{bad}");
-    }
-    assert!(v["max_residual"].as_f64().unwrap() <= 1e-9);
-    assert!(v["com_error"].as_f64().unwrap() <= 1e-12);
+    assert_every_grasp_checks_out("random_807.obj", &plan, &v);
 }
 
 #[test]
