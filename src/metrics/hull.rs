@@ -317,17 +317,7 @@ pub fn convex_hull_with_support<const D: usize>(
 ) -> Result<Vec<Facet<D>>, HullError> {
     assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
     assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
-    if pts.len() < D + 1 {
-        return Err(HullError::Degenerate {
-            rank: pts.len().saturating_sub(1).min(D),
-        });
-    }
-    let spread = spread(pts);
-    if spread == 0.0 || !spread.is_finite() {
-        return Err(HullError::Degenerate { rank: 0 });
-    }
-    // Rank is decided once, at the finest tolerance, so retries cannot turn a hull into a degenerate set.
-    let simplex = initial_simplex(pts, REL_TOLS[0] * spread)?;
+    let (simplex, spread) = start(pts)?;
     for rel in REL_TOLS {
         let tol = rel * spread;
         if let Ok(facets) = quickhull(pts, &simplex, tol) {
@@ -338,6 +328,26 @@ pub fn convex_hull_with_support<const D: usize>(
         }
     }
     Err(HullError::Inconsistent)
+}
+
+/// `Ok` when `pts` span D dimensions by the rule [`convex_hull`] applies, else the rank it found.
+pub fn spans_full_dimension<const D: usize>(pts: &[[f64; D]]) -> Result<(), HullError> {
+    start(pts).map(|_| ())
+}
+
+/// The starting simplex and the spread of the points, or `Degenerate`.
+fn start<const D: usize>(pts: &[[f64; D]]) -> Result<(Vec<usize>, f64), HullError> {
+    if pts.len() < D + 1 {
+        return Err(HullError::Degenerate {
+            rank: pts.len().saturating_sub(1).min(D),
+        });
+    }
+    let spread = spread(pts);
+    if spread == 0.0 || !spread.is_finite() {
+        return Err(HullError::Degenerate { rank: 0 });
+    }
+    // Rank is decided once, at the finest tolerance, so retries cannot turn a hull into a degenerate set.
+    Ok((initial_simplex(pts, REL_TOLS[0] * spread)?, spread))
 }
 
 fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> Result<Vec<Facet<D>>, HullError> {

@@ -3,6 +3,7 @@
 //! programming. Also the paper's Table 2 brute-force optimum over lattice contact points.
 
 pub mod hull;
+mod linf;
 mod socp;
 
 use crate::geom::{tangent_basis, Vec3};
@@ -65,8 +66,19 @@ pub fn epsilon_l1(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFr
 }
 
 /// Ferrari–Canny ε with each normal force ≤ 1: the same depth for the Minkowski sum over contacts of
-/// conv(0, w_i1..w_im). The sum's vertices are among the (m+1)^n sums of one choice per contact.
+/// conv(0, w_i1..w_im), from the summands' faces (`linf`); 0 when the sum does not span 6-D, decided as
+/// the hull decides it.
 pub fn epsilon_linf(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
+    let w = primitive_wrenches(contacts, mu, m, frame);
+    if contacts.is_empty() || hull::spans_full_dimension(&minkowski_points(&w, m)).is_err() {
+        return 0.0;
+    }
+    linf::minkowski_depth(&w, m)
+}
+
+/// [`epsilon_linf`] by a 6-D hull of the (m+1)^n sums of one choice per contact: the reference the
+/// faster method is tested against. NaN when the hull cannot be built reliably.
+pub fn epsilon_linf_by_hull(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
     let w = primitive_wrenches(contacts, mu, m, frame);
     // the sum's support is the sum of the summands' (each max(0, max_k n·w_k)): (m+1)·n dot products
     // per facet in the hull's final check instead of (m+1)^n

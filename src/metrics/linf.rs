@@ -1,0 +1,150 @@
+//! ε_L∞ from the structure of the Minkowski sum P = Σ_i P_i, P_i = conv(0, w_i1..w_im), instead of a hull
+//! of its (m+1)^n candidate vertices (docs/method.md §3).
+//!
+//! The depth of the origin in P is min over unit u of the support function h(u) = Σ_i max(0, max_j u·w_ij),
+//! and the minimum is taken at a facet normal. Every unit u gives an upper bound, so a candidate set that
+//! contains every facet normal gives the depth exactly, whatever else it contains. A facet of P is a sum of
+//! faces of the P_i with one outer normal u, and its 5-D direction space has a basis of edge directions of
+//! those faces; grouped by finger, the basis vectors of one finger span one of that finger's *pieces*: an
+//! edge direction, the plane of two of them, or the finger's whole 3-D span (each P_i is a pyramid in the
+//! 3-D image of its force space). So the normals orthogonal to one piece per finger, of dimensions adding
+//! up to 5, include every facet normal: 10 092 candidates for four fingers and m = 4, against a hull of 625
+//! points.
+
+/// A piece of one finger: an orthonormal basis of a subspace spanned by edge directions of its pyramid.
+type Piece = Vec<[f64; 6]>;
+
+fn dot(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Removes from `g` its components along the orthonormal `basis` (twice, so that the result stays
+/// orthogonal to it in floating point) and normalises it; `None` when nothing is left.
+fn orthonormal_residual(mut g: [f64; 6], basis: &[[f64; 6]]) -> Option<[f64; 6]> {
+    for _ in 0..2 {
+        for q in basis {
+            let s = dot(&g, q);
+            for (x, y) in g.iter_mut().zip(q) {
+                *x -= s * y;
+            }
+        }
+    }
+    let n = dot(&g, &g).sqrt();
+    (n > 0.0).then(|| g.map(|x| x / n))
+}
+
+/// Orthonormal basis of the span of `gens` (assumed independent; `None` if rounding says otherwise).
+fn orthonormal(gens: &[[f64; 6]]) -> Option<Piece> {
+    let mut basis = Vec::with_capacity(gens.len());
+    for g in gens {
+        basis.push(orthonormal_residual(*g, &basis)?);
+    }
+    Some(basis)
+}
+
+fn minus(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|k| a[k] - b[k])
+}
+
+/// The pieces of the pyramid conv(0, w_1..w_m) whose base w_1..w_m is a regular m-gon in cyclic order
+/// (`primitive_wrenches`), by dimension: lines of the distinct edge directions, planes of pairs of them
+/// (each distinct plane once), and the 3-D span.
+fn pieces(w: &[[f64; 6]]) -> [Vec<Piece>; 4] {
+    let m = w.len();
+    // Opposite base edges of an even m-gon are parallel: one direction for both.
+    let base_dirs = if m % 2 == 0 { m / 2 } else { m };
+    let base: Vec<[f64; 6]> = (0..base_dirs).map(|k| minus(&w[(k + 1) % m], &w[k])).collect();
+    // Base edge k (and its parallel twin) joins these base vertices; an apex edge to one of them spans
+    // the same plane as the triangle of that edge, already listed as a pair of apex edges.
+    let ends = |k: usize| {
+        let mut e = vec![k, (k + 1) % m];
+        if m % 2 == 0 {
+            e.extend([(k + m / 2) % m, (k + m / 2 + 1) % m]);
+        }
+        e
+    };
+    let mut lines = Vec::new();
+    lines.extend(w.iter().chain(&base).filter_map(|g| orthonormal(&[*g])));
+    let mut planes = Vec::new();
+    for a in 0..m {
+        for b in a + 1..m {
+            planes.extend(orthonormal(&[w[a], w[b]]));
+        }
+    }
+    if base.len() >= 2 {
+        planes.extend(orthonormal(&[base[0], base[1]]));
+    }
+    for (k, b) in base.iter().enumerate() {
+        let ends = ends(k);
+        for (j, a) in w.iter().enumerate() {
+            if !ends.contains(&j) {
+                planes.extend(orthonormal(&[*a, *b]));
+            }
+        }
+    }
+    let mut by_dim = [vec![Vec::new()], lines, planes, Vec::new()];
+    // The whole span (3-D for m ≥ 3: the base vertices lie on a circle around the normal force).
+    if let Some(space) = orthonormal(&w[..m.min(3)]) {
+        by_dim[space.len()].push(space);
+    }
+    by_dim
+}
+
+/// Smallest h(u) over the candidate normals: one piece per finger from `fingers[i..]`, adding `5 − basis.len()`
+/// dimensions to `basis`, then u the unit vector orthogonal to all five.
+fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, h: &impl Fn(&[f64; 6]) -> f64) -> f64 {
+    let need = 5 - basis.len();
+    if need == 0 {
+        return complement(basis).map_or(f64::INFINITY, |u| h(&u));
+    }
+    if i == fingers.len() || 3 * (fingers.len() - i) < need {
+        return f64::INFINITY;
+    }
+    let mut best = f64::INFINITY;
+    let depth = basis.len();
+    for by_dim in fingers[i].iter().take(need + 1) {
+        'pieces: for piece in by_dim {
+            basis.truncate(depth);
+            for q in piece {
+                match orthonormal_residual(*q, basis) {
+                    Some(r) => basis.push(r),
+                    None => continue 'pieces,
+                }
+            }
+            best = best.min(search(fingers, i + 1, basis, h));
+        }
+    }
+    basis.truncate(depth);
+    best
+}
+
+/// The unit vector orthogonal to five orthonormal vectors, from the coordinate axis they cover least.
+fn complement(basis: &[[f64; 6]]) -> Option<[f64; 6]> {
+    let cover = |k: usize| basis.iter().map(|q| q[k] * q[k]).sum::<f64>();
+    let k = (0..6).min_by(|&a, &b| cover(a).total_cmp(&cover(b)))?;
+    let mut e = [0.0; 6];
+    e[k] = 1.0;
+    orthonormal_residual(e, basis)
+}
+
+/// Depth of the origin in Σ_i conv(0, w_i1..w_im) for `w` contact-major (`m` per contact), clamped at 0;
+/// the caller has checked that the sum spans 6-D.
+pub(super) fn minkowski_depth(w: &[[f64; 6]], m: usize) -> f64 {
+    let fingers: Vec<[Vec<Piece>; 4]> = w.chunks(m).map(pieces).collect();
+    // Both signs of every candidate: h(u) and h(−u) from the same dot products.
+    let h = |u: &[f64; 6]| {
+        let (mut up, mut down) = (0.0, 0.0);
+        for contact in w.chunks(m) {
+            let (mut hi, mut lo) = (0.0f64, 0.0f64);
+            for wk in contact {
+                let d = dot(u, wk);
+                hi = hi.max(d);
+                lo = lo.min(d);
+            }
+            up += hi;
+            down -= lo;
+        }
+        f64::min(up, down)
+    };
+    search(&fingers, 0, &mut Vec::with_capacity(5), &h).max(0.0)
+}
