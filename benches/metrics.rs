@@ -63,6 +63,13 @@ fn bench(c: &mut Criterion) {
     c.bench_function("epsilon_linf m=4", |b| {
         b.iter(|| epsilon_linf(black_box(&g), mu, 4, &frame))
     });
+    c.bench_function("epsilon_linf m=4 (reference hull)", |b| {
+        b.iter(|| epsilon_linf_by_hull(black_box(&g), mu, 4, &frame))
+    });
+    let (gp, framep) = cube_opposite_pairs();
+    c.bench_function("epsilon_linf m=4 (opposite pairs)", |b| {
+        b.iter(|| epsilon_linf(black_box(&gp), mu, 4, &framep))
+    });
     c.bench_function("gws_volume m=8", |b| {
         b.iter(|| gws_volume(black_box(&g), mu, 8, &frame))
     });
@@ -70,9 +77,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| exact_cone_margin(black_box(&g), mu, &frame))
     });
     c.bench_function("min_mu", |b| b.iter(|| min_mu(black_box(&g), &frame)));
-    let (g0, frame0) = cube_opposite_pairs();
     c.bench_function("min_mu (normal forces balance: 0)", |b| {
-        b.iter(|| min_mu(black_box(&g0), &frame0))
+        b.iter(|| min_mu(black_box(&gp), &framep))
     });
     c.bench_function("grasp_metrics", |b| b.iter(|| grasp_metrics(black_box(&g), mu, &frame)));
     let tet = tetrahedron();

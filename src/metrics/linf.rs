@@ -90,15 +90,15 @@ fn pieces(w: &[[f64; 6]]) -> [Vec<Piece>; 4] {
     by_dim
 }
 
-/// Smallest h(u) over the candidate normals: one piece per finger from `fingers[i..]`, adding `5 − basis.len()`
-/// dimensions to `basis`, then u the unit vector orthogonal to all five.
-fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, h: &impl Fn(&[f64; 6]) -> f64) -> f64 {
+/// Smallest h(u) over the candidate normals: one piece per finger from `fingers[i..]`, adding
+/// `5 − basis.len()` dimensions to the orthonormal `basis`, u the unit vector orthogonal to all five.
+fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &[[f64; 6]], m: usize) -> f64 {
     let need = 5 - basis.len();
-    if need == 0 {
-        return complement(basis).map_or(f64::INFINITY, |u| h(&u));
-    }
-    if i == fingers.len() || 3 * (fingers.len() - i) < need {
+    if 3 * (fingers.len() - i) < need {
         return f64::INFINITY;
+    }
+    if i + 1 == fingers.len() {
+        return last_finger(&fingers[i][need], basis, w, m);
     }
     let mut best = f64::INFINITY;
     let depth = basis.len();
@@ -111,40 +111,101 @@ fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, h: &
                     None => continue 'pieces,
                 }
             }
-            best = best.min(search(fingers, i + 1, basis, h));
+            best = best.min(search(fingers, i + 1, basis, w, m));
         }
     }
     basis.truncate(depth);
     best
 }
 
-/// The unit vector orthogonal to five orthonormal vectors, from the coordinate axis they cover least.
-fn complement(basis: &[[f64; 6]]) -> Option<[f64; 6]> {
-    let cover = |k: usize| basis.iter().map(|q| q[k] * q[k]).sum::<f64>();
-    let k = (0..6).min_by(|&a, &b| cover(a).total_cmp(&cover(b)))?;
-    let mut e = [0.0; 6];
-    e[k] = 1.0;
-    orthonormal_residual(e, basis)
+/// The last finger's candidates, in coordinates of the orthogonal complement C of `basis` (dimension
+/// d = 6 − basis.len() ≤ 4): the normal orthogonal to a piece of dimension d − 1 is Cᵀv with v the null
+/// vector of the piece's coordinates, and h(Cᵀv) comes from the wrenches' coordinates, computed once.
+fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &[[f64; 6]], m: usize) -> f64 {
+    let k = basis.len();
+    let d = 6 - k;
+    let mut all = [[0.0; 6]; 6];
+    all[..k].copy_from_slice(basis);
+    // Each complement vector from the coordinate axis the vectors so far cover least (its residual has
+    // squared norm ≥ 1/6, so the complement is well conditioned).
+    let mut cover: [f64; 6] = std::array::from_fn(|j| basis.iter().map(|q| q[j] * q[j]).sum());
+    for t in k..6 {
+        let j = (0..6).min_by(|&a, &b| cover[a].total_cmp(&cover[b])).unwrap_or(0);
+        let mut e = [0.0; 6];
+        e[j] = 1.0;
+        let Some(c) = orthonormal_residual(e, &all[..t]) else {
+            return f64::INFINITY;
+        };
+        for (x, y) in cover.iter_mut().zip(&c) {
+            *x += y * y;
+        }
+        all[t] = c;
+    }
+    let comp = &all[k..];
+    let coords = |g: &[f64; 6]| -> [f64; 4] {
+        let mut a = [0.0; 4];
+        for (x, c) in a.iter_mut().zip(comp) {
+            *x = dot(c, g);
+        }
+        a
+    };
+    let b: Vec<[f64; 4]> = w.iter().map(coords).collect();
+    let mut best = f64::INFINITY;
+    for piece in pieces {
+        let mut a = [[0.0; 4]; 3];
+        for (r, q) in a.iter_mut().zip(piece) {
+            *r = coords(q);
+        }
+        if let Some(v) = null_vector(&a, d) {
+            best = best.min(support_both_ways(&b, m, &v));
+        }
+    }
+    best
+}
+
+/// The unit vector of R^d orthogonal to the d − 1 rows of `a` (d ≤ 4), by cofactors; `None` when the
+/// rows are dependent.
+fn null_vector(a: &[[f64; 4]], d: usize) -> Option<[f64; 4]> {
+    let det3 = |c: [usize; 3]| {
+        a[0][c[0]] * (a[1][c[1]] * a[2][c[2]] - a[1][c[2]] * a[2][c[1]])
+            - a[0][c[1]] * (a[1][c[0]] * a[2][c[2]] - a[1][c[2]] * a[2][c[0]])
+            + a[0][c[2]] * (a[1][c[0]] * a[2][c[1]] - a[1][c[1]] * a[2][c[0]])
+    };
+    let v = match d {
+        1 => [1.0, 0.0, 0.0, 0.0],
+        2 => [a[0][1], -a[0][0], 0.0, 0.0],
+        3 => [
+            a[0][1] * a[1][2] - a[0][2] * a[1][1],
+            a[0][2] * a[1][0] - a[0][0] * a[1][2],
+            a[0][0] * a[1][1] - a[0][1] * a[1][0],
+            0.0,
+        ],
+        _ => [det3([1, 2, 3]), -det3([0, 2, 3]), det3([0, 1, 3]), -det3([0, 1, 2])],
+    };
+    let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (n > 0.0 && n.is_finite()).then(|| v.map(|x| x / n))
+}
+
+/// min(h(u), h(−u)) for the unit u whose coordinates are `v`, from the wrenches' coordinates `b`
+/// (contact-major, `m` per contact).
+fn support_both_ways(b: &[[f64; 4]], m: usize, v: &[f64; 4]) -> f64 {
+    let (mut up, mut down) = (0.0, 0.0);
+    for contact in b.chunks(m) {
+        let (mut hi, mut lo) = (0.0f64, 0.0f64);
+        for bk in contact {
+            let d = v[0] * bk[0] + v[1] * bk[1] + v[2] * bk[2] + v[3] * bk[3];
+            hi = hi.max(d);
+            lo = lo.min(d);
+        }
+        up += hi;
+        down -= lo;
+    }
+    f64::min(up, down)
 }
 
 /// Depth of the origin in Σ_i conv(0, w_i1..w_im) for `w` contact-major (`m` per contact), clamped at 0;
 /// the caller has checked that the sum spans 6-D.
 pub(super) fn minkowski_depth(w: &[[f64; 6]], m: usize) -> f64 {
     let fingers: Vec<[Vec<Piece>; 4]> = w.chunks(m).map(pieces).collect();
-    // Both signs of every candidate: h(u) and h(−u) from the same dot products.
-    let h = |u: &[f64; 6]| {
-        let (mut up, mut down) = (0.0, 0.0);
-        for contact in w.chunks(m) {
-            let (mut hi, mut lo) = (0.0f64, 0.0f64);
-            for wk in contact {
-                let d = dot(u, wk);
-                hi = hi.max(d);
-                lo = lo.min(d);
-            }
-            up += hi;
-            down -= lo;
-        }
-        f64::min(up, down)
-    };
-    search(&fingers, 0, &mut Vec::with_capacity(5), &h).max(0.0)
+    search(&fingers, 0, &mut Vec::with_capacity(5), w, m).max(0.0)
 }
