@@ -74,6 +74,35 @@ fn random_grasps_on_a_sphere_match_the_hull() {
     assert!(positive > 60, "only {positive} of 200 random grasps are closure");
 }
 
+/// Other pyramids: a triangle (no parallel edges) and a hexagon (parallel pairs, planes of an apex edge
+/// and a base edge that are not faces).
+#[test]
+fn three_and_six_sided_pyramids_match_the_hull() {
+    let mut rng = Rng(5);
+    for (m, cases) in [(3, 24), (6, 4)] {
+        for k in 0..cases {
+            let g: Vec<ContactPoint> = (0..4)
+                .map(|_| {
+                    let p = rng.vec(1.0).normalize();
+                    ContactPoint {
+                        point: p,
+                        normal: (-p + rng.vec(0.3)).normalize(),
+                    }
+                })
+                .collect();
+            let frame = unit_frame();
+            let (fast, hull) = (
+                epsilon_linf(&g, 0.5, m, &frame),
+                epsilon_linf_by_hull(&g, 0.5, m, &frame),
+            );
+            assert!(
+                same(fast, hull),
+                "m = {m}, case {k}: faces {fast:.17e}, hull {hull:.17e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn lattice_grasps_on_the_bundled_meshes_match_the_hull() {
     let mut rng = Rng(11);
@@ -159,65 +188,65 @@ fn symmetric_and_repeated_contacts_match_the_hull() {
 /// ε_L∞ of the near-degenerate grasps below by the oracle's qhull (`tests/linf_reference.py`); NaN where
 /// qhull refuses the input.
 const QHULL_NEAR_DEGENERATE: [f64; 60] = [
-    6.02077313520163802e-08,
+    6.020773135201638e-08,
     f64::NAN,
-    0.00000000000000000e+00,
+    0.0,
     f64::NAN,
-    8.26256409004861719e-02,
-    0.00000000000000000e+00,
-    7.63424982565092137e-08,
+    0.08262564090048617,
+    0.0,
+    7.634249825650921e-08,
     f64::NAN,
-    0.00000000000000000e+00,
+    0.0,
     f64::NAN,
-    8.26256574459336146e-02,
+    0.08262565744593361,
     f64::NAN,
-    7.05517211325841506e-08,
+    7.055172113258415e-08,
     f64::NAN,
-    0.00000000000000000e+00,
+    0.0,
     f64::NAN,
-    8.26256277576334908e-02,
-    0.00000000000000000e+00,
-    8.42196196796081668e-08,
+    0.08262562775763349,
+    0.0,
+    8.421961967960817e-08,
     f64::NAN,
-    0.00000000000000000e+00,
-    f64::NAN,
-    f64::NAN,
-    f64::NAN,
-    5.70157522423884101e-08,
-    f64::NAN,
-    0.00000000000000000e+00,
-    f64::NAN,
-    8.26256416828658052e-02,
-    f64::NAN,
-    3.57421804125882278e-08,
-    8.26256164522893854e-02,
-    0.00000000000000000e+00,
-    f64::NAN,
-    8.26255747065233609e-02,
-    f64::NAN,
-    1.19720913106359590e-07,
-    f64::NAN,
-    0.00000000000000000e+00,
-    f64::NAN,
-    8.26255741768853469e-02,
-    f64::NAN,
-    4.04131720047759369e-08,
-    f64::NAN,
-    0.00000000000000000e+00,
-    f64::NAN,
-    8.26256087150517293e-02,
-    f64::NAN,
-    4.60139984655380928e-08,
-    f64::NAN,
-    0.00000000000000000e+00,
+    0.0,
     f64::NAN,
     f64::NAN,
     f64::NAN,
+    5.701575224238841e-08,
+    f64::NAN,
+    0.0,
+    f64::NAN,
+    0.0826256416828658,
+    f64::NAN,
+    3.574218041258823e-08,
+    0.08262561645228939,
+    0.0,
+    f64::NAN,
+    0.08262557470652336,
+    f64::NAN,
+    1.197209131063596e-07,
+    f64::NAN,
+    0.0,
+    f64::NAN,
+    0.08262557417688535,
+    f64::NAN,
+    4.041317200477594e-08,
+    f64::NAN,
+    0.0,
+    f64::NAN,
+    0.08262560871505173,
+    f64::NAN,
+    4.601399846553809e-08,
+    f64::NAN,
+    0.0,
     f64::NAN,
     f64::NAN,
-    0.00000000000000000e+00,
     f64::NAN,
-    8.26256213787439214e-02,
+    f64::NAN,
+    f64::NAN,
+    0.0,
+    f64::NAN,
+    0.08262562137874392,
     f64::NAN,
 ];
 

@@ -48,5 +48,5 @@ for k in range(60):
         out.append(v.epsilon_l1(np.array(sums)))
     except QhullError:
         out.append(float("nan"))
-fmt = lambda x: "f64::NAN" if x != x else f"{x:.17e}"
+fmt = lambda x: "f64::NAN" if x != x else repr(float(x))
 print(",\n".join(", ".join(fmt(x) for x in out[i:i + 4]) for i in range(0, 60, 4)))

@@ -52,13 +52,13 @@ fn minus(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
 fn pieces(w: &[[f64; 6]]) -> [Vec<Piece>; 4] {
     let m = w.len();
     // Opposite base edges of an even m-gon are parallel: one direction for both.
-    let base_dirs = if m % 2 == 0 { m / 2 } else { m };
+    let base_dirs = if m.is_multiple_of(2) { m / 2 } else { m };
     let base: Vec<[f64; 6]> = (0..base_dirs).map(|k| minus(&w[(k + 1) % m], &w[k])).collect();
     // Base edge k (and its parallel twin) joins these base vertices; an apex edge to one of them spans
     // the same plane as the triangle of that edge, already listed as a pair of apex edges.
     let ends = |k: usize| {
         let mut e = vec![k, (k + 1) % m];
-        if m % 2 == 0 {
+        if m.is_multiple_of(2) {
             e.extend([(k + m / 2) % m, (k + m / 2 + 1) % m]);
         }
         e
