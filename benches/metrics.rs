@@ -1,6 +1,7 @@
 //! Timings of the wrench-space metrics on the oracle test grasps (cube side contacts, tetrahedron).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use quadgrasp::core::WrenchFrame;
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::*;
 

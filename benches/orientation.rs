@@ -2,8 +2,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use quadgrasp::combin::set_count;
+use quadgrasp::core::Friction;
 use quadgrasp::mesh::load_mesh;
-use quadgrasp::orientation::Friction;
 use quadgrasp::screen::cpu::CpuScreen;
 use quadgrasp::screen::throughput::truncated_icosahedron_normals;
 use quadgrasp::screen::{FaceSet, OrientationScreen};

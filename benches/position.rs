@@ -2,8 +2,9 @@
 //! directions (§4.1), the equilibrium LP (F3) and the quality shape (§5), each over all 26 890
 //! orientation survivors (throughput = sets).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use quadgrasp::core::Friction;
 use quadgrasp::geom::Vec3;
-use quadgrasp::orientation::{force_directions, ForceDirections, Friction};
+use quadgrasp::orientation::{force_directions, ForceDirections};
 use quadgrasp::plan::Object;
 use quadgrasp::position::{PositionMode, PositionSolver, SetGeometry};
 use quadgrasp::quality::set_shape;

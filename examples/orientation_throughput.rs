@@ -2,8 +2,8 @@
 //! Objects: truncated icosahedron (32 faces) and the icospheres (80, 320, 1280 faces); each screen
 //! stops after about N sets (default 2·10⁸), so the 1280-face row measures a prefix.
 
+use quadgrasp::core::Friction;
 use quadgrasp::mesh::load_mesh;
-use quadgrasp::orientation::Friction;
 use quadgrasp::screen::cpu::CpuScreen;
 use quadgrasp::screen::throughput::{measure, throughput_report, truncated_icosahedron_normals};
 use quadgrasp::screen::OrientationScreen;

@@ -3,11 +3,12 @@
 //! with K = 8 and K = 12 lattice points per face, the ratios, and the times.
 //! `cargo run --release --example table2 [--no-default-features]`
 
+use quadgrasp::core::ContactRule;
+use quadgrasp::core::WrenchFrame;
 use quadgrasp::geom::from_array;
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::brute_force_optimum;
-use quadgrasp::metrics::WrenchFrame;
-use quadgrasp::optimize::{optimize_contacts, ContactRule, SearchOptions};
+use quadgrasp::optimize::{optimize_contacts, SearchOptions};
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::cpu::CpuScreen;

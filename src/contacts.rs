@@ -9,9 +9,9 @@
 //!
 //! "Nearest" is Euclidean (a small QP), so the contacts move with the object.
 
+use crate::core::GraspType;
 use crate::geom::Vec3;
 use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGeometry, Sweep, PAIRINGS};
-use crate::report::GraspType;
 
 /// Contacts of one grasp, in the scaled coordinates of the position phase.
 #[derive(Clone, Copy, Debug)]

@@ -5,7 +5,6 @@
 
 use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
-use crate::orientation::Friction;
 use crate::plan::{Object, Planner};
 use crate::position::PositionMode;
 use crate::screen::cpu::CpuScreen;
@@ -191,7 +190,7 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
                 ));
             }
             let forces = forces.map(|f| f.normalize());
-            let fr = Friction::new(planner.options.mu).ok_or("bad friction coefficient")?;
+            let fr = planner.friction;
             let check = verify_grasp(&points, &normals, &forces, &fr, &planner.frame);
             let in_cones: Vec<bool> = (0..4).map(|k| forces[k].angle(&normals[k]) < fr.alpha).collect();
             out["magnitudes"] = json!(check.magnitudes);

@@ -40,6 +40,7 @@
 pub mod batch;
 pub mod combin;
 pub mod contacts;
+pub mod core;
 pub mod evaluate;
 pub mod faces;
 pub mod geom;
@@ -58,8 +59,8 @@ pub mod screen;
 pub mod search;
 pub mod verify;
 
-pub use optimize::ContactRule;
+pub use crate::core::{ContactRule, Friction, GraspType, WrenchFrame};
 pub use plan::{Object, PlanError, PlanOptions, Planner};
 pub use position::PositionMode;
-pub use report::{GraspJson, GraspType, PlanReport};
+pub use report::{GraspJson, PlanReport};
 pub use screen::{pick_backend, BackendChoice, OrientationScreen};

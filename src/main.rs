@@ -3,8 +3,8 @@
 use clap::{Args, Parser, Subcommand};
 use indicatif::{HumanCount, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use quadgrasp::batch::{expand_inputs, load, make_screen, Shard};
+use quadgrasp::core::ContactRule;
 use quadgrasp::geom::Vec3;
-use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{PlanOptions, Planner, SearchMode};
 use quadgrasp::position::PositionMode;
 use quadgrasp::regions::{grasp_regions, inset_face, polygon_inradius, RegionOptions};

@@ -8,41 +8,11 @@
 //! reported are the exact-cone margin's most robust equilibrium, projected onto the exact equilibrium
 //! subspace so that the residual is at rounding level.
 
+use crate::core::WrenchFrame;
 use crate::geom::Vec3;
-use crate::metrics::{epsilon_l1, lattice_points, max_margin_forces, ContactPoint, WrenchFrame};
+use crate::metrics::{epsilon_l1, lattice_points, max_margin_forces, ContactPoint};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
-
-/// Which rule places the contacts of the plan's grasps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ContactRule {
-    /// The paper's §6 constructions (one grasp per class), forces along n_fi.
-    Paper,
-    /// The paper-rule grasps plus one grasp whose contacts maximise ε_L1 (m = 4).
-    #[default]
-    Optimized,
-}
-
-impl ContactRule {
-    pub fn name(self) -> &'static str {
-        match self {
-            ContactRule::Paper => "paper",
-            ContactRule::Optimized => "optimized",
-        }
-    }
-}
-
-impl std::str::FromStr for ContactRule {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "paper" => Ok(ContactRule::Paper),
-            "optimized" | "optimised" => Ok(ContactRule::Optimized),
-            _ => Err(format!("unknown contact rule '{s}' (expected paper or optimized)")),
-        }
-    }
-}
 
 /// One face as the search sees it: a convex polygon in a 2-D chart of its plane.
 struct Chart {

@@ -11,33 +11,9 @@
 //! with margin; otherwise *n_i are chosen strictly inside C_i so that they do (see [`star_normals`]),
 //! which makes every T_i ∩ C_i non-empty.
 
+use crate::core::Friction;
 use crate::geom::Vec3;
 use nalgebra::{Matrix3, Matrix4x3, Vector4};
-
-/// Coulomb friction: μ and the cone half-angle α = atan μ.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Friction {
-    pub mu: f64,
-    pub alpha: f64,
-    pub sin_alpha: f64,
-    pub cos_alpha: f64,
-}
-
-impl Friction {
-    /// `None` unless μ is finite and positive.
-    pub fn new(mu: f64) -> Option<Friction> {
-        if !(mu.is_finite() && mu > 0.0) {
-            return None;
-        }
-        let alpha = mu.atan();
-        Some(Friction {
-            mu,
-            alpha,
-            sin_alpha: alpha.sin(),
-            cos_alpha: alpha.cos(),
-        })
-    }
-}
 
 /// The point of conv(p_1..p_4) nearest to the origin, with its convex weights.
 #[derive(Clone, Copy, Debug)]

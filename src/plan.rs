@@ -3,19 +3,18 @@
 
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
+use crate::core::{ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
 use crate::metrics::{grasp_metrics, ContactPoint};
-use crate::optimize::{optimize_contacts, ContactRule, OptimizedContacts, SearchOptions};
-use crate::orientation::{force_directions, ForceDirections, Friction};
+use crate::optimize::{optimize_contacts, OptimizedContacts, SearchOptions};
+use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
-use crate::report::{
-    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, GraspType, PlanReport, Timings, PLAN_SCHEMA,
-};
-use crate::screen::{FaceSet, OrientationScreen, ScreenError};
-use crate::verify::{verify_grasp, WrenchFrame};
+use crate::report::{ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, PlanReport, Timings, PLAN_SCHEMA};
+use crate::screen::{OrientationScreen, ScreenError};
+use crate::verify::verify_grasp;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 use std::path::Path;

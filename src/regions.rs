@@ -33,10 +33,11 @@
 //! hull; the computed one is off by at most its tolerance, many orders below the margin η (about 1e-2).
 //! Sampled combinations are checked independently, with their own LP, in `tests/regions.rs`.
 
+use crate::core::WrenchFrame;
 use crate::geom::{from_array, tangent_basis, to_array, Vec3};
 use crate::lp::{LpStatus, Simplex};
 use crate::metrics::hull::{convex_hull, HullError};
-use crate::metrics::{primitive_wrenches, ContactPoint, WrenchFrame};
+use crate::metrics::{primitive_wrenches, ContactPoint};
 use crate::plan::Planner;
 use crate::report::{GraspJson, RegionCertificateJson, RegionJson};
 

@@ -1,31 +1,10 @@
 //! The plan report: typed results that serialise to the `quadgrasp.plan/2` JSON of docs/method.md §4.
 //! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
 
-use crate::optimize::ContactRule;
+use crate::core::{ContactRule, GraspType};
 use serde::{Deserialize, Serialize};
 
 pub const PLAN_SCHEMA: &str = "quadgrasp.plan/2";
-
-/// The three classes of four-finger equilibrium grasps (Ponce et al. 1993).
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-#[serde(rename_all = "kebab-case")]
-pub enum GraspType {
-    Concurrent,
-    FlatPencil,
-    Regulus,
-}
-
-impl GraspType {
-    pub const ALL: [GraspType; 3] = [GraspType::Concurrent, GraspType::FlatPencil, GraspType::Regulus];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            GraspType::Concurrent => "concurrent",
-            GraspType::FlatPencil => "flat-pencil",
-            GraspType::Regulus => "regulus",
-        }
-    }
-}
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct FaceJson {

@@ -13,19 +13,12 @@
 //!
 //! A grasp neither certifies is reported as not force closure.
 
+use crate::core::{Friction, WrenchFrame};
 use crate::geom::{angle_between, tangent_basis, Vec3};
 use crate::lp::{LpStatus, Simplex};
-use crate::orientation::{positive_dependency, Friction};
+use crate::orientation::positive_dependency;
 use nalgebra::{DMatrix, SMatrix};
 use serde::Serialize;
-
-/// Where torques are taken and how they are scaled (docs/method.md §3).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WrenchFrame {
-    pub center_of_mass: Vec3,
-    /// r_max: every torque is divided by it.
-    pub torque_scale: f64,
-}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]

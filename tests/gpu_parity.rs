@@ -5,9 +5,10 @@
 mod common;
 
 use quadgrasp::combin::{next_set, set_count};
+use quadgrasp::core::Friction;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::load_mesh;
-use quadgrasp::orientation::{passes_delta, Friction};
+use quadgrasp::orientation::passes_delta;
 use quadgrasp::screen::cpu::CpuScreen;
 use quadgrasp::screen::kernel::{class_of, classify_set, to_f32, CLASS_FAIL, CLASS_PASS};
 use quadgrasp::screen::{collect_survivors, pick_backend, BackendChoice, FaceSet, OrientationScreen};

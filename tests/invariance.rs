@@ -4,9 +4,9 @@
 mod common;
 use common::*;
 use proptest::prelude::*;
+use quadgrasp::core::ContactRule;
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::mesh::TriMesh;
-use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 use quadgrasp::report::PlanReport;
 

@@ -6,6 +6,7 @@
 //! same wrenches, and min μ is bracketed by LPs on inscribed and circumscribed 512-sided pyramids.
 
 use proptest::prelude::*;
+use quadgrasp::core::WrenchFrame;
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::hull::{convex_hull, volume, HullError};
 use quadgrasp::metrics::*;

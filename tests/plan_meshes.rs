@@ -3,11 +3,12 @@
 mod common;
 use common::*;
 use quadgrasp::combin::{next_set, set_count};
+use quadgrasp::core::Friction;
+use quadgrasp::core::GraspType;
 use quadgrasp::geom::{angle_between, from_array};
-use quadgrasp::orientation::{passes_proposition1, Friction};
+use quadgrasp::orientation::passes_proposition1;
 use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
-use quadgrasp::report::GraspType;
 
 /// Orientation survivors counted by `../shared/oracle/verify.py --orientation` (independent Python,
 /// brute force over all sets with its own hull-distance code), μ = 0.36.

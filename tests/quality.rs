@@ -2,10 +2,10 @@
 
 mod common;
 use common::*;
+use quadgrasp::core::ContactRule;
+use quadgrasp::core::Friction;
 use quadgrasp::geom::{angle_between, from_array, Vec3};
 use quadgrasp::metrics::brute_force_optimum;
-use quadgrasp::optimize::ContactRule;
-use quadgrasp::orientation::Friction;
 use quadgrasp::plan::{PlanOptions, Planner};
 use quadgrasp::report::{GraspJson, PlanReport};
 use std::process::{Command, Output};

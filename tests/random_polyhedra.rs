@@ -5,8 +5,9 @@ mod common;
 use common::{plan_object, random_polyhedron};
 use proptest::prelude::*;
 use quadgrasp::combin::next_set;
+use quadgrasp::core::Friction;
 use quadgrasp::geom::from_array;
-use quadgrasp::orientation::{hull_distance, Friction};
+use quadgrasp::orientation::hull_distance;
 use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
 
@@ -36,7 +37,7 @@ proptest! {
         prop_assert_eq!(report.counts.orientation, Some(count));
         for g in &report.grasps {
             prop_assert!(g.magnitudes.iter().all(|&l| l > 0.0));
-            if !paper || g.grasp_type != quadgrasp::report::GraspType::Regulus {
+            if !paper || g.grasp_type != quadgrasp::core::GraspType::Regulus {
                 prop_assert!(g.equilibrium_residual <= 1e-9, "residual {}", g.equilibrium_residual);
                 prop_assert!(g.force_closure);
             }

@@ -331,7 +331,7 @@ fn moved_regions(planner: &Planner, g: &GraspJson, rot: &Matrix3<f64>, s: f64, t
         point: mv(&v3(g.contacts[k].point)),
         normal: rot * v3(g.contacts[k].normal),
     });
-    let frame = quadgrasp::metrics::WrenchFrame {
+    let frame = quadgrasp::core::WrenchFrame {
         center_of_mass: mv(&planner.frame.center_of_mass),
         torque_scale: planner.frame.torque_scale * s,
     };

@@ -254,7 +254,7 @@ fn contacts_lie_on_the_real_triangles_of_a_merged_face() {
     let mesh = load_mesh(&repro_path("tol_perturb_1e-05_triangular_prism.obj")).unwrap();
     let object = quadgrasp::plan::Object::from_mesh("p".into(), mesh.clone()).unwrap();
     let options = quadgrasp::plan::PlanOptions {
-        contacts: quadgrasp::optimize::ContactRule::Paper,
+        contacts: quadgrasp::core::ContactRule::Paper,
         ..Default::default()
     };
     let planner = quadgrasp::plan::Planner::new(&object, options).unwrap();

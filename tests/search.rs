@@ -5,8 +5,8 @@
 mod common;
 use common::{load, plan_object, random_polyhedron, SMALL_MESHES};
 use proptest::prelude::*;
+use quadgrasp::core::ContactRule;
 use quadgrasp::geom::Vec3;
-use quadgrasp::optimize::ContactRule;
 use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 
 /// The two searches' face sets, serialised (bit-exact comparison of every number).

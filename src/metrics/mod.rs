@@ -19,8 +19,7 @@ pub struct ContactPoint {
     pub normal: Vec3,
 }
 
-/// Where torques are taken and how they are made commensurate with forces (shared with `verify`).
-pub use crate::verify::WrenchFrame;
+use crate::core::WrenchFrame;
 
 /// The 6-D wrench (f, (p − c) × f / r_max) of force `f` applied at `p`.
 fn wrench(p: &Vec3, f: &Vec3, frame: &WrenchFrame) -> [f64; 6] {

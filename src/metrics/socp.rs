@@ -1,6 +1,7 @@
 //! Exact-cone force closure by second-order cone programming (clarabel), and the smallest μ giving it.
 
-use super::{wrench, ContactPoint, WrenchFrame};
+use super::{wrench, ContactPoint};
+use crate::core::WrenchFrame;
 use crate::geom::{tangent_basis, Vec3};
 use crate::lp::{LpStatus, Simplex};
 use clarabel::algebra::CscMatrix;

@@ -15,9 +15,9 @@
 
 pub mod lp_model;
 
+use crate::core::GraspType;
 use crate::geom::Vec3;
 use crate::lp::LpStatus;
-use crate::report::GraspType;
 use lp_model::{FacePoint, LpModel, Scalar, Sign};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -4,8 +4,9 @@
 use super::kernel::{certifies, class_of, classify_set, hint_of, to_f32, triple_certificate, CLASS_FAIL, V3};
 use super::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use crate::combin::{next_set, set_count, unrank_set};
+use crate::core::Friction;
 use crate::geom::Vec3;
-use crate::orientation::{passes_delta_hinted, triple_passes, Friction};
+use crate::orientation::{passes_delta_hinted, triple_passes};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 

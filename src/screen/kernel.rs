@@ -193,8 +193,9 @@ pub fn to_f32(normals: &[crate::geom::Vec3]) -> Vec<V3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::Friction;
     use crate::geom::Vec3;
-    use crate::orientation::{hull_distance, passes_delta, Friction};
+    use crate::orientation::{hull_distance, passes_delta};
     use proptest::prelude::*;
 
     fn unit(v: [f64; 3]) -> Vec3 {

@@ -12,12 +12,11 @@ pub mod kernel;
 pub mod throughput;
 pub mod wgsl;
 
+use crate::core::Friction;
 use crate::geom::Vec3;
-use crate::orientation::Friction;
 use std::ops::ControlFlow;
 
-/// A 4-face set, ascending face ids.
-pub type FaceSet = [u32; 4];
+pub use crate::core::FaceSet;
 
 /// What a screen reports besides its survivors.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

@@ -3,8 +3,8 @@
 
 use super::{FaceSet, OrientationScreen};
 use crate::combin::set_count;
+use crate::core::Friction;
 use crate::geom::Vec3;
-use crate::orientation::Friction;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;

@@ -17,11 +17,11 @@
 pub(crate) mod bounds;
 pub(crate) mod stream;
 
+use crate::core::FaceSet;
 use crate::orientation::{passes_delta, ForceDirections};
 use crate::plan::{Planner, ValidSet};
 use crate::position::PositionSolver;
 use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape};
-use crate::screen::FaceSet;
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -5,8 +5,8 @@
 
 use super::bounds::Prep;
 use crate::combin::binomial;
+use crate::core::FaceSet;
 use crate::screen::kernel::{certifies, class_of, classify_set, triple_certificate, CLASS_FAIL};
-use crate::screen::FaceSet;
 use rayon::prelude::*;
 use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;

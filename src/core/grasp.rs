@@ -1,0 +1,55 @@
+//! What a grasp is: its class (paper §6) and the rule that placed its contacts.
+
+use serde::{Deserialize, Serialize};
+
+/// The three classes of four-finger equilibrium grasps (Ponce et al. 1993).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum GraspType {
+    Concurrent,
+    FlatPencil,
+    Regulus,
+}
+
+impl GraspType {
+    pub const ALL: [GraspType; 3] = [GraspType::Concurrent, GraspType::FlatPencil, GraspType::Regulus];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            GraspType::Concurrent => "concurrent",
+            GraspType::FlatPencil => "flat-pencil",
+            GraspType::Regulus => "regulus",
+        }
+    }
+}
+
+/// Which rule places the contacts of the plan's grasps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactRule {
+    /// The paper's §6 constructions (one grasp per class), forces along n_fi.
+    Paper,
+    /// The paper-rule grasps plus one grasp whose contacts maximise ε_L1 (m = 4).
+    #[default]
+    Optimized,
+}
+
+impl ContactRule {
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactRule::Paper => "paper",
+            ContactRule::Optimized => "optimized",
+        }
+    }
+}
+
+impl std::str::FromStr for ContactRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(ContactRule::Paper),
+            "optimized" | "optimised" => Ok(ContactRule::Optimized),
+            _ => Err(format!("unknown contact rule '{s}' (expected paper or optimized)")),
+        }
+    }
+}

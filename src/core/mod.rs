@@ -1,0 +1,15 @@
+//! The shared core every stage builds on: friction, the wrench frame, grasp classes, contact rules
+//! and face sets. It imports no stage, so the stages (mesh formats → faces → orientation → force
+//! directions → position → quality → contacts → verify/metrics) depend on it and never on each other
+//! backwards.
+
+mod frame;
+mod friction;
+mod grasp;
+
+pub use frame::WrenchFrame;
+pub use friction::Friction;
+pub use grasp::{ContactRule, GraspType};
+
+/// A 4-face set, ascending face ids.
+pub type FaceSet = [u32; 4];
