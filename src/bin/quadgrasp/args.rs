@@ -1,0 +1,278 @@
+//! The command line's arguments: one `clap` struct per subcommand and the shared groups.
+
+use clap::{Args, Parser, Subcommand};
+use quadgrasp::batch::Shard;
+use quadgrasp::core::ContactRule;
+use quadgrasp::geom::Vec3;
+use quadgrasp::plan::SearchMode;
+use quadgrasp::position::PositionMode;
+use quadgrasp::render::View;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "quadgrasp",
+    version,
+    about = "Four-finger force-closure grasps on polyhedral objects (Prado & Suárez 2008)"
+)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Subcommand)]
+pub(crate) enum Command {
+    /// Plan grasps: screen every 4-face set, rank the valid ones, build and verify contacts.
+    Plan(PlanArgs),
+    /// Run both screening phases and print the Table 1 counts and times.
+    Screen(ScreenArgs),
+    /// List the planar convex faces of a mesh.
+    Faces(FacesArgs),
+    /// Draw a saved plan (JSON from `plan --json`) without recomputing it.
+    Render(RenderArgs),
+    /// Score a given grasp (JSON with four contacts, or a plan): metrics, force closure, Q of its set.
+    Evaluate(EvaluateArgs),
+    /// The paper's Table 2 brute-force optimum: K lattice points per face, every combination, best ε_L1.
+    Optimum(OptimumArgs),
+    /// Certified independent contact regions of a saved plan's grasps (see `plan --regions`).
+    Regions(RegionsArgs),
+}
+
+#[derive(Args)]
+pub(crate) struct RegionArgs {
+    /// The certified margin as a fraction of the grasp's ε_L1 (every combination keeps ε_L1 ≥ it).
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    pub(crate) region_margin: f64,
+    /// Sides of the inscribed friction pyramids the regions are certified with.
+    #[arg(long, default_value_t = 8)]
+    pub(crate) region_sides: usize,
+}
+
+#[derive(Args)]
+pub(crate) struct RegionsArgs {
+    /// The mesh the plan was made for.
+    pub(crate) mesh: PathBuf,
+    /// Plan JSON written by `plan --json`.
+    pub(crate) plan: PathBuf,
+    /// Only this grasp of the plan (0 = the first; default: every grasp).
+    #[arg(long = "grasp", value_name = "K")]
+    pub(crate) grasp: Option<usize>,
+    /// The inset the plan's contacts were placed with (regions stay inside the inset faces).
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
+    pub(crate) inset: f64,
+    #[command(flatten)]
+    pub(crate) region: RegionArgs,
+    /// Write the plan with its regions as JSON to FILE, or to stdout with "-" (default: a summary).
+    #[arg(long)]
+    pub(crate) json: Option<String>,
+}
+
+#[derive(Args)]
+pub(crate) struct EvaluateArgs {
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
+    pub(crate) mesh: PathBuf,
+    /// {"contacts": [{"point": [x,y,z], "normal"?: [..], "force"?: [..]}, ...]} or a plan JSON.
+    pub(crate) grasp: PathBuf,
+    /// Which grasp of a plan JSON (0 = the first).
+    #[arg(long = "grasp", id = "grasp_index", value_name = "K")]
+    pub(crate) grasp_index: Option<usize>,
+    /// Coulomb friction coefficient μ (default: the plan's, else 0.36).
+    #[arg(long, allow_hyphen_values = true)]
+    pub(crate) mu: Option<f64>,
+    /// Centre of mass "X,Y,Z" (default: the plan's, else the volume centroid).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub(crate) com: Option<Vec3>,
+    /// A plan JSON with regions (`plan --regions`): report whether the contacts lie in its grasp's
+    /// regions (default: the grasp file itself, when it is such a plan).
+    #[arg(long, value_name = "PLAN")]
+    pub(crate) regions: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub(crate) struct OptimumArgs {
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY.
+    pub(crate) mesh: PathBuf,
+    /// Four face ids "a,b,c,d" (default: the plan's best --sets sets).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) faces: Option<Vec<usize>>,
+    /// Lattice points per face (K): K⁴ combinations per set.
+    #[arg(long, default_value_t = 8)]
+    pub(crate) points: usize,
+    /// How many of the plan's best sets.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) sets: usize,
+    /// Coulomb friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
+    pub(crate) mu: f64,
+    /// Write the result as JSON to FILE, or to stdout with "-" (default: a summary on stdout).
+    #[arg(long)]
+    pub(crate) json: Option<String>,
+}
+
+#[derive(Args)]
+pub(crate) struct PictureArgs {
+    /// Write an SVG picture of the grasp.
+    #[arg(long)]
+    pub(crate) svg: Option<PathBuf>,
+    /// Write a PNG picture of the grasp.
+    #[arg(long)]
+    pub(crate) png: Option<PathBuf>,
+    /// Write a binary glTF scene (object, contacts, force arrows, cones).
+    #[arg(long)]
+    pub(crate) gltf: Option<PathBuf>,
+    /// Viewpoint: iso, front, top or AZ,EL in degrees.
+    #[arg(long, default_value = "iso", allow_hyphen_values = true)]
+    pub(crate) view: View,
+    /// Which emitted grasp to draw (0 = the first).
+    #[arg(long, default_value_t = 0)]
+    pub(crate) grasp: usize,
+    /// A contact sheet of every grasp on the best set.
+    #[arg(long)]
+    pub(crate) all: bool,
+    /// Label faces with their ids.
+    #[arg(long)]
+    pub(crate) face_ids: bool,
+    /// Picture size in pixels.
+    #[arg(long, default_value_t = 800)]
+    pub(crate) width: u32,
+    #[arg(long, default_value_t = 600)]
+    pub(crate) height: u32,
+}
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    /// The mesh the plan was made for (checked against the plan's faces by name only).
+    pub(crate) mesh: PathBuf,
+    /// Plan JSON written by `plan --json`.
+    pub(crate) plan: PathBuf,
+    #[command(flatten)]
+    pub(crate) picture: PictureArgs,
+}
+
+#[derive(Args)]
+pub(crate) struct Common {
+    /// Mesh file: OBJ, STL (ASCII or binary), OFF or PLY (with --jsonl also a folder or a glob).
+    pub(crate) mesh: PathBuf,
+    /// Coulomb friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
+    pub(crate) mu: f64,
+    /// Screening backend: auto (a real GPU if one is found, else the CPU), cpu or gpu.
+    #[arg(long, default_value = "auto")]
+    pub(crate) backend: String,
+}
+
+#[derive(Args)]
+pub(crate) struct PlanArgs {
+    #[command(flatten)]
+    pub(crate) common: Common,
+    /// Centre of mass "X,Y,Z" (default: the volume centroid).
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub(crate) com: Option<Vec3>,
+    /// Fraction by which each face is shrunk about its centroid before contacts are placed on it.
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
+    pub(crate) inset: f64,
+    /// Number of face sets listed, best first.
+    #[arg(long, default_value_t = 10)]
+    pub(crate) top: usize,
+    /// Position phase: exact (equilibrium LP) or paper (cases A, B, C of §4.2).
+    #[arg(long, default_value = "exact")]
+    pub(crate) position: PositionMode,
+    /// Contacts: optimized (the paper-rule grasps plus one maximising ε_L1, listed first) or paper.
+    #[arg(long, default_value = "optimized")]
+    pub(crate) contacts: ContactRule,
+    /// How the best sets are found: best-first (exact bounds, bounded memory), exhaustive (screens and
+    /// ranks every set: the reference, with Table 1's counts), or auto (exhaustive up to 2 M sets,
+    /// best-first beyond). All give the same face sets.
+    #[arg(long, default_value = "auto")]
+    pub(crate) search: SearchMode,
+    /// Fingertip radius in object units: faces narrower than the finger take no part, and contacts
+    /// keep this distance from every face edge (then --inset applies). 0 = point fingers.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub(crate) finger_radius: f64,
+    /// Write the plan as JSON to FILE, or to stdout with "-".
+    #[arg(long)]
+    pub(crate) json: Option<String>,
+    /// Certified independent contact regions for every emitted grasp.
+    #[arg(long)]
+    pub(crate) regions: bool,
+    #[command(flatten)]
+    pub(crate) region: RegionArgs,
+    /// Give up after SECONDS: one-line error, exit 1, no output file.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub(crate) time_limit: Option<f64>,
+    #[command(flatten)]
+    pub(crate) picture: PictureArgs,
+    /// More meshes, folders of meshes or glob patterns (batch mode, with --jsonl).
+    pub(crate) more: Vec<String>,
+    #[command(flatten)]
+    pub(crate) batch: BatchArgs,
+}
+
+#[derive(Args)]
+pub(crate) struct BatchArgs {
+    /// Batch mode: append one JSON line per mesh to FILE; meshes already in FILE are skipped.
+    #[arg(long)]
+    pub(crate) jsonl: Option<PathBuf>,
+    /// With --jsonl: process only shard I of N (0 <= I < N), a deterministic part of the inputs by a
+    /// hash of their paths, so an array job splits a data set with no coordination.
+    #[arg(long, value_name = "I/N")]
+    pub(crate) shard: Option<Shard>,
+}
+
+#[derive(Args)]
+pub(crate) struct ScreenArgs {
+    /// Mesh files, folders of meshes or glob patterns (several only with --jsonl).
+    #[arg(required = true)]
+    pub(crate) meshes: Vec<String>,
+    /// Coulomb friction coefficient μ (> 0).
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
+    pub(crate) mu: f64,
+    /// Screening backend: auto (a real GPU if one is found, else the CPU), cpu or gpu.
+    #[arg(long, default_value = "auto")]
+    pub(crate) backend: String,
+    /// Position phase used for the N_PC count.
+    #[arg(long, default_value = "exact")]
+    pub(crate) position: PositionMode,
+    /// Which phases to run: orientation, or both (orientation then position).
+    #[arg(long, default_value = "both")]
+    pub(crate) phase: Phase,
+    /// Write the counts and timings as JSON to FILE, or to stdout with "-".
+    #[arg(long)]
+    pub(crate) json: Option<String>,
+    /// Write one line "i j k l p" per orientation survivor (p = 1 if it passes the position phase).
+    #[arg(long)]
+    pub(crate) survivors: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) batch: BatchArgs,
+    /// Best face sets listed per mesh.
+    #[arg(long, default_value_t = 5)]
+    pub(crate) top: usize,
+    /// Give up after SECONDS: one-line error, exit 1, no partial output (a batch keeps its whole lines).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub(crate) time_limit: Option<f64>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Phase {
+    Orientation,
+    Both,
+}
+
+#[derive(Args)]
+pub(crate) struct FacesArgs {
+    pub(crate) mesh: PathBuf,
+    /// Write the faces as JSON to FILE, or to stdout with "-".
+    #[arg(long)]
+    pub(crate) json: Option<String>,
+}
+
+pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| format!("'{p}' is not a number")))
+        .collect::<Result<_, _>>()?;
+    match parts[..] {
+        [x, y, z] if parts.iter().all(|v| v.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("expected three finite numbers X,Y,Z, got '{s}'")),
+    }
+}
