@@ -37,27 +37,34 @@
 // Index loops over the four fingers read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
-pub mod batch;
-pub mod combin;
-pub mod contacts;
+// Shared by every stage.
 pub mod core;
-pub mod evaluate;
-pub mod faces;
 pub mod geom;
+pub mod combin;
 pub mod lp;
+
+// The paper's stages, in order: mesh formats, faces, orientation and force directions (CPU and
+// GPU screens), position, quality, contacts, verification and metrics.
 pub mod mesh;
-pub mod metrics;
-pub mod optimize;
+pub mod faces;
 pub mod orientation;
-pub mod plan;
+pub mod screen;
 pub mod position;
 pub mod quality;
-pub mod regions;
-pub mod render;
-pub mod report;
-pub mod screen;
-pub mod search;
+pub mod contacts;
+pub mod optimize;
 pub mod verify;
+pub mod metrics;
+
+// Built on the stages: the planner that chains them, the best-first search, regions, evaluation,
+// batch runs, the JSON schema and pictures.
+pub mod plan;
+pub mod search;
+pub mod regions;
+pub mod evaluate;
+pub mod batch;
+pub mod report;
+pub mod render;
 
 pub use crate::core::{ContactRule, Friction, GraspType, WrenchFrame};
 pub use plan::{Object, PlanError, PlanOptions, Planner};
