@@ -6,10 +6,12 @@
 //! V_T + S_T R + M_T R² + (4π/3) R³ (Steiner), with M_T ≤ (π/2) Σ edge lengths. For d_c, the hull centroid g is
 //! the volume-weighted mean of T's centroid (the mean of the c_i) and of the rest's, which lies in
 //! T ⊕ B(R): |g − g_T| ≤ ΔV·D/(V_T + ΔV) with ΔV = vol(T ⊕ B(R)) − V_T and D the largest distance
-//! from g_T to T ⊕ B(R). Pair and triple bounds replace the missing centroids by the ball B(o, ρ)
+//! from g_T to T ⊕ B(R); V_T + ΔV may be replaced by any bound on V_c, such as the exact hull of the
+//! faces' clusters (`clusters`), whose minimum with the Steiner bound is the V_c bound used. Pair and triple bounds replace the missing centroids by the ball B(o, ρ)
 //! holding every centroid. Every bound is widened by a relative 1e-9 so rounding cannot make it
 //! smaller than the exact value it bounds.
 
+use super::clusters::ClusterVolumes;
 use super::stream::Bound;
 use crate::geom::Vec3;
 use crate::quality::{Normalizers, R_E_MAX};
@@ -36,6 +38,8 @@ pub(crate) struct Prep {
     com: Vec3,
     /// Absolute slack for lengths (volumes use its cube): rounding far below the object's size.
     tiny: f64,
+    /// The tighter V_c bound of exact cluster hulls, taken with the Steiner bound's minimum.
+    clusters: ClusterVolumes,
 }
 
 impl Prep {
@@ -66,6 +70,7 @@ impl Prep {
             sin_alpha32: sin_alpha as f32,
             com,
             tiny: 1e-12 * diagonal,
+            clusters: ClusterVolumes::new(faces, diagonal),
         }
     }
 
@@ -156,7 +161,7 @@ impl Prep {
         let s = len * d_plus + (ai * ai + aj * aj) / 2.0;
         let l = len + 2.0 * (ai + aj + rho);
         let r = self.r[i].max(self.r[j]).max(self.r_from[j + 1]);
-        self.up_vol(v + shell(s, l, r))
+        self.up_vol(v + shell(s, l, r)).min(self.clusters.pair(i, j))
     }
 
     /// Bound on V_c over every set {i, j, k, l}, l > k.
@@ -171,11 +176,12 @@ impl Prep {
             + (ejk.cross(&oj).norm() + ejk.norm() * rho) / 2.0;
         let l = t.len3 + self.reach[i] + self.reach[j] + self.reach[k];
         let r = t.r3.max(self.r_from[k + 1]);
-        self.up_vol(v + shell(s, l, r))
+        self.up_vol(v + shell(s, l, r)).min(self.clusters.triple(i, j, k))
     }
 
-    fn volume_set(&self, g: &TetraGeo) -> f64 {
-        self.up_vol(g.v + shell(g.s, g.l, g.r))
+    fn volume_set(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> f64 {
+        let [i, j, k] = t.idx;
+        self.up_vol(g.v + shell(g.s, g.l, g.r)).min(self.clusters.set(i, j, k, l))
     }
 
     /// Lower and upper bounds on d_c = |g − c_m| of a set.
@@ -184,7 +190,8 @@ impl Prep {
         let pts = [self.c[i], self.c[j], self.c[k], self.c[l]];
         let g_t = (pts[0] + pts[1] + pts[2] + pts[3]) / 4.0;
         let far = pts.iter().map(|p| (p - g_t).norm()).fold(0.0, f64::max) + g.r;
-        let dv = shell(g.s, g.l, g.r);
+        // |g − g_T| = (1 − V_T/V_c)·|g_rest − g_T| grows with V_c, so any bound on V_c serves.
+        let dv = shell(g.s, g.l, g.r).min((self.clusters.set(i, j, k, l) - g.v).max(0.0));
         let e = if g.v + dv > 0.0 { dv * far / (g.v + dv) } else { far };
         let pbar = (g_t - self.com).norm();
         // The centroid lies at depth ≥ width/4 in C_D (Minkowski–Radon): a second upper bound.
@@ -210,7 +217,7 @@ impl Bound for VolumeBound<'_> {
         (self.0.volume_triple(&t), t)
     }
     fn set(&self, t: &TripleGeo, l: usize) -> f64 {
-        self.0.volume_set(&self.0.tetra(t, l))
+        self.0.volume_set(t, l, &self.0.tetra(t, l))
     }
 }
 
@@ -297,7 +304,7 @@ impl Bound for QualityBound<'_> {
     }
     fn set(&self, t: &TripleGeo, l: usize) -> f64 {
         let g = self.prep.tetra(t, l);
-        let q2 = self.q2_bound(self.prep.volume_set(&g));
+        let q2 = self.q2_bound(self.prep.volume_set(t, l, &g));
         if q2 == 0.0 {
             return 0.0;
         }

@@ -15,6 +15,7 @@
 //! current batch of candidates, never the valid sets.
 
 pub(crate) mod bounds;
+mod clusters;
 pub(crate) mod stream;
 
 use crate::orientation::{passes_delta, ForceDirections};
