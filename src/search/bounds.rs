@@ -40,7 +40,28 @@ pub(crate) struct Prep {
     tiny: f64,
     /// The tighter V_c bound of exact cluster hulls, taken with the Steiner bound's minimum.
     clusters: ClusterVolumes,
+    /// Per face, the least and largest e·(v − c_m) over its vertices v, for each of the [`AXES`].
+    extent: Vec<[(f64, f64); AXES.len()]>,
+    normals: Vec<Vec3>,
 }
+
+/// Axes of the four orthonormal frames of the Minkowski–Radon d_c bounds ([`FRAMES`] indexes them):
+/// the coordinate axes and the diagonals of the three coordinate planes (unnormalised: x·e scales by |e|).
+const AXES: [[f64; 3]; 9] = [
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 1.0, 0.0],
+    [-1.0, 1.0, 0.0],
+    [1.0, 0.0, 1.0],
+    [-1.0, 0.0, 1.0],
+    [0.0, 1.0, 1.0],
+    [0.0, -1.0, 1.0],
+];
+const FRAMES: [[usize; 3]; 4] = [[0, 1, 2], [3, 4, 2], [5, 6, 1], [7, 8, 0]];
+
+/// Normals closer than this (1 − cos) count as parallel: a set of four such faces may be flat.
+const PARALLEL: f64 = 1e-3;
 
 impl Prep {
     pub fn new(faces: &[crate::faces::Face], normals: &[Vec3], sin_alpha: f64, com: Vec3, diagonal: f64) -> Prep {
@@ -71,6 +92,19 @@ impl Prep {
             com,
             tiny: 1e-12 * diagonal,
             clusters: ClusterVolumes::new(faces, diagonal),
+            extent: faces
+                .iter()
+                .map(|f| {
+                    AXES.map(|a| {
+                        let e = Vec3::new(a[0], a[1], a[2]).normalize();
+                        f.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                            let x = e.dot(&(v - com));
+                            (lo.min(x), hi.max(x))
+                        })
+                    })
+                })
+                .collect(),
+            normals: normals.to_vec(),
         }
     }
 
@@ -102,6 +136,10 @@ pub(crate) struct TripleGeo {
     area3: f64,
     len3: f64,
     r3: f64,
+    /// The three faces' joint extent along each of the [`AXES`].
+    extent3: [(f64, f64); AXES.len()],
+    /// Whether the three normals are parallel (see [`PARALLEL`]).
+    parallel3: bool,
 }
 
 /// The exact geometry of a set's centroid tetrahedron: volume, surface area, edge length, radius.
@@ -125,7 +163,46 @@ impl Prep {
             area3: n01.norm() / 2.0,
             len3: e0.norm() + e1.norm() + (ck - cj).norm(),
             r3: self.r[i].max(self.r[j]).max(self.r[k]),
+            extent3: std::array::from_fn(|a| {
+                let [x, y, z] = [i, j, k].map(|f| self.extent[f][a]);
+                (x.0.min(y.0).min(z.0), x.1.max(y.1).max(z.1))
+            }),
+            parallel3: self.parallel(i, j) && self.parallel(i, k),
         }
+    }
+
+    fn parallel(&self, a: usize, b: usize) -> bool {
+        self.normals[a].dot(&self.normals[b]) > 1.0 - PARALLEL
+    }
+
+    /// Bounds on d_c from the exact extent [a, b] of C_D along the axes of each frame: its centroid
+    /// g has u·g ∈ [(3a + b)/4, (a + 3b)/4] along every unit u (Minkowski–Radon: the centroid of a
+    /// convex body in R³ is at depth ≥ width/4), so in an orthonormal frame each coordinate of
+    /// g − c_m lies in such an interval, and |g − c_m|² is between the sums of the squared smallest
+    /// and largest values of the intervals. Only for sets of a solid hull: four faces whose normals
+    /// are not all parallel (a flat set's centroid is the mean of its points; no such set is valid,
+    /// its normals lying within a few degrees of each other).
+    fn radon_frames(&self, t: &TripleGeo, l: usize) -> Option<(f64, f64)> {
+        if t.parallel3 && self.parallel(t.idx[0], l) {
+            return None;
+        }
+        let iv: [(f64, f64); AXES.len()] = std::array::from_fn(|a| {
+            let (lo, hi) = (t.extent3[a].0.min(self.extent[l][a].0), t.extent3[a].1.max(self.extent[l][a].1));
+            ((3.0 * lo + hi) / 4.0, (lo + 3.0 * hi) / 4.0)
+        });
+        let (mut down, mut up) = (0.0f64, f64::INFINITY);
+        for f in FRAMES {
+            let (mut d2, mut u2) = (0.0, 0.0);
+            for a in f {
+                let (lo, hi) = iv[a];
+                u2 += (lo * lo).max(hi * hi);
+                let near = if lo > 0.0 { lo } else if hi < 0.0 { -hi } else { 0.0 };
+                d2 += near * near;
+            }
+            down = down.max(d2.sqrt());
+            up = up.min(u2.sqrt());
+        }
+        Some((down, up))
     }
 
     fn tetra(&self, t: &TripleGeo, l: usize) -> TetraGeo {
@@ -184,8 +261,9 @@ impl Prep {
         self.up_vol(g.v + shell(g.s, g.l, g.r)).min(self.clusters.set(i, j, k, l))
     }
 
-    /// Lower and upper bounds on d_c = |g − c_m| of a set.
-    fn centroid_distance_range(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> (f64, f64) {
+    /// Lower and upper bounds on d_c = |g − c_m| of a set; `frames` adds the tighter but dearer
+    /// [`Self::radon_frames`].
+    fn centroid_distance_range(&self, t: &TripleGeo, l: usize, g: &TetraGeo, frames: bool) -> (f64, f64) {
         let [i, j, k] = t.idx;
         let pts = [self.c[i], self.c[j], self.c[k], self.c[l]];
         let g_t = (pts[0] + pts[1] + pts[2] + pts[3]) / 4.0;
@@ -200,7 +278,12 @@ impl Prep {
             .map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm())
             .fold(0.0, f64::max)
             + g.r;
-        (self.down_len(pbar - e), self.up_len((pbar + e).min(radon)))
+        let (lo, hi) = (pbar - e, (pbar + e).min(radon));
+        let (lo, hi) = match frames.then(|| self.radon_frames(t, l)).flatten() {
+            Some((d, u)) => (lo.max(d), hi.min(u)),
+            None => (lo, hi),
+        };
+        (self.down_len(lo), self.up_len(hi))
     }
 }
 
@@ -216,7 +299,7 @@ impl Bound for VolumeBound<'_> {
         let t = self.0.triple_geo(i, j, k);
         (self.0.volume_triple(&t), t)
     }
-    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
+    fn set(&self, t: &TripleGeo, l: usize, _: f64) -> f64 {
         self.0.volume_set(t, l, &self.0.tetra(t, l))
     }
 }
@@ -232,8 +315,13 @@ impl Bound for DistanceBound<'_> {
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         (f64::INFINITY, self.0.triple_geo(i, j, k))
     }
-    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
-        self.0.centroid_distance_range(t, l, &self.0.tetra(t, l)).1
+    fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
+        let g = self.0.tetra(t, l);
+        let hi = self.0.centroid_distance_range(t, l, &g, false).1;
+        if hi < threshold {
+            return hi;
+        }
+        self.0.centroid_distance_range(t, l, &g, true).1
     }
 }
 
@@ -251,13 +339,21 @@ impl Bound for NearBound<'_> {
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         (0.0, self.prep.triple_geo(i, j, k))
     }
-    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
-        let lo = self.prep.centroid_distance_range(t, l, &self.prep.tetra(t, l)).0;
-        if lo < self.length_tol {
-            0.0
-        } else {
-            -lo
+    fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
+        let g = self.prep.tetra(t, l);
+        let near = |frames| {
+            let lo = self.prep.centroid_distance_range(t, l, &g, frames).0;
+            if lo < self.length_tol {
+                0.0
+            } else {
+                -lo
+            }
+        };
+        let b = near(false);
+        if b < threshold {
+            return b;
         }
+        near(true)
     }
 }
 
@@ -302,12 +398,17 @@ impl Bound for QualityBound<'_> {
         let t = self.prep.triple_geo(i, j, k);
         (self.q2_bound(self.prep.volume_triple(&t)), t)
     }
-    fn set(&self, t: &TripleGeo, l: usize) -> f64 {
+    fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let g = self.prep.tetra(t, l);
         let q2 = self.q2_bound(self.prep.volume_set(t, l, &g));
-        if q2 == 0.0 {
-            return 0.0;
+        // q1 ≤ q1_at_least(0): each refinement only when the looser bound still beats the threshold
+        let mut q = q2 * self.q1_at_least(0.0);
+        for frames in [false, true] {
+            if q == 0.0 || q < threshold {
+                return q;
+            }
+            q = q2 * self.q1_at_least(self.prep.centroid_distance_range(t, l, &g, frames).0);
         }
-        q2 * self.q1_at_least(self.prep.centroid_distance_range(t, l, &g).0)
+        q
     }
 }

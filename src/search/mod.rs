@@ -489,17 +489,17 @@ mod tests {
                         let set = [i as u32, j as u32, k as u32, l as u32];
                         let (v, g) = faces_hull(set.map(|f| &obj.faces[f as usize].vertices[..]));
                         let d = (g - com).norm();
-                        let sv = vb.set(&t1, l);
+                        let sv = vb.set(&t1, l, f64::NEG_INFINITY);
                         assert!(
                             v <= sv && v <= tv && v <= pv,
                             "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}"
                         );
-                        let sd = db.set(&t3, l);
+                        let sd = db.set(&t3, l, f64::NEG_INFINITY);
                         assert!(d <= sd, "{name} {set:?} d_c {d} > bound {sd}");
-                        let near = -nb.set(&t4, l);
+                        let near = -nb.set(&t4, l, f64::NEG_INFINITY);
                         assert!(near <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {near}");
                         if let Some(&q) = q_of.get(&set) {
-                            let sq = qb.set(&t2, l);
+                            let sq = qb.set(&t2, l, f64::NEG_INFINITY);
                             assert!(
                                 q <= sq && q <= tq && q <= pq,
                                 "{name} {set:?} Q {q} set {sq} triple {tq} pair {pq}"

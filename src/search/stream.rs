@@ -21,8 +21,9 @@ pub(crate) trait Bound: Sync {
     fn pair(&self, i: usize, j: usize) -> f64;
     /// Bound over every set {i, j, k, l} with k < l, and the triple's shared terms.
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, Self::Triple);
-    /// Bound of the set {i, j, k, l}.
-    fn set(&self, t: &Self::Triple, l: usize) -> f64;
+    /// Bound of the set {i, j, k, l}. Where it is below `threshold` (the set will be cut) it may be
+    /// a looser, cheaper bound: what is at or above `threshold` must not depend on it.
+    fn set(&self, t: &Self::Triple, l: usize, threshold: f64) -> f64;
 }
 
 /// A set with its bound. Ordered by priority: a larger bound first, then smaller face ids (the
@@ -195,7 +196,7 @@ impl<'a, B: Bound> Stream<'a, B> {
                         continue;
                     }
                     stats.bounded += 1;
-                    let ub = self.bound.set(&t, l);
+                    let ub = self.bound.set(&t, l, threshold);
                     let ub = if ub.is_nan() { tb } else { ub.min(tb) };
                     if ub < threshold {
                         stats.pruned_sets += 1;
