@@ -452,7 +452,18 @@ fn run_plan(a: PlanArgs) -> CliResult {
             a.finger_radius
         );
     }
-    if a.search.resolve(object.faces.len()) == SearchMode::Exhaustive {
+    let exhaustive = a.search.resolve(object.faces.len()) == SearchMode::Exhaustive;
+    let estimate = quadgrasp::search::estimated_seconds(object.faces.len(), exhaustive);
+    if estimate > 60.0 {
+        eprintln!(
+            "{}: {} faces, {} sets: the search may take about {:.0} min (a rough estimate from the set count)",
+            object.name,
+            object.faces.len(),
+            HumanCount(quadgrasp::combin::set_count(object.faces.len())),
+            estimate / 60.0
+        );
+    }
+    if exhaustive {
         let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
         screen.set_progress(Box::new(move |done, _| bar.set_position(done)));
     }

@@ -16,7 +16,7 @@ use crate::quality::faces_hull;
 use rayon::prelude::*;
 
 /// Clusters at most: the table has `MAX_CLUSTERS⁴` entries (8 MB) and C(m + 3, 4) hulls (52 360).
-const MAX_CLUSTERS: usize = 32;
+const MAX_CLUSTERS: usize = 48;
 /// Lloyd iterations after the farthest-point seeding.
 const LLOYD_ROUNDS: usize = 6;
 

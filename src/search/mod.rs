@@ -64,6 +64,23 @@ impl SearchCounts {
     }
 }
 
+/// Per-set costs behind [`estimated_seconds`], measured on this project's 2-core machine (wall time
+/// over C(N, 4)): the best-first search ~2 µs (pybullet's random object 023, 112 faces: 13 s), the
+/// exhaustive screen ~2.5 µs (icosphere_1: 3.9 s for 1.58 M sets).
+const BEST_FIRST_S_PER_SET: f64 = 2e-6;
+const EXHAUSTIVE_S_PER_SET: f64 = 2.5e-6;
+
+/// A rough forecast of a plan's search time from its set count alone: how much the bounds prune
+/// varies by orders of magnitude between objects, so it is a scale, not a promise.
+pub fn estimated_seconds(faces: usize, exhaustive: bool) -> f64 {
+    let per_set = if exhaustive {
+        EXHAUSTIVE_S_PER_SET
+    } else {
+        BEST_FIRST_S_PER_SET
+    };
+    crate::combin::set_count(faces) as f64 * per_set
+}
+
 /// The best sets with their exact qualities, best first.
 pub struct SearchOutcome {
     pub ranked: Vec<(ValidSet, Quality)>,
