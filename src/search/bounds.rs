@@ -97,10 +97,12 @@ impl Prep {
                 .map(|f| {
                     AXES.map(|a| {
                         let e = Vec3::new(a[0], a[1], a[2]).normalize();
-                        f.vertices.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                            let x = e.dot(&(v - com));
-                            (lo.min(x), hi.max(x))
-                        })
+                        f.vertices
+                            .iter()
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                                let x = e.dot(&(v - com));
+                                (lo.min(x), hi.max(x))
+                            })
                     })
                 })
                 .collect(),
@@ -187,7 +189,10 @@ impl Prep {
             return None;
         }
         let iv: [(f64, f64); AXES.len()] = std::array::from_fn(|a| {
-            let (lo, hi) = (t.extent3[a].0.min(self.extent[l][a].0), t.extent3[a].1.max(self.extent[l][a].1));
+            let (lo, hi) = (
+                t.extent3[a].0.min(self.extent[l][a].0),
+                t.extent3[a].1.max(self.extent[l][a].1),
+            );
             ((3.0 * lo + hi) / 4.0, (lo + 3.0 * hi) / 4.0)
         });
         let (mut down, mut up) = (0.0f64, f64::INFINITY);
@@ -196,7 +201,13 @@ impl Prep {
             for a in f {
                 let (lo, hi) = iv[a];
                 u2 += (lo * lo).max(hi * hi);
-                let near = if lo > 0.0 { lo } else if hi < 0.0 { -hi } else { 0.0 };
+                let near = if lo > 0.0 {
+                    lo
+                } else if hi < 0.0 {
+                    -hi
+                } else {
+                    0.0
+                };
                 d2 += near * near;
             }
             down = down.max(d2.sqrt());
@@ -258,7 +269,8 @@ impl Prep {
 
     fn volume_set(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> f64 {
         let [i, j, k] = t.idx;
-        self.up_vol(g.v + shell(g.s, g.l, g.r)).min(self.clusters.set(i, j, k, l))
+        self.up_vol(g.v + shell(g.s, g.l, g.r))
+            .min(self.clusters.set(i, j, k, l))
     }
 
     /// Lower and upper bounds on d_c = |g − c_m| of a set; `frames` adds the tighter but dearer

@@ -15,7 +15,7 @@ use crate::geom::Vec3;
 use crate::quality::faces_hull;
 use rayon::prelude::*;
 
-/// Clusters at most: the table has `MAX_CLUSTERS⁴` entries (8 MB) and C(m + 3, 4) hulls (52 360).
+/// Clusters at most: the table has `MAX_CLUSTERS⁴` entries (42 MB) and C(m + 3, 4) hulls (249 900).
 const MAX_CLUSTERS: usize = 48;
 /// Lloyd iterations after the farthest-point seeding.
 const LLOYD_ROUNDS: usize = 6;
@@ -74,7 +74,10 @@ impl ClusterVolumes {
             }
         }
         let triple: Vec<f64> = set.chunks(m).map(|r| r.iter().cloned().fold(0.0, f64::max)).collect();
-        let pair: Vec<f64> = triple.chunks(m).map(|r| r.iter().cloned().fold(0.0, f64::max)).collect();
+        let pair: Vec<f64> = triple
+            .chunks(m)
+            .map(|r| r.iter().cloned().fold(0.0, f64::max))
+            .collect();
         ClusterVolumes {
             m,
             of,
