@@ -4,7 +4,8 @@
 mod common;
 
 use quadgrasp::geom::Vec3;
-use quadgrasp::metrics::{epsilon_linf, epsilon_linf_by_hull, ContactPoint, WrenchFrame};
+use quadgrasp::metrics::{epsilon_linf, epsilon_linf_by_hull, ContactPoint};
+use quadgrasp::WrenchFrame;
 
 /// splitmix64 in [-1, 1).
 struct Rng(u64);

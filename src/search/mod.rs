@@ -15,6 +15,7 @@
 //! current batch of candidates, never the valid sets.
 
 pub(crate) mod bounds;
+mod clusters;
 pub(crate) mod stream;
 
 use crate::core::FaceSet;
@@ -61,6 +62,23 @@ impl SearchCounts {
         self.bounded += s.bounded;
         self.passes += s.passes;
     }
+}
+
+/// Per-set costs behind [`estimated_seconds`], measured on this project's 2-core machine (wall time
+/// over C(N, 4)): the best-first search ~2 µs (pybullet's random object 023, 112 faces: 13 s), the
+/// exhaustive screen ~2.5 µs (icosphere_1: 3.9 s for 1.58 M sets).
+const BEST_FIRST_S_PER_SET: f64 = 2e-6;
+const EXHAUSTIVE_S_PER_SET: f64 = 2.5e-6;
+
+/// A rough forecast of a plan's search time from its set count alone: how much the bounds prune
+/// varies by orders of magnitude between objects, so it is a scale, not a promise.
+pub fn estimated_seconds(faces: usize, exhaustive: bool) -> f64 {
+    let per_set = if exhaustive {
+        EXHAUSTIVE_S_PER_SET
+    } else {
+        BEST_FIRST_S_PER_SET
+    };
+    crate::combin::set_count(faces) as f64 * per_set
 }
 
 /// The best sets with their exact qualities, best first.
@@ -488,17 +506,17 @@ mod tests {
                         let set = [i as u32, j as u32, k as u32, l as u32];
                         let (v, g) = faces_hull(set.map(|f| &obj.faces[f as usize].vertices[..]));
                         let d = (g - com).norm();
-                        let sv = vb.set(&t1, l);
+                        let sv = vb.set(&t1, l, f64::NEG_INFINITY);
                         assert!(
                             v <= sv && v <= tv && v <= pv,
                             "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}"
                         );
-                        let sd = db.set(&t3, l);
+                        let sd = db.set(&t3, l, f64::NEG_INFINITY);
                         assert!(d <= sd, "{name} {set:?} d_c {d} > bound {sd}");
-                        let near = -nb.set(&t4, l);
+                        let near = -nb.set(&t4, l, f64::NEG_INFINITY);
                         assert!(near <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {near}");
                         if let Some(&q) = q_of.get(&set) {
-                            let sq = qb.set(&t2, l);
+                            let sq = qb.set(&t2, l, f64::NEG_INFINITY);
                             assert!(
                                 q <= sq && q <= tq && q <= pq,
                                 "{name} {set:?} Q {q} set {sq} triple {tq} pair {pq}"

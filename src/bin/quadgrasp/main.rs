@@ -126,6 +126,15 @@ fn run_plan(a: PlanArgs) -> CliResult {
         quadgrasp::batch::screened_sets(&object, &planner.options),
     )?;
     let backend_ms = t.elapsed().as_secs_f64() * 1e3;
+    if object.inner_faces > 0 {
+        eprintln!(
+            "{}: the union of {} convex pieces; {} of their {} faces are not on its convex hull and take no part",
+            object.name,
+            object.mesh.pieces(),
+            object.inner_faces,
+            object.inner_faces + object.faces.len()
+        );
+    }
     let too_small = planner.faces_too_small();
     if too_small > 0 {
         eprintln!(
@@ -135,7 +144,18 @@ fn run_plan(a: PlanArgs) -> CliResult {
             a.finger_radius
         );
     }
-    if a.search.resolve(object.faces.len()) == SearchMode::Exhaustive {
+    let exhaustive = a.search.resolve(object.faces.len()) == SearchMode::Exhaustive;
+    let estimate = quadgrasp::search::estimated_seconds(object.faces.len(), exhaustive);
+    if estimate > 60.0 {
+        eprintln!(
+            "{}: {} faces, {} sets: the search may take about {:.0} min (a rough estimate from the set count)",
+            object.name,
+            object.faces.len(),
+            HumanCount(quadgrasp::combin::set_count(object.faces.len())),
+            estimate / 60.0
+        );
+    }
+    if exhaustive {
         let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
         screen.set_progress(Box::new(move |done, _| bar.set_position(done)));
     }
