@@ -146,7 +146,8 @@ fn run_plan(a: PlanArgs) -> CliResult {
     }
     let exhaustive = a.search.resolve(object.faces.len()) == SearchMode::Exhaustive;
     let estimate = quadgrasp::search::estimated_seconds(object.faces.len(), exhaustive);
-    if estimate > 60.0 {
+    // Not when a time limit will end the run first: that ending is then the one line on stderr.
+    if estimate > 60.0 && a.time_limit.is_none_or(|limit| limit >= estimate) {
         eprintln!(
             "{}: {} faces, {} sets: the search may take about {:.0} min (a rough estimate from the set count)",
             object.name,
