@@ -7,7 +7,7 @@
 #
 # Columns: faces, C(N,4) sets, exact hulls and position tests of the search, plan wall time, peak RSS,
 # Q and ε_L1 (m = 4) of the best grasp, and the independent oracle's verdict when ../shared/oracle is
-# there (or QUADGRASP_ORACLE points at it).
+# there (or QUADGRASP_ORACLE points at it); then the median / p95 / max of the plan times.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 count="${1:-20}"
@@ -39,7 +39,15 @@ for f in $(ls "$cache"/pybullet_data/random_urdfs/*/*.obj | head -n "$count"); d
     wall=$(echo "$(date +%s.%N) - $start" | bc)
     verdict="-"
     if [ -f "$oracle/verify.py" ]; then
-      verdict=$(timeout 120 python3 "$oracle/verify.py" "$f" "$plan" 2>&1 | tail -1 | cut -c1-40)
+      # "passes" when the oracle saw every grasp and found nothing wrong, else what it found
+      verdict=$(timeout 120 python3 "$oracle/verify.py" "$f" "$plan" 2>&1 | tail -1 | python3 -c '
+import json, sys
+try:
+    v = json.loads(sys.stdin.read())
+except ValueError:
+    print("oracle failed"); sys.exit()
+bad = [k for k in ("bad_surface", "bad_normal", "bad_cone", "bad_lambda", "not_force_closure") if v.get(k)]
+print("passes" if not bad and v.get("max_residual", 1) <= 1e-9 else "FAILS: " + " ".join(bad))')
     fi
     python3 - "$plan" "$name" "$wall" "$(tail -1 "$out/rss")" "$verdict" <<'PY'
 import json, sys
@@ -59,5 +67,8 @@ PY
       printf '| %s | %s | | | | | | | | refused: %s |\n' "$name" "$faces" "$(sed 's/^error: [^:]*: //' "$out/err" | head -c 70)"
     fi
   fi
-done
+done | tee "$out/table"
+# the distribution of the plan times (objects past the limit count as the limit)
+awk -F'|' '{ t = $7; gsub(/[ >]/, "", t); if (t != "") print t }' "$out/table" | sort -g | awk '
+  { a[NR] = $1 } END { if (NR) printf "\n%d planned: median %.1f s, p95 %.1f s, max %.1f s\n", NR, a[int((NR + 1) / 2)], a[int(NR * 0.95 + 0.999)], a[NR] }'
 rm -rf "$out"
