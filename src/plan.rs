@@ -175,9 +175,11 @@ impl SearchMode {
     }
 }
 
-/// `--search auto` screens exhaustively up to this many sets (about 80 faces): there the exhaustive
-/// screen is as fast or faster (measured on the bundled meshes) and keeps at most this many valid sets.
-pub const AUTO_EXHAUSTIVE_SETS: u64 = 2_000_000;
+/// `--search auto` screens exhaustively up to this many sets (48 faces): up to there the exhaustive
+/// screen is as fast (truncated_icosahedron, pybullet objects of 45–47 faces); from ~50 faces on the
+/// best-first search is faster (pybullet objects of 50–84 faces: 1.1–2.6×; icosphere_1 1.1×, with
+/// 2.6× less memory).
+pub const AUTO_EXHAUSTIVE_SETS: u64 = 200_000;
 
 impl SearchMode {}
 
