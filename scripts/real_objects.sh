@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Benchmark `plan` on real objects: the 1 000 procedurally generated meshes that ship in the pybullet
-# wheel (pybullet_data/random_urdfs, zlib licence). The wheel is fetched with `pip download` into a
+# Benchmark `plan` on real objects: the first COUNT of the 1 000 procedurally generated meshes that ship
+# in the pybullet wheel (pybullet_data/random_urdfs, zlib licence), then the object meshes of the
+# robosuite wheel (models/assets/objects/meshes, MIT). The wheels are fetched with `pip download` into a
 # cache (not committed); each object is planned with a time limit and the table is printed.
 #
 #   scripts/real_objects.sh [COUNT=20] [LIMIT_S=60] [CACHE=~/.cache/quadgrasp-real]
@@ -27,11 +28,26 @@ with zipfile.ZipFile(wheel) as z:
             z.extract(n, cache)
 PY
 fi
+if [ ! -d "$cache/robosuite_data" ]; then
+  ls "$cache"/robosuite-*.whl >/dev/null 2>&1 || python3 -m pip download -q --no-deps robosuite -d "$cache"
+  python3 - "$cache" <<'PY'
+import sys, zipfile, glob
+cache = sys.argv[1]
+wheel = sorted(glob.glob(cache + "/robosuite-*.whl"))[-1]
+with zipfile.ZipFile(wheel) as z:
+    for n in z.namelist():
+        if "assets/objects/meshes/" in n and n.endswith((".stl", ".obj")):
+            z.extract(n, cache + "/robosuite_data")
+PY
+fi
 cargo build --release --quiet
 bin=target/release/quadgrasp
 out=$(mktemp -d)
 printf '| object | faces | sets | hulls | position tests | plan s | peak RSS MB | Q | ε_L1 | oracle |\n|---|---|---|---|---|---|---|---|---|---|\n'
-for f in $(ls "$cache"/pybullet_data/random_urdfs/*/*.obj | head -n "$count"); do
+robosuite="$cache/robosuite_data/robosuite/models/assets/objects/meshes"
+# robosuite ships most objects as both OBJ and STL: the OBJ only (ls sorts it first)
+for f in $(ls "$cache"/pybullet_data/random_urdfs/*/*.obj | head -n "$count") \
+  $(ls "$robosuite"/*.stl "$robosuite"/*.obj | awk -F/ '{ n = $NF; sub(/\.[a-z]+$/, "", n); if (!seen[n]++) print }'); do
   name=$(basename "$f")
   plan="$out/$name.json"
   start=$(date +%s.%N)

@@ -2,7 +2,8 @@
 //!
 //! Everything downstream (faces, cones, wrenches) assumes a closed, 2-manifold, consistently and
 //! outward-wound surface, so every violation is rejected here with its own error rather than
-//! being repaired silently. Tolerances are relative to the bounding-box diagonal (docs/method.md §3).
+//! being repaired silently. The repairs that change nothing of the solid are made and counted: welding,
+//! outward winding, zero-area triangles the surface is closed without (`repair`). Tolerances are relative to the bounding-box diagonal (docs/method.md §3).
 
 use std::collections::HashMap;
 use std::io::Cursor;
@@ -12,7 +13,10 @@ use crate::geom::Vec3;
 
 mod compound;
 mod ply;
+mod repair;
 mod solid;
+
+use repair::Degeneracy;
 
 pub use compound::{CONVEX_PIECE_TOLERANCE, MAX_PIECE_INTERSECTIONS, PIECE_GAP_TOLERANCE};
 
@@ -28,6 +32,8 @@ pub const ZERO_VOLUME_TOLERANCE: f64 = 1e-10;
 pub struct TriMesh {
     pub vertices: Vec<Vec3>,
     pub triangles: Vec<[usize; 3]>,
+    /// Zero-area triangles of the file that were removed (see `repair`): they carry no surface.
+    pub removed_triangles: usize,
 }
 
 /// Uniform-density mass properties of the enclosed solid.
@@ -680,29 +686,46 @@ impl TriMesh {
             return Err(MeshError::FarFromOrigin { ratio });
         }
         let (welded, weld_map) = weld(&used, WELD_TOLERANCE * diag);
-        let mut tris: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| weld_map[remap[i]])).collect();
+        let tris: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| weld_map[remap[i]])).collect();
 
         let area_tol = DEGENERATE_AREA_TOLERANCE * diag * diag;
-        for (t, tri) in tris.iter().enumerate() {
-            let reason = if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-                Some("two corners are the same vertex after welding".to_string())
-            } else {
-                let area = 0.5
-                    * (welded[tri[1]] - welded[tri[0]])
-                        .cross(&(welded[tri[2]] - welded[tri[0]]))
-                        .norm();
-                (area.is_nan() || area <= area_tol)
-                    .then(|| format!("area {area:e} is below the tolerance {area_tol:e}"))
+        let first_degenerate = tris
+            .iter()
+            .enumerate()
+            .find_map(|(t, tri)| repair::degeneracy(&welded, tri, area_tol).map(|d| (t, d)));
+        if let Some((t, kind)) = first_degenerate {
+            let error = MeshError::DegenerateTriangle {
+                triangle: t,
+                vertices: triangles[t],
+                reason: match kind {
+                    Degeneracy::Collapsed => "two corners are the same vertex after welding".to_string(),
+                    Degeneracy::Flat(area) => format!("area {area:e} is below the tolerance {area_tol:e}"),
+                },
             };
-            if let Some(reason) = reason {
-                return Err(MeshError::DegenerateTriangle {
-                    triangle: t,
-                    vertices: triangles[t],
-                    reason,
-                });
+            // Removed only if the rest is closed on the same vertices (else refused as before); what is
+            // wrong with that closed rest is reported as such.
+            let mut repaired = tris;
+            match repair::remove_degenerate(&welded, &mut repaired, area_tol) {
+                Some(n) if uses_every_vertex(welded.len(), &repaired) && check_topology(&welded, &repaired).is_ok() => {
+                    let mut mesh = TriMesh::validated(welded, repaired, lo, hi, diag)?;
+                    mesh.removed_triangles = n;
+                    return Ok(mesh);
+                }
+                _ => return Err(error),
             }
         }
+        TriMesh::validated(welded, tris, lo, hi, diag)
+    }
 
+    /// The checks on a welded surface without degenerate triangles: closed, manifold, one solid, volume,
+    /// no self-intersection; then wound outward.
+    fn validated(
+        welded: Vec<Vec3>,
+        mut tris: Vec<[usize; 3]>,
+        lo: Vec3,
+        hi: Vec3,
+        diag: f64,
+    ) -> Result<TriMesh, MeshError> {
         check_topology(&welded, &tris)?;
         solid::check_vertex_fans(&welded, &tris)?;
         let (shells, count) = compound::shell_labels(welded.len(), &tris);
@@ -728,6 +751,7 @@ impl TriMesh {
         Ok(TriMesh {
             vertices: welded,
             triangles: tris,
+            removed_triangles: 0,
         })
     }
 
@@ -794,7 +818,11 @@ impl TriMesh {
                 t.swap(1, 2);
             }
         }
-        TriMesh { vertices, triangles }
+        TriMesh {
+            vertices,
+            triangles,
+            removed_triangles: self.removed_triangles,
+        }
     }
 
     /// Inward unit normal of every triangle, in triangle order: the face normals of a mesh with no
@@ -882,6 +910,13 @@ fn closest_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {
     }
     let denom = 1.0 / (va + vb + vc);
     a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// Whether every vertex index below `count` occurs in `tris`.
+fn uses_every_vertex(count: usize, tris: &[[usize; 3]]) -> bool {
+    let mut used = vec![false; count];
+    tris.iter().flatten().for_each(|&v| used[v] = true);
+    used.into_iter().all(|u| u)
 }
 
 /// Every undirected edge must have exactly two triangles that traverse it in opposite directions.

@@ -385,6 +385,7 @@ fn regions_are_bounded_by_the_seed_plane_distance() {
     let fold = |lift: f64| TriMesh {
         vertices: vec![Vec3::zeros(), Vec3::x(), Vec3::y(), Vec3::new(1.0, 1.0, lift)],
         triangles: vec![[0, 1, 2], [1, 3, 2]],
+        removed_triangles: 0,
     };
     let options = FaceOptions::default();
     assert!(5e-6 * 2f64.sqrt() < options.angle_tolerance);
@@ -569,16 +570,17 @@ fn each_bad_input_has_its_own_error() {
             |e| matches!(e, MeshError::DegenerateTriangle { triangle: 4, .. }),
         ),
         (
+            // in place of a real triangle, so removing it leaves a hole
             "corners welded together",
             parse_mesh(
                 TETRA_OFF
-                    .replace("4 4 0", "5 5 0")
+                    .replace("4 4 0", "5 4 0")
                     .replace("-1 -1 1\n", "-1 -1 1\n1 1 1.0000000000001\n")
-                    .replace("3 3 1 0\n", "3 3 1 0\n3 0 4 2\n")
+                    .replace("3 3 1 0\n", "3 3 4 0\n")
                     .as_bytes(),
                 "w.off",
             ),
-            |e| matches!(e, MeshError::DegenerateTriangle { triangle: 4, .. }),
+            |e| matches!(e, MeshError::DegenerateTriangle { triangle: 3, .. }),
         ),
         (
             "fewer than 4 triangles",
@@ -630,6 +632,39 @@ fn each_bad_input_has_its_own_error() {
             }
         }
     }
+}
+
+/// Zero-area triangles that a closed surface does not need, or that cover a T-junction, are removed
+/// (splitting the triangle across a needle's long edge), leaving the solid it bounds unchanged.
+#[test]
+fn zero_area_triangles_of_a_closed_surface_are_removed() {
+    let tetra = parse_mesh(TETRA_OFF.as_bytes(), "t.off").unwrap();
+    // a stray triangle whose corners weld into two: it covers nothing
+    let collapsed = TETRA_OFF
+        .replace("4 4 0", "5 5 0")
+        .replace("-1 -1 1\n", "-1 -1 1\n1 1 1.0000000000001\n")
+        .replace("3 3 1 0\n", "3 3 1 0\n3 0 4 2\n");
+    // edge 1-2 of the tetrahedron with its midpoint 4 on one side only: a T-junction closed by the
+    // needle (1, 2, 4), as exporters write it
+    let needle = TETRA_OFF
+        .replace("4 4 0", "5 6 0")
+        .replace("-1 -1 1\n", "-1 -1 1\n0 0 -1\n")
+        .replace("3 1 2 0\n", "3 1 4 0\n3 4 2 0\n3 1 2 4\n");
+    for (what, text, removed) in [("collapsed", collapsed, 1), ("needle", needle, 1)] {
+        let mesh = parse_mesh(text.as_bytes(), "r.off").unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(mesh.removed_triangles, removed, "{what}");
+        let (m, t) = (mesh.mass_properties(), tetra.mass_properties());
+        assert!(
+            (m.volume - t.volume).abs() < 1e-15 && (m.center_of_mass - t.center_of_mass).norm() < 1e-15,
+            "{what}"
+        );
+        let faces = faces_of(&mesh);
+        assert_eq!(faces.len(), 4, "{what}");
+        let area: f64 = faces.iter().map(|f| f.area).sum();
+        let tetra_area: f64 = faces_of(&tetra).iter().map(|f| f.area).sum();
+        assert!((area - tetra_area).abs() < 1e-12, "{what}: area {area} vs {tetra_area}");
+    }
+    assert_eq!(tetra.removed_triangles, 0);
 }
 
 #[test]

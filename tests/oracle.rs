@@ -196,6 +196,24 @@ fn a_pybullet_decomposition_passes_the_oracle() {
     assert_every_grasp_checks_out("random_807.obj", &plan, &v);
 }
 
+/// robosuite's cereal box and milk carton (binary STL) cover T-junctions with zero-area triangles; with
+/// those removed they plan, and the oracle, which reads the file as it is, accepts every grasp.
+#[test]
+fn robosuite_meshes_with_zero_area_triangles_pass_the_oracle() {
+    let Some(oracle) = oracle("robosuite_meshes_with_zero_area_triangles_pass_the_oracle") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["cereal.stl", "milk.stl"] {
+        let mesh = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/robosuite")
+            .join(name);
+        let (file, plan) = plan(dir.path(), &mesh, &[]);
+        let v = python(&oracle.join("verify.py"), &[&mesh, &file], &[]);
+        assert_every_grasp_checks_out(name, &plan, &v);
+    }
+}
+
 #[test]
 fn paper_mode_residuals_match_the_oracle() {
     let Some(oracle) = oracle("paper_mode_residuals_match_the_oracle") else {

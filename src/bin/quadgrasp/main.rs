@@ -126,6 +126,15 @@ fn run_plan(a: PlanArgs) -> CliResult {
         quadgrasp::batch::screened_sets(&object, &planner.options),
     )?;
     let backend_ms = t.elapsed().as_secs_f64() * 1e3;
+    if object.mesh.removed_triangles > 0 {
+        let n = object.mesh.removed_triangles;
+        eprintln!(
+            "{}: {n} zero-area triangle{} removed (no surface; the rest is closed without {})",
+            object.name,
+            if n == 1 { " was" } else { "s were" },
+            if n == 1 { "it" } else { "them" }
+        );
+    }
     if object.inner_faces > 0 {
         eprintln!(
             "{}: the union of {} convex pieces; {} of their {} faces are not on its convex hull and take no part",
