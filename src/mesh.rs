@@ -587,10 +587,10 @@ fn tet6(vertices: &[Vec3], t: &[usize; 3], origin: &Vec3) -> f64 {
     a.dot(&b.cross(&c))
 }
 
-/// Merges vertices within `tol` of an earlier one, hashing on a grid of cell `tol` and checking the
-/// 27 neighbouring cells. Returns the welded vertex list and the old-to-new index map.
-fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
-    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+/// Merges vertices within `tol` of an earlier one of the same group, hashing on a grid of cell `tol` and
+/// checking the 27 neighbouring cells. Returns the welded vertex list and the old-to-new index map.
+fn weld(vertices: &[Vec3], groups: &[u32], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
+    let mut grid: HashMap<(u32, [i64; 3]), Vec<usize>> = HashMap::new();
     let mut welded: Vec<Vec3> = Vec::new();
     let mut map = Vec::with_capacity(vertices.len());
     let cell = |p: &Vec3| {
@@ -600,13 +600,13 @@ fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
             (p.z / tol).floor() as i64,
         ]
     };
-    for p in vertices {
+    for (p, &group) in vertices.iter().zip(groups) {
         let c = cell(p);
         let mut found: Option<usize> = None;
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                    if let Some(list) = grid.get(&(group, [c[0] + dx, c[1] + dy, c[2] + dz])) {
                         for &w in list {
                             if (welded[w] - p).norm() <= tol && found.is_none_or(|f| w < f) {
                                 found = Some(w);
@@ -618,7 +618,7 @@ fn weld(vertices: &[Vec3], tol: f64) -> (Vec<Vec3>, Vec<usize>) {
         }
         let id = found.unwrap_or_else(|| {
             welded.push(*p);
-            grid.entry(c).or_default().push(welded.len() - 1);
+            grid.entry((group, c)).or_default().push(welded.len() - 1);
             welded.len() - 1
         });
         map.push(id);
@@ -630,7 +630,8 @@ impl TriMesh {
     /// Welds, validates and orients outward a raw triangle soup. Vertices are renumbered in order
     /// of first use; vertices no triangle uses are dropped (they are not part of the surface and
     /// must not enlarge the bbox or r_max). Triangles keep their order.
-    pub fn from_raw(vertices: Vec<Vec3>, triangles: Vec<[usize; 3]>) -> Result<TriMesh, MeshError> {
+    pub fn from_raw(vertices: Vec<Vec3>, file_triangles: Vec<[usize; 3]>) -> Result<TriMesh, MeshError> {
+        let triangles = &file_triangles;
         if triangles.is_empty() {
             return Err(MeshError::Empty);
         }
@@ -665,7 +666,7 @@ impl TriMesh {
         // Keep only used vertices, in first-use order, so the result does not depend on unused data.
         let mut remap = vec![usize::MAX; vertices.len()];
         let mut used = Vec::new();
-        for tri in &triangles {
+        for tri in triangles {
             for &i in tri {
                 if remap[i] == usize::MAX {
                     remap[i] = used.len();
@@ -685,8 +686,39 @@ impl TriMesh {
         if ratio > MAX_OFFSET_RATIO {
             return Err(MeshError::FarFromOrigin { ratio });
         }
-        let (welded, weld_map) = weld(&used, WELD_TOLERANCE * diag);
-        let tris: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| weld_map[remap[i]])).collect();
+        let triangles: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| remap[i])).collect();
+        let result = TriMesh::welded_solid(&used, &triangles, &vec![0; used.len()], &file_triangles, lo, hi, diag);
+        match result {
+            // Convex pieces that touch at a vertex or along an edge (decompositions do) weld into one
+            // pinched or non-manifold shell; welded each on its own, they may be the pieces of one union.
+            Err(MeshError::NonManifold { .. } | MeshError::PinchedVertex { .. }) => {
+                let (labels, count) = compound::shell_labels(used.len(), &triangles);
+                let mut groups = vec![0; used.len()];
+                for (t, &label) in triangles.iter().zip(&labels) {
+                    t.iter().for_each(|&v| groups[v] = label);
+                }
+                match count {
+                    1 => result,
+                    _ => TriMesh::welded_solid(&used, &triangles, &groups, &file_triangles, lo, hi, diag).or(result),
+                }
+            }
+            other => other,
+        }
+    }
+
+    /// Welds `vertices` within each of their `groups`, then removes or refuses degenerate triangles and
+    /// validates the surface; `file_triangles` name a degenerate triangle as the file has it.
+    fn welded_solid(
+        used: &[Vec3],
+        triangles: &[[usize; 3]],
+        groups: &[u32],
+        file_triangles: &[[usize; 3]],
+        lo: Vec3,
+        hi: Vec3,
+        diag: f64,
+    ) -> Result<TriMesh, MeshError> {
+        let (welded, weld_map) = weld(used, groups, WELD_TOLERANCE * diag);
+        let tris: Vec<[usize; 3]> = triangles.iter().map(|t| t.map(|i| weld_map[i])).collect();
 
         let area_tol = DEGENERATE_AREA_TOLERANCE * diag * diag;
         let first_degenerate = tris
@@ -696,7 +728,7 @@ impl TriMesh {
         if let Some((t, kind)) = first_degenerate {
             let error = MeshError::DegenerateTriangle {
                 triangle: t,
-                vertices: triangles[t],
+                vertices: file_triangles[t],
                 reason: match kind {
                     Degeneracy::Collapsed => "two corners are the same vertex after welding".to_string(),
                     Degeneracy::Flat(area) => format!("area {area:e} is below the tolerance {area_tol:e}"),

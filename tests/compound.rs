@@ -126,6 +126,42 @@ fn the_union_volume_is_inclusion_exclusion_over_the_pieces() {
     assert!((v - (8.0 + 0.99)).abs() < 1e-9);
 }
 
+/// Pieces given each with its own vertices that touch along an edge or at a corner (as decompositions
+/// do) weld into a non-manifold or pinched shell; welded one by one they are the pieces of a union. One
+/// shell that touches itself so is still refused.
+#[test]
+fn pieces_touching_at_an_edge_or_a_corner_are_one_union() {
+    for (what, second) in [
+        ("edge", ([2.0, 2.0, 0.0], [4.0, 4.0, 2.0])),
+        ("corner", ([2.0; 3], [4.0; 3])),
+    ] {
+        let text = boxes(&[([0.0; 3], [2.0; 3]), second]);
+        let mesh = parse_mesh(text.as_bytes(), "t.obj").unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(mesh.pieces(), 2, "{what}");
+        let object = Object::from_mesh("t.obj".into(), mesh).unwrap();
+        assert!(
+            (object.mass.volume - 16.0).abs() < 1e-9,
+            "{what}: {}",
+            object.mass.volume
+        );
+        assert_hull_faces(&object);
+        let report = plan_object(&object, PlanOptions::default());
+        assert!(!report.grasps.is_empty(), "{what}");
+        for g in &report.grasps {
+            assert!(g.force_closure && g.equilibrium_residual <= 1e-9, "{what}");
+        }
+    }
+    // the same two boxes with the shared corner as one vertex of one shell
+    let one = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/repro/touching_cubes_at_a_vertex.obj"),
+    )
+    .unwrap();
+    assert!(matches!(
+        parse_mesh(one.as_bytes(), "v.obj"),
+        Err(MeshError::PinchedVertex { .. })
+    ));
+}
+
 #[test]
 fn pieces_that_do_not_meet_or_nest_are_refused() {
     let apart = boxes(&[([0.0; 3], [1.0; 3]), ([2.0, 0.0, 0.0], [3.0, 1.0, 1.0])]);
