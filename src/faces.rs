@@ -99,7 +99,7 @@ pub fn extract_faces(mesh: &TriMesh, options: &FaceOptions) -> Result<Vec<Face>,
         });
     }
     let v = &mesh.vertices;
-    let diag = mesh.mass_properties().bbox_diagonal;
+    let diag = mesh.bbox_diagonal();
     let dist_tol = options.distance_tolerance * diag;
 
     // Outward vector areas (twice the area, along the outward normal) and unit normals.

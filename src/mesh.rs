@@ -828,6 +828,12 @@ impl TriMesh {
         }
     }
 
+    /// Length of the bounding box's diagonal, the scale every relative tolerance multiplies.
+    pub fn bbox_diagonal(&self) -> f64 {
+        let (lo, hi) = bbox(self.vertices.iter().copied());
+        (hi - lo).norm()
+    }
+
     /// Number of shells: 1 for an ordinary solid, more for the union of convex pieces (`compound`).
     pub fn pieces(&self) -> usize {
         compound::shell_labels(self.vertices.len(), &self.triangles).1
