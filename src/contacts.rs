@@ -9,6 +9,7 @@
 //!
 //! "Nearest" is Euclidean (a small QP), so the contacts move with the object.
 
+use crate::core::tolerance::{LINES_MEET, REL_MARGIN, REL_ZERO, ROUNDOFF};
 use crate::core::GraspType;
 use crate::geom::Vec3;
 use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGeometry, Sweep, PAIRINGS};
@@ -60,9 +61,6 @@ pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: Positi
     out
 }
 
-/// Tolerance (scaled units) below which two lines are taken to meet.
-const MEET_TOL: f64 = 1e-7;
-
 fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 4]> {
     let near = solver.equilibrium(g, Objective::NearCom)?.points;
     if classify_lines(&near, &g.forces) == GraspType::Regulus {
@@ -98,7 +96,7 @@ fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 
 /// The equilibrium solution with contacts near c_m pushed to separate lines a and b along their
 /// common normal u (unique: a strictly convex objective), for the sign that separates them most.
 fn farthest_apart(solver: &mut PositionSolver, g: &SetGeometry, a: usize, b: usize) -> Option<[Vec3; 4]> {
-    let u = g.forces[a].cross(&g.forces[b]).try_normalize(1e-12)?;
+    let u = g.forces[a].cross(&g.forces[b]).try_normalize(REL_ZERO)?;
     let gap = |p: &[Vec3; 4]| (p[b] - p[a]).dot(&u).abs();
     let mut best: Option<[Vec3; 4]> = None;
     for sgn in [1.0, -1.0] {
@@ -107,7 +105,7 @@ fn farthest_apart(solver: &mut PositionSolver, g: &SetGeometry, a: usize, b: usi
         f[b] = -u * sgn;
         if let Some(c) = solver.equilibrium(g, Objective::NearComTilted(f)) {
             // the first of equal gaps wins (see `clearly_greater` in position)
-            if best.is_none_or(|p| gap(&c.points) > gap(&p) * (1.0 + 1e-9) + 1e-12) {
+            if best.is_none_or(|p| gap(&c.points) > gap(&p) * (1.0 + REL_MARGIN) + REL_ZERO) {
                 best = Some(c.points);
             }
         }
@@ -120,7 +118,7 @@ fn line_gap(p: &Vec3, u: &Vec3, q: &Vec3, v: &Vec3) -> (f64, Vec3) {
     let w = p - q;
     let (a, b, c, d, e) = (u.dot(u), u.dot(v), v.dot(v), u.dot(&w), v.dot(&w));
     let den = a * c - b * b;
-    let (s, t) = if den.abs() < 1e-15 {
+    let (s, t) = if den.abs() < ROUNDOFF {
         (0.0, e / c)
     } else {
         ((b * e - c * d) / den, (a * e - b * d) / den)
@@ -133,10 +131,10 @@ fn line_gap(p: &Vec3, u: &Vec3, q: &Vec3, v: &Vec3) -> (f64, Vec3) {
 pub fn classify_lines(points: &[Vec3; 4], forces: &[Vec3; 4]) -> GraspType {
     let meet = |a: usize, b: usize| -> Option<Vec3> {
         let (gap, mid) = line_gap(&points[a], &forces[a], &points[b], &forces[b]);
-        (gap < MEET_TOL).then_some(mid)
+        (gap < LINES_MEET).then_some(mid)
     };
     if let Some(x) = meet(0, 1) {
-        let on = |i: usize| (points[i] - x).cross(&forces[i]).norm() < MEET_TOL;
+        let on = |i: usize| (points[i] - x).cross(&forces[i]).norm() < LINES_MEET;
         if on(2) && on(3) {
             return GraspType::Concurrent;
         }
@@ -145,7 +143,7 @@ pub fn classify_lines(points: &[Vec3; 4], forces: &[Vec3; 4]) -> GraspType {
         if let (Some(x), Some(y)) = (meet(j, k), meet(r, h)) {
             let njk = forces[j].cross(&forces[k]).normalize();
             let nrh = forces[r].cross(&forces[h]).normalize();
-            if (y - x).dot(&njk).abs() < MEET_TOL && (y - x).dot(&nrh).abs() < MEET_TOL {
+            if (y - x).dot(&njk).abs() < LINES_MEET && (y - x).dot(&nrh).abs() < LINES_MEET {
                 return GraspType::FlatPencil;
             }
         }

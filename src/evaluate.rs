@@ -3,6 +3,7 @@
 //! surface, on an edge (where the normal is ill-defined) or with a normal that disagrees with its face
 //! is an error naming the contact.
 
+use crate::core::tolerance::{CLOSURE_TOLERANCE, NORMAL_ANGLE, ON_FACE, REL_MARGIN};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
 use crate::plan::{Object, Planner};
@@ -92,12 +93,6 @@ pub fn plan_settings(v: &Value) -> Result<PlanSettings, String> {
         position,
     })
 }
-
-/// Distances relative to the bounding-box diagonal within which a point counts as on a face: a face's
-/// plane and its real triangles differ by up to twice the face distance tolerance (1e-6, METHOD.md §3).
-const ON_FACE: f64 = 3e-6;
-/// Largest angle (radians) between a given normal and its face's.
-const NORMAL_ANGLE: f64 = 1e-4;
 
 /// The face contact `k` lies on.
 pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, String> {
@@ -207,10 +202,6 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
     Ok(out)
 }
 
-/// Margins below this are within the exact-cone solver's accuracy (about 3e-9 seen at μ ≈ 1e-5): they
-/// decide nothing.
-pub const CLOSURE_TOLERANCE: f64 = 1e-8;
-
 /// One rule for the verdict: force closure when the inscribed 4-sided pyramid proves it (ε_L1 > tol;
 /// pyramid closure implies cone closure) or the exact-cone margin does (> tol). So ε_L1 clearly above 0
 /// can never come with `force_closure: false`.
@@ -253,7 +244,7 @@ pub fn add_region_check(report: &mut Value, plan_text: &str, grasp: Option<usize
             let region = regions.iter().find(|r| Some(r.face as u64) == c["face"].as_u64());
             match (point, region) {
                 (Some(p), Some(r)) => {
-                    crate::regions::inside_regions(std::slice::from_ref(r), &[from_array(p)], 1e-9 * diag)[0]
+                    crate::regions::inside_regions(std::slice::from_ref(r), &[from_array(p)], REL_MARGIN * diag)[0]
                 }
                 _ => false,
             }

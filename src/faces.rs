@@ -2,6 +2,7 @@
 //! into planar regions, and every non-convex region (holes included) is split into convex pieces
 //! with Hertel–Mehlhorn over the region's own triangles. Each convex piece is one face.
 
+use crate::core::tolerance::{FACE_ANGLE, FACE_DISTANCE, TURNING_ANGLE};
 use std::collections::{HashMap, HashSet};
 
 use crate::geom::{angle_between, Vec3};
@@ -49,8 +50,8 @@ impl Default for FaceOptions {
     /// tight enough to keep the 1280 faces of `icosphere_3` (dihedral angles about 0.05 rad) apart.
     fn default() -> Self {
         FaceOptions {
-            angle_tolerance: 1e-5,
-            distance_tolerance: 1e-6,
+            angle_tolerance: FACE_ANGLE,
+            distance_tolerance: FACE_DISTANCE,
         }
     }
 }
@@ -261,7 +262,7 @@ fn is_convex(poly: &[usize], v: &[Vec3], outward: &Vec3, eps: f64) -> bool {
         turning += e1.cross(&e2).dot(outward).atan2(e1.dot(&e2));
     }
     // All left turns but winding twice would be a self-overlapping polygon.
-    (turning - std::f64::consts::TAU).abs() < 1e-6
+    (turning - std::f64::consts::TAU).abs() < TURNING_ANGLE
 }
 
 /// Removes corners where the boundary goes straight on (split by a triangulation vertex).

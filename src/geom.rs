@@ -1,6 +1,8 @@
 //! The one math type of the crate (nalgebra's `Vector3<f64>`) and the few vector helpers every stage uses.
 //! Conversions to other math types (parry's points, f32 GPU structs) happen at their own boundaries.
 
+use crate::core::tolerance::ROUNDOFF;
+
 pub type Vec3 = nalgebra::Vector3<f64>;
 
 /// Converts to the plain array form used in JSON and GPU uploads.
@@ -30,7 +32,7 @@ pub fn angle_between(a: &Vec3, b: &Vec3) -> f64 {
 pub fn rotate_towards(v: &Vec3, towards: &Vec3, angle: f64) -> Vec3 {
     let perp = towards - v * v.dot(towards);
     let len = perp.norm();
-    if len < 1e-15 {
+    if len < ROUNDOFF {
         return *v;
     }
     (v * angle.cos() + perp / len * angle.sin()).normalize()

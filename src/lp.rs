@@ -4,6 +4,8 @@
 //!
 //! Standard form: minimise c·x subject to A x = b, x ≥ 0. Bland's rule makes it terminate.
 
+use crate::core::tolerance::{LP_PIVOT, LP_TOL, ROUNDOFF};
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LpStatus {
     Optimal,
@@ -28,8 +30,6 @@ pub struct Simplex {
     /// Copy of the pivot row during a pivot.
     prow: Vec<f64>,
 }
-
-const PIVOT_TOL: f64 = 1e-9;
 
 impl Simplex {
     pub fn new() -> Self {
@@ -233,18 +233,20 @@ impl Simplex {
         let guard = 50 * (rows + allowed) + 100;
         for _ in 0..guard {
             let obj = rows * w;
-            let Some(enter) = (0..allowed).find(|&j| self.t[obj + j] < -1e-12) else {
+            let Some(enter) = (0..allowed).find(|&j| self.t[obj + j] < -LP_TOL) else {
                 return LpStatus::Optimal;
             };
             let mut leave: Option<usize> = None;
             let mut best = f64::INFINITY;
             for i in 0..rows {
                 let aij = self.t[i * w + enter];
-                if aij > PIVOT_TOL {
+                if aij > LP_PIVOT {
                     let ratio = self.t[i * w + w - 1] / aij;
                     let better = match leave {
                         None => true,
-                        Some(l) => ratio < best - 1e-15 || (ratio <= best + 1e-15 && self.basis[i] < self.basis[l]),
+                        Some(l) => {
+                            ratio < best - ROUNDOFF || (ratio <= best + ROUNDOFF && self.basis[i] < self.basis[l])
+                        }
                     };
                     if better {
                         best = ratio;
@@ -282,7 +284,7 @@ impl Simplex {
         let w = self.width;
         for i in 0..self.rows {
             if self.basis[i] >= self.cols {
-                if let Some(j) = (0..self.cols).find(|&j| self.t[i * w + j].abs() > 1e-9) {
+                if let Some(j) = (0..self.cols).find(|&j| self.t[i * w + j].abs() > LP_PIVOT) {
                     self.pivot(i, j);
                 }
             }

@@ -4,6 +4,7 @@
 //! outward-wound surface, so every violation is rejected here with its own error rather than
 //! being repaired silently. Tolerances are relative to the bounding-box diagonal (docs/method.md §3).
 
+use crate::core::tolerance::{DEGENERATE_AREA_TOLERANCE, SNAP_ANGLE, WELD_TOLERANCE, ZERO_VOLUME_TOLERANCE};
 use std::collections::HashMap;
 use std::io::Cursor;
 use std::path::Path;
@@ -14,14 +15,7 @@ mod compound;
 mod ply;
 mod solid;
 
-pub use compound::{CONVEX_PIECE_TOLERANCE, MAX_PIECE_INTERSECTIONS, PIECE_GAP_TOLERANCE};
-
-/// Vertices closer than this fraction of the bounding-box diagonal are the same vertex.
-pub const WELD_TOLERANCE: f64 = 1e-9;
-/// A triangle whose area is below this fraction of diagonal² has no usable normal.
-pub const DEGENERATE_AREA_TOLERANCE: f64 = 1e-12;
-/// A closed surface enclosing less than this fraction of diagonal³ is flat (a double-sided sheet).
-pub const ZERO_VOLUME_TOLERANCE: f64 = 1e-10;
+pub use compound::MAX_PIECE_INTERSECTIONS;
 
 /// A closed, manifold, outward-wound triangle mesh with welded vertices.
 #[derive(Clone, Debug, PartialEq)]
@@ -845,11 +839,6 @@ impl TriMesh {
             .sum()
     }
 }
-
-/// Largest angle (radians) between a face's normal and the triangles [`TriMesh::snap_to_surface`] puts
-/// points on: twice the face angle tolerance (a triangle is within it of its region's seed, the face
-/// normal is the region's mean).
-pub const SNAP_ANGLE: f64 = 2e-5;
 
 /// The point of triangle abc nearest to p (Ericson, Real-Time Collision Detection, 5.1.5).
 fn closest_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {

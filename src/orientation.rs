@@ -11,6 +11,7 @@
 //! with margin; otherwise *n_i are chosen strictly inside C_i so that they do (see [`star_normals`]),
 //! which makes every T_i ∩ C_i non-empty.
 
+use crate::core::tolerance::{CONE_SLACK, REL_ZERO, ROUNDOFF, SEGMENT_GRAM_ZERO, UNDERFLOW};
 use crate::core::Friction;
 use crate::geom::Vec3;
 use nalgebra::{Matrix3, Matrix4x3, Vector4};
@@ -43,7 +44,7 @@ pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
     let vol = d[0].dot(&d[1].cross(&d[2]));
     let scale: f64 = d.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
     let mut allowed = 0xFFFFu32;
-    if vol * vol > 1e-12 * scale * scale * scale {
+    if vol * vol > REL_ZERO * scale * scale * scale {
         // barycentric weights of the origin, up to the common factor 1/vol
         let w123 = [
             p[1].dot(&p[2].cross(&p[3])),
@@ -53,7 +54,7 @@ pub fn hull_distance(p: &[Vec3; 4]) -> HullDistance {
         ];
         allowed = 0;
         for (i, wi) in w123.iter().enumerate() {
-            if wi * vol.signum() <= 1e-12 * vol.abs() {
+            if wi * vol.signum() <= REL_ZERO * vol.abs() {
                 let facet = 15 & !(1u32 << i);
                 // every non-empty sub-mask of the facet
                 let mut m = facet;
@@ -127,9 +128,9 @@ fn affine_minimiser(p: &[Vec3; 4], mask: u32) -> Option<([f64; 4], Vec3)> {
     }
     let g = g.fixed_view::<3, 3>(0, 0).clone_owned();
     let sub = match k {
-        1 => g[(0, 0)].abs() > 1e-14 * scale,
-        2 => (g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)]).abs() > 1e-12 * scale * scale,
-        _ => g.determinant().abs() > 1e-12 * scale * scale * scale,
+        1 => g[(0, 0)].abs() > SEGMENT_GRAM_ZERO * scale,
+        2 => (g[(0, 0)] * g[(1, 1)] - g[(0, 1)] * g[(1, 0)]).abs() > REL_ZERO * scale * scale,
+        _ => g.determinant().abs() > REL_ZERO * scale * scale * scale,
     };
     if !sub {
         return None;
@@ -154,7 +155,7 @@ fn affine_minimiser(p: &[Vec3; 4], mask: u32) -> Option<([f64; 4], Vec3)> {
         q += d[a] * y[a];
     }
     w[idx[0]] = w0;
-    if idx.iter().any(|&i| w[i] < -1e-12) {
+    if idx.iter().any(|&i| w[i] < -REL_ZERO) {
         return None;
     }
     Some((w, q))
@@ -201,7 +202,7 @@ pub fn passes_delta_hinted(n: &[Vec3; 4], fr: &Friction, hint: u32) -> bool {
 /// origin by Euclidean distance to the triangle (F1).
 pub fn passes_proposition1(n: &[Vec3; 4], fr: &Friction) -> bool {
     let hd = hull_distance(n);
-    if hd.distance <= 1e-12 {
+    if hd.distance <= REL_ZERO {
         return true;
     }
     let m = nearest_face_normal(n, &hd);
@@ -220,7 +221,7 @@ fn nearest_face_normal(n: &[Vec3; 4], hd: &HullDistance) -> Vec3 {
     let mut faces: Vec<(f64, f64, Vec3)> = Vec::with_capacity(4);
     for t in TRIANGLES {
         let normal = (n[t[1]] - n[t[0]]).cross(&(n[t[2]] - n[t[0]]));
-        if normal.norm() < 1e-12 {
+        if normal.norm() < REL_ZERO {
             continue;
         }
         let mut m = normal.normalize();
@@ -238,7 +239,7 @@ fn nearest_face_normal(n: &[Vec3; 4], hd: &HullDistance) -> Vec3 {
     // the one whose plane is farthest from the origin is the one that supports the hull there.
     faces
         .iter()
-        .filter(|f| f.0 <= dmin + 1e-12)
+        .filter(|f| f.0 <= dmin + REL_ZERO)
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|f| f.2)
         .expect("non-empty")
@@ -279,7 +280,7 @@ fn origin_in_extreme_directions_hull(n: &[Vec3; 4], m: &Vec3, fr: &Friction) -> 
     for i in 1..k {
         max_gap = max_gap.max(a[i] - a[i - 1]);
     }
-    max_gap < std::f64::consts::PI - 1e-12
+    max_gap < std::f64::consts::PI - REL_ZERO
 }
 
 /// Result of the force-direction construction for one set that passed orientation.
@@ -432,9 +433,6 @@ pub fn largest_inscribed_cone(n: &Vec3, fr: &Friction, g: &[Vec3; 4]) -> (Vec3, 
     (axis, sine.clamp(-1.0, 1.0).asin())
 }
 
-/// Slack (sine of the clearance) within which a constraint counts as met by a certified candidate.
-const SLACK: f64 = 1e-13;
-
 /// The data of one cone search.
 struct Cone {
     n: Vec3,
@@ -475,7 +473,7 @@ impl Cone {
     fn optimum(&self) -> (Vec3, f64) {
         let n = self.n;
         let s_n = self.score(&n);
-        if s_n >= self.sin_alpha - SLACK {
+        if s_n >= self.sin_alpha - CONE_SLACK {
             return (n, s_n);
         }
         let mut best = (n, s_n);
@@ -489,7 +487,7 @@ impl Cone {
             if s > best.1 {
                 best = (a, s);
             }
-            (s >= v - SLACK).then_some((a, s))
+            (s >= v - CONE_SLACK).then_some((a, s))
         };
         // Cap and one plane: tilt the axis away from plane k by half the deficit, t = (α − β_k)/2,
         // value sin(α − t). Each candidate that fails names the plane it violates most; the optimum
@@ -511,7 +509,7 @@ impl Cone {
                 let st = ((1.0 - c2) / 2.0).sqrt();
                 (st, s2 / (2.0 * st))
             };
-            let Some(away) = (n * sin_beta - gk).try_normalize(1e-15) else {
+            let Some(away) = (n * sin_beta - gk).try_normalize(ROUNDOFF) else {
                 continue;
             };
             let a = (n * ct - away * st).normalize();
@@ -571,7 +569,7 @@ impl Cone {
         // two planes: the lune's bisector (always a KKT point of its pair)
         for &(j, k) in &PAIRS {
             let sum = self.g[j] + self.g[k];
-            if sum.norm() > 1e-12 {
+            if sum.norm() > REL_ZERO {
                 let a = sum.normalize();
                 if let Some(found) = certify(a, self.g[j].dot(&a).min(self.g[k].dot(&a))) {
                     return found;
@@ -590,14 +588,14 @@ impl Cone {
     fn cap_and_two_planes(&self, j: usize, k: usize) -> Option<(Vec3, bool)> {
         let (gj, gk, n) = (&self.g[j], &self.g[k], &self.n);
         let axis = gj - gk;
-        if axis.norm() < 1e-12 {
+        if axis.norm() < REL_ZERO {
             return None;
         }
         let axis = axis.normalize();
         let proj = |v: &Vec3| -> Option<(Vec3, f64)> {
             let p = v - axis * axis.dot(v);
             let len = p.norm();
-            (len > 1e-12).then(|| (p / len, len))
+            (len > REL_ZERO).then(|| (p / len, len))
         };
         let ((pn, b), (pg, a_len)) = (proj(n)?, proj(gj)?);
         // a(t) = cos t·pn + sin t·e; n·a = B cos t, gj·a = A cos(t − span)
@@ -616,7 +614,7 @@ impl Cone {
             let slope = a_len * (sn * c - cs * s) + sa * b * s + if root > 0.0 { ca * b * bc * s / root } else { 0.0 };
             Some((value, slope))
         };
-        if h(1.0, 0.0).is_some_and(|(v, _)| v >= 0.0) || sn < 1e-300 {
+        if h(1.0, 0.0).is_some_and(|(v, _)| v >= 0.0) || sn < UNDERFLOW {
             return Some((pn, false));
         }
         if h(cs, sn).is_some_and(|(v, _)| v <= 0.0) {
@@ -655,7 +653,7 @@ impl Cone {
                     0.5 * (lo + hi)
                 }
             };
-            let done = (next - u).abs() <= 1e-15 * u.max(1.0) || hi - lo <= 1e-15 * hi.max(1.0);
+            let done = (next - u).abs() <= ROUNDOFF * u.max(1.0) || hi - lo <= ROUNDOFF * hi.max(1.0);
             u = next;
             if done {
                 break;
@@ -760,9 +758,8 @@ mod tests {
         };
         // A candidate that is optimal for a relaxation (a subset of the constraints) and meets all the
         // others is optimal outright; most sets end at the first or second stage.
-        const SLACK: f64 = 1e-13;
         let c = clearance(n);
-        if c >= alpha - SLACK {
+        if c >= alpha - CONE_SLACK {
             return (*n, c);
         }
         let mut best = (*n, c);
@@ -781,7 +778,7 @@ mod tests {
             if t > 0.0 {
                 let a = rotate_towards(n, gk, t);
                 consider(a);
-                if clearance(&a) >= (alpha + beta) / 2.0 - SLACK {
+                if clearance(&a) >= (alpha + beta) / 2.0 - CONE_SLACK {
                     return best;
                 }
             }

@@ -3,6 +3,7 @@
 
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
+use crate::core::tolerance::{CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, UNDERFLOW};
 use crate::core::{ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
@@ -48,10 +49,6 @@ pub enum PlanError {
 /// Largest friction coefficient accepted: the cone's half-angle is then 90° − 1e-6 rad; beyond about
 /// 1e15 the exact-cone programme fails outright (closure false while ε > 0).
 pub const MAX_MU: f64 = 1e6;
-
-/// Contacts farther than this fraction of the bounding-box diagonal from the real triangles of their face
-/// are moved onto them (half the 1e-7 the independent verification allows); closer ones stay as built.
-pub const CONTACT_SURFACE_TOLERANCE: f64 = 5e-8;
 
 /// A loaded object: its mesh, planar convex faces and mass properties.
 #[derive(Clone, Debug)]
@@ -329,7 +326,7 @@ impl<'a> Planner<'a> {
 
     /// Lengths below this (relative to the object's size) are rounding: it sets the d_c grid of q1.
     pub(crate) fn length_tolerance(&self) -> f64 {
-        1e-9 * self.object.mass.bbox_diagonal
+        REL_MARGIN * self.object.mass.bbox_diagonal
     }
 
     /// Faces whose contact polygon is empty (narrower than the finger): no set with one is valid.
@@ -718,7 +715,7 @@ pub fn shrink_polygon(polygon: &[Vec3], normal: &Vec3, r: f64) -> Vec<Vec3> {
     let mut out: Vec<Vec3> = polygon.to_vec();
     for e in 0..n {
         let (a, b) = (polygon[e], polygon[(e + 1) % n]);
-        let Some(mut m) = normal.cross(&(b - a)).try_normalize(1e-300) else {
+        let Some(mut m) = normal.cross(&(b - a)).try_normalize(UNDERFLOW) else {
             continue;
         };
         if m.dot(&(centre - a)) < 0.0 {
@@ -737,8 +734,8 @@ pub fn shrink_polygon(polygon: &[Vec3], normal: &Vec3, r: f64) -> Vec<Vec3> {
                 next.push(p + (q - p) * (sp / (sp - sq)));
             }
         }
-        next.dedup_by(|x, y| (*x - *y).norm() <= 1e-12 * scale);
-        if next.len() > 1 && (next[0] - next[next.len() - 1]).norm() <= 1e-12 * scale {
+        next.dedup_by(|x, y| (*x - *y).norm() <= REL_ZERO * scale);
+        if next.len() > 1 && (next[0] - next[next.len() - 1]).norm() <= REL_ZERO * scale {
             next.pop();
         }
         out = next;
@@ -746,7 +743,7 @@ pub fn shrink_polygon(polygon: &[Vec3], normal: &Vec3, r: f64) -> Vec<Vec3> {
             return Vec::new();
         }
     }
-    if polygon_area(&out, normal) <= 1e-18 * scale * scale {
+    if polygon_area(&out, normal) <= POLYGON_AREA_ZERO * scale * scale {
         return Vec::new();
     }
     out

@@ -6,6 +6,7 @@
 //! As docs/method.md F4 notes, q1's normalisation is affine, so — unlike the paper's remark — the choice of
 //! d_cmax can change the ranking; the paper's definition is kept.
 
+use crate::core::tolerance::{REL_ZERO, UNDERFLOW};
 use crate::geom::Vec3;
 
 /// r_e,max of the paper (four directions 109.47° apart give r_e = 1/3; the paper writes 0.333).
@@ -74,7 +75,7 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     let Some(i0) = far(&|v| -v.x) else { return (0.0, mean) };
     let i1 = far(&|v| (v - p[i0]).norm_squared()).expect("non-empty");
     let scale = (p[i1] - p[i0]).norm();
-    let eps = 1e-12 * scale;
+    let eps = REL_ZERO * scale;
     let d01 = (p[i1] - p[i0]) / scale.max(f64::MIN_POSITIVE);
     let i2 = far(&|v| (v - p[i0]).cross(&d01).norm()).expect("non-empty");
     let plane = (p[i1] - p[i0]).cross(&(p[i2] - p[i0]));
@@ -158,7 +159,7 @@ pub fn inradius(f: &[Vec3; 4]) -> f64 {
     for [a, b, c, opposite] in FACETS {
         let n = (f[b] - f[a]).cross(&(f[c] - f[a]));
         let len = n.norm();
-        if len < 1e-300 {
+        if len < UNDERFLOW {
             return 0.0;
         }
         let n = n / len;

@@ -33,6 +33,7 @@
 //! hull; the computed one is off by at most its tolerance, many orders below the margin η (about 1e-2).
 //! Sampled combinations are checked independently, with their own LP, in `tests/regions.rs`.
 
+use crate::core::tolerance::{FACET_BAND, LP_TOL, REL_MARGIN, REL_ZERO};
 use crate::core::WrenchFrame;
 use crate::geom::{from_array, tangent_basis, to_array, Vec3};
 use crate::lp::{LpStatus, Simplex};
@@ -40,9 +41,6 @@ use crate::metrics::hull::{convex_hull, HullError};
 use crate::metrics::{primitive_wrenches, ContactPoint};
 use crate::plan::Planner;
 use crate::report::{GraspJson, RegionCertificateJson, RegionJson};
-
-/// Primitives this close to a facet plane, relative to the largest primitive wrench, count as on it.
-pub const FACET_BAND: f64 = 1e-5;
 
 /// How regions are certified.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,7 +127,7 @@ pub fn contact_regions(
     }
     let planes: Vec<FacePlane> = (0..4)
         .map(|i| {
-            FacePlane::new(&contacts[i], faces[i], frame.torque_scale * 1e-9)
+            FacePlane::new(&contacts[i], faces[i], frame.torque_scale * REL_MARGIN)
                 .map_err(|detail| RegionError::BadContact { contact: i, detail })
         })
         .collect::<Result<_, _>>()?;
@@ -170,7 +168,7 @@ pub fn contact_regions(
             let clipped = half_planes[i]
                 .iter()
                 .fold(planes[i].face.clone(), |p, (g, s)| clip(&p, g, *s));
-            let poly = drop_close_vertices(clipped, 1e-9 * face_size(&planes[i].face));
+            let poly = drop_close_vertices(clipped, REL_MARGIN * face_size(&planes[i].face));
             Region {
                 inradius: inradius(&poly, &mut lp),
                 area: area(&poly),
@@ -325,7 +323,7 @@ impl FacePlane {
             return Err(format!("its face has {} vertices", face.len()));
         }
         let n = c.normal;
-        if !((n.norm() - 1.0).abs() < 1e-9) {
+        if !((n.norm() - 1.0).abs() < REL_MARGIN) {
             return Err("the normal is not a unit vector".to_string());
         }
         let (t1, t2) = tangent_basis(&-n);
@@ -337,7 +335,7 @@ impl FacePlane {
         };
         let face2: Vec<[f64; 2]> = face.iter().map(|v| plane.to_2d(&(v - c.point))).collect();
         let off_plane = face.iter().map(|v| (v - c.point).dot(&n).abs()).fold(0.0, f64::max);
-        if !(off_plane <= tol.max(1e-9 * face_size(&face2))) {
+        if !(off_plane <= tol.max(REL_MARGIN * face_size(&face2))) {
             return Err(format!("the point is {off_plane:.3e} off its face plane"));
         }
         if !(area(&face2) > 0.0) {
@@ -421,7 +419,7 @@ fn inradius(poly: &[[f64; 2]], lp: &mut Simplex) -> f64 {
         let (p, q) = (poly[k], poly[(k + 1) % n]);
         let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
         let len = (ex * ex + ey * ey).sqrt();
-        if !(len > 1e-12 * face_size(poly)) {
+        if !(len > REL_ZERO * face_size(poly)) {
             continue; // a sliver edge: its direction is noise
         }
         let (nx, ny) = (ey / len, -ex / len);
@@ -432,7 +430,7 @@ fn inradius(poly: &[[f64; 2]], lp: &mut Simplex) -> f64 {
     }
     let mut cost = vec![0.0; cols];
     cost[4] = -1.0;
-    if lp.solve(&a, &b, Some(&cost), n, cols, 1e-12) != LpStatus::Optimal {
+    if lp.solve(&a, &b, Some(&cost), n, cols, LP_TOL) != LpStatus::Optimal {
         return 0.0;
     }
     let mut x = vec![0.0; cols];

@@ -13,6 +13,7 @@
 //!
 //! A grasp neither certifies is reported as not force closure.
 
+use crate::core::tolerance::{CLOSURE_MARGIN, LP_TOL, REL_MARGIN};
 use crate::core::{Friction, WrenchFrame};
 use crate::geom::{angle_between, tangent_basis, Vec3};
 use crate::lp::{LpStatus, Simplex};
@@ -109,7 +110,7 @@ fn witness_closure(
     let m = wrench_map(rel);
     let sv = m.svd(false, false).singular_values;
     let (smax, smin) = (sv.max(), sv.min());
-    if !(smin > 1e-9 * smax) {
+    if !(smin > REL_MARGIN * smax) {
         return false;
     }
     let residual = (force.norm_squared() + moment.norm_squared()).sqrt();
@@ -139,7 +140,7 @@ fn pyramid_closure(rel: &[Vec3; 4], normals: &[Vec3; 4], fr: &Friction) -> bool 
             }
         }
     }
-    if w.rank(1e-9 * w.norm()) < 6 {
+    if w.rank(REL_MARGIN * w.norm()) < 6 {
         return false;
     }
     // columns: s_0..s_{k-1}, t
@@ -161,12 +162,12 @@ fn pyramid_closure(rel: &[Vec3; 4], normals: &[Vec3; 4], fr: &Friction) -> bool 
     let mut cost = vec![0.0; cols];
     cost[k] = -1.0;
     let mut lp = Simplex::new();
-    if lp.solve(&a, &b, Some(&cost), 7, cols, 1e-12) != LpStatus::Optimal {
+    if lp.solve(&a, &b, Some(&cost), 7, cols, LP_TOL) != LpStatus::Optimal {
         return false;
     }
     let mut x = vec![0.0; cols];
     lp.solution(&mut x);
-    x[k] > 1e-10
+    x[k] > CLOSURE_MARGIN
 }
 
 #[cfg(test)]

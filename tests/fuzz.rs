@@ -354,7 +354,7 @@ proptest! {
                 Ok(r) => {
                     let eps = r["metrics"]["epsilon_l1_m4"].as_f64().unwrap_or(0.0);
                     prop_assert!(
-                        eps <= quadgrasp::evaluate::CLOSURE_TOLERANCE || r["force_closure"] == true,
+                        eps <= quadgrasp::core::tolerance::CLOSURE_TOLERANCE || r["force_closure"] == true,
                         "pyramid closure without cone closure: {r}"
                     );
                 }

@@ -264,7 +264,7 @@ fn contacts_lie_on_the_real_triangles_of_a_merged_face() {
     for g in &report.grasps {
         for c in &g.contacts {
             let d = surface_distance(&mesh, &quadgrasp::geom::from_array(c.point));
-            let tol = quadgrasp::plan::CONTACT_SURFACE_TOLERANCE * (1.0 + 1e-6);
+            let tol = quadgrasp::core::tolerance::CONTACT_SURFACE_TOLERANCE * (1.0 + 1e-6);
             assert!(
                 d <= tol * diag,
                 "contact {:?} is {:e} x diagonal off",
@@ -340,7 +340,7 @@ fn one_closure_rule_at_extreme_friction() {
         let closure = v["force_closure"].as_bool().unwrap();
         // the inscribed pyramid's closure implies the cone's
         assert!(
-            eps <= quadgrasp::evaluate::CLOSURE_TOLERANCE || closure,
+            eps <= quadgrasp::core::tolerance::CLOSURE_TOLERANCE || closure,
             "mu {mu}: eps {eps} but no closure"
         );
     }

@@ -1,11 +1,13 @@
 // f32 orientation classification (mirror of src/screen/kernel.rs; same names, same steps; the
-// rigour argument for MARGIN is in that file's module doc).
+// rigour argument for SCREEN_MARGIN is in that file's module doc).
 
 const CLASS_FAIL: u32 = 0u;
 const CLASS_PASS: u32 = 1u;
 const CLASS_UNCERTAIN: u32 = 2u;
 const HINT_INSIDE: u32 = 15u;
-const MARGIN: f32 = 1e-5;
+// Both are crate::core::tolerance's; a test in src/screen/wgsl.rs compares every constant here.
+const SCREEN_MARGIN: f32 = 1e-5;
+const SCREEN_MIN_D2: f32 = 1e-12;
 
 struct Closest {
     w: vec3<f32>,
@@ -61,7 +63,7 @@ fn classify_set(n: array<vec3<f32>, 4>, s: f32) -> u32 {
     let l3 = -dot(n[0], cross(n[1], n[2]));
     let lo = min(min(l0, l1), min(l2, l3));
     let hi = max(max(l0, l1), max(l2, l3));
-    if (lo > MARGIN || hi < -MARGIN) {
+    if (lo > SCREEN_MARGIN || hi < -SCREEN_MARGIN) {
         return CLASS_PASS | (HINT_INSIDE << 2u);
     }
     let facets = array<vec3<u32>, 4>(vec3<u32>(1u, 2u, 3u), vec3<u32>(0u, 2u, 3u), vec3<u32>(0u, 1u, 3u), vec3<u32>(0u, 1u, 2u));
@@ -83,13 +85,13 @@ fn classify_set(n: array<vec3<f32>, 4>, s: f32) -> u32 {
         }
     }
     let hint = best_mask << 2u;
-    let sm = s - MARGIN;
+    let sm = s - SCREEN_MARGIN;
     if (best_wsum > 0.5 && sm > 0.0 && best_d2 < sm * sm * (best_wsum * best_wsum)) {
         return CLASS_PASS | hint;
     }
     let t = min(min(dot(best_q, n[0]), dot(best_q, n[1])), min(dot(best_q, n[2]), dot(best_q, n[3])));
-    let sp = s + MARGIN;
-    if (best_d2 > 1e-12 && t > 0.0 && t * t > sp * sp * best_d2) {
+    let sp = s + SCREEN_MARGIN;
+    if (best_d2 > SCREEN_MIN_D2 && t > 0.0 && t * t > sp * sp * best_d2) {
         return CLASS_FAIL | hint;
     }
     return CLASS_UNCERTAIN | hint;

@@ -7,12 +7,8 @@
 //! is the union's, by inclusion–exclusion over the pieces' intersections (each one convex).
 
 use super::MeshError;
+use crate::core::tolerance::{CONVEX_PIECE_TOLERANCE, PIECE_GAP_TOLERANCE, REL_ZERO, ROUNDOFF};
 use crate::geom::Vec3;
-
-/// Largest distance, as a fraction of the bounding-box diagonal, of a piece's vertex outside the plane
-/// of one of the piece's own triangles: within it the piece counts as convex (single-precision files
-/// bend flat faces by about 1e-7).
-pub const CONVEX_PIECE_TOLERANCE: f64 = 1e-6;
 
 /// Shell (edge-connected surface) of every triangle, numbered in order of first appearance, and the
 /// number of shells.
@@ -128,11 +124,6 @@ pub(super) fn check_pieces(
     }
 }
 
-/// Pieces closer than this fraction of the bounding-box diagonal meet: convex decompositions leave gaps
-/// of about 0.1 % between neighbouring pieces (pybullet's random objects), two separate bodies in one
-/// file are much farther apart.
-pub const PIECE_GAP_TOLERANCE: f64 = 1e-2;
-
 /// At most this many non-empty intersections are summed for the union's volume: pieces that all overlap
 /// each other would need 2^pieces of them.
 pub const MAX_PIECE_INTERSECTIONS: usize = 1 << 16;
@@ -149,9 +140,9 @@ pub(super) fn union_volume_centroid(
     budget: usize,
 ) -> Option<(f64, Vec3)> {
     let pieces = pieces_of(vertices, tris, labels, count, 1.0);
-    let eps = 1e-12 * diag;
+    let eps = REL_ZERO * diag;
     // An intersection with less volume than this is empty (touching pieces): its supersets are too.
-    let negligible = 1e-15 * diag.powi(3);
+    let negligible = ROUNDOFF * diag.powi(3);
     let mut volume = 0.0;
     let mut moment = Vec3::zeros();
     // depth-first over index-increasing subsets, carrying each subset's intersection

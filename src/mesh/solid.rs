@@ -3,6 +3,7 @@
 //! shell cross. Several shells are the business of `compound` (convex pieces of one union, or refused).
 
 use super::{arr, MeshError};
+use crate::core::tolerance::REL_ZERO;
 use crate::geom::Vec3;
 use std::collections::HashMap;
 
@@ -86,7 +87,7 @@ pub(super) fn self_intersection(
         }
     }
     pairs.sort_unstable();
-    let eps = 1e-12 * diag.powi(3);
+    let eps = REL_ZERO * diag.powi(3);
     let corners = |t: usize| tris[t].map(|i| vertices[i]);
     pairs
         .into_iter()

@@ -2,11 +2,9 @@
 //! combinations of their vertices, scalars times fixed vectors, and vector equations between them.
 //! Everything is in scaled coordinates (x − c_m) / r_max so that tolerances are scale-free.
 
+use crate::core::tolerance::{EQUILIBRIUM_FEASIBILITY, LP_TOL, REL_MARGIN, REL_ZERO};
 use crate::geom::Vec3;
 use crate::lp::{LpStatus, Simplex};
-
-/// Sum of infeasibilities per row accepted as feasible.
-const FEAS_TOL: f64 = 1e-10;
 
 /// Sign constraint of a scalar unknown.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -183,7 +181,7 @@ impl LpModel {
             }
             return self.solve_qp();
         }
-        if !optimise && self.least_norm_is_feasible(FEAS_TOL * self.rows() as f64) {
+        if !optimise && self.least_norm_is_feasible(EQUILIBRIUM_FEASIBILITY * self.rows() as f64) {
             return LpStatus::Optimal;
         }
         self.solve_simplex(optimise)
@@ -193,9 +191,14 @@ impl LpModel {
         let (r, n) = (self.rows(), self.ncols);
         let cost = optimise.then_some(&self.cost[..]);
         let cols = &self.cols;
-        let st = self
-            .simplex
-            .solve_with(|i, j| cols[j * r + i], &self.b, cost, r, n, FEAS_TOL * r as f64);
+        let st = self.simplex.solve_with(
+            |i, j| cols[j * r + i],
+            &self.b,
+            cost,
+            r,
+            n,
+            EQUILIBRIUM_FEASIBILITY * r as f64,
+        );
         if st == LpStatus::Optimal {
             self.x.resize(n, 0.0);
             if !self
@@ -309,9 +312,9 @@ impl LpModel {
         let cones = [ZeroConeT(r), NonnegativeConeT(n)];
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
-            .tol_gap_abs(1e-12)
-            .tol_gap_rel(1e-12)
-            .tol_feas(1e-12)
+            .tol_gap_abs(LP_TOL)
+            .tol_gap_rel(LP_TOL)
+            .tol_feas(LP_TOL)
             .build()
             .expect("valid settings");
         let Ok(mut solver) = DefaultSolver::new(&p, &self.cost, &a, &b, &cones, settings) else {
@@ -335,11 +338,11 @@ impl LpModel {
     fn polish(&mut self) -> bool {
         let (r, n) = (self.rows(), self.ncols);
         let scale = self.x.iter().cloned().fold(0.0, f64::max).max(1.0);
-        let support: Vec<usize> = (0..n).filter(|&j| self.x[j] > 1e-9 * scale).collect();
+        let support: Vec<usize> = (0..n).filter(|&j| self.x[j] > REL_MARGIN * scale).collect();
         let a_s = nalgebra::DMatrix::from_fn(r, support.len(), |i, k| self.a[i * n + support[k]]);
         let xs = nalgebra::DVector::from_iterator(support.len(), support.iter().map(|&j| self.x[j]));
         let resid = &a_s * &xs - nalgebra::DVector::from_column_slice(&self.b);
-        let Ok(pinv) = a_s.clone().pseudo_inverse(1e-12) else {
+        let Ok(pinv) = a_s.clone().pseudo_inverse(REL_ZERO) else {
             return false;
         };
         let fixed = xs - pinv * resid;
@@ -351,7 +354,7 @@ impl LpModel {
         }
         let check = &a_s * nalgebra::DVector::from_iterator(support.len(), support.iter().map(|&j| self.x[j]))
             - nalgebra::DVector::from_column_slice(&self.b);
-        check.amax() < 1e-12
+        check.amax() < REL_ZERO
     }
 
     /// The point P of the last solution.
@@ -409,7 +412,7 @@ mod tests {
             let forces: Vec<Vec3> = centres.iter().zip(&tilts).map(|(c, t)| -c + t * tilt).collect();
             let polygons: Vec<Vec<Vec3>> = centres.iter().zip(&offsets).map(|(c, o)| o.iter().map(|d| c + d * size).collect()).collect();
             let mut m = equilibrium_model(&polygons, &forces);
-            let certified = m.least_norm_is_feasible(FEAS_TOL * 7.0);
+            let certified = m.least_norm_is_feasible(EQUILIBRIUM_FEASIBILITY * 7.0);
             if certified {
                 prop_assert!(m.x.iter().all(|&v| v >= 0.0));
                 for i in 0..7 {

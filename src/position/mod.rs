@@ -15,6 +15,7 @@
 
 pub mod lp_model;
 
+use crate::core::tolerance::{MIN_SEPARATION, REL_MARGIN, REL_ZERO};
 use crate::core::GraspType;
 use crate::geom::Vec3;
 use crate::lp::LpStatus;
@@ -109,9 +110,6 @@ pub enum Separation {
     Maximise(f64),
     Fixed(f64),
 }
-
-/// Smallest separation (scaled units) for a construction to count as non-degenerate.
-pub const MIN_SEPARATION: f64 = 1e-6;
 
 /// Reusable LP workspace for one thread.
 #[derive(Default, Debug)]
@@ -295,8 +293,8 @@ impl PositionSolver {
     ) -> Option<LpContacts> {
         let [j, k, r, h] = PAIRINGS[p];
         let nl = pencil_axis(g, p)?;
-        let ujk = g.forces[j].cross(&g.forces[k]).try_normalize(1e-12)?;
-        let urh = g.forces[r].cross(&g.forces[h]).try_normalize(1e-12)?;
+        let ujk = g.forces[j].cross(&g.forces[k]).try_normalize(REL_ZERO)?;
+        let urh = g.forces[r].cross(&g.forces[h]).try_normalize(REL_ZERO)?;
         let m = &mut self.model;
         let with_com = matches!(objective, Objective::NearCom);
         m.reset(3 + 2 * with_com as usize, 4);
@@ -327,7 +325,7 @@ impl PositionSolver {
 /// |a| > |b| beyond rounding: ties (common on symmetric objects) keep the first candidate, so the
 /// choice does not flip with the last bits of the input (a moved copy of the object chooses alike).
 fn clearly_greater(a: f64, b: f64) -> bool {
-    a.abs() > b.abs() * (1.0 + 1e-9) + 1e-12
+    a.abs() > b.abs() * (1.0 + REL_MARGIN) + REL_ZERO
 }
 
 /// Points on the four lines of action: P_i on (inset) face i plus t_i · n_fi, with t_i free (lines) or
@@ -356,7 +354,7 @@ pub fn pencil_axis(g: &SetGeometry, p: usize) -> Option<Vec3> {
     let [j, k, r, h] = PAIRINGS[p];
     let a = g.forces[j].cross(&g.forces[k]);
     let b = g.forces[r].cross(&g.forces[h]);
-    a.cross(&b).try_normalize(1e-12)
+    a.cross(&b).try_normalize(REL_ZERO)
 }
 
 /// Adds |e|² to the cost for vector equation `group`, whose other terms equal e.

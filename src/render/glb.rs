@@ -2,10 +2,11 @@
 //! Meshes are triangle soups with flat normals; every mesh has one primitive. A root node turns the
 //! report's Z-up frame into glTF's Y-up one, so the data keeps the report's coordinates.
 
+use crate::core::tolerance::{REL_ZERO, UNDERFLOW};
 use serde::Serialize;
 
 use super::scene::{finger_colour, CONE_ALPHA};
-use super::{Aabb, RenderError, CONE_LENGTH};
+use super::{Aabb, RenderError, CONE_LENGTH, REGION_LIFT};
 use crate::geom::{from_array, tangent_basis, Vec3};
 use crate::report::PlanReport;
 
@@ -148,7 +149,7 @@ impl TriMesh {
     /// A counter-clockwise (seen from outside) triangle with its own flat normal; zero-area ones are dropped.
     fn tri(&mut self, a: Vec3, b: Vec3, c: Vec3) {
         let n = (b - a).cross(&(c - a));
-        if n.norm() > 1e-300 {
+        if n.norm() > UNDERFLOW {
             self.polygon(&[a, b, c], &n.normalize());
         }
     }
@@ -261,7 +262,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
             meshes.push((format!("contact {finger}"), solid, marker));
 
             let force = from_array(c.force);
-            if force.norm() > 1e-12 {
+            if force.norm() > REL_ZERO {
                 let f = force.normalize();
                 let (length, head) = (CONE_LENGTH * diag, 0.05 * diag);
                 let mut arrow = TriMesh::default();
@@ -273,7 +274,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
             let normal = from_array(c.normal);
             if let Some(region) = report.grasps[k].regions.as_ref().and_then(|r| r.get(finger)) {
                 // lifted off the face by a hair so it does not z-fight with the object
-                let lift = -1e-3 * diag * normal.normalize();
+                let lift = -REGION_LIFT * diag * normal.normalize();
                 let vs: Vec<Vec3> = region.polygon.iter().map(|&v| from_array(v) + lift).collect();
                 let region_material = materials.len();
                 materials.push(material(format!("region {finger}"), rgb, 0.6));
@@ -281,7 +282,7 @@ pub(crate) fn write(report: &PlanReport, grasp: Option<usize>) -> Result<Vec<u8>
                 patch.polygon(&vs, &(-normal).normalize());
                 meshes.push((format!("region {finger}"), region_material, patch));
             }
-            if normal.norm() > 1e-12 && mu > 0.0 {
+            if normal.norm() > REL_ZERO && mu > 0.0 {
                 let length = CONE_LENGTH * diag;
                 let mut cone = TriMesh::default();
                 cone.cone(&p, &(p - length * normal.normalize()), length * mu, 32);

@@ -10,6 +10,7 @@ mod raster;
 mod scene;
 mod svg;
 
+use crate::core::tolerance::UNDERFLOW;
 use std::fmt;
 use std::str::FromStr;
 
@@ -141,6 +142,9 @@ impl Aabb {
 
 /// Length of the drawn friction cones, as a fraction of the bounding-box diagonal.
 pub const CONE_LENGTH: f64 = 0.15;
+/// How far a drawn contact region is lifted off its face, as a fraction of the diagonal: enough that
+/// it does not z-fight with the object.
+pub const REGION_LIFT: f64 = 1e-3;
 
 /// Orthographic camera of one picture panel, in panel-local pixels (y down).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -284,7 +288,7 @@ impl fmt::Display for View {
 pub(crate) fn clip_line_to_box(p: &Vec3, d: &Vec3, lo: &Vec3, hi: &Vec3) -> Option<(f64, f64)> {
     let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
     for i in 0..3 {
-        if d[i].abs() < 1e-300 {
+        if d[i].abs() < UNDERFLOW {
             if p[i] < lo[i] || p[i] > hi[i] {
                 return None;
             }

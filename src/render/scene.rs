@@ -1,6 +1,7 @@
 //! The 2-D scene shared by the SVG and PNG writers: projected, shaded and ordered once, so both show the same.
 
 use super::{clip_line_to_box, sheet_grid, Aabb, Camera, PanelLayout, RenderError, RenderOptions, CONE_LENGTH};
+use crate::core::tolerance::{REL_MARGIN, REL_ZERO};
 use crate::geom::{from_array, tangent_basis, Vec3};
 use crate::report::{GraspJson, PlanReport};
 
@@ -171,7 +172,7 @@ fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
         .iter()
         .filter_map(|f| {
             let outward = -from_array(f.normal);
-            if f.vertices.len() < 3 || outward.dot(&cam.toward_viewer) <= 1e-9 {
+            if f.vertices.len() < 3 || outward.dot(&cam.toward_viewer) <= REL_MARGIN {
                 return None;
             }
             let vs: Vec<Vec3> = f.vertices.iter().map(|&v| from_array(v)).collect();
@@ -193,7 +194,7 @@ fn visible_faces(report: &PlanReport, cam: &Camera) -> Vec<Face> {
 
 fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: &Aabb, size: f64) {
     let diag = bbox.diagonal();
-    let tol = Vec3::repeat(1e-9 * diag);
+    let tol = Vec3::repeat(REL_MARGIN * diag);
     let (lo, hi) = (bbox.min - tol, bbox.max + tol);
     let length = CONE_LENGTH * diag;
     let mu = if mu.is_finite() { mu.max(0.0) } else { 0.0 };
@@ -213,7 +214,7 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
         let normal = from_array(c.normal);
         // The contact's face looks away from the viewer when its inward normal does not point into the view.
         let hidden = normal.dot(&cam.toward_viewer) >= 0.0;
-        if normal.norm() > 1e-12 {
+        if normal.norm() > REL_ZERO {
             let axis = -normal.normalize();
             let (t1, t2) = tangent_basis(&axis);
             let base = p + length * axis;
@@ -233,7 +234,7 @@ fn add_grasp(panel: &mut Panel, grasp: &GraspJson, mu: f64, cam: &Camera, bbox: 
             });
         }
         let force = from_array(c.force);
-        if force.norm() > 1e-12 {
+        if force.norm() > REL_ZERO {
             let f = force.normalize();
             if let Some((t0, t1)) = clip_line_to_box(&p, &f, &lo, &hi) {
                 let tip = cam.project(&p);

@@ -3,14 +3,14 @@
 //! screen can use it as a prefilter.
 //!
 //! A set is classified from its four normals (f32, rounded from the f64 unit normals):
-//! - [`CLASS_FAIL`] only with a certificate: a direction m with min_i m·n_i > (sin α + MARGIN)|m|.
-//!   For every point p of conv(n_i), |p| ≥ m·p/|m| ≥ min_i m·n_i/|m|, so δ > sin α + MARGIN;
+//! - [`CLASS_FAIL`] only with a certificate: a direction m with min_i m·n_i > (sin α + SCREEN_MARGIN)|m|.
+//!   For every point p of conv(n_i), |p| ≥ m·p/|m| ≥ min_i m·n_i/|m|, so δ > sin α + SCREEN_MARGIN;
 //! - [`CLASS_PASS`] when the origin is strictly inside the tetrahedron (four signed volumes of one sign
-//!   beyond MARGIN) or q = Σ w_i n_i with w_i ≥ 0 has |q| < (sin α − MARGIN) Σ w_i (q / Σ w_i is a
+//!   beyond SCREEN_MARGIN) or q = Σ w_i n_i with w_i ≥ 0 has |q| < (sin α − SCREEN_MARGIN) Σ w_i (q / Σ w_i is a
 //!   point of the hull);
 //! - [`CLASS_UNCERTAIN`] otherwise.
 //!
-//! MARGIN = 1e-5 is far above the error of these tests: inputs are rounded by 2^-24 relative, every
+//! [`SCREEN_MARGIN`] = 1e-5 is far above the error of these tests: inputs are rounded by 2^-24 relative, every
 //! quantity compared is a dot or triple product of vectors of norm ≤ 1 computed with a handful of
 //! correctly rounded operations (≤ 10 · 2^-24 ≈ 6e-7 absolute). So FAIL implies the f64 criterion
 //! fails too; the screens never rely on PASS (it is re-decided in f64, like UNCERTAIN).
@@ -19,14 +19,13 @@
 //! hint: [`crate::orientation::passes_delta_hinted`] tries that candidate first.
 
 /// Codes in bits 0..2 of the classification word; bits 2..6 hold the hint mask.
+use crate::core::tolerance::{SCREEN_MARGIN, SCREEN_MIN_D2};
+
 pub const CLASS_FAIL: u32 = 0;
 pub const CLASS_PASS: u32 = 1;
 pub const CLASS_UNCERTAIN: u32 = 2;
 /// Mask of the whole tetrahedron: the origin is inside.
 pub const HINT_INSIDE: u32 = 15;
-
-/// Margin of every certain decision (see the module doc).
-pub const MARGIN: f32 = 1e-5;
 
 pub type V3 = [f32; 3];
 
@@ -116,7 +115,7 @@ pub fn classify_set(n: &[V3; 4], s: f32) -> u32 {
     let l3 = -dot(n[0], cross(n[1], n[2]));
     let lo = l0.min(l1).min(l2.min(l3));
     let hi = l0.max(l1).max(l2.max(l3));
-    if lo > MARGIN || hi < -MARGIN {
+    if lo > SCREEN_MARGIN || hi < -SCREEN_MARGIN {
         return CLASS_PASS | (HINT_INSIDE << 2);
     }
     // Nearest point over the four facets; vertex 0 is a valid start (a point of the hull).
@@ -138,15 +137,15 @@ pub fn classify_set(n: &[V3; 4], s: f32) -> u32 {
         }
     }
     let hint = best_mask << 2;
-    let sm = s - MARGIN;
+    let sm = s - SCREEN_MARGIN;
     if best_wsum > 0.5 && sm > 0.0 && best_d2 < sm * sm * (best_wsum * best_wsum) {
         return CLASS_PASS | hint;
     }
     let t = dot(best_q, n[0])
         .min(dot(best_q, n[1]))
         .min(dot(best_q, n[2]).min(dot(best_q, n[3])));
-    let sp = s + MARGIN;
-    if best_d2 > 1e-12 && t > 0.0 && t * t > sp * sp * best_d2 {
+    let sp = s + SCREEN_MARGIN;
+    if best_d2 > SCREEN_MIN_D2 && t > 0.0 && t * t > sp * sp * best_d2 {
         return CLASS_FAIL | hint;
     }
     CLASS_UNCERTAIN | hint
@@ -154,18 +153,18 @@ pub fn classify_set(n: &[V3; 4], s: f32) -> u32 {
 
 /// CPU-only shortcut for runs of sets sharing three faces: the direction m of the nearest point of
 /// triangle abc, when it certifies a, b and c as [`classify_set`]'s fail test does. Returns m and the
-/// threshold (sin α + MARGIN)² |m|² for [`certifies`].
+/// threshold (sin α + SCREEN_MARGIN)² |m|² for [`certifies`].
 #[inline]
 pub fn triple_certificate(a: V3, b: V3, c: V3, s: f32) -> Option<(V3, f32)> {
     let (w, _) = closest_on_triangle(a, b, c);
     let m = combine([w[0].max(0.0), w[1].max(0.0), w[2].max(0.0)], a, b, c);
     let m2 = dot(m, m);
-    let sp = s + MARGIN;
+    let sp = s + SCREEN_MARGIN;
     let thr = sp * sp * m2;
-    (m2 > 1e-12 && certifies(m, thr, a) && certifies(m, thr, b) && certifies(m, thr, c)).then_some((m, thr))
+    (m2 > SCREEN_MIN_D2 && certifies(m, thr, a) && certifies(m, thr, b) && certifies(m, thr, c)).then_some((m, thr))
 }
 
-/// m·d > (sin α + MARGIN)|m|, with `thr` from [`triple_certificate`]: together with the triple's own
+/// m·d > (sin α + SCREEN_MARGIN)|m|, with `thr` from [`triple_certificate`]: together with the triple's own
 /// certificate the set abcd is a certain fail.
 #[inline(always)]
 pub fn certifies(m: V3, thr: f32, d: V3) -> bool {

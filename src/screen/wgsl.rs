@@ -32,6 +32,47 @@ mod tests {
         module
     }
 
+    /// The Rust twin of every constant the shaders declare, by its WGSL name.
+    fn rust_twin(name: &str) -> Option<naga::Literal> {
+        use crate::core::tolerance::{SCREEN_MARGIN, SCREEN_MIN_D2};
+        use crate::screen::kernel::{CLASS_FAIL, CLASS_PASS, CLASS_UNCERTAIN, HINT_INSIDE};
+        use naga::Literal::{F32, U32};
+        Some(match name {
+            "CLASS_FAIL" => U32(CLASS_FAIL),
+            "CLASS_PASS" => U32(CLASS_PASS),
+            "CLASS_UNCERTAIN" => U32(CLASS_UNCERTAIN),
+            "HINT_INSIDE" => U32(HINT_INSIDE),
+            "SCREEN_MARGIN" => F32(SCREEN_MARGIN),
+            "SCREEN_MIN_D2" => F32(SCREEN_MIN_D2),
+            "WORKGROUP" => U32(WORKGROUP),
+            "PER_THREAD" => U32(PER_THREAD),
+            _ => return None,
+        })
+    }
+
+    /// The one check of the constants shared by the shaders and Rust: every WGSL constant must have
+    /// a twin above, with the same type and value.
+    #[test]
+    fn every_shader_constant_equals_its_rust_twin() {
+        let mut seen = 0;
+        for (name, src) in [
+            ("orientation", orientation_source()),
+            ("combin_debug", combin_debug_source()),
+        ] {
+            let m = validate(name, &src);
+            for (_, c) in m.constants.iter() {
+                let cname = c.name.as_deref().expect("named constant");
+                let want = rust_twin(cname).unwrap_or_else(|| panic!("{name}: constant {cname} has no Rust twin"));
+                match m.global_expressions[c.init] {
+                    naga::Expression::Literal(got) => assert_eq!(got, want, "{name}: {cname}"),
+                    ref e => panic!("{name}: {cname} is {e:?}"),
+                }
+                seen += 1;
+            }
+        }
+        assert!(seen >= 8, "only {seen} constants parsed");
+    }
+
     #[test]
     fn every_shader_parses_and_validates() {
         let m = validate("orientation", &orientation_source());
@@ -41,16 +82,6 @@ mod tests {
             .find(|e| e.name == "screen")
             .expect("entry point screen");
         assert_eq!(ep.workgroup_size, [WORKGROUP, 1, 1]);
-        let per_thread = m
-            .constants
-            .iter()
-            .find(|(_, c)| c.name.as_deref() == Some("PER_THREAD"))
-            .map(|(_, c)| c.init)
-            .expect("PER_THREAD");
-        match m.global_expressions[per_thread] {
-            naga::Expression::Literal(naga::Literal::U32(v)) => assert_eq!(v, PER_THREAD),
-            ref e => panic!("PER_THREAD is {e:?}"),
-        }
         let d = validate("combin_debug", &combin_debug_source());
         assert!(d.entry_points.iter().any(|e| e.name == "unrank_check"));
     }

@@ -1,0 +1,116 @@
+//! Every numerical tolerance of the library, named and documented in one place.
+//!
+//! Three generic scales come first; the ones that belong to one stage follow in the paper's order.
+//! A tolerance is relative unless its doc says otherwise: it is multiplied by the natural scale of
+//! the quantity (the object's bounding-box diagonal, a face's size, a matrix norm; 1 for unit
+//! vectors), raised to the quantity's dimension. The f32 constants are shared with the WGSL kernels;
+//! a test in `screen::wgsl` parses every constant of the shaders and compares it with these.
+
+// Generic scales.
+
+/// Below this a length, area or determinant is an exact zero or an underflow: it guards a division,
+/// never a decision.
+pub const UNDERFLOW: f64 = 1e-300;
+/// A few units in the last place of a number near 1: ties between ratios, the end of a bisection,
+/// directions of vectors parallel to within rounding.
+pub const ROUNDOFF: f64 = 1e-15;
+/// Relative zero: a length, signed volume or determinant below this fraction of its scale is zero,
+/// as is a unit-scale quantity (unit normals, unit forces and their products) below it.
+pub const REL_ZERO: f64 = 1e-12;
+/// Relative margin of decisions that must not flip on rounding: a candidate must beat another by
+/// this fraction, a singular value must exceed this fraction of the largest, a point within this
+/// fraction of the object's size of a plane is on it.
+pub const REL_MARGIN: f64 = 1e-9;
+
+// Mesh formats.
+
+/// Vertices closer than this fraction of the bounding-box diagonal are the same vertex.
+pub const WELD_TOLERANCE: f64 = 1e-9;
+/// A triangle whose area is below this fraction of diagonal² has no usable normal.
+pub const DEGENERATE_AREA_TOLERANCE: f64 = 1e-12;
+/// A closed surface enclosing less than this fraction of diagonal³ is flat (a double-sided sheet).
+pub const ZERO_VOLUME_TOLERANCE: f64 = 1e-10;
+/// Largest angle (radians) between a face's normal and the triangles `TriMesh::snap_to_surface` puts
+/// points on: twice [`FACE_ANGLE`] (a triangle is within it of its region's seed, the face normal is
+/// the region's mean).
+pub const SNAP_ANGLE: f64 = 2e-5;
+/// Largest distance, as a fraction of the bounding-box diagonal, of a piece's vertex outside the plane
+/// of one of the piece's own triangles: within it the piece counts as convex (single-precision files
+/// bend flat faces by about 1e-7).
+pub const CONVEX_PIECE_TOLERANCE: f64 = 1e-6;
+/// Pieces closer than this fraction of the bounding-box diagonal meet: convex decompositions leave gaps
+/// of about 0.1 % between neighbouring pieces (pybullet's random objects), two separate bodies in one
+/// file are much farther apart.
+pub const PIECE_GAP_TOLERANCE: f64 = 1e-2;
+
+// Faces.
+
+/// Default angle (radians) within which neighbouring triangles belong to one planar face: loose
+/// enough for single-precision files (binary STL stores f32, about 6e-8 relative), tight enough to
+/// keep the 1280 faces of `icosphere_3` (dihedral angles about 0.05 rad) apart.
+pub const FACE_ANGLE: f64 = 1e-5;
+/// Default distance (fraction of the diagonal) within which a vertex lies on its face's plane.
+pub const FACE_DISTANCE: f64 = 1e-6;
+/// Absolute (radians): a convex polygon's turning angle equals 2π to within this; winding twice
+/// would be a self-overlapping polygon.
+pub const TURNING_ANGLE: f64 = 1e-6;
+
+// Orientation.
+
+/// A 1-simplex (a segment of unit normals) is degenerate below this squared length, relative to the
+/// squared scale: a tighter zero than [`REL_ZERO`], as the Gram determinant of a segment is linear,
+/// not quadratic or cubic, in the scale.
+pub const SEGMENT_GRAM_ZERO: f64 = 1e-14;
+/// Slack (sine of the clearance) within which a cone constraint counts as met by a certified
+/// candidate axis.
+pub const CONE_SLACK: f64 = 1e-13;
+/// Absolute margin (f32) of every certain decision of the f32 screen; why it is safe is in
+/// `screen::kernel`. Shared with `shaders/include/hull.wgsl`.
+pub const SCREEN_MARGIN: f32 = 1e-5;
+/// Absolute (f32): a nearest point of the normals' hull with squared norm below this is the origin,
+/// and gives no failure certificate. Shared with `shaders/include/hull.wgsl`.
+pub const SCREEN_MIN_D2: f32 = 1e-12;
+
+// Position.
+
+/// Smallest separation (scaled units) for a construction of the position phase to count as
+/// non-degenerate.
+pub const MIN_SEPARATION: f64 = 1e-6;
+/// Sum of infeasibilities per row of the equilibrium LP accepted as feasible.
+pub const EQUILIBRIUM_FEASIBILITY: f64 = 1e-10;
+
+// Contacts.
+
+/// Distance (scaled units) below which two lines of action are taken to meet.
+pub const LINES_MEET: f64 = 1e-7;
+/// Contacts farther than this fraction of the bounding-box diagonal from the real triangles of their
+/// face are moved onto them (half the 1e-7 the independent verification allows); closer ones stay as
+/// built.
+pub const CONTACT_SURFACE_TOLERANCE: f64 = 5e-8;
+/// A clipped contact polygon whose area is below this (relative to the squared scale) is empty.
+pub const POLYGON_AREA_ZERO: f64 = 1e-18;
+
+// Verification, evaluation and regions.
+
+/// Absolute: the pyramid closure LP claims force closure only when its margin t (the least weight
+/// of a primitive wrench, the weights summing to 1) exceeds this.
+pub const CLOSURE_MARGIN: f64 = 1e-10;
+/// Margins below this are within the exact-cone solver's accuracy (about 3e-9 seen at μ ≈ 1e-5): they
+/// decide nothing.
+pub const CLOSURE_TOLERANCE: f64 = 1e-8;
+/// Distance, relative to the bounding-box diagonal, within which a given contact counts as on a face:
+/// a face's plane and its real triangles differ by up to twice [`FACE_DISTANCE`].
+pub const ON_FACE: f64 = 3e-6;
+/// Largest angle (radians) between a given contact normal and its face's.
+pub const NORMAL_ANGLE: f64 = 1e-4;
+/// Primitive wrenches this close to a facet plane of the wrench hull, relative to the largest
+/// primitive wrench, count as on it.
+pub const FACET_BAND: f64 = 1e-5;
+
+// Linear and conic programs.
+
+/// Feasibility and optimality tolerance of the simplex (reduced costs, residuals) and of the conic
+/// solver (gaps and feasibility).
+pub const LP_TOL: f64 = 1e-12;
+/// Absolute: the least pivot the simplex accepts.
+pub const LP_PIVOT: f64 = 1e-9;
