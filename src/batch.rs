@@ -2,18 +2,52 @@
 //! `screen --jsonl` and `plan --jsonl`. The CLI and the Python package (`quadgrasp.ray`) both build
 //! their lines here, so a line is the same whichever front end wrote it.
 
-use crate::plan::{Object, PlanOptions, Planner, ScreenOutcome};
+use crate::core::UnknownName;
+use crate::plan::{Object, PlanError, PlanOptions, Planner, ScreenOutcome};
 use crate::position::PositionMode;
 use crate::report::{FaceSetJson, PlanReport, PLAN_SCHEMA};
-use crate::screen::{pick_backend_for, BackendChoice, OrientationScreen};
+use crate::screen::{pick_backend_for, BackendChoice, OrientationScreen, ScreenError};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 pub const SCREEN_SCHEMA: &str = "quadgrasp.screen/1";
 
+/// Why a batch input could not be listed or a mesh of it not planned.
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    #[error("{arg}: {source}")]
+    Folder { arg: String, source: std::io::Error },
+    #[error("{arg}: {source}")]
+    Pattern { arg: String, source: glob::PatternError },
+    /// A mesh that could not be loaded; the message names the file once.
+    #[error("{}: {}", path.display(), without_file_name(path, source))]
+    Load { path: PathBuf, source: PlanError },
+    #[error("{0}")]
+    Backend(#[from] UnknownName),
+    #[error("{0}")]
+    Screen(#[from] ScreenError),
+    #[error("{0}")]
+    Plan(#[from] PlanError),
+}
+
+/// `--shard` that is not I/N with 0 ≤ I < N.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected I/N with 0 <= I < N (e.g. 0/4), got '{0}'")]
+pub struct BadShard(pub String);
+
+/// The message of a load error without the file name the readers put first.
+fn without_file_name(path: &Path, e: &PlanError) -> String {
+    let msg = e.to_string();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    msg.strip_prefix(&format!("{name}: ")).unwrap_or(&msg).to_string()
+}
+
 /// Mesh files named by the arguments: files as given, folders' mesh files, glob matches; sorted
 /// within each argument, a mesh named twice kept once.
-pub fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
+pub fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, BatchError> {
     let is_mesh = |p: &Path| {
         p.extension()
             .and_then(|e| e.to_str())
@@ -24,7 +58,10 @@ pub fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
         let p = Path::new(arg);
         if p.is_dir() {
             let mut files: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{arg}: {e}"))?
+                .map_err(|source| BatchError::Folder {
+                    arg: arg.clone(),
+                    source,
+                })?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|f| f.is_file() && is_mesh(f))
                 .collect();
@@ -32,7 +69,10 @@ pub fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, String> {
             out.extend(files);
         } else if arg.contains(['*', '?', '[']) {
             let mut files: Vec<PathBuf> = glob::glob(arg)
-                .map_err(|e| format!("{arg}: {e}"))?
+                .map_err(|source| BatchError::Pattern {
+                    arg: arg.clone(),
+                    source,
+                })?
                 .filter_map(Result::ok)
                 .collect();
             files.sort();
@@ -58,9 +98,9 @@ pub struct Shard {
 }
 
 impl std::str::FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Shard, String> {
-        let bad = || format!("expected I/N with 0 <= I < N (e.g. 0/4), got '{s}'");
+    type Err = BadShard;
+    fn from_str(s: &str) -> Result<Shard, BadShard> {
+        let bad = || BadShard(s.to_string());
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (index, count): (u64, u64) = (
             i.trim().parse().map_err(|_| bad())?,
@@ -92,27 +132,18 @@ pub fn key_of(path: &Path) -> String {
 }
 
 /// Loads a mesh file; the message names the file (what the CLI prints after "error: ").
-pub fn load(path: &Path) -> Result<Object, String> {
-    Object::load(path).map_err(|e| {
-        // reader errors name the file already; say it once
-        let msg = e.to_string();
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        format!(
-            "{}: {}",
-            path.display(),
-            msg.strip_prefix(&format!("{name}: ")).unwrap_or(&msg)
-        )
+pub fn load(path: &Path) -> Result<Object, BatchError> {
+    Object::load(path).map_err(|source| BatchError::Load {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
 /// The screening backend `--backend NAME` asks for, for a screen of `sets` sets (`auto` takes the CPU
 /// on small work without loading a GPU driver).
-pub fn make_screen(name: &str, sets: u64) -> Result<Box<dyn OrientationScreen + Send>, String> {
+pub fn make_screen(name: &str, sets: u64) -> Result<Box<dyn OrientationScreen + Send>, BatchError> {
     let choice: BackendChoice = name.parse()?;
-    pick_backend_for(choice, sets).map_err(|e| e.to_string())
+    Ok(pick_backend_for(choice, sets)?)
 }
 
 /// How many sets a plan with `options` screens on `object` (none for a best-first search).
@@ -124,16 +155,16 @@ pub fn screened_sets(object: &Object, options: &PlanOptions) -> u64 {
 }
 
 /// The plan of one mesh file, as `plan` computes it.
-pub fn plan_file(path: &Path, options: &PlanOptions, backend: &str) -> Result<PlanReport, String> {
+pub fn plan_file(path: &Path, options: &PlanOptions, backend: &str) -> Result<PlanReport, BatchError> {
     let object = load(path)?;
-    let planner = Planner::new(&object, options.clone()).map_err(|e| e.to_string())?;
+    let planner = Planner::new(&object, options.clone())?;
     let mut screen = make_screen(backend, screened_sets(&object, options))?;
-    planner.plan(screen.as_mut()).map_err(|e| e.to_string())
+    Ok(planner.plan(screen.as_mut())?)
 }
 
 /// A line of `plan --jsonl`: the `plan --json` report (compact) with `mesh` set to the key and
 /// `ok: true`, or an error record.
-pub fn plan_record(key: &str, result: &Result<PlanReport, String>) -> Value {
+pub fn plan_record(key: &str, result: &Result<PlanReport, impl std::fmt::Display>) -> Value {
     match result {
         Ok(report) => {
             let mut v = serde_json::to_value(report).expect("a plan report serialises");
@@ -141,7 +172,7 @@ pub fn plan_record(key: &str, result: &Result<PlanReport, String>) -> Value {
             v["ok"] = json!(true);
             v
         }
-        Err(e) => error_record(PLAN_SCHEMA, key, e),
+        Err(e) => error_record(PLAN_SCHEMA, key, &e.to_string()),
     }
 }
 

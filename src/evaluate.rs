@@ -6,12 +6,71 @@
 use crate::core::tolerance::{CLOSURE_TOLERANCE, NORMAL_ANGLE, ON_FACE, REL_MARGIN};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
-use crate::plan::{Object, Planner};
+use crate::plan::{Object, PlanError, Planner};
 use crate::position::PositionMode;
 use crate::screen::cpu::CpuScreen;
 use crate::verify::verify_grasp;
 use serde::Deserialize;
 use serde_json::{json, Value};
+
+/// Why a given grasp cannot be evaluated: each message names the contact or field at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum EvaluateError {
+    #[error("not JSON: {0}")]
+    NotJson(serde_json::Error),
+    #[error("the plan has {grasps} grasps; --grasp {asked} does not exist")]
+    NoSuchGrasp { grasps: usize, asked: usize },
+    #[error("--grasp applies to a plan JSON; this file has no \"grasps\"")]
+    GraspWithoutPlan,
+    #[error("no \"contacts\" list (expected {{\"contacts\": [{{\"point\": [x,y,z]}}, ...]}} or a plan)")]
+    NoContacts,
+    #[error("bad contacts: {0}")]
+    BadContacts(serde_json::Error),
+    #[error("a four-finger grasp needs 4 contacts, got {0}")]
+    ContactCount(usize),
+    #[error("contact {0}: coordinates must be finite numbers")]
+    NonFinite(usize),
+    /// A recorded setting (`mu`, `center_of_mass`, `position_mode`) is present but malformed.
+    #[error("\"{field}\" must be {expected}, got {got}")]
+    BadSetting {
+        field: &'static str,
+        expected: &'static str,
+        got: Value,
+    },
+    #[error("contact {contact}: point {point:?} is not on the surface (off every face; nearest face plane at {nearest:.3e})")]
+    OffSurface {
+        contact: usize,
+        point: [f64; 3],
+        nearest: f64,
+    },
+    #[error("contact {contact}: point {point:?} is on the edge between faces {face} and {other} (its normal is ill-defined)")]
+    OnEdge {
+        contact: usize,
+        point: [f64; 3],
+        face: usize,
+        other: usize,
+    },
+    #[error("contact {contact}: normal {normal:?} disagrees with face {face}'s inward normal {face_normal:?} ({degrees:.3}°){}", if *inward { " (normals point into the object)" } else { "" })]
+    NormalDisagrees {
+        contact: usize,
+        normal: [f64; 3],
+        face: usize,
+        face_normal: [f64; 3],
+        degrees: f64,
+        /// More than 90° apart: the normals were given pointing into the object.
+        inward: bool,
+    },
+    #[error("contact {0}: force direction is zero")]
+    ZeroForce(usize),
+    #[error("contact {contact}: force {force:?} is out of range (its length overflows)")]
+    ForceOverflow { contact: usize, force: [f64; 3] },
+    #[error("{0} of 4 contacts give a force direction: give all four or none")]
+    SomeForces(usize),
+    #[error("grasp {grasp}: bad regions: {source}")]
+    BadRegions { grasp: usize, source: serde_json::Error },
+    #[error("{0}")]
+    Plan(#[from] PlanError),
+}
 
 /// One contact as the input gives it.
 #[derive(Deserialize, Clone, Debug)]
@@ -25,30 +84,29 @@ pub struct ContactInput {
 
 /// The contacts of `text`: a `{"contacts": [...]}` object, or a plan whose grasp `grasp` (default the
 /// first) is taken.
-pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInput>, String> {
-    let v: Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInput>, EvaluateError> {
+    let v: Value = serde_json::from_str(text).map_err(EvaluateError::NotJson)?;
     let contacts = match v.get("grasps").and_then(Value::as_array) {
         Some(grasps) => {
             let k = grasp.unwrap_or(0);
-            let g = grasps
-                .get(k)
-                .ok_or_else(|| format!("the plan has {} grasps; --grasp {k} does not exist", grasps.len()))?;
+            let g = grasps.get(k).ok_or(EvaluateError::NoSuchGrasp {
+                grasps: grasps.len(),
+                asked: k,
+            })?;
             g.get("contacts").cloned()
         }
-        None if grasp.is_some() => {
-            return Err("--grasp applies to a plan JSON; this file has no \"grasps\"".to_string())
-        }
+        None if grasp.is_some() => return Err(EvaluateError::GraspWithoutPlan),
         None => v.get("contacts").cloned(),
     }
-    .ok_or("no \"contacts\" list (expected {\"contacts\": [{\"point\": [x,y,z]}, ...]} or a plan)")?;
-    let list: Vec<ContactInput> = serde_json::from_value(contacts).map_err(|e| format!("bad contacts: {e}"))?;
+    .ok_or(EvaluateError::NoContacts)?;
+    let list: Vec<ContactInput> = serde_json::from_value(contacts).map_err(EvaluateError::BadContacts)?;
     if list.len() != 4 {
-        return Err(format!("a four-finger grasp needs 4 contacts, got {}", list.len()));
+        return Err(EvaluateError::ContactCount(list.len()));
     }
     for (k, c) in list.iter().enumerate() {
         let finite = |a: &[f64; 3]| a.iter().all(|x| x.is_finite());
         if !finite(&c.point) || !c.normal.as_ref().is_none_or(finite) || !c.force.as_ref().is_none_or(finite) {
-            return Err(format!("contact {k}: coordinates must be finite numbers"));
+            return Err(EvaluateError::NonFinite(k));
         }
     }
     Ok(list)
@@ -64,10 +122,15 @@ pub struct PlanSettings {
 
 /// Reads `mu`, `center_of_mass` and `position_mode` of a plan (or contacts file); a field that is present
 /// but malformed is an error, never silently replaced by the default.
-pub fn plan_settings(v: &Value) -> Result<PlanSettings, String> {
+pub fn plan_settings(v: &Value) -> Result<PlanSettings, EvaluateError> {
+    let bad = |field, expected, got: &Value| EvaluateError::BadSetting {
+        field,
+        expected,
+        got: got.clone(),
+    };
     let mu = match v.get("mu") {
         None | Some(Value::Null) => None,
-        Some(m) => Some(m.as_f64().ok_or_else(|| format!("\"mu\" must be a number, got {m}"))?),
+        Some(m) => Some(m.as_f64().ok_or_else(|| bad("mu", "a number", m))?),
     };
     let center_of_mass = match v.get("center_of_mass") {
         None | Some(Value::Null) => None,
@@ -75,7 +138,7 @@ pub fn plan_settings(v: &Value) -> Result<PlanSettings, String> {
             let xyz: Option<Vec<f64>> = c.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect());
             match xyz.as_deref() {
                 Some(&[x, y, z]) if c.as_array().is_some_and(|a| a.len() == 3) => Some(Vec3::new(x, y, z)),
-                _ => return Err(format!("\"center_of_mass\" must be [x, y, z] numbers, got {c}")),
+                _ => return Err(bad("center_of_mass", "[x, y, z] numbers", c)),
             }
         }
     };
@@ -84,7 +147,7 @@ pub fn plan_settings(v: &Value) -> Result<PlanSettings, String> {
         Some(p) => Some(
             p.as_str()
                 .and_then(|s| s.parse::<PositionMode>().ok())
-                .ok_or_else(|| format!("\"position_mode\" must be \"exact\" or \"paper\", got {p}"))?,
+                .ok_or_else(|| bad("position_mode", "\"exact\" or \"paper\"", p))?,
         ),
     };
     Ok(PlanSettings {
@@ -95,7 +158,7 @@ pub fn plan_settings(v: &Value) -> Result<PlanSettings, String> {
 }
 
 /// The face contact `k` lies on.
-pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, String> {
+pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, EvaluateError> {
     let p = from_array(c.point);
     let tol = ON_FACE * object.mass.bbox_diagonal;
     let on: Vec<usize> = object
@@ -110,33 +173,33 @@ pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, Stri
             .iter()
             .map(|f| (f.normal.dot(&p) - f.offset).abs())
             .fold(f64::INFINITY, f64::min);
-        return Err(format!(
-            "contact {k}: point {:?} is not on the surface (off every face; nearest face plane at {nearest:.3e})",
-            c.point
-        ));
+        return Err(EvaluateError::OffSurface {
+            contact: k,
+            point: c.point,
+            nearest,
+        });
     };
     let n0 = object.faces[first].normal;
     if let Some(&other) = on.iter().find(|&&i| object.faces[i].normal.angle(&n0) > NORMAL_ANGLE) {
-        return Err(format!(
-            "contact {k}: point {:?} is on the edge between faces {first} and {other} (its normal is ill-defined)",
-            c.point
-        ));
+        return Err(EvaluateError::OnEdge {
+            contact: k,
+            point: c.point,
+            face: first,
+            other,
+        });
     }
     if let Some(n) = c.normal {
         let n = from_array(n);
         let angle = if n.norm() > 0.0 { n.angle(&n0) } else { f64::NAN };
         if !(angle <= NORMAL_ANGLE) {
-            let hint = if angle > std::f64::consts::FRAC_PI_2 {
-                " (normals point into the object)"
-            } else {
-                ""
-            };
-            return Err(format!(
-                "contact {k}: normal {:?} disagrees with face {first}'s inward normal {:?} ({:.3}°){hint}",
-                to_array(&n),
-                to_array(&n0),
-                angle.to_degrees()
-            ));
+            return Err(EvaluateError::NormalDisagrees {
+                contact: k,
+                normal: to_array(&n),
+                face: first,
+                face_normal: to_array(&n0),
+                degrees: angle.to_degrees(),
+                inward: angle > std::f64::consts::FRAC_PI_2,
+            });
         }
     }
     Ok(first)
@@ -144,7 +207,7 @@ pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, Stri
 
 /// The evaluation report: faces, metrics, force closure, the forces' equilibrium when given, and the
 /// paper's Q of the face set when it is a valid set (found by screening the object with `planner`).
-pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, String> {
+pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, EvaluateError> {
     let object = planner.object;
     let faces: Vec<usize> = contacts
         .iter()
@@ -175,14 +238,14 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
         4 => {
             let forces: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].force.unwrap_or_default()));
             if let Some(k) = forces.iter().position(|f| !(f.norm() > 0.0)) {
-                return Err(format!("contact {k}: force direction is zero"));
+                return Err(EvaluateError::ZeroForce(k));
             }
             // [1e308, 1e308, 1e308] is finite but its length is not: no direction can be taken from it
             if let Some(k) = forces.iter().position(|f| !f.norm().is_finite()) {
-                return Err(format!(
-                    "contact {k}: force {:?} is out of range (its length overflows)",
-                    to_array(&forces[k])
-                ));
+                return Err(EvaluateError::ForceOverflow {
+                    contact: k,
+                    force: to_array(&forces[k]),
+                });
             }
             let forces = forces.map(|f| f.normalize());
             let fr = planner.friction;
@@ -192,11 +255,7 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, S
             out["equilibrium_residual"] = json!(check.equilibrium_residual);
             out["forces_in_cones"] = json!(in_cones);
         }
-        n => {
-            return Err(format!(
-                "{n} of 4 contacts give a force direction: give all four or none"
-            ))
-        }
+        n => return Err(EvaluateError::SomeForces(n)),
     }
     out["face_set"] = face_set_quality(planner, &faces)?;
     Ok(out)
@@ -211,14 +270,14 @@ pub fn force_closure(m: &GraspMetrics) -> bool {
 
 /// Q (and its factors and rank) of the grasp's face set among all valid sets, or `null` when the faces
 /// are not four distinct ones forming a valid set.
-fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, String> {
+fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, EvaluateError> {
     let mut sorted = faces.to_vec();
     sorted.sort_unstable();
     sorted.dedup();
     if sorted.len() < 4 {
         return Ok(Value::Null);
     }
-    let outcome = planner.screen(&mut CpuScreen::default()).map_err(|e| e.to_string())?;
+    let outcome = planner.screen(&mut CpuScreen::default())?;
     let ranked = planner.best_sets(&outcome, usize::MAX);
     Ok(ranked.iter().find(|s| s.faces[..] == sorted[..]).map_or(Value::Null, |s| {
         json!({"faces": s.faces, "rank": s.rank, "valid_sets": ranked.len(), "quality": s.quality, "q1": s.q1, "q2": s.q2, "q3": s.q3})
@@ -228,14 +287,19 @@ fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, String>
 /// Adds `in_regions` to an evaluation `report` when `plan_text` is a plan whose grasp `grasp` (default the
 /// first) has certified regions (`plan --regions`): whether each contact lies in the region on its face
 /// (within 1e-9 of the bounding-box diagonal `diag`), and whether all do. Anything else adds nothing.
-pub fn add_region_check(report: &mut Value, plan_text: &str, grasp: Option<usize>, diag: f64) -> Result<(), String> {
+pub fn add_region_check(
+    report: &mut Value,
+    plan_text: &str,
+    grasp: Option<usize>,
+    diag: f64,
+) -> Result<(), EvaluateError> {
     let plan: Value = serde_json::from_str(plan_text).unwrap_or_default();
     let k = grasp.unwrap_or(0);
     let Some(regions) = plan["grasps"].get(k).and_then(|g| g.get("regions")) else {
         return Ok(());
     };
     let regions: Vec<crate::report::RegionJson> =
-        serde_json::from_value(regions.clone()).map_err(|e| format!("grasp {k}: bad regions: {e}"))?;
+        serde_json::from_value(regions.clone()).map_err(|source| EvaluateError::BadRegions { grasp: k, source })?;
     let contacts = report["contacts"].as_array().cloned().unwrap_or_default();
     let inside: Vec<bool> = contacts
         .iter()

@@ -94,9 +94,30 @@ pub enum RegionError {
     #[error("the wrench hull could not be built: {0}")]
     Hull(HullError),
     #[error("contact {contact}: {detail}")]
-    BadContact { contact: usize, detail: String },
-    #[error("invalid region options: {0}")]
-    BadOptions(String),
+    BadContact { contact: usize, detail: ContactFault },
+    #[error("invalid region options: pyramid sides must be in 3..=64, got {0}")]
+    BadSides(usize),
+    #[error("invalid region options: the margin fraction must be in (0, 1), got {0}")]
+    BadMargin(f64),
+    #[error("invalid region options: friction coefficient must be > 0, got {0}")]
+    BadFriction(f64),
+    #[error("invalid region options: a grasp needs 4 contacts, got {0}")]
+    ContactCount(usize),
+}
+
+/// What is wrong with one contact of [`RegionError::BadContact`].
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ContactFault {
+    #[error("face {0} does not exist")]
+    NoSuchFace(usize),
+    #[error("its face has {0} vertices")]
+    FewVertices(usize),
+    #[error("the normal is not a unit vector")]
+    NotUnit,
+    #[error("the point is {0:.3e} off its face plane")]
+    OffPlane(f64),
+    #[error("its face is not counter-clockwise seen from outside (or has no area)")]
+    Clockwise,
 }
 
 /// Certified regions for four contacts (inward unit normals) on the convex polygons `faces`
@@ -110,20 +131,13 @@ pub fn contact_regions(
 ) -> Result<ContactRegions, RegionError> {
     let m = options.sides;
     if !(3..=64).contains(&m) {
-        return Err(RegionError::BadOptions(format!(
-            "pyramid sides must be in 3..=64, got {m}"
-        )));
+        return Err(RegionError::BadSides(m));
     }
     if !(options.margin_fraction > 0.0 && options.margin_fraction < 1.0) {
-        return Err(RegionError::BadOptions(format!(
-            "the margin fraction must be in (0, 1), got {}",
-            options.margin_fraction
-        )));
+        return Err(RegionError::BadMargin(options.margin_fraction));
     }
     if !(mu > 0.0 && mu.is_finite()) {
-        return Err(RegionError::BadOptions(format!(
-            "friction coefficient must be > 0, got {mu}"
-        )));
+        return Err(RegionError::BadFriction(mu));
     }
     let planes: Vec<FacePlane> = (0..4)
         .map(|i| {
@@ -203,17 +217,14 @@ pub fn grasp_regions(
     options: &RegionOptions,
 ) -> Result<ContactRegions, RegionError> {
     if grasp.contacts.len() != 4 {
-        return Err(RegionError::BadOptions(format!(
-            "a grasp needs 4 contacts, got {}",
-            grasp.contacts.len()
-        )));
+        return Err(RegionError::ContactCount(grasp.contacts.len()));
     }
     let mut polygons = Vec::with_capacity(4);
     for (k, c) in grasp.contacts.iter().enumerate() {
         if c.face >= planner.object.faces.len() {
             return Err(RegionError::BadContact {
                 contact: k,
-                detail: format!("face {} does not exist", c.face),
+                detail: ContactFault::NoSuchFace(c.face),
             });
         }
         polygons.push(inset_face(planner, c.face));
@@ -318,13 +329,13 @@ struct FacePlane {
 }
 
 impl FacePlane {
-    fn new(c: &ContactPoint, face: &[Vec3], tol: f64) -> Result<FacePlane, String> {
+    fn new(c: &ContactPoint, face: &[Vec3], tol: f64) -> Result<FacePlane, ContactFault> {
         if face.len() < 3 {
-            return Err(format!("its face has {} vertices", face.len()));
+            return Err(ContactFault::FewVertices(face.len()));
         }
         let n = c.normal;
         if !((n.norm() - 1.0).abs() < REL_MARGIN) {
-            return Err("the normal is not a unit vector".to_string());
+            return Err(ContactFault::NotUnit);
         }
         let (t1, t2) = tangent_basis(&-n);
         let plane = FacePlane {
@@ -336,10 +347,10 @@ impl FacePlane {
         let face2: Vec<[f64; 2]> = face.iter().map(|v| plane.to_2d(&(v - c.point))).collect();
         let off_plane = face.iter().map(|v| (v - c.point).dot(&n).abs()).fold(0.0, f64::max);
         if !(off_plane <= tol.max(REL_MARGIN * face_size(&face2))) {
-            return Err(format!("the point is {off_plane:.3e} off its face plane"));
+            return Err(ContactFault::OffPlane(off_plane));
         }
         if !(area(&face2) > 0.0) {
-            return Err("its face is not counter-clockwise seen from outside (or has no area)".to_string());
+            return Err(ContactFault::Clockwise);
         }
         Ok(FacePlane { face: face2, ..plane })
     }

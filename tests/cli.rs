@@ -174,7 +174,10 @@ fn bad_input_is_one_clear_error_and_exit_1() {
     assert_rejected(&["plan", cube, "--mu", "NaN"], "friction");
     assert_rejected(&["plan", cube, "--inset", "1.5"], "inset");
     assert_rejected(&["plan", cube, "--com", "1,2"], "x,y,z");
-    assert_rejected(&["plan", cube, "--backend", "tpu"], "backend");
+    assert_rejected(
+        &["plan", cube, "--backend", "tpu"],
+        "unknown backend 'tpu' (expected auto, cpu or gpu)",
+    );
     assert_rejected(&["plan", cube, "--position", "magic"], "position");
     assert_rejected(&["plan", "/nonexistent/x.obj"], "x.obj");
     assert_rejected(&["frobnicate"], "unrecognized");

@@ -317,11 +317,11 @@ proptest! {
             format!("{{\"contacts\": [{{\"point\": [{text}]}}]}}"),
         ][k].clone();
         if let Err(e) = quadgrasp::evaluate::parse_contacts(&wrapped, None) {
-            assert_one_line(&e);
+            assert_one_line(&e.to_string());
         }
         if let Ok(v) = serde_json::from_str::<serde_json::Value>(&wrapped) {
             if let Err(e) = quadgrasp::evaluate::plan_settings(&v) {
-                assert_one_line(&e);
+                assert_one_line(&e.to_string());
             }
         }
     }
@@ -348,9 +348,9 @@ proptest! {
             .collect();
         let text = serde_json::json!({ "contacts": contacts }).to_string();
         match quadgrasp::evaluate::parse_contacts(&text, None) {
-            Err(e) => assert_one_line(&e),
+            Err(e) => assert_one_line(&e.to_string()),
             Ok(c) => match quadgrasp::evaluate::evaluate(&planner, &c) {
-                Err(e) => assert_one_line(&e),
+                Err(e) => assert_one_line(&e.to_string()),
                 Ok(r) => {
                     let eps = r["metrics"]["epsilon_l1_m4"].as_f64().unwrap_or(0.0);
                     prop_assert!(

@@ -91,11 +91,10 @@ impl OrientationScreen for Interruptible {
 }
 
 /// A bad backend name is a bad argument; a missing GPU is a runtime condition.
-fn screen_error(message: String) -> PyErr {
-    if message.starts_with("unknown backend") {
-        PyValueError::new_err(message)
-    } else {
-        PyRuntimeError::new_err(message)
+fn screen_error(e: batch::BatchError) -> PyErr {
+    match e {
+        batch::BatchError::Backend(_) => PyValueError::new_err(e.to_string()),
+        e => PyRuntimeError::new_err(e.to_string()),
     }
 }
 
@@ -403,7 +402,7 @@ fn plan_record(
     let object = object.map(|o| o.inner.clone());
     detached(py, || {
         let result = match (&path, &object) {
-            (Some(p), None) => batch::plan_file(p, &options, backend),
+            (Some(p), None) => batch::plan_file(p, &options, backend).map_err(|e| e.to_string()),
             (None, Some(o)) => match plan_object(o, options, backend) {
                 Ok(r) => Ok(r),
                 // Ctrl-C stops the batch; anything else is this object's error line

@@ -1,5 +1,6 @@
 //! What a grasp is: its class (paper §6) and the rule that placed its contacts.
 
+use super::UnknownName;
 use serde::{Deserialize, Serialize};
 
 /// The three classes of four-finger equilibrium grasps (Ponce et al. 1993).
@@ -44,12 +45,12 @@ impl ContactRule {
 }
 
 impl std::str::FromStr for ContactRule {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s {
             "paper" => Ok(ContactRule::Paper),
             "optimized" | "optimised" => Ok(ContactRule::Optimized),
-            _ => Err(format!("unknown contact rule '{s}' (expected paper or optimized)")),
+            _ => Err(UnknownName::new("contact rule", s, "paper or optimized")),
         }
     }
 }

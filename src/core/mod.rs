@@ -12,5 +12,26 @@ pub use frame::WrenchFrame;
 pub use friction::Friction;
 pub use grasp::{ContactRule, GraspType};
 
+/// A name that is not one of a choice's (`--backend`, `--position`, `--contacts`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} '{got}' (expected {expected})")]
+pub struct UnknownName {
+    /// What was being chosen, e.g. "backend".
+    pub what: &'static str,
+    pub got: String,
+    /// The names accepted, e.g. "auto, cpu or gpu".
+    pub expected: &'static str,
+}
+
+impl UnknownName {
+    pub(crate) fn new(what: &'static str, got: &str, expected: &'static str) -> Self {
+        UnknownName {
+            what,
+            got: got.to_string(),
+            expected,
+        }
+    }
+}
+
 /// A 4-face set, ascending face ids.
 pub type FaceSet = [u32; 4];

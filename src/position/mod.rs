@@ -16,7 +16,7 @@
 pub mod lp_model;
 
 use crate::core::tolerance::{MIN_SEPARATION, REL_MARGIN, REL_ZERO};
-use crate::core::GraspType;
+use crate::core::{GraspType, UnknownName};
 use crate::geom::Vec3;
 use crate::lp::LpStatus;
 use lp_model::{FacePoint, LpModel, Scalar, Sign};
@@ -38,12 +38,12 @@ impl PositionMode {
 }
 
 impl std::str::FromStr for PositionMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s {
             "exact" => Ok(PositionMode::Exact),
             "paper" => Ok(PositionMode::Paper),
-            _ => Err(format!("unknown position mode '{s}' (expected exact or paper)")),
+            _ => Err(UnknownName::new("position mode", s, "exact or paper")),
         }
     }
 }

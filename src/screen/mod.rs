@@ -12,7 +12,7 @@ pub mod kernel;
 pub mod throughput;
 pub mod wgsl;
 
-use crate::core::Friction;
+use crate::core::{Friction, UnknownName};
 use crate::geom::Vec3;
 use std::ops::ControlFlow;
 
@@ -57,13 +57,13 @@ pub enum BackendChoice {
 }
 
 impl std::str::FromStr for BackendChoice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
         match s {
             "auto" => Ok(BackendChoice::Auto),
             "cpu" => Ok(BackendChoice::Cpu),
             "gpu" => Ok(BackendChoice::Gpu),
-            _ => Err(format!("unknown backend {s:?}: expected auto, cpu or gpu")),
+            _ => Err(UnknownName::new("backend", s, "auto, cpu or gpu")),
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Batch mode of `screen` and `plan` (`--jsonl OUT`): sharding, resume and one line per mesh.
 
+use crate::error::CliError;
 use crate::{CliResult, INTERRUPTED};
 use quadgrasp::batch::Shard;
 use std::io::Write;
@@ -24,7 +25,7 @@ pub(crate) fn run_batch(
     jsonl: &Path,
     schema: &str,
     verb: &str,
-    mut one: impl FnMut(&Path) -> Result<serde_json::Value, String>,
+    mut one: impl FnMut(&Path) -> Result<serde_json::Value, CliError>,
 ) -> CliResult {
     // resume: meshes already recorded (by canonical path) are skipped
     let (mut out, done) = open_batch(jsonl)?;
@@ -39,12 +40,12 @@ pub(crate) fn run_batch(
             Err(e) if INTERRUPTED.load(Ordering::SeqCst) => return Err(e),
             Err(e) => {
                 failed += 1;
-                quadgrasp::batch::error_record(schema, &key, &e)
+                quadgrasp::batch::error_record(schema, &key, &e.to_string())
             }
         };
         // one write() of the whole line (O_APPEND): a kill leaves whole lines or one torn tail
         out.write_all(format!("{line}\n").as_bytes())
-            .map_err(|e| format!("{}: {e}", jsonl.display()))?;
+            .map_err(CliError::file(jsonl))?;
         screened += 1;
     }
     eprintln!(
@@ -67,9 +68,12 @@ pub(crate) fn canonical_key(path: &Path) -> String {
 /// Opens a batch file for appending, holding an exclusive lock until the run ends (a second run on the
 /// same file waits, then resumes after the first), cuts a torn last line left by a killed run, and returns
 /// the keys of the meshes already recorded.
-pub(crate) fn open_batch(jsonl: &Path) -> Result<(std::fs::File, std::collections::HashSet<String>), String> {
+pub(crate) fn open_batch(jsonl: &Path) -> Result<(std::fs::File, std::collections::HashSet<String>), CliError> {
     use std::io::{Read, Seek};
-    let err = |e: std::io::Error| format!("{}: {e}", jsonl.display());
+    let err = |source| CliError::File {
+        path: jsonl.to_path_buf(),
+        source,
+    };
     let mut file = std::fs::OpenOptions::new()
         .read(true)
         .append(true)

@@ -10,14 +10,17 @@ macro_rules! say {
 
 mod args;
 mod batch;
+mod error;
 mod output;
 
 use args::*;
 use batch::{run_batch, select_shard};
 use clap::Parser;
+use error::CliError;
 use indicatif::{HumanCount, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use output::*;
 use quadgrasp::batch::{expand_inputs, load, make_screen};
+use quadgrasp::evaluate::EvaluateError;
 use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{PlanOptions, Planner, SearchMode};
 use quadgrasp::regions::{grasp_regions, inset_face, polygon_inradius, RegionOptions};
@@ -28,7 +31,7 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-pub(crate) type CliResult = Result<(), String>;
+pub(crate) type CliResult = Result<(), CliError>;
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -87,18 +90,23 @@ fn run_plan(a: PlanArgs) -> CliResult {
     if let Some(jsonl) = &a.batch.jsonl {
         let p = &a.picture;
         if a.json.is_some() || p.svg.is_some() || p.png.is_some() || p.gltf.is_some() {
-            return Err("--jsonl writes one line per mesh; --json and pictures go with a single mesh".to_string());
+            return Err(CliError::Usage(
+                "--jsonl writes one line per mesh; --json and pictures go with a single mesh",
+            ));
         }
         let mut args = vec![quadgrasp::batch::key_of(&a.common.mesh)];
         args.extend(a.more.iter().cloned());
         let inputs = select_shard(expand_inputs(&args)?, a.batch.shard);
         return run_batch(&inputs, jsonl, PLAN_SCHEMA, "planned", |path| {
-            quadgrasp::batch::plan_file(path, &options, &a.common.backend)
-                .map(|r| quadgrasp::batch::plan_record(&quadgrasp::batch::key_of(path), &Ok(r)))
+            let report = quadgrasp::batch::plan_file(path, &options, &a.common.backend)?;
+            Ok(quadgrasp::batch::plan_record(
+                &quadgrasp::batch::key_of(path),
+                &Ok::<_, CliError>(report),
+            ))
         });
     }
     if !a.more.is_empty() || a.batch.shard.is_some() {
-        return Err("several meshes and --shard need --jsonl FILE".to_string());
+        return Err(CliError::Usage("several meshes and --shard need --jsonl FILE"));
     }
     start_time_limit(a.time_limit, &a.common.mesh.display().to_string(), "nothing written")?;
     let object = load(&a.common.mesh)?;
@@ -115,8 +123,7 @@ fn run_plan(a: PlanArgs) -> CliResult {
         ));
         spinner.tick();
     };
-    let planner = Planner::new(&object, options)
-        .map_err(|e| e.to_string())?
+    let planner = Planner::new(&object, options)?
         .with_stop(&INTERRUPTED)
         .with_progress(&show);
     // a best-first search screens nothing: `auto` then never loads a GPU driver
@@ -162,7 +169,7 @@ fn run_plan(a: PlanArgs) -> CliResult {
     }
     let report = planner.plan(screen.as_mut());
     spinner.finish_and_clear();
-    let mut report = report.map_err(|e| e.to_string())?;
+    let mut report = report?;
     report.timings_ms.backend = backend_ms;
     report.timings_ms.total += backend_ms;
     begin_output();
@@ -183,21 +190,26 @@ fn run_plan(a: PlanArgs) -> CliResult {
         }
     }
     match &a.json {
-        Some(target) => write_output(
-            target,
-            &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),
-        )?,
+        Some(target) => write_output(target, &(serde_json::to_string_pretty(&report)? + "\n"))?,
         None => print_plan_summary(&report),
     }
     write_pictures(&report, &a.picture)
 }
 
-fn region_options(r: &RegionArgs) -> Result<RegionOptions, String> {
+fn region_options(r: &RegionArgs) -> Result<RegionOptions, CliError> {
     if !(r.region_margin > 0.0 && r.region_margin < 1.0) {
-        return Err(format!("--region-margin must be in (0, 1), got {}", r.region_margin));
+        return Err(CliError::OutOfRange {
+            flag: "--region-margin",
+            range: "in (0, 1)",
+            got: r.region_margin,
+        });
     }
     if !(3..=64).contains(&r.region_sides) {
-        return Err(format!("--region-sides must be in 3..=64, got {}", r.region_sides));
+        return Err(CliError::OutOfRange {
+            flag: "--region-sides",
+            range: "in 3..=64",
+            got: r.region_sides as f64,
+        });
     }
     Ok(RegionOptions {
         sides: r.region_sides,
@@ -208,7 +220,7 @@ fn region_options(r: &RegionArgs) -> Result<RegionOptions, String> {
 /// Certifies the regions of grasp `k` of `report` and stores them in it.
 fn add_regions(planner: &Planner, report: &mut PlanReport, k: usize, r: &RegionArgs) -> CliResult {
     let g = &report.grasps[k];
-    let regions = grasp_regions(planner, g, &region_options(r)?).map_err(|e| e.to_string())?;
+    let regions = grasp_regions(planner, g, &region_options(r)?)?;
     let (json, cert) = regions.to_json(&g.faces);
     let g = &mut report.grasps[k];
     g.regions = Some(json);
@@ -217,9 +229,7 @@ fn add_regions(planner: &Planner, report: &mut PlanReport, k: usize, r: &RegionA
 }
 
 fn run_regions(a: RegionsArgs) -> CliResult {
-    let text = std::fs::read_to_string(&a.plan).map_err(|e| format!("{}: {e}", a.plan.display()))?;
-    let mut report: PlanReport =
-        serde_json::from_str(&text).map_err(|e| format!("{}: not a quadgrasp plan: {e}", a.plan.display()))?;
+    let mut report = read_plan(&a.plan)?;
     let object = load(&a.mesh)?;
     let options = PlanOptions {
         mu: report.mu,
@@ -227,13 +237,14 @@ fn run_regions(a: RegionsArgs) -> CliResult {
         inset: a.inset,
         ..PlanOptions::default()
     };
-    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let planner = Planner::new(&object, options)?;
     let chosen: Vec<usize> = match a.grasp {
         Some(k) if k >= report.grasps.len() => {
-            return Err(format!(
-                "the plan has {} grasps; --grasp {k} does not exist",
-                report.grasps.len()
-            ))
+            return Err(EvaluateError::NoSuchGrasp {
+                grasps: report.grasps.len(),
+                asked: k,
+            }
+            .into())
         }
         Some(k) => vec![k],
         None => (0..report.grasps.len()).collect(),
@@ -244,18 +255,22 @@ fn run_regions(a: RegionsArgs) -> CliResult {
     for &k in &chosen {
         let g = &report.grasps[k];
         if let Some(f) = g.contacts.iter().find(|c| c.face >= object.faces.len()) {
-            return Err(format!("grasp {k}: face {} is not a face of {}", f.face, object.name));
+            return Err(CliError::NotAFace {
+                grasp: k,
+                face: f.face,
+                mesh: object.name.clone(),
+            });
         }
         if !g.force_closure {
-            return Err(format!("grasp {k} is not force closure: it has no regions"));
+            return Err(CliError::NotForceClosure(k));
         }
-        add_regions(&planner, &mut report, k, &a.region).map_err(|e| format!("grasp {k}: {e}"))?;
+        add_regions(&planner, &mut report, k, &a.region).map_err(|e| CliError::Grasp {
+            grasp: k,
+            source: Box::new(e),
+        })?;
     }
     match &a.json {
-        Some(t) => write_output(
-            t,
-            &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),
-        ),
+        Some(t) => write_output(t, &(serde_json::to_string_pretty(&report)? + "\n")),
         None => {
             for &k in &chosen {
                 let g = &report.grasps[k];
@@ -288,15 +303,22 @@ fn run_regions(a: RegionsArgs) -> CliResult {
     }
 }
 
+/// A saved plan (`plan --json`).
+fn read_plan(path: &Path) -> Result<PlanReport, CliError> {
+    let text = std::fs::read_to_string(path).map_err(CliError::file(path))?;
+    serde_json::from_str(&text).map_err(|source| CliError::NotAPlan {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
 fn run_render(a: RenderArgs) -> CliResult {
-    let text = std::fs::read_to_string(&a.plan).map_err(|e| format!("{}: {e}", a.plan.display()))?;
-    let report: PlanReport =
-        serde_json::from_str(&text).map_err(|e| format!("{}: not a quadgrasp plan: {e}", a.plan.display()))?;
+    let report = read_plan(&a.plan)?;
     if !a.mesh.exists() {
-        return Err(format!("{}: no such file", a.mesh.display()));
+        return Err(CliError::NoSuchFile(a.mesh.clone()));
     }
     if a.picture.svg.is_none() && a.picture.png.is_none() && a.picture.gltf.is_none() {
-        return Err("render needs at least one of --svg, --png, --gltf".to_string());
+        return Err(CliError::Usage("render needs at least one of --svg, --png, --gltf"));
     }
     write_pictures(&report, &a.picture)
 }
@@ -313,14 +335,14 @@ fn install_interrupt_handler() {
 }
 
 /// One screened mesh: its summary object (the `--json` / JSONL payload).
-fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<serde_json::Value, String> {
+fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<serde_json::Value, CliError> {
     let object = load(path)?;
     let options = PlanOptions {
         mu: a.mu,
         position: a.position,
         ..PlanOptions::default()
     };
-    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let planner = Planner::new(&object, options)?;
     let mut screen = make_screen(&a.backend, quadgrasp::combin::set_count(object.faces.len()))?;
     let bar = progress_bar(quadgrasp::combin::set_count(object.faces.len()), &object.name);
     let progress_handle = bar.clone();
@@ -329,30 +351,28 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
         Some(p) => Some(PartialFile::create(p)?),
         None => None,
     };
-    let mut write_error: Option<String> = None;
-    let out = planner
-        .screen_stream(screen.as_mut(), a.phase == Phase::Both, VALID_BUDGET, &mut |chunk| {
-            if let Some(w) = writer.as_mut() {
-                for (s, p) in chunk {
-                    if let Err(e) = writeln!(w.file, "{} {} {} {} {}", s[0], s[1], s[2], s[3], *p as u8) {
-                        write_error = Some(e.to_string());
-                        return ControlFlow::Break(());
-                    }
+    let mut write_error: Option<std::io::Error> = None;
+    let out = planner.screen_stream(screen.as_mut(), a.phase == Phase::Both, VALID_BUDGET, &mut |chunk| {
+        if let Some(w) = writer.as_mut() {
+            for (s, p) in chunk {
+                if let Err(e) = writeln!(w.file, "{} {} {} {} {}", s[0], s[1], s[2], s[3], *p as u8) {
+                    write_error = Some(e);
+                    return ControlFlow::Break(());
                 }
             }
-            if INTERRUPTED.load(Ordering::SeqCst) {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        })
-        .map_err(|e| e.to_string())?;
+        }
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })?;
     bar.finish_and_clear();
     if let Some(e) = write_error {
-        return Err(format!("survivors file: {e}"));
+        return Err(CliError::Survivors(e));
     }
     if out.interrupted {
-        return Err("interrupted".to_string()); // the partial survivors file is dropped (removed)
+        return Err(CliError::Interrupted); // the partial survivors file is dropped (removed)
     }
     if let Some(w) = writer {
         begin_output();
@@ -380,21 +400,15 @@ fn run_screen(a: ScreenArgs) -> CliResult {
     let inputs = expand_inputs(&a.meshes)?;
     let Some(jsonl) = &a.batch.jsonl else {
         if a.batch.shard.is_some() {
-            return Err("--shard needs --jsonl FILE".to_string());
+            return Err(CliError::Usage("--shard needs --jsonl FILE"));
         }
         let [path] = &inputs[..] else {
-            return Err(format!(
-                "{} meshes given: screening several needs --jsonl FILE",
-                inputs.len()
-            ));
+            return Err(CliError::SeveralMeshes(inputs.len()));
         };
         let summary = screen_one(path, &a, a.survivors.as_deref())?;
         begin_output();
         return match &a.json {
-            Some(t) => write_output(
-                t,
-                &(serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n"),
-            ),
+            Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary)? + "\n")),
             None => {
                 let c = &summary["counts"];
                 let t = &summary["timings_ms"];
@@ -423,7 +437,9 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         };
     };
     if a.survivors.is_some() || a.json.is_some() {
-        return Err("--jsonl writes one line per mesh; --json and --survivors go with a single mesh".to_string());
+        return Err(CliError::Usage(
+            "--jsonl writes one line per mesh; --json and --survivors go with a single mesh",
+        ));
     }
     let inputs = select_shard(inputs, a.batch.shard);
     run_batch(&inputs, jsonl, quadgrasp::batch::SCREEN_SCHEMA, "screened", |path| {
@@ -437,10 +453,7 @@ fn run_faces(a: FacesArgs) -> CliResult {
         Some(t) => {
             let v =
                 serde_json::json!({"schema": "quadgrasp.faces/1", "mesh": object.name, "faces": object.face_json()});
-            write_output(
-                t,
-                &(serde_json::to_string_pretty(&v).map_err(|e| e.to_string())? + "\n"),
-            )
+            write_output(t, &(serde_json::to_string_pretty(&v)? + "\n"))
         }
         None => {
             say!("{}: {} faces", object.name, object.faces.len());
@@ -461,12 +474,15 @@ fn run_faces(a: FacesArgs) -> CliResult {
 }
 
 fn run_evaluate(a: EvaluateArgs) -> CliResult {
-    let text = std::fs::read_to_string(&a.grasp).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
-    let contacts =
-        quadgrasp::evaluate::parse_contacts(&text, a.grasp_index).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
+    let text = std::fs::read_to_string(&a.grasp).map_err(CliError::file(&a.grasp))?;
+    let input = |source| CliError::Input {
+        path: a.grasp.clone(),
+        source,
+    };
+    let contacts = quadgrasp::evaluate::parse_contacts(&text, a.grasp_index).map_err(input)?;
     // a plan's own μ, c_m and position mode, so that its grasps score as they were reported
     let plan: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-    let fields = quadgrasp::evaluate::plan_settings(&plan).map_err(|e| format!("{}: {e}", a.grasp.display()))?;
+    let fields = quadgrasp::evaluate::plan_settings(&plan).map_err(input)?;
     let object = load(&a.mesh)?;
     let options = PlanOptions {
         mu: a.mu.or(fields.mu).unwrap_or(0.36),
@@ -474,10 +490,10 @@ fn run_evaluate(a: EvaluateArgs) -> CliResult {
         position: fields.position.unwrap_or_default(),
         ..PlanOptions::default()
     };
-    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let planner = Planner::new(&object, options)?;
     let mut report = quadgrasp::evaluate::evaluate(&planner, &contacts)?;
     let regions_text = match &a.regions {
-        Some(p) => Some(std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?),
+        Some(p) => Some(std::fs::read_to_string(p).map_err(CliError::file(p))?),
         None => None,
     };
     quadgrasp::evaluate::add_region_check(
@@ -486,42 +502,35 @@ fn run_evaluate(a: EvaluateArgs) -> CliResult {
         a.grasp_index,
         object.mass.bbox_diagonal,
     )?;
-    write_output(
-        "-",
-        &(serde_json::to_string_pretty(&report).map_err(|e| e.to_string())? + "\n"),
-    )
+    write_output("-", &(serde_json::to_string_pretty(&report)? + "\n"))
 }
 
 fn run_optimum(a: OptimumArgs) -> CliResult {
     if a.points == 0 {
-        return Err("--points must be at least 1".to_string());
+        return Err(CliError::Usage("--points must be at least 1"));
     }
     let object = load(&a.mesh)?;
     let options = PlanOptions {
         mu: a.mu,
         ..PlanOptions::default()
     };
-    let planner = Planner::new(&object, options).map_err(|e| e.to_string())?;
+    let planner = Planner::new(&object, options)?;
     let sets: Vec<[usize; 4]> = match &a.faces {
         Some(f) => {
-            let ids: [usize; 4] = f[..]
-                .try_into()
-                .map_err(|_| format!("--faces needs four face ids, got {}", f.len()))?;
+            let ids: [usize; 4] = f[..].try_into().map_err(|_| CliError::FaceCount(f.len()))?;
             if let Some(bad) = ids.iter().find(|&&i| i >= object.faces.len()) {
-                return Err(format!(
-                    "--faces: face {bad} does not exist (the object has {} faces)",
-                    object.faces.len()
-                ));
+                return Err(CliError::NoSuchFace {
+                    face: *bad,
+                    faces: object.faces.len(),
+                });
             }
             if (0..4).any(|i| (i + 1..4).any(|j| ids[i] == ids[j])) {
-                return Err("--faces: the four faces must be distinct".to_string());
+                return Err(CliError::Usage("--faces: the four faces must be distinct"));
             }
             vec![ids]
         }
         None => {
-            let outcome = planner
-                .screen(&mut quadgrasp::screen::cpu::CpuScreen::default())
-                .map_err(|e| e.to_string())?;
+            let outcome = planner.screen(&mut quadgrasp::screen::cpu::CpuScreen::default())?;
             planner.best_sets(&outcome, a.sets).iter().map(|s| s.faces).collect()
         }
     };
@@ -555,10 +564,7 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
         "sets": results,
     });
     match &a.json {
-        Some(t) => write_output(
-            t,
-            &(serde_json::to_string_pretty(&out).map_err(|e| e.to_string())? + "\n"),
-        ),
+        Some(t) => write_output(t, &(serde_json::to_string_pretty(&out)? + "\n")),
         None => {
             for r in out["sets"].as_array().into_iter().flatten() {
                 say!(

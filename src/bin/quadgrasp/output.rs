@@ -2,6 +2,7 @@
 //! and pictures.
 
 use crate::args::PictureArgs;
+use crate::error::CliError;
 use crate::CliResult;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions};
@@ -16,7 +17,7 @@ pub(crate) fn write_output(target: &str, text: &str) -> CliResult {
         return out
             .write_all(text.as_bytes())
             .and_then(|_| out.flush())
-            .map_err(|e| format!("stdout: {e}"));
+            .map_err(CliError::Stdout);
     }
     write_atomically(Path::new(target), text.as_bytes())
 }
@@ -30,7 +31,7 @@ pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> CliResult {
     ));
     std::fs::write(&tmp, bytes)
         .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(CliError::file(path))
 }
 
 /// Set once outputs start being written: from then on the time limit no longer applies, so a run ends
@@ -45,7 +46,11 @@ pub(crate) static PARTIAL_FILES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mut
 pub(crate) fn start_time_limit(limit: Option<f64>, what: &str, left: &'static str) -> CliResult {
     let Some(secs) = limit else { return Ok(()) };
     if !(secs.is_finite() && secs > 0.0 && secs < 1e9) {
-        return Err(format!("--time-limit must be a positive number of seconds, got {secs}"));
+        return Err(CliError::OutOfRange {
+            flag: "--time-limit",
+            range: "a positive number of seconds",
+            got: secs,
+        });
     }
     let what = what.to_string();
     std::thread::spawn(move || {
@@ -78,13 +83,13 @@ pub(crate) fn write_pictures(report: &PlanReport, p: &PictureArgs) -> CliResult 
         all: p.all,
     };
     if let Some(path) = &p.svg {
-        write_atomically(path, render_svg(report, &opts).map_err(|e| e.to_string())?.as_bytes())?;
+        write_atomically(path, render_svg(report, &opts)?.as_bytes())?;
     }
     if let Some(path) = &p.png {
-        write_atomically(path, &render_png(report, &opts).map_err(|e| e.to_string())?)?;
+        write_atomically(path, &render_png(report, &opts)?)?;
     }
     if let Some(path) = &p.gltf {
-        write_atomically(path, &render_glb(report, p.grasp).map_err(|e| e.to_string())?)?;
+        write_atomically(path, &render_glb(report, p.grasp)?)?;
     }
     Ok(())
 }
@@ -175,9 +180,9 @@ pub(crate) struct PartialFile {
 }
 
 impl PartialFile {
-    pub(crate) fn create(target: &Path) -> Result<PartialFile, String> {
+    pub(crate) fn create(target: &Path) -> Result<PartialFile, CliError> {
         let tmp = target.with_extension("partial");
-        let file = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        let file = std::fs::File::create(&tmp).map_err(CliError::file(&tmp))?;
         PARTIAL_FILES
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -190,8 +195,8 @@ impl PartialFile {
     }
 
     pub(crate) fn commit(mut self) -> CliResult {
-        self.file.flush().map_err(|e| format!("{}: {e}", self.tmp.display()))?;
-        std::fs::rename(&self.tmp, &self.target).map_err(|e| format!("{}: {e}", self.target.display()))?;
+        self.file.flush().map_err(CliError::file(&self.tmp))?;
+        std::fs::rename(&self.tmp, &self.target).map_err(CliError::file(&self.target))?;
         self.tmp = PathBuf::new(); // nothing left to clean up
         Ok(())
     }
