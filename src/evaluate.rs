@@ -222,11 +222,11 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, E
             normal: normals[k],
         })
         .collect();
-    let metrics = grasp_metrics(&cps, planner.options.mu, &planner.frame);
+    let metrics = grasp_metrics(&cps, planner.options.friction.mu, &planner.frame);
     let mut out = json!({
         "schema": "quadgrasp.evaluate/1",
         "mesh": object.name,
-        "mu": planner.options.mu,
+        "mu": planner.options.friction.mu,
         "center_of_mass": to_array(&planner.frame.center_of_mass),
         "torque_scale": planner.frame.torque_scale,
         "contacts": (0..4).map(|k| json!({"face": faces[k], "point": contacts[k].point, "normal": to_array(&normals[k])})).collect::<Vec<_>>(),

@@ -8,11 +8,11 @@
 //!
 //! ```
 //! use quadgrasp::{pick_backend, BackendChoice, ContactRule, GraspType};
-//! use quadgrasp::{Object, PlanOptions, Planner, PositionMode};
+//! use quadgrasp::{Friction, Object, PlanOptions, Planner, PositionMode};
 //!
 //! let object = Object::load(std::path::Path::new("examples/meshes/tetrahedron.obj"))?;
 //! let options = PlanOptions {
-//!     mu: 0.5,
+//!     friction: Friction::new(0.5).expect("0 < μ <= 1e6"),
 //!     position: PositionMode::Exact,
 //!     contacts: ContactRule::Paper,
 //!     ..PlanOptions::default()
@@ -26,8 +26,9 @@
 //!     assert!(grasp.force_closure && grasp.equilibrium_residual <= 1e-9);
 //! }
 //! // Bad input is an error, never a panic.
-//! let bad = PlanOptions { mu: -1.0, ..PlanOptions::default() };
-//! assert!(Planner::new(&object, bad).is_err());
+//! assert!(Friction::new(-1.0).is_err());
+//! let few_sets = PlanOptions { top: 0, ..PlanOptions::default() };
+//! assert!(Planner::new(&object, few_sets).is_err());
 //! # Ok::<(), quadgrasp::PlanError>(())
 //! ```
 //!

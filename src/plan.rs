@@ -4,7 +4,7 @@
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
 use crate::core::tolerance::{CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, UNDERFLOW};
-use crate::core::{ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
+use crate::core::{BadFriction, ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
@@ -30,8 +30,8 @@ pub enum PlanError {
     Faces(#[from] FaceError),
     #[error("{0}")]
     Screen(#[from] ScreenError),
-    #[error("friction coefficient must be a number > 0 and <= {MAX_MU:e}, got {0}")]
-    BadFriction(f64),
+    #[error(transparent)]
+    BadFriction(#[from] BadFriction),
     #[error("--inset must be in [0, 1), got {0}")]
     BadInset(f64),
     #[error("center of mass must be finite, got {0:?}")]
@@ -45,10 +45,6 @@ pub enum PlanError {
     #[error("--finger-radius must be a finite number >= 0, got {0}")]
     BadFingerRadius(f64),
 }
-
-/// Largest friction coefficient accepted: the cone's half-angle is then 90° − 1e-6 rad; beyond about
-/// 1e15 the exact-cone programme fails outright (closure false while ε > 0).
-pub const MAX_MU: f64 = 1e6;
 
 /// A loaded object: its mesh, planar convex faces and mass properties.
 #[derive(Clone, Debug)]
@@ -120,7 +116,8 @@ impl Object {
 /// Options of `plan` and `screen` (docs/method.md §4 flags).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanOptions {
-    pub mu: f64,
+    /// Coulomb friction at every contact.
+    pub friction: Friction,
     /// User-given centre of mass; the volume centroid otherwise.
     pub center_of_mass: Option<Vec3>,
     /// Each face is shrunk about its centroid by this fraction before contacts are placed on it, so
@@ -183,7 +180,7 @@ impl SearchMode {}
 impl Default for PlanOptions {
     fn default() -> Self {
         PlanOptions {
-            mu: 0.36,
+            friction: Friction::new(0.36).expect("a valid μ"),
             center_of_mass: None,
             inset: 0.05,
             top: 10,
@@ -228,6 +225,7 @@ pub type SurvivorSink<'a> = dyn FnMut(&[(FaceSet, bool)]) -> ControlFlow<()> + '
 pub struct Planner<'a> {
     pub object: &'a Object,
     pub options: PlanOptions,
+    /// `options.friction`, at hand for the stages (the search reads it as a field).
     pub friction: Friction,
     pub frame: WrenchFrame,
     /// Inset face polygons in scaled coordinates (x − c_m)/r_max.
@@ -239,9 +237,7 @@ pub struct Planner<'a> {
 
 impl<'a> Planner<'a> {
     pub fn new(object: &'a Object, options: PlanOptions) -> Result<Planner<'a>, PlanError> {
-        let friction = Friction::new(options.mu)
-            .filter(|_| options.mu <= MAX_MU)
-            .ok_or(PlanError::BadFriction(options.mu))?;
+        let friction = options.friction;
         if !(options.inset >= 0.0 && options.inset < 1.0) {
             return Err(PlanError::BadInset(options.inset));
         }
@@ -528,7 +524,7 @@ impl<'a> Planner<'a> {
         Ok(PlanReport {
             schema: PLAN_SCHEMA.to_string(),
             mesh: self.object.name.clone(),
-            mu: self.options.mu,
+            mu: self.options.friction.mu,
             center_of_mass: to_array(&com),
             torque_scale: self.frame.torque_scale,
             backend,
@@ -620,7 +616,7 @@ impl<'a> Planner<'a> {
         optimize_contacts(
             polygons,
             &normals,
-            self.options.mu,
+            self.options.friction.mu,
             &unit,
             &seeds,
             &SearchOptions::default(),
@@ -681,7 +677,8 @@ impl Planner<'_> {
                 normal: normals[k],
             })
             .collect();
-        serde_json::to_value(grasp_metrics(&contacts, self.options.mu, &self.frame)).expect("metrics serialise")
+        serde_json::to_value(grasp_metrics(&contacts, self.options.friction.mu, &self.frame))
+            .expect("metrics serialise")
     }
 }
 

@@ -236,7 +236,7 @@ pub fn grasp_regions(
     contact_regions(
         &contacts,
         std::array::from_fn(|k| &polygons[k][..]),
-        planner.options.mu,
+        planner.options.friction.mu,
         &planner.frame,
         options,
     )

@@ -7,6 +7,7 @@ use proptest::prelude::*;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{parse_mesh, TriMesh};
 use quadgrasp::plan::{Object, PlanOptions, Planner};
+use quadgrasp::Friction;
 
 const SEEDS: [&str; 6] = [
     "tetrahedron.obj",
@@ -336,7 +337,7 @@ proptest! {
     ) {
         let cube = seed(1);
         let object = Object::from_mesh("cube".into(), cube).unwrap();
-        let planner = Planner::new(&object, PlanOptions { mu, ..Default::default() }).unwrap();
+        let planner = Planner::new(&object, PlanOptions { friction: Friction::new(mu).unwrap(), ..Default::default() }).unwrap();
         // contacts on the four faces x = ±1, y = ±1 with coordinates from `values`
         let contacts: Vec<serde_json::Value> = (0..4)
             .map(|c| {

@@ -201,7 +201,7 @@ fn more_friction_never_loses_a_set() {
         let r = plan_object(
             &object,
             PlanOptions {
-                mu,
+                friction: Friction::new(mu).unwrap(),
                 top: 1,
                 search: SearchMode::Exhaustive,
                 ..PlanOptions::default()

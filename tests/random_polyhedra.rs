@@ -21,7 +21,7 @@ proptest! {
     ) {
         let Some(object) = random_polyhedron(&points) else { return Ok(()) };
         let position = if paper { PositionMode::Paper } else { PositionMode::Exact };
-        let report = plan_object(&object, PlanOptions { mu, position, top: 2, search: SearchMode::Exhaustive, ..PlanOptions::default() });
+        let report = plan_object(&object, PlanOptions { friction: Friction::new(mu).unwrap(), position, top: 2, search: SearchMode::Exhaustive, ..PlanOptions::default() });
         // brute-force δ recount of the orientation survivors
         let fr = Friction::new(mu).unwrap();
         let n = object.faces.len();

@@ -8,6 +8,7 @@ use proptest::prelude::*;
 use quadgrasp::core::ContactRule;
 use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{Object, PlanOptions, SearchMode};
+use quadgrasp::Friction;
 
 /// The two searches' face sets, serialised (bit-exact comparison of every number).
 fn both(object: &Object, options: PlanOptions) -> (String, String) {
@@ -36,7 +37,7 @@ fn best_first_equals_exhaustive_on_every_bundled_mesh() {
                     continue; // 1.6 M sets: one setting is enough for the exhaustive reference
                 }
                 let options = PlanOptions {
-                    mu,
+                    friction: Friction::new(mu).unwrap(),
                     center_of_mass: com,
                     top: 10,
                     ..PlanOptions::default()
@@ -98,7 +99,7 @@ proptest! {
     ) {
         let Some(object) = random_polyhedron(&points) else { return Ok(()) };
         let com = off.map(|o| object.mass.center_of_mass + Vec3::from(o));
-        let (best_first, exhaustive) = both(&object, PlanOptions { mu, center_of_mass: com, top: 10, ..PlanOptions::default() });
+        let (best_first, exhaustive) = both(&object, PlanOptions { friction: Friction::new(mu).unwrap(), center_of_mass: com, top: 10, ..PlanOptions::default() });
         prop_assert_eq!(best_first, exhaustive, "{} faces", object.faces.len());
     }
 }

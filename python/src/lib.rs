@@ -114,7 +114,7 @@ fn plan_options(
     inset: f64,
 ) -> PyResult<PlanOptions> {
     Ok(PlanOptions {
-        mu,
+        friction: Friction::new(mu).map_err(value_error)?,
         center_of_mass: com.map(Vec3::from),
         inset,
         top,
@@ -312,7 +312,7 @@ impl NativeObject {
             }
         }
         let options = PlanOptions {
-            mu,
+            friction: Friction::new(mu).map_err(value_error)?,
             center_of_mass: com.map(Vec3::from),
             ..PlanOptions::default()
         };

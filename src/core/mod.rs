@@ -9,7 +9,7 @@ mod grasp;
 pub mod tolerance;
 
 pub use frame::WrenchFrame;
-pub use friction::Friction;
+pub use friction::{BadFriction, Friction, MAX_MU};
 pub use grasp::{ContactRule, GraspType};
 
 /// A name that is not one of a choice's (`--backend`, `--position`, `--contacts`).

@@ -2,6 +2,7 @@
 //! with exit status 1.
 
 use quadgrasp::batch::BatchError;
+use quadgrasp::core::BadFriction;
 use quadgrasp::evaluate::EvaluateError;
 use quadgrasp::regions::RegionError;
 use quadgrasp::render::RenderError;
@@ -12,6 +13,8 @@ use std::path::PathBuf;
 pub(crate) enum CliError {
     #[error(transparent)]
     Plan(#[from] PlanError),
+    #[error(transparent)]
+    Friction(#[from] BadFriction),
     #[error(transparent)]
     Batch(#[from] BatchError),
     #[error(transparent)]

@@ -25,6 +25,7 @@ use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{PlanOptions, Planner, SearchMode};
 use quadgrasp::regions::{grasp_regions, inset_face, polygon_inradius, RegionOptions};
 use quadgrasp::report::{PlanReport, PLAN_SCHEMA};
+use quadgrasp::Friction;
 use std::io::Write;
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -78,7 +79,7 @@ fn main() -> ExitCode {
 
 fn run_plan(a: PlanArgs) -> CliResult {
     let options = PlanOptions {
-        mu: a.common.mu,
+        friction: Friction::new(a.common.mu)?,
         center_of_mass: a.com,
         inset: a.inset,
         top: a.top,
@@ -232,7 +233,7 @@ fn run_regions(a: RegionsArgs) -> CliResult {
     let mut report = read_plan(&a.plan)?;
     let object = load(&a.mesh)?;
     let options = PlanOptions {
-        mu: report.mu,
+        friction: Friction::new(report.mu)?,
         center_of_mass: Some(Vec3::from(report.center_of_mass)),
         inset: a.inset,
         ..PlanOptions::default()
@@ -338,7 +339,7 @@ fn install_interrupt_handler() {
 fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<serde_json::Value, CliError> {
     let object = load(path)?;
     let options = PlanOptions {
-        mu: a.mu,
+        friction: Friction::new(a.mu)?,
         position: a.position,
         ..PlanOptions::default()
     };
@@ -485,7 +486,7 @@ fn run_evaluate(a: EvaluateArgs) -> CliResult {
     let fields = quadgrasp::evaluate::plan_settings(&plan).map_err(input)?;
     let object = load(&a.mesh)?;
     let options = PlanOptions {
-        mu: a.mu.or(fields.mu).unwrap_or(0.36),
+        friction: Friction::new(a.mu.or(fields.mu).unwrap_or(0.36))?,
         center_of_mass: a.com.or(fields.center_of_mass),
         position: fields.position.unwrap_or_default(),
         ..PlanOptions::default()
@@ -511,7 +512,7 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
     }
     let object = load(&a.mesh)?;
     let options = PlanOptions {
-        mu: a.mu,
+        friction: Friction::new(a.mu)?,
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options)?;
