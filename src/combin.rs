@@ -1,6 +1,6 @@
 //! Ranks of 4-face sets. A set is `[a, b, c, d]` with `a < b < c < d`; its rank is its position in
 //! lexicographic order among all C(n, 4) sets. Ranks are u64: C(n, 4) exceeds u32 past 568 faces.
-//! The GPU kernels use the same arithmetic (`shaders/include/combin.wgsl`).
+//! The GPU kernels use the same arithmetic (`screen/shader/combin.wgsl`).
 
 /// Binomial coefficient C(n, k) for k ≤ 4, exact in u64 for every n this crate accepts (n < 2^16).
 pub fn binomial(n: u64, k: u32) -> u64 {

@@ -4,7 +4,7 @@
 //! A tolerance is relative unless its doc says otherwise: it is multiplied by the natural scale of
 //! the quantity (the object's bounding-box diagonal, a face's size, a matrix norm; 1 for unit
 //! vectors), raised to the quantity's dimension. The f32 constants are shared with the WGSL kernels;
-//! a test in `screen::wgsl` parses every constant of the shaders and compares it with these.
+//! a test in `screen::shader` parses every constant of the shaders and compares it with these.
 
 // Generic scales.
 
@@ -65,10 +65,10 @@ pub const SEGMENT_GRAM_ZERO: f64 = 1e-14;
 /// candidate axis.
 pub const CONE_SLACK: f64 = 1e-13;
 /// Absolute margin (f32) of every certain decision of the f32 screen; why it is safe is in
-/// `screen::kernel`. Shared with `shaders/include/hull.wgsl`.
+/// `screen::cpu::hull`. Shared with `screen/shader/hull.wgsl`.
 pub const SCREEN_MARGIN: f32 = 1e-5;
 /// Absolute (f32): a nearest point of the normals' hull with squared norm below this is the origin,
-/// and gives no failure certificate. Shared with `shaders/include/hull.wgsl`.
+/// and gives no failure certificate. Shared with `screen/shader/hull.wgsl`.
 pub const SCREEN_MIN_D2: f32 = 1e-12;
 
 // Position.

@@ -1,5 +1,5 @@
-//! The wgpu screen. The kernel (`shaders/orientation.wgsl`) drops only sets it can certify as failing
-//! (see [`super::kernel`]); every other set is decided again on the CPU by the same f64 test as
+//! The wgpu screen. The kernel (`shader/orientation.wgsl`) drops only sets it can certify as failing
+//! (see [`super::cpu::hull`]); every other set is decided again on the CPU by the same f64 test as
 //! [`super::cpu::CpuScreen`], so both screens return identical survivor lists by construction.
 //!
 //! Memory budget: one chunk at a time. Device memory is the normals (16 B per face) plus two
@@ -7,9 +7,9 @@
 //! survivors. With [`GpuConfig::default`] (chunks of 2^22 sets) that is 64 MiB on the device and at
 //! most 64 MiB on the host, whatever the mesh.
 
+use super::cpu::hull::{to_f32, CLASS_FAIL};
 use super::cpu::TripleMemo;
-use super::kernel::{to_f32, CLASS_FAIL};
-use super::wgsl::{combin_debug_source, orientation_source, PER_THREAD, WORKGROUP};
+use super::shader::{combin_debug_source, orientation_source, PER_THREAD, WORKGROUP};
 use super::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use crate::combin::set_count;
 use crate::core::Friction;

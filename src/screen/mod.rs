@@ -8,9 +8,8 @@
 pub mod cpu;
 #[cfg(feature = "gpu")]
 pub mod gpu;
-pub mod kernel;
+pub mod shader;
 pub mod throughput;
-pub mod wgsl;
 
 use crate::core::{Friction, UnknownName};
 use crate::geom::Vec3;

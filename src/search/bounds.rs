@@ -15,7 +15,7 @@ use super::clusters::ClusterVolumes;
 use super::stream::Bound;
 use crate::geom::Vec3;
 use crate::quality::{Normalizers, R_E_MAX};
-use crate::screen::kernel::{to_f32, V3};
+use crate::screen::cpu::hull::{to_f32, V3};
 use std::f64::consts::PI;
 
 /// Relative widening of every bound (and narrowing of every lower bound).

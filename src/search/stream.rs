@@ -6,7 +6,7 @@
 use super::bounds::Prep;
 use crate::combin::binomial;
 use crate::core::FaceSet;
-use crate::screen::kernel::{certifies, class_of, classify_set, triple_certificate, CLASS_FAIL};
+use crate::screen::cpu::hull::{certifies, class_of, classify_set, triple_certificate, CLASS_FAIL};
 use rayon::prelude::*;
 use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;

@@ -1,4 +1,4 @@
-//! The f32 orientation classification, written twice: here in Rust and in `shaders/include/hull.wgsl`,
+//! The f32 orientation classification, written twice: here in Rust and in `shader/hull.wgsl`,
 //! with the same function names, so that tests can compare the two set by set and so that the CPU
 //! screen can use it as a prefilter.
 //!

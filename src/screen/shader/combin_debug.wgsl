@@ -1,5 +1,5 @@
-// Test kernel for include/combin.wgsl: for rank base + i, the unranked set and its rank again.
-// Needs include/combin.wgsl (concatenated by the host).
+// Test kernel for combin.wgsl: for rank base + i, the unranked set and its rank again.
+// Needs combin.wgsl (concatenated by the host).
 
 struct DebugParams {
     base: vec2<u32>,

@@ -1,7 +1,7 @@
 // Orientation screen: each invocation classifies PER_THREAD consecutive ranks of one chunk and
 // appends the sets that are not certain fails to `out` through an atomic counter. The counter keeps
 // counting past `capacity`, so the host sees an overflow and reruns the chunk (never truncates).
-// Needs include/combin.wgsl and include/hull.wgsl (concatenated by the host).
+// Needs combin.wgsl and hull.wgsl (concatenated by the host); its CPU twin is src/screen/cpu/orientation.rs.
 
 struct Params {
     base: vec2<u32>,     // first rank of the chunk

@@ -1,19 +1,21 @@
-//! WGSL sources of the GPU kernels, with their shared includes concatenated in (WGSL has no
-//! `#include`). Kept outside the `gpu` feature so that the shaders are validated in every build.
+//! WGSL sources of the GPU kernels, each beside this loader and twinned by the file of the same name
+//! in `screen/cpu/`, with their shared parts concatenated in (WGSL has no `#include`). Kept outside
+//! the `gpu` feature so that the shaders are validated in every build, and the one place where the
+//! constants they share with Rust are checked.
 
 /// u64 rank arithmetic on two u32, unrank/rank/next (mirror of `crate::combin`).
-pub const COMBIN: &str = include_str!("../../shaders/include/combin.wgsl");
-/// f32 classification (mirror of `super::kernel`).
-pub const HULL: &str = include_str!("../../shaders/include/hull.wgsl");
+pub const COMBIN: &str = include_str!("combin.wgsl");
+/// f32 classification (mirror of [`super::cpu::hull`]).
+pub const HULL: &str = include_str!("hull.wgsl");
 
 /// The orientation screen kernel (entry point `screen`).
 pub fn orientation_source() -> String {
-    [COMBIN, HULL, include_str!("../../shaders/orientation.wgsl")].concat()
+    [COMBIN, HULL, include_str!("orientation.wgsl")].concat()
 }
 
 /// The rank round-trip test kernel (entry point `unrank_check`).
 pub fn combin_debug_source() -> String {
-    [COMBIN, include_str!("../../shaders/combin_debug.wgsl")].concat()
+    [COMBIN, include_str!("combin_debug.wgsl")].concat()
 }
 
 /// Invocations per workgroup and consecutive ranks per invocation of `screen` (as in the WGSL).
@@ -35,7 +37,7 @@ mod tests {
     /// The Rust twin of every constant the shaders declare, by its WGSL name.
     fn rust_twin(name: &str) -> Option<naga::Literal> {
         use crate::core::tolerance::{SCREEN_MARGIN, SCREEN_MIN_D2};
-        use crate::screen::kernel::{CLASS_FAIL, CLASS_PASS, CLASS_UNCERTAIN, HINT_INSIDE};
+        use crate::screen::cpu::hull::{CLASS_FAIL, CLASS_PASS, CLASS_UNCERTAIN, HINT_INSIDE};
         use naga::Literal::{F32, U32};
         Some(match name {
             "CLASS_FAIL" => U32(CLASS_FAIL),

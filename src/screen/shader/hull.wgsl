@@ -1,11 +1,11 @@
-// f32 orientation classification (mirror of src/screen/kernel.rs; same names, same steps; the
+// f32 orientation classification (mirror of src/screen/cpu/hull.rs; same names, same steps; the
 // rigour argument for SCREEN_MARGIN is in that file's module doc).
 
 const CLASS_FAIL: u32 = 0u;
 const CLASS_PASS: u32 = 1u;
 const CLASS_UNCERTAIN: u32 = 2u;
 const HINT_INSIDE: u32 = 15u;
-// Both are crate::core::tolerance's; a test in src/screen/wgsl.rs compares every constant here.
+// Both are crate::core::tolerance's; a test in src/screen/shader/mod.rs compares every constant here.
 const SCREEN_MARGIN: f32 = 1e-5;
 const SCREEN_MIN_D2: f32 = 1e-12;
 

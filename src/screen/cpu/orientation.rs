@@ -1,12 +1,12 @@
-//! The CPU screen: rank chunks in parallel with rayon. Each set goes through the f32 prefilter of
-//! [`super::kernel`] (certain fails are dropped) and everything else is decided by the exact f64 test.
+//! The CPU screen (the twin of `shader/orientation.wgsl`): rank chunks in parallel with rayon. Each
+//! set goes through the f32 prefilter of [`super::hull`] (certain fails are dropped) and everything else is decided by the exact f64 test.
 
-use super::kernel::{certifies, class_of, classify_set, hint_of, to_f32, triple_certificate, CLASS_FAIL, V3};
-use super::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
+use super::hull::{certifies, class_of, classify_set, hint_of, to_f32, triple_certificate, CLASS_FAIL, V3};
 use crate::combin::{next_set, set_count, unrank_set};
 use crate::core::Friction;
 use crate::geom::Vec3;
 use crate::orientation::{passes_delta_hinted, triple_passes};
+use crate::screen::{FaceSet, OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 
