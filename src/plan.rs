@@ -13,7 +13,9 @@ use crate::optimize::{optimize_contacts, OptimizedContacts, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
-use crate::report::{ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, PlanReport, Timings, PLAN_SCHEMA};
+use crate::report::{
+    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, PlanReport, Timings, PLAN_SCHEMA,
+};
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
 use rayon::prelude::*;
@@ -669,16 +671,15 @@ impl<'a> Planner<'a> {
 }
 
 impl Planner<'_> {
-    /// The standard metrics of a grasp (docs/method.md §3 conventions), as the report's JSON object.
-    pub fn metrics_of(&self, points: &[Vec3; 4], normals: &[Vec3; 4]) -> serde_json::Value {
+    /// The standard metrics of a grasp (docs/method.md §3 conventions), as the report records them.
+    pub fn metrics_of(&self, points: &[Vec3; 4], normals: &[Vec3; 4]) -> MetricsJson {
         let contacts: Vec<ContactPoint> = (0..4)
             .map(|k| ContactPoint {
                 point: points[k],
                 normal: normals[k],
             })
             .collect();
-        serde_json::to_value(grasp_metrics(&contacts, self.options.friction.mu, &self.frame))
-            .expect("metrics serialise")
+        MetricsJson::from(&grasp_metrics(&contacts, self.options.friction.mu, &self.frame))
     }
 }
 

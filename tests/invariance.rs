@@ -60,7 +60,7 @@ fn assert_same_up_to(a: &PlanReport, b: &PlanReport, map: impl Fn(&Vec3) -> Vec3
         let (mg, mh) = (g.metrics.as_ref().unwrap(), h.metrics.as_ref().unwrap());
         // ε with a linearised cone depends on how the pyramid is turned about the normal (docs/method.md §3
         // fixes its tangent basis in world axes), so compare the exact-cone margin instead
-        let e = |m: &serde_json::Value| m["exact_cone_margin"].as_f64().unwrap();
+        let e = |m: &quadgrasp::report::MetricsJson| m.exact_cone_margin.unwrap();
         assert!((e(mg) - e(mh)).abs() < 1e-6, "margin {} vs {}", e(mg), e(mh));
     }
 }

@@ -18,7 +18,7 @@ fn run(args: &[&str]) -> Output {
 }
 
 fn eps(g: &GraspJson) -> f64 {
-    g.metrics.as_ref().unwrap()["epsilon_l1_m4"].as_f64().unwrap()
+    g.metrics.as_ref().unwrap().epsilon_l1_m4.unwrap()
 }
 
 fn optimized(report: &PlanReport) -> &GraspJson {

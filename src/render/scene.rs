@@ -288,11 +288,7 @@ fn legend(report: &PlanReport, grasp: Option<usize>, layout: &PanelLayout, heigh
                 Some(q) => format!("Q = {} (set rank {})", fixed(q, 4), g.face_set_rank),
                 None => format!("Q = n/a (set rank {})", g.face_set_rank),
             };
-            let eps = g
-                .metrics
-                .as_ref()
-                .and_then(|m| m.get("epsilon_l1_m4"))
-                .and_then(|v| v.as_f64());
+            let eps = g.metrics.as_ref().and_then(|m| m.epsilon_l1_m4);
             if let Some(e) = eps {
                 line.push_str(&format!(", ε L1 = {}", fixed(e, 4)));
             }

@@ -134,11 +134,7 @@ pub(crate) fn print_plan_summary(r: &PlanReport) {
         );
     }
     for g in &r.grasps {
-        let eps = g
-            .metrics
-            .as_ref()
-            .and_then(|m| m["epsilon_l1_m4"].as_f64())
-            .unwrap_or(f64::NAN);
+        let eps = g.metrics.as_ref().and_then(|m| m.epsilon_l1_m4).unwrap_or(f64::NAN);
         say!(
             "  grasp {:<11} ({:<9}) on {:?}: eps_L1 {:.4}, residual {:.2e}, force closure {}",
             g.grasp_type.name(),
