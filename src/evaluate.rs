@@ -8,10 +8,11 @@ use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
 use crate::plan::{Object, PlanError, Planner};
 use crate::position::PositionMode;
+use crate::report::{EvaluateReport, EvaluatedContact, MetricsJson, RegionCheckJson, SetQualityJson, EVALUATE_SCHEMA};
 use crate::screen::cpu::CpuScreen;
 use crate::verify::verify_grasp;
 use serde::Deserialize;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 /// Why a given grasp cannot be evaluated: each message names the contact or field at fault.
 #[derive(Debug, thiserror::Error)]
@@ -207,7 +208,7 @@ pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, Eval
 
 /// The evaluation report: faces, metrics, force closure, the forces' equilibrium when given, and the
 /// paper's Q of the face set when it is a valid set (found by screening the object with `planner`).
-pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, EvaluateError> {
+pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<EvaluateReport, EvaluateError> {
     let object = planner.object;
     let faces: Vec<usize> = contacts
         .iter()
@@ -223,16 +224,27 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, E
         })
         .collect();
     let metrics = grasp_metrics(&cps, planner.options.friction.mu, &planner.frame);
-    let mut out = json!({
-        "schema": "quadgrasp.evaluate/1",
-        "mesh": object.name,
-        "mu": planner.options.friction.mu,
-        "center_of_mass": to_array(&planner.frame.center_of_mass),
-        "torque_scale": planner.frame.torque_scale,
-        "contacts": (0..4).map(|k| json!({"face": faces[k], "point": contacts[k].point, "normal": to_array(&normals[k])})).collect::<Vec<_>>(),
-        "force_closure": force_closure(&metrics),
-        "metrics": metrics,
-    });
+    let mut out = EvaluateReport {
+        center_of_mass: to_array(&planner.frame.center_of_mass),
+        contacts: (0..4)
+            .map(|k| EvaluatedContact {
+                face: faces[k],
+                normal: to_array(&normals[k]),
+                point: contacts[k].point,
+            })
+            .collect(),
+        equilibrium_residual: None,
+        face_set: None,
+        force_closure: force_closure(&metrics),
+        forces_in_cones: None,
+        in_regions: None,
+        magnitudes: None,
+        mesh: object.name.clone(),
+        metrics: MetricsJson::from(&metrics),
+        mu: planner.options.friction.mu,
+        schema: EVALUATE_SCHEMA,
+        torque_scale: planner.frame.torque_scale,
+    };
     match contacts.iter().filter(|c| c.force.is_some()).count() {
         0 => {}
         4 => {
@@ -251,13 +263,13 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Value, E
             let fr = planner.friction;
             let check = verify_grasp(&points, &normals, &forces, &fr, &planner.frame);
             let in_cones: Vec<bool> = (0..4).map(|k| forces[k].angle(&normals[k]) < fr.alpha).collect();
-            out["magnitudes"] = json!(check.magnitudes);
-            out["equilibrium_residual"] = json!(check.equilibrium_residual);
-            out["forces_in_cones"] = json!(in_cones);
+            out.magnitudes = Some(check.magnitudes);
+            out.equilibrium_residual = Some(check.equilibrium_residual);
+            out.forces_in_cones = Some(in_cones);
         }
         n => return Err(EvaluateError::SomeForces(n)),
     }
-    out["face_set"] = face_set_quality(planner, &faces)?;
+    out.face_set = face_set_quality(planner, &faces)?;
     Ok(out)
 }
 
@@ -268,27 +280,36 @@ pub fn force_closure(m: &GraspMetrics) -> bool {
     m.epsilon_l1_m4.max(m.exact_cone_margin) > CLOSURE_TOLERANCE
 }
 
-/// Q (and its factors and rank) of the grasp's face set among all valid sets, or `null` when the faces
+/// Q (and its factors and rank) of the grasp's face set among all valid sets, or `None` when the faces
 /// are not four distinct ones forming a valid set.
-fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, EvaluateError> {
+fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Option<SetQualityJson>, EvaluateError> {
     let mut sorted = faces.to_vec();
     sorted.sort_unstable();
     sorted.dedup();
     if sorted.len() < 4 {
-        return Ok(Value::Null);
+        return Ok(None);
     }
     let outcome = planner.screen(&mut CpuScreen::default())?;
     let ranked = planner.best_sets(&outcome, usize::MAX);
-    Ok(ranked.iter().find(|s| s.faces[..] == sorted[..]).map_or(Value::Null, |s| {
-        json!({"faces": s.faces, "rank": s.rank, "valid_sets": ranked.len(), "quality": s.quality, "q1": s.q1, "q2": s.q2, "q3": s.q3})
-    }))
+    Ok(ranked
+        .iter()
+        .find(|s| s.faces[..] == sorted[..])
+        .map(|s| SetQualityJson {
+            faces: s.faces,
+            q1: s.q1,
+            q2: s.q2,
+            q3: s.q3,
+            quality: s.quality,
+            rank: s.rank,
+            valid_sets: ranked.len(),
+        }))
 }
 
 /// Adds `in_regions` to an evaluation `report` when `plan_text` is a plan whose grasp `grasp` (default the
 /// first) has certified regions (`plan --regions`): whether each contact lies in the region on its face
 /// (within 1e-9 of the bounding-box diagonal `diag`), and whether all do. Anything else adds nothing.
 pub fn add_region_check(
-    report: &mut Value,
+    report: &mut EvaluateReport,
     plan_text: &str,
     grasp: Option<usize>,
     diag: f64,
@@ -300,20 +321,20 @@ pub fn add_region_check(
     };
     let regions: Vec<crate::report::RegionJson> =
         serde_json::from_value(regions.clone()).map_err(|source| EvaluateError::BadRegions { grasp: k, source })?;
-    let contacts = report["contacts"].as_array().cloned().unwrap_or_default();
-    let inside: Vec<bool> = contacts
+    let inside: Vec<bool> = report
+        .contacts
         .iter()
-        .map(|c| {
-            let point: Option<[f64; 3]> = serde_json::from_value(c["point"].clone()).ok();
-            let region = regions.iter().find(|r| Some(r.face as u64) == c["face"].as_u64());
-            match (point, region) {
-                (Some(p), Some(r)) => {
-                    crate::regions::inside_regions(std::slice::from_ref(r), &[from_array(p)], REL_MARGIN * diag)[0]
-                }
-                _ => false,
+        .map(|c| match regions.iter().find(|r| r.face == c.face) {
+            Some(r) => {
+                crate::regions::inside_regions(std::slice::from_ref(r), &[from_array(c.point)], REL_MARGIN * diag)[0]
             }
+            None => false,
         })
         .collect();
-    report["in_regions"] = json!({"grasp": k, "inside": inside.iter().all(|&b| b), "contacts": inside});
+    report.in_regions = Some(RegionCheckJson {
+        grasp: k,
+        inside: inside.iter().all(|&b| b),
+        contacts: inside,
+    });
     Ok(())
 }

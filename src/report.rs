@@ -180,3 +180,64 @@ fn exhaustive() -> String {
 fn paper_rule() -> ContactRule {
     ContactRule::Paper
 }
+
+/// Schema of `quadgrasp evaluate`.
+pub const EVALUATE_SCHEMA: &str = "quadgrasp.evaluate/1";
+
+/// The evaluation of a given grasp (`quadgrasp evaluate`). Fields are in alphabetical order, the order
+/// the file has always had; the optional ones appear only when computed.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct EvaluateReport {
+    pub center_of_mass: [f64; 3],
+    pub contacts: Vec<EvaluatedContact>,
+    /// With given forces: |Σ λ_i (P_i − c_m) × f_i| / (Σ λ_i · r_max).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equilibrium_residual: Option<f64>,
+    /// Q of the grasp's face set among all valid sets; null when the faces do not form one.
+    pub face_set: Option<SetQualityJson>,
+    pub force_closure: bool,
+    /// With given forces: whether each lies inside its friction cone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forces_in_cones: Option<Vec<bool>>,
+    /// With a plan that has certified regions: whether the contacts lie in them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub in_regions: Option<RegionCheckJson>,
+    /// With given forces: the magnitudes that balance them best.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnitudes: Option<[f64; 4]>,
+    pub mesh: String,
+    pub metrics: MetricsJson,
+    pub mu: f64,
+    pub schema: &'static str,
+    pub torque_scale: f64,
+}
+
+/// One contact of an [`EvaluateReport`]: the face it was found on and that face's inward normal.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct EvaluatedContact {
+    pub face: usize,
+    pub normal: [f64; 3],
+    pub point: [f64; 3],
+}
+
+/// Q (and its factors and rank) of a face set among the object's valid sets.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct SetQualityJson {
+    pub faces: [usize; 4],
+    pub q1: f64,
+    pub q2: f64,
+    pub q3: f64,
+    pub quality: f64,
+    pub rank: usize,
+    pub valid_sets: usize,
+}
+
+/// Whether the contacts of an evaluated grasp lie in the certified regions of grasp `grasp` of a plan.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct RegionCheckJson {
+    /// Per contact.
+    pub contacts: Vec<bool>,
+    pub grasp: usize,
+    /// All of them.
+    pub inside: bool,
+}

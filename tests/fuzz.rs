@@ -353,10 +353,10 @@ proptest! {
             Ok(c) => match quadgrasp::evaluate::evaluate(&planner, &c) {
                 Err(e) => assert_one_line(&e.to_string()),
                 Ok(r) => {
-                    let eps = r["metrics"]["epsilon_l1_m4"].as_f64().unwrap_or(0.0);
+                    let eps = r.metrics.epsilon_l1_m4.unwrap_or(0.0);
                     prop_assert!(
-                        eps <= quadgrasp::core::tolerance::CLOSURE_TOLERANCE || r["force_closure"] == true,
-                        "pyramid closure without cone closure: {r}"
+                        eps <= quadgrasp::core::tolerance::CLOSURE_TOLERANCE || r.force_closure,
+                        "pyramid closure without cone closure: {r:?}"
                     );
                 }
             },
