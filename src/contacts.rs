@@ -14,34 +14,23 @@ use crate::core::GraspType;
 use crate::geom::Vec3;
 use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGeometry, Sweep, PAIRINGS};
 
-/// Contacts of one grasp, in the scaled coordinates of the position phase.
-#[derive(Clone, Copy, Debug)]
-pub struct ScaledGrasp {
-    pub grasp_type: GraspType,
-    pub points: [Vec3; 4],
-}
-
-/// One grasp of every class the set admits, in the order concurrent, flat-pencil, regulus.
-pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: PositionMode) -> Vec<ScaledGrasp> {
+/// The contacts of one grasp of every class the set admits, in the order concurrent, flat-pencil,
+/// regulus, in the scaled coordinates of the position phase (the class is read back from the lines by
+/// [`classify_lines`]).
+pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: PositionMode) -> Vec<[Vec3; 4]> {
     let sweep = match mode {
         PositionMode::Exact => Sweep::Line,
         PositionMode::Paper => Sweep::Inward,
     };
     let mut out = Vec::new();
     if let Some(c) = solver.concurrent(g, sweep, Objective::NearCom) {
-        out.push(ScaledGrasp {
-            grasp_type: GraspType::Concurrent,
-            points: c.points,
-        });
+        out.push(c.points);
     }
     // Separations are fixed at half their largest feasible value: zero would collapse the class into
     // the one below it, the maximum would pin contacts to the edges of their insets.
     if let Some((p, s)) = solver.widest_flat_pencil(g, sweep) {
         if let Some(c) = solver.flat_pencil_with(g, sweep, p, Objective::NearCom, Separation::Fixed(s / 2.0)) {
-            out.push(ScaledGrasp {
-                grasp_type: GraspType::FlatPencil,
-                points: c.points,
-            });
+            out.push(c.points);
         }
     }
     let regulus = match mode {
@@ -53,10 +42,7 @@ pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: Positi
         PositionMode::Exact => exact_regulus(solver, g),
     };
     if let Some(points) = regulus {
-        out.push(ScaledGrasp {
-            grasp_type: GraspType::Regulus,
-            points,
-        });
+        out.push(points);
     }
     out
 }

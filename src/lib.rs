@@ -42,7 +42,7 @@
 pub mod core;
 pub mod geom;
 pub mod combin;
-pub mod lp;
+pub(crate) mod lp;
 
 // The paper's stages, in order: mesh formats, faces, orientation and force directions (CPU and
 // GPU screens), position, quality, contacts, verification and metrics.
@@ -52,9 +52,9 @@ pub mod orientation;
 pub mod screen;
 pub mod position;
 pub mod quality;
-pub mod contacts;
+pub(crate) mod contacts;
 pub mod optimize;
-pub mod verify;
+pub(crate) mod verify;
 pub mod metrics;
 
 // Built on the stages: the planner that chains them, the best-first search, regions, evaluation,

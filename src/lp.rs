@@ -118,11 +118,6 @@ impl Simplex {
         self.iterate(cols)
     }
 
-    /// Sum of infeasibilities left by phase 1 (0 for an exactly feasible LP).
-    pub fn phase1_residual(&self) -> f64 {
-        self.phase1_residual
-    }
-
     /// Writes the primal solution of the last solve into `x` (length `cols`).
     pub fn solution(&self, x: &mut [f64]) {
         x.iter_mut().for_each(|v| *v = 0.0);
@@ -151,13 +146,7 @@ impl Simplex {
 
     /// Recomputes the basic solution from the original data with a fresh LU factorisation of the final
     /// basis. Long pivot sequences accumulate rounding in the tableau; this restores full accuracy of
-    /// A x = b (to the basis' conditioning). Returns false if the basis is singular. `a` is row-major.
-    pub fn refined_solution(&mut self, a: &[f64], b: &[f64], x: &mut [f64]) -> bool {
-        let n = self.cols;
-        self.refined_solution_with(|i, j| a[i * n + j], b, x)
-    }
-
-    /// [`Self::refined_solution`] with A_ij given by `a(i, j)`.
+    /// A x = b (to the basis' conditioning). Returns false if the basis is singular. A_ij is `a(i, j)`.
     pub fn refined_solution_with(&mut self, a: impl Fn(usize, usize) -> f64, b: &[f64], x: &mut [f64]) -> bool {
         if !self.basic_values(&a, b) {
             return false;

@@ -573,7 +573,7 @@ impl<'a> Planner<'a> {
         let g = self.geometry(&v.faces, &v.directions);
         grasps_for_set(solver, &g, self.options.position)
             .into_par_iter()
-            .map(|sg| self.grasp_json(v, face_set_rank, &sg.points, &v.directions.forces, ContactRule::Paper))
+            .map(|points| self.grasp_json(v, face_set_rank, &points, &v.directions.forces, ContactRule::Paper))
             .collect()
     }
 
