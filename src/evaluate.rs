@@ -208,6 +208,26 @@ pub fn locate(object: &Object, k: usize, c: &ContactInput) -> Result<usize, Eval
 
 /// The evaluation report: faces, metrics, force closure, the forces' equilibrium when given, and the
 /// paper's Q of the face set when it is a valid set (found by screening the object with `planner`).
+///
+/// ```
+/// use quadgrasp::evaluate::{evaluate, parse_contacts, EvaluateError};
+/// use quadgrasp::{Object, PlanOptions, Planner};
+///
+/// let cube = Object::load(std::path::Path::new("examples/meshes/cube.obj"))?;
+/// let planner = Planner::new(&cube, PlanOptions::default())?;
+/// // Two pairs of opposite faces, pinched at their centres.
+/// let text = r#"{"contacts": [{"point": [1, 0, 0]}, {"point": [-1, 0, 0]},
+///                             {"point": [0, 1, 0]}, {"point": [0, -1, 0]}]}"#;
+/// let report = evaluate(&planner, &parse_contacts(text, None)?)?;
+/// assert_eq!(report.contacts.len(), 4);
+/// assert!(report.metrics.epsilon_l1_m4.is_some());
+/// // A point inside the cube is on no face: a typed error naming the contact.
+/// let inside = r#"{"contacts": [{"point": [0, 0, 0]}, {"point": [-1, 0, 0]},
+///                               {"point": [0, 1, 0]}, {"point": [0, -1, 0]}]}"#;
+/// let err = evaluate(&planner, &parse_contacts(inside, None)?).unwrap_err();
+/// assert!(matches!(err, EvaluateError::OffSurface { contact: 0, .. }));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<EvaluateReport, EvaluateError> {
     let object = planner.object;
     let faces: Vec<usize> = contacts

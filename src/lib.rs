@@ -67,8 +67,8 @@ pub mod batch;
 pub mod report;
 pub mod render;
 
-pub use crate::core::{ContactRule, Friction, GraspType, WrenchFrame};
+pub use crate::core::{BadFriction, ContactRule, Friction, GraspType, WrenchFrame};
 pub use plan::{Object, PlanError, PlanOptions, Planner};
 pub use position::PositionMode;
-pub use report::{GraspJson, PlanReport};
+pub use report::{GraspJson, MetricsJson, PlanReport};
 pub use screen::{pick_backend, BackendChoice, OrientationScreen};
