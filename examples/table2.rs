@@ -34,7 +34,7 @@ fn eps(report: &PlanReport, rule: ContactRule) -> f64 {
         .grasps
         .iter()
         .filter(|g| g.rule == rule)
-        .filter_map(|g| g.metrics.as_ref()?["epsilon_l1_m4"].as_f64())
+        .filter_map(|g| g.metrics.as_ref()?.epsilon_l1_m4)
         .fold(0.0, f64::max)
 }
 
@@ -73,7 +73,7 @@ fn main() {
         let faces: [(Vec<Vec3>, Vec3); 4] = set.map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
         let brute = |k: usize| {
             let t = Instant::now();
-            let (e, _) = brute_force_optimum(&faces, k, planner.options.mu, &planner.frame, None);
+            let (e, _) = brute_force_optimum(&faces, k, planner.options.friction.mu, &planner.frame, None);
             (e, t.elapsed().as_secs_f64() * 1e3)
         };
         let ((k8, t8), (k12, t12)) = (brute(8), brute(12));
@@ -103,7 +103,7 @@ fn main() {
         let search = optimize_contacts(
             std::array::from_fn(|k| &scaled[k][..]),
             &faces.clone().map(|f| f.1),
-            planner.options.mu,
+            planner.options.friction.mu,
             &unit,
             &seeds,
             &SearchOptions::default(),

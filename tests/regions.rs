@@ -192,7 +192,7 @@ fn check_grasp(planner: &Planner, g: &GraspJson, samples: usize, seed: u64) -> (
     }
     let (c, rm) = (v3(planner.frame.center_of_mass.into()), planner.frame.torque_scale);
     let m = regions.sides;
-    let mu = planner.options.mu;
+    let mu = planner.options.friction.mu;
     let failures: Vec<[V3; 4]> = (0..samples)
         .into_par_iter()
         .filter_map(|s| {
@@ -306,7 +306,7 @@ fn the_certificate_is_not_vacuous_regions_three_times_larger_lose_closure_somewh
             if !lp_force_closure(&wrenches(
                 &pts,
                 &normals,
-                planner.options.mu,
+                planner.options.friction.mu,
                 8,
                 &c,
                 planner.frame.torque_scale,
@@ -338,7 +338,7 @@ fn moved_regions(planner: &Planner, g: &GraspJson, rot: &Matrix3<f64>, s: f64, t
     contact_regions(
         &contacts,
         std::array::from_fn(|k| &faces[k][..]),
-        planner.options.mu,
+        planner.options.friction.mu,
         &frame,
         &RegionOptions::default(),
     )
