@@ -8,11 +8,11 @@
 //!
 //! ```
 //! use quadgrasp::{pick_backend, BackendChoice, ContactRule, GraspType};
-//! use quadgrasp::{Object, PlanOptions, Planner, PositionMode};
+//! use quadgrasp::{Friction, Object, PlanOptions, Planner, PositionMode};
 //!
 //! let object = Object::load(std::path::Path::new("examples/meshes/tetrahedron.obj"))?;
 //! let options = PlanOptions {
-//!     mu: 0.5,
+//!     friction: Friction::new(0.5).expect("0 < μ <= 1e6"),
 //!     position: PositionMode::Exact,
 //!     contacts: ContactRule::Paper,
 //!     ..PlanOptions::default()
@@ -26,8 +26,9 @@
 //!     assert!(grasp.force_closure && grasp.equilibrium_residual <= 1e-9);
 //! }
 //! // Bad input is an error, never a panic.
-//! let bad = PlanOptions { mu: -1.0, ..PlanOptions::default() };
-//! assert!(Planner::new(&object, bad).is_err());
+//! assert!(Friction::new(-1.0).is_err());
+//! let few_sets = PlanOptions { top: 0, ..PlanOptions::default() };
+//! assert!(Planner::new(&object, few_sets).is_err());
 //! # Ok::<(), quadgrasp::PlanError>(())
 //! ```
 //!
@@ -41,7 +42,7 @@
 pub mod core;
 pub mod geom;
 pub mod combin;
-pub mod lp;
+pub(crate) mod lp;
 
 // The paper's stages, in order: mesh formats, faces, orientation and force directions (CPU and
 // GPU screens), position, quality, contacts, verification and metrics.
@@ -51,9 +52,9 @@ pub mod orientation;
 pub mod screen;
 pub mod position;
 pub mod quality;
-pub mod contacts;
+pub(crate) mod contacts;
 pub mod optimize;
-pub mod verify;
+pub(crate) mod verify;
 pub mod metrics;
 
 // Built on the stages: the planner that chains them, the best-first search, regions, evaluation,
@@ -66,8 +67,8 @@ pub mod batch;
 pub mod report;
 pub mod render;
 
-pub use crate::core::{ContactRule, Friction, GraspType, WrenchFrame};
+pub use crate::core::{BadFriction, ContactRule, Friction, GraspType, WrenchFrame};
 pub use plan::{Object, PlanError, PlanOptions, Planner};
 pub use position::PositionMode;
-pub use report::{GraspJson, PlanReport};
+pub use report::{GraspJson, MetricsJson, PlanReport};
 pub use screen::{pick_backend, BackendChoice, OrientationScreen};

@@ -2,6 +2,7 @@
 //! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
 
 use crate::core::{ContactRule, GraspType};
+use crate::metrics::GraspMetrics;
 use serde::{Deserialize, Serialize};
 
 pub const PLAN_SCHEMA: &str = "quadgrasp.plan/2";
@@ -88,12 +89,43 @@ pub struct GraspJson {
     pub force_closure: bool,
     /// Standard grasp metrics; absent only in reports written before they existed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub metrics: Option<serde_json::Value>,
+    pub metrics: Option<MetricsJson>,
     /// Independent contact regions, one per contact (`plan --regions`, see `regions`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regions: Option<Vec<RegionJson>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regions_certificate: Option<RegionCertificateJson>,
+}
+
+/// The standard metrics of a grasp as the JSON records them (docs/method.md §3 conventions): each
+/// null where it is undefined (a hull that could not be built) or absent (older reports). Fields are in
+/// alphabetical order, the order the files have always had.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
+#[serde(default)]
+pub struct MetricsJson {
+    pub epsilon_l1_m4: Option<f64>,
+    pub epsilon_l1_m8: Option<f64>,
+    pub epsilon_linf_m4: Option<f64>,
+    /// The exact-cone margin at the grasp's μ; > 0 iff force closure.
+    pub exact_cone_margin: Option<f64>,
+    pub gws_volume_m8: Option<f64>,
+    /// Smallest μ with exact-cone force closure; null when none up to the search's cap gives it.
+    pub min_mu: Option<f64>,
+}
+
+impl From<&GraspMetrics> for MetricsJson {
+    /// Non-finite values become null, as JSON has no NaN.
+    fn from(m: &GraspMetrics) -> Self {
+        let finite = |x: f64| x.is_finite().then_some(x);
+        MetricsJson {
+            epsilon_l1_m4: finite(m.epsilon_l1_m4),
+            epsilon_l1_m8: finite(m.epsilon_l1_m8),
+            epsilon_linf_m4: finite(m.epsilon_linf_m4),
+            exact_cone_margin: finite(m.exact_cone_margin),
+            gws_volume_m8: finite(m.gws_volume_m8),
+            min_mu: m.min_mu.and_then(finite),
+        }
+    }
 }
 
 /// One finger's certified region: any point of it, with any points of the other regions, is force closure.
@@ -147,4 +179,65 @@ fn exhaustive() -> String {
 
 fn paper_rule() -> ContactRule {
     ContactRule::Paper
+}
+
+/// Schema of `quadgrasp evaluate`.
+pub const EVALUATE_SCHEMA: &str = "quadgrasp.evaluate/1";
+
+/// The evaluation of a given grasp (`quadgrasp evaluate`). Fields are in alphabetical order, the order
+/// the file has always had; the optional ones appear only when computed.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct EvaluateReport {
+    pub center_of_mass: [f64; 3],
+    pub contacts: Vec<EvaluatedContact>,
+    /// With given forces: |Σ λ_i (P_i − c_m) × f_i| / (Σ λ_i · r_max).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub equilibrium_residual: Option<f64>,
+    /// Q of the grasp's face set among all valid sets; null when the faces do not form one.
+    pub face_set: Option<SetQualityJson>,
+    pub force_closure: bool,
+    /// With given forces: whether each lies inside its friction cone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forces_in_cones: Option<Vec<bool>>,
+    /// With a plan that has certified regions: whether the contacts lie in them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub in_regions: Option<RegionCheckJson>,
+    /// With given forces: the magnitudes that balance them best.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub magnitudes: Option<[f64; 4]>,
+    pub mesh: String,
+    pub metrics: MetricsJson,
+    pub mu: f64,
+    pub schema: &'static str,
+    pub torque_scale: f64,
+}
+
+/// One contact of an [`EvaluateReport`]: the face it was found on and that face's inward normal.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct EvaluatedContact {
+    pub face: usize,
+    pub normal: [f64; 3],
+    pub point: [f64; 3],
+}
+
+/// Q (and its factors and rank) of a face set among the object's valid sets.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct SetQualityJson {
+    pub faces: [usize; 4],
+    pub q1: f64,
+    pub q2: f64,
+    pub q3: f64,
+    pub quality: f64,
+    pub rank: usize,
+    pub valid_sets: usize,
+}
+
+/// Whether the contacts of an evaluated grasp lie in the certified regions of grasp `grasp` of a plan.
+#[derive(Serialize, Clone, Debug, PartialEq)]
+pub struct RegionCheckJson {
+    /// Per contact.
+    pub contacts: Vec<bool>,
+    pub grasp: usize,
+    /// All of them.
+    pub inside: bool,
 }

@@ -7,6 +7,7 @@ use proptest::prelude::*;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{parse_mesh, TriMesh};
 use quadgrasp::plan::{Object, PlanOptions, Planner};
+use quadgrasp::Friction;
 
 const SEEDS: [&str; 6] = [
     "tetrahedron.obj",
@@ -317,11 +318,11 @@ proptest! {
             format!("{{\"contacts\": [{{\"point\": [{text}]}}]}}"),
         ][k].clone();
         if let Err(e) = quadgrasp::evaluate::parse_contacts(&wrapped, None) {
-            assert_one_line(&e);
+            assert_one_line(&e.to_string());
         }
         if let Ok(v) = serde_json::from_str::<serde_json::Value>(&wrapped) {
             if let Err(e) = quadgrasp::evaluate::plan_settings(&v) {
-                assert_one_line(&e);
+                assert_one_line(&e.to_string());
             }
         }
     }
@@ -336,7 +337,7 @@ proptest! {
     ) {
         let cube = seed(1);
         let object = Object::from_mesh("cube".into(), cube).unwrap();
-        let planner = Planner::new(&object, PlanOptions { mu, ..Default::default() }).unwrap();
+        let planner = Planner::new(&object, PlanOptions { friction: Friction::new(mu).unwrap(), ..Default::default() }).unwrap();
         // contacts on the four faces x = ±1, y = ±1 with coordinates from `values`
         let contacts: Vec<serde_json::Value> = (0..4)
             .map(|c| {
@@ -348,14 +349,14 @@ proptest! {
             .collect();
         let text = serde_json::json!({ "contacts": contacts }).to_string();
         match quadgrasp::evaluate::parse_contacts(&text, None) {
-            Err(e) => assert_one_line(&e),
+            Err(e) => assert_one_line(&e.to_string()),
             Ok(c) => match quadgrasp::evaluate::evaluate(&planner, &c) {
-                Err(e) => assert_one_line(&e),
+                Err(e) => assert_one_line(&e.to_string()),
                 Ok(r) => {
-                    let eps = r["metrics"]["epsilon_l1_m4"].as_f64().unwrap_or(0.0);
+                    let eps = r.metrics.epsilon_l1_m4.unwrap_or(0.0);
                     prop_assert!(
-                        eps <= quadgrasp::core::tolerance::CLOSURE_TOLERANCE || r["force_closure"] == true,
-                        "pyramid closure without cone closure: {r}"
+                        eps <= quadgrasp::core::tolerance::CLOSURE_TOLERANCE || r.force_closure,
+                        "pyramid closure without cone closure: {r:?}"
                     );
                 }
             },
