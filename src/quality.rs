@@ -275,7 +275,9 @@ mod tests {
     fn hull_volume_centroid_brute(p: &[Vec3]) -> (f64, Vec3) {
         let o = p.iter().fold(Vec3::zeros(), |a, q| a + q) / p.len() as f64;
         let tol = 1e-12;
-        let mut planes: Vec<(Vec3, f64)> = Vec::new();
+        // Facets by the points on them: two facets of a fold too slight for a normal tolerance are
+        // still two (comparing normals once merged them and dropped one).
+        let mut facets: Vec<Vec<usize>> = Vec::new();
         let (mut vol, mut moment) = (0.0, Vec3::zeros());
         for i in 0..p.len() {
             for j in i + 1..p.len() {
@@ -288,14 +290,14 @@ mod tests {
                         n = -n;
                         d = -d;
                     }
-                    if p.iter().any(|q| n.dot(q) > d + tol)
-                        || planes
-                            .iter()
-                            .any(|(m, e)| (m - n).norm() < 1e-7 && (e - d).abs() < 1e-7)
-                    {
+                    if p.iter().any(|q| n.dot(q) > d + tol) {
                         continue;
                     }
-                    planes.push((n, d));
+                    let on: Vec<usize> = (0..p.len()).filter(|&m| (n.dot(&p[m]) - d).abs() <= 1e-9).collect();
+                    if facets.contains(&on) {
+                        continue;
+                    }
+                    facets.push(on);
                     // the face: 2-D convex hull (monotone chain) of the points on the plane
                     let (t1, t2) = crate::geom::tangent_basis(&n);
                     let mut q: Vec<(f64, f64)> = p
@@ -405,6 +407,25 @@ mod tests {
                 prop_assert!((c - c_ref).norm() <= 1e-7, "centroid {:?} vs {:?}", c, c_ref);
             }
         }
+    }
+
+    /// Four of the five points nearly coplanar (a slight fold; proptest's shrunk case): scipy's volume,
+    /// and the brute-force reference agrees (it once merged the fold's two facets and lost one).
+    #[test]
+    fn a_quad_facet_counts_once() {
+        let a = [
+            [0.6138104940727944, -0.8848277646504564, -0.14751973755823566],
+            [0.6175316621930298, 0.8675285109875102, 0.054184839423406385],
+            [0.4727565213958714, 0.7974566343126663, -0.3006840437600274],
+            [0.23754370984150672, 0.16616763706850796, -0.9341566308220186],
+            [0.0, 0.0, 0.0],
+        ];
+        let mut p: Vec<Vec3> = a.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect();
+        p.push(p[0]);
+        let (v, c) = hull_volume_centroid(&p);
+        assert!((v - 0.18725711429159447).abs() < 1e-12, "{v}");
+        let (v_ref, c_ref) = hull_volume_centroid_brute(&p);
+        assert!((v - v_ref).abs() < 1e-12 && (c - c_ref).norm() < 1e-12, "{v_ref}");
     }
 
     #[test]
