@@ -302,6 +302,47 @@ fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
     key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128)
 }
 
+/// The ridges `(key, facet, slot)` in pairs of equal keys, by open addressing (sorting the keys was a
+/// quarter of the hull's time); `Inconsistent` when a key is left without a partner. A key seen a third
+/// time starts a new pair, as consecutive pairs of a sorted list would.
+fn pair_ridges(
+    ridges: &[(u128, usize, usize)],
+    table: &mut Vec<Option<(u128, usize, usize)>>,
+) -> Result<Vec<(usize, usize, usize, usize)>, HullError> {
+    let bits = (2 * ridges.len()).max(2).next_power_of_two().trailing_zeros();
+    table.clear();
+    table.resize(1 << bits, None);
+    let mask = (1usize << bits) - 1;
+    let mut pairs = Vec::with_capacity(ridges.len() / 2);
+    let mut open = 0usize;
+    for &(key, f, s) in ridges {
+        let h = ((key as u64) ^ ((key >> 64) as u64)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let mut i = (h >> (64 - bits)) as usize;
+        loop {
+            match table[i] {
+                None => {
+                    table[i] = Some((key, f, s));
+                    open += 1;
+                    break;
+                }
+                Some((k, g, t)) if k == key && g != usize::MAX => {
+                    pairs.push((g, t, f, s));
+                    // a paired slot keeps its key so that probes pass over it
+                    table[i] = Some((k, usize::MAX, 0));
+                    open -= 1;
+                    break;
+                }
+                Some(_) => i = (i + 1) & mask,
+            }
+        }
+    }
+    if open == 0 {
+        Ok(pairs)
+    } else {
+        Err(HullError::Inconsistent)
+    }
+}
+
 /// Convex hull facets of `pts` (2 ≤ D ≤ 6, fewer than 2³² points). Points within tolerance of the hull
 /// may be left out of it; no point is farther than 10 tolerances outside any facet (checked).
 pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
@@ -402,6 +443,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
     let mut horizon: Vec<(usize, usize)> = Vec::new();
     let mut stack: Vec<usize> = Vec::new();
     let mut ridges: Vec<(u128, usize, usize)> = Vec::new();
+    let mut table: Vec<Option<(u128, usize, usize)>> = Vec::new();
     while let Some(start) = pending.pop() {
         if !facets[start].alive || facets[start].outside.is_empty() {
             continue;
@@ -485,15 +527,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
                 ridges.push((ridge_key(&facets[new].vertices, j, k), new, k));
             }
         }
-        ridges.sort_unstable_by_key(|r| r.0);
-        if !ridges.len().is_multiple_of(2) {
-            return Err(HullError::Inconsistent);
-        }
-        for pair in ridges.chunks(2) {
-            let ((ka, fa, sa), (kb, fb, sb)) = (pair[0], pair[1]);
-            if ka != kb {
-                return Err(HullError::Inconsistent);
-            }
+        for (fa, sa, fb, sb) in pair_ridges(&ridges, &mut table)? {
             facets[fa].neighbors[sa] = fb;
             facets[fb].neighbors[sb] = fa;
         }
