@@ -10,7 +10,10 @@
 
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
-use crate::metrics::{epsilon_l1, lattice_points, max_margin_forces, ContactPoint};
+use crate::metrics::{
+    epsilon_l1, epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint,
+    FacetVertices,
+};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
@@ -99,8 +102,10 @@ pub struct OptimizedContacts {
     pub forces: [Vec3; 4],
     /// ε_L1 (m = 4) of `points` as the search evaluated it.
     pub epsilon: f64,
-    /// ε evaluations spent.
+    /// ε evaluations spent (the decisions of the search: lattice scores and polls).
     pub evaluations: usize,
+    /// Those of them that built a hull; a bound from the current point's facets settled the others.
+    pub hulls: usize,
 }
 
 /// Tuning of the search; the defaults reach the K = 8 brute-force optimum on the shared meshes.
@@ -133,6 +138,16 @@ impl Default for SearchOptions {
     }
 }
 
+/// Facets of the current point kept to bound ε at the points polled from it.
+const BOUND_NORMALS: usize = 24;
+
+/// ε at a point of the search: exactly (with the normals of the facets nearest the origin), or the
+/// cheaper question whether those facets, moved with their vertices, bound it by a threshold.
+struct Evaluator<'a> {
+    exact: &'a (dyn Fn(&[[f64; 2]; 4]) -> (f64, Vec<FacetVertices>) + Sync),
+    at_most: &'a (dyn Fn(&[[f64; 2]; 4], &[FacetVertices], f64) -> bool + Sync),
+}
+
 /// Relative gain an improvement must exceed: keeps ties on symmetric objects from being resolved by
 /// rounding noise.
 const GAIN: f64 = 1e-9;
@@ -155,19 +170,22 @@ pub fn optimize_contacts(
     opts: &SearchOptions,
 ) -> Option<OptimizedContacts> {
     let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i]));
-    let eval = |x: &[[f64; 2]; 4]| -> f64 {
-        let c: Vec<ContactPoint> = (0..4)
+    let contacts = |x: &[[f64; 2]; 4]| -> Vec<ContactPoint> {
+        (0..4)
             .map(|i| ContactPoint {
                 point: charts[i].point(x[i]),
                 normal: normals[i],
             })
-            .collect();
-        let e = epsilon_l1(&c, mu, 4, frame);
-        if e.is_nan() {
-            f64::NEG_INFINITY
-        } else {
-            e
-        }
+            .collect()
+    };
+    let finite = |e: f64| if e.is_nan() { f64::NEG_INFINITY } else { e };
+    let eval = |x: &[[f64; 2]; 4]| finite(epsilon_l1(&contacts(x), mu, 4, frame));
+    let ops = Evaluator {
+        exact: &|x| {
+            let (e, near) = epsilon_l1_with_facets(&contacts(x), mu, 4, frame, BOUND_NORMALS);
+            (finite(e), near)
+        },
+        at_most: &|x, near, threshold| epsilon_l1_at_most(&contacts(x), mu, 4, frame, near, threshold),
     };
     let mut starts: Vec<[[f64; 2]; 4]> = seeds
         .iter()
@@ -198,13 +216,15 @@ pub fn optimize_contacts(
             .map(|s| std::array::from_fn(|i| lat[i][combos[s.1][i]])),
     );
 
-    let results: Vec<([[f64; 2]; 4], f64, usize)> = starts
+    let mut hulls = evaluations;
+    let results: Vec<([[f64; 2]; 4], f64, usize, usize)> = starts
         .par_iter()
-        .map(|x0| pattern_search(&charts, *x0, &eval, opts))
+        .map(|x0| pattern_search(&charts, *x0, &ops, opts))
         .collect();
     evaluations += results.iter().map(|r| r.2).sum::<usize>();
+    hulls += results.iter().map(|r| r.3).sum::<usize>();
     // best ε; ties to the earliest start, so the answer does not depend on the thread count
-    let (x, epsilon, _) = results
+    let (x, epsilon, _, _) = results
         .into_iter()
         .reduce(|a, b| if b.1 > a.1 + GAIN * a.1.abs() { b } else { a })?;
     if !(epsilon > 0.0) {
@@ -217,6 +237,7 @@ pub fn optimize_contacts(
         forces,
         epsilon,
         evaluations,
+        hulls,
     })
 }
 
@@ -240,15 +261,18 @@ fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
 /// `random_directions` pseudo-random 8-D directions (a fixed sequence, so runs repeat exactly): ε is
 /// a minimum over hull facets, and at its kinks only moves of several contacts together gain. A
 /// gaining move is repeated while it gains; the step halves when a round gains nothing. Ends after at
-/// most `opts.max_evaluations` evaluations.
+/// most `opts.max_evaluations` evaluations. A poll that the current point's facet normals already
+/// bound below the gain needed builds no hull (same decision, so the same path). Returns the point, its
+/// ε, the evaluations and the hulls built.
 fn pattern_search(
     charts: &[Chart; 4],
     mut x: [[f64; 2]; 4],
-    eval: &(impl Fn(&[[f64; 2]; 4]) -> f64 + Sync),
+    eval: &Evaluator<'_>,
     opts: &SearchOptions,
-) -> ([[f64; 2]; 4], f64, usize) {
-    let mut e = eval(&x);
+) -> ([[f64; 2]; 4], f64, usize, usize) {
+    let (mut e, mut near) = (eval.exact)(&x);
     let mut n = 1;
+    let mut hulls = 1;
     let mut step = opts.first_step;
     let mut rng = 0x9e37_79b9_7f4a_7c15u64;
     let mut dirs: Vec<[[f64; 2]; 4]> = Vec::new();
@@ -295,10 +319,15 @@ fn pattern_search(
                     if n >= opts.max_evaluations {
                         break 'rounds;
                     }
-                    let ey = eval(&y);
                     n += 1;
-                    if ey > e + GAIN * e.abs().max(1e-12) {
-                        (x, e, gained) = (y, ey, true);
+                    let threshold = e + GAIN * e.abs().max(1e-12);
+                    if (eval.at_most)(&y, &near, threshold) {
+                        break;
+                    }
+                    let (ey, ny) = (eval.exact)(&y);
+                    hulls += 1;
+                    if ey > threshold {
+                        (x, e, near, gained) = (y, ey, ny, true);
                     } else {
                         break;
                     }
@@ -309,7 +338,7 @@ fn pattern_search(
             step *= 0.5;
         }
     }
-    (x, e, n)
+    (x, e, n, hulls)
 }
 
 /// Unit force directions of an exact equilibrium strictly inside the cones: the exact-cone margin's

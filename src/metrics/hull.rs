@@ -79,14 +79,22 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
 
 /// Unit normal of the hyperplane through `pts[v]`, oriented away from `inner` (see `orient`), with its offset; `None`
 /// when the D points are affinely dependent (an elimination pivot below `min_width`).
-/// The normal is the null vector of the D−1 edge vectors, by Gaussian elimination with full pivoting,
-/// which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
 fn plane<const D: usize>(
     pts: &[[f64; D]],
     v: &[usize; D],
     inner: &[[f64; D]],
     min_width: f64,
 ) -> Option<([f64; D], f64)> {
+    let mut n = unit_normal(pts, v, min_width)?;
+    let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
+    orient(&mut n, &mut off, inner);
+    Some((n, off))
+}
+
+/// A unit normal (either sign) of the hyperplane through `pts[v]`; `None` when an elimination pivot is
+/// at most `min_width`. The null vector of the D−1 edge vectors, by Gaussian elimination with full
+/// pivoting, which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
+pub(crate) fn unit_normal<const D: usize>(pts: &[[f64; D]], v: &[usize; D], min_width: f64) -> Option<[f64; D]> {
     let p0 = &pts[v[0]];
     let mut a = [[0.0; D]; D];
     for r in 0..D - 1 {
@@ -140,9 +148,7 @@ fn plane<const D: usize>(
     for x in n.iter_mut() {
         *x /= len;
     }
-    let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
-    orient(&mut n, &mut off, inner);
-    Some((n, off))
+    Some(n)
 }
 
 /// Fast path for a new facet through the apex and the ridge shared by facets with normals `nf` and `ng`:

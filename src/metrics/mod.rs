@@ -2,6 +2,7 @@
 //! linearised cones, the grasp-wrench-space volume, and exact-cone force closure by second-order cone
 //! programming. Also the paper's Table 2 brute-force optimum over lattice contact points.
 
+mod bound;
 pub mod hull;
 mod linf;
 mod socp;
@@ -10,6 +11,7 @@ use crate::geom::{tangent_basis, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub use bound::{epsilon_l1_at_most, epsilon_l1_with_facets, FacetVertices};
 pub use socp::{exact_cone_margin, max_margin_forces, min_mu, MIN_MU_CAP};
 
 /// A point contact with Coulomb friction.

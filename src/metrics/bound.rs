@@ -1,0 +1,63 @@
+//! Upper bounds of ε_L1 from facet normals of a nearby grasp, so that a search can reject a move without
+//! building its hull.
+//!
+//! ε is the depth of the origin in conv(W), min over unit u of h(u) = max_k u·w_k, taken at a facet
+//! normal; so h(u) ≥ ε for *every* unit u. The facets nearest the origin for one set of contacts, moved
+//! with their vertices to another (the plane through the same six wrenches), give such u there, and
+//! the bound is tight while they stay facets. A move whose bound is no better than the current ε would
+//! be rejected by the exact value too: the search's path, and so its answer, are unchanged.
+
+use super::{depth_of, hull, primitive_wrenches, ContactPoint};
+use crate::core::WrenchFrame;
+
+fn dot(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Six wrenches (indices into `primitive_wrenches`) that spanned a facet of the hull.
+pub type FacetVertices = [usize; 6];
+
+/// [`super::epsilon_l1`] (the same value, from the same hull) with the vertices of the `keep` facets
+/// nearest the origin, nearest first (none when the hull cannot be built).
+pub fn epsilon_l1_with_facets(
+    contacts: &[ContactPoint],
+    mu: f64,
+    m: usize,
+    frame: &WrenchFrame,
+    keep: usize,
+) -> (f64, Vec<FacetVertices>) {
+    let hull = hull::convex_hull(&primitive_wrenches(contacts, mu, m, frame));
+    let mut near: Vec<(f64, FacetVertices)> = match &hull {
+        Ok(facets) => facets.iter().map(|f| (f.offset, f.vertices)).collect(),
+        Err(_) => Vec::new(),
+    };
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let near = near.into_iter().take(keep).map(|(_, v)| v).collect();
+    (depth_of(hull), near)
+}
+
+/// Whether, for these contacts, the plane through the wrenches of one of `facets` has a unit normal u
+/// with h(u) or h(−u) ≤ `threshold`: then [`super::epsilon_l1`] ≤ `threshold` too, to rounding (or is
+/// NaN, when its hull fails). `false` when no plane could be formed.
+pub fn epsilon_l1_at_most(
+    contacts: &[ContactPoint],
+    mu: f64,
+    m: usize,
+    frame: &WrenchFrame,
+    facets: &[FacetVertices],
+    threshold: f64,
+) -> bool {
+    if facets.is_empty() {
+        return false;
+    }
+    let w = primitive_wrenches(contacts, mu, m, frame);
+    facets.iter().any(|v| {
+        // any unit vector bounds ε, so a plane too thin for the hull's tolerance still does
+        hull::unit_normal(&w, v, 0.0).is_some_and(|u| {
+            let (hi, lo) = w.iter().map(|wk| dot(&u, wk)).fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), d| {
+                (a.max(d), b.min(d))
+            });
+            hi.min(-lo) <= threshold
+        })
+    })
+}

@@ -1,0 +1,77 @@
+//! The ε_L1 bound that lets the contact search skip hulls (`metrics::bound`): the value it returns is
+//! ε_L1's own, it is tight at the contacts its facets came from, and it never claims ε ≤ t when ε > t.
+
+use quadgrasp::core::WrenchFrame;
+use quadgrasp::geom::Vec3;
+use quadgrasp::metrics::*;
+
+/// A fixed pseudo-random sequence in [−1, 1).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = Vec3::new(self.next(), self.next(), self.next());
+            if v.norm() > 0.1 && v.norm() < 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+}
+
+/// Four contacts on the unit sphere with inward normals: a grasp that is often, not always, closure.
+fn grasp(rng: &mut Lcg) -> Vec<ContactPoint> {
+    (0..4)
+        .map(|_| {
+            let p = rng.unit();
+            ContactPoint { point: p, normal: -p }
+        })
+        .collect()
+}
+
+#[test]
+fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value() {
+    let frame = WrenchFrame {
+        center_of_mass: Vec3::zeros(),
+        torque_scale: 1.0,
+    };
+    let mut rng = Lcg(7);
+    let (mut closure, mut rejected, mut kept) = (0, 0, 0);
+    for _ in 0..400 {
+        let mu = 0.2 + 0.3 * (rng.next() + 1.0);
+        let x = grasp(&mut rng);
+        let (e, facets) = epsilon_l1_with_facets(&x, mu, 4, &frame, 24);
+        let exact = epsilon_l1(&x, mu, 4, &frame);
+        assert!(e.to_bits() == exact.to_bits(), "{e} != {exact}");
+        if !(e > 0.0) {
+            continue;
+        }
+        closure += 1;
+        assert!(epsilon_l1_at_most(&x, mu, 4, &frame, &facets, e * (1.0 + 1e-9)));
+        // moved contacts, from small to large moves, asked about thresholds around the old ε
+        for scale in [1e-3, 1e-2, 1e-1] {
+            let y: Vec<ContactPoint> = x
+                .iter()
+                .map(|c| ContactPoint {
+                    point: c.point + Vec3::new(rng.next(), rng.next(), rng.next()) * scale,
+                    normal: c.normal,
+                })
+                .collect();
+            let ey = epsilon_l1(&y, mu, 4, &frame);
+            for t in [0.9 * e, e, 1.1 * e] {
+                if epsilon_l1_at_most(&y, mu, 4, &frame, &facets, t) {
+                    rejected += 1;
+                    assert!(ey.is_nan() || ey <= t + 1e-12, "bound says ≤ {t}, exact {ey}");
+                } else {
+                    kept += 1;
+                }
+            }
+        }
+    }
+    // the test exercises both answers
+    assert!(closure > 50 && rejected > 100 && kept > 100, "{closure} {rejected} {kept}");
+}
