@@ -11,7 +11,7 @@
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use crate::metrics::{
-    epsilon_l1, epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint,
+    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint,
     FacetVertices,
 };
 use nalgebra::{SMatrix, SVector};
@@ -179,7 +179,6 @@ pub fn optimize_contacts(
             .collect()
     };
     let finite = |e: f64| if e.is_nan() { f64::NEG_INFINITY } else { e };
-    let eval = |x: &[[f64; 2]; 4]| finite(epsilon_l1(&contacts(x), mu, 4, frame));
     let ops = Evaluator {
         exact: &|x| {
             let (e, near) = epsilon_l1_with_facets(&contacts(x), mu, 4, frame, BOUND_NORMALS);
@@ -200,23 +199,14 @@ pub fn optimize_contacts(
                 .collect()
         })
         .collect();
-    let combos = index_combinations(&lat.iter().map(Vec::len).collect::<Vec<_>>());
-    let mut scored: Vec<(f64, usize)> = combos
-        .par_iter()
-        .enumerate()
-        .map(|(k, c)| (eval(&std::array::from_fn(|i| lat[i][c[i]])), k))
+    let combos: Vec<[[f64; 2]; 4]> = index_combinations(&lat.iter().map(Vec::len).collect::<Vec<_>>())
+        .iter()
+        .map(|c| std::array::from_fn(|i| lat[i][c[i]]))
         .collect();
-    let mut evaluations = scored.len();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    starts.extend(
-        scored
-            .iter()
-            .take(opts.lattice_seeds)
-            .filter(|s| s.0 > 0.0)
-            .map(|s| std::array::from_fn(|i| lat[i][combos[s.1][i]])),
-    );
+    let mut evaluations = combos.len();
+    let (best, mut hulls) = best_combinations(&combos, opts.lattice_seeds, &ops);
+    starts.extend(best.iter().filter(|s| s.0 > 0.0).map(|s| combos[s.1]));
 
-    let mut hulls = evaluations;
     let results: Vec<([[f64; 2]; 4], f64, usize, usize)> = starts
         .par_iter()
         .map(|x0| pattern_search(&charts, *x0, &ops, opts))
@@ -240,6 +230,43 @@ pub fn optimize_contacts(
         hulls,
     })
 }
+
+/// Every `LATTICE_SAMPLE`-th lattice combination is scored exactly first (not a multiple of 3, so the
+/// sample covers every face's points).
+const LATTICE_SAMPLE: usize = 10;
+
+/// The `keep` best of `points` as (ε, index), best first, ties to the first index, and the hulls built.
+/// A sample is scored exactly first; any other point whose bound from the sample's nearest facets is
+/// below the sample's `keep`-th best cannot be among the best and builds no hull.
+fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>) -> (Vec<(f64, usize)>, usize) {
+    let sampled: Vec<usize> = (0..points.len()).step_by(LATTICE_SAMPLE).collect();
+    let exact: Vec<(f64, Vec<FacetVertices>)> = sampled.par_iter().map(|&k| (eval.exact)(&points[k])).collect();
+    let mut scored: Vec<(f64, usize)> = exact.iter().zip(&sampled).map(|(s, &k)| (s.0, k)).collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let bar = match keep {
+        0 => f64::INFINITY,
+        _ => scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0),
+    };
+    let near: Vec<FacetVertices> = exact.iter().flat_map(|s| s.1.iter().take(LATTICE_BOUND_FACETS)).copied().collect();
+    // strictly below the bar, so that no tie with a kept point is decided by the bound
+    let below = bar - 1e-12 * bar.abs();
+    let rest: Vec<Option<(f64, usize)>> = (0..points.len())
+        .into_par_iter()
+        .filter(|k| k % LATTICE_SAMPLE != 0)
+        .map(|k| {
+            let pruned = bar > 0.0 && (bar.is_infinite() || (eval.at_most)(&points[k], &near, below));
+            (!pruned).then(|| ((eval.exact)(&points[k]).0, k))
+        })
+        .collect();
+    let hulls = sampled.len() + rest.iter().flatten().count();
+    scored.extend(rest.into_iter().flatten());
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    scored.truncate(keep);
+    (scored, hulls)
+}
+
+/// Nearest facets of each sampled lattice combination that bound the others.
+const LATTICE_BOUND_FACETS: usize = 8;
 
 /// Every index combination of four ranges, last varying fastest.
 fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
