@@ -117,12 +117,19 @@ fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
 
 /// 6-D volume of conv(all primitive wrenches); 0 when they do not span 6-D, NaN when the hull fails.
 pub fn gws_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
+    epsilon_l1_and_volume(contacts, mu, m, frame).1
+}
+
+/// [`epsilon_l1`] and [`gws_volume`] from one hull (they are the depth and the volume of the same one).
+fn epsilon_l1_and_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> (f64, f64) {
     let w = primitive_wrenches(contacts, mu, m, frame);
-    match hull::convex_hull(&w) {
-        Ok(facets) => hull::volume(&w, &facets),
+    let hull = hull::convex_hull(&w);
+    let volume = match &hull {
+        Ok(facets) => hull::volume(&w, facets),
         Err(hull::HullError::Degenerate { .. }) => 0.0,
         Err(hull::HullError::Inconsistent) => f64::NAN,
-    }
+    };
+    (depth_of(hull), volume)
 }
 
 /// Every metric of one grasp, as reported with it.
@@ -146,10 +153,11 @@ pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) ->
             rayon::join(
                 || min_mu(contacts, frame),
                 || {
+                    let (l1_m8, volume_m8) = epsilon_l1_and_volume(contacts, mu, 8, frame);
                     (
                         epsilon_l1(contacts, mu, 4, frame),
-                        epsilon_l1(contacts, mu, 8, frame),
-                        gws_volume(contacts, mu, 8, frame),
+                        l1_m8,
+                        volume_m8,
                         exact_cone_margin(contacts, mu, frame),
                     )
                 },
