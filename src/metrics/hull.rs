@@ -310,36 +310,40 @@ fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
 
 /// The ridges `(key, facet, slot)` in pairs of equal keys, by open addressing (sorting the keys was a
 /// quarter of the hull's time); `Inconsistent` when a key is left without a partner. A key seen a third
-/// time starts a new pair, as consecutive pairs of a sorted list would.
+/// time starts a new pair, as consecutive pairs of a sorted list would. `table` holds 1 + the index of
+/// a ridge waiting for its partner, 0 for an empty slot, `u32::MAX` for a paired one (probes pass it).
 fn pair_ridges(
     ridges: &[(u128, usize, usize)],
-    table: &mut Vec<Option<(u128, usize, usize)>>,
+    table: &mut Vec<u32>,
 ) -> Result<Vec<(usize, usize, usize, usize)>, HullError> {
+    const PAIRED: u32 = u32::MAX;
     let bits = (2 * ridges.len()).max(2).next_power_of_two().trailing_zeros();
     table.clear();
-    table.resize(1 << bits, None);
+    table.resize(1 << bits, 0);
     let mask = (1usize << bits) - 1;
     let mut pairs = Vec::with_capacity(ridges.len() / 2);
     let mut open = 0usize;
-    for &(key, f, s) in ridges {
+    for (r, &(key, f, s)) in ridges.iter().enumerate() {
         let h = ((key as u64) ^ ((key >> 64) as u64)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         let mut i = (h >> (64 - bits)) as usize;
         loop {
             match table[i] {
-                None => {
-                    table[i] = Some((key, f, s));
+                0 => {
+                    table[i] = r as u32 + 1;
                     open += 1;
                     break;
                 }
-                Some((k, g, t)) if k == key && g != usize::MAX => {
+                PAIRED => {}
+                q if ridges[q as usize - 1].0 == key => {
+                    let (_, g, t) = ridges[q as usize - 1];
                     pairs.push((g, t, f, s));
-                    // a paired slot keeps its key so that probes pass over it
-                    table[i] = Some((k, usize::MAX, 0));
+                    table[i] = PAIRED;
                     open -= 1;
                     break;
                 }
-                Some(_) => i = (i + 1) & mask,
+                _ => {}
             }
+            i = (i + 1) & mask;
         }
     }
     if open == 0 {
@@ -449,7 +453,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
     let mut horizon: Vec<(usize, usize)> = Vec::new();
     let mut stack: Vec<usize> = Vec::new();
     let mut ridges: Vec<(u128, usize, usize)> = Vec::new();
-    let mut table: Vec<Option<(u128, usize, usize)>> = Vec::new();
+    let mut table: Vec<u32> = Vec::new();
     while let Some(start) = pending.pop() {
         if !facets[start].alive || facets[start].outside.is_empty() {
             continue;
