@@ -61,6 +61,18 @@ fn bench(c: &mut Criterion) {
     c.bench_function("epsilon_l1 m=8", |b| {
         b.iter(|| epsilon_l1(black_box(&g), mu, 8, &frame))
     });
+    // the search's cheap question: is ε at most the current value, by the facets of nearby contacts
+    let (e, near) = epsilon_l1_with_facets(&g, mu, 4, &frame, 24);
+    let moved: Vec<ContactPoint> = g
+        .iter()
+        .map(|c| ContactPoint {
+            point: c.point + Vec3::new(0.01, -0.02, 0.015),
+            normal: c.normal,
+        })
+        .collect();
+    c.bench_function("epsilon_l1_at_most m=4 (24 facets of nearby contacts)", |b| {
+        b.iter(|| epsilon_l1_at_most(black_box(&moved), mu, 4, &frame, &near, e))
+    });
     c.bench_function("epsilon_linf m=4", |b| {
         b.iter(|| epsilon_linf(black_box(&g), mu, 4, &frame))
     });

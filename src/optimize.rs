@@ -4,15 +4,17 @@
 //! ε_L1 depends only on the contact points and normals, so the force directions are left free inside
 //! their cones: any contacts with ε > 0 admit an equilibrium with every force strictly inside its cone.
 //! The search is a pattern search over the 2-D coordinates of the four contacts on their inset faces,
-//! started from the paper-rule contacts and from the best combinations of a coarse lattice. The forces
+//! started from the paper-rule contacts and from the best combinations of a coarse lattice. Most polls
+//! and lattice points are settled without a hull, by an upper bound of ε from the nearest facets of a
+//! point already evaluated (`metrics::epsilon_l1_at_most`); the decisions, and so the result, are the
+//! ones exact values would give. The forces
 //! reported are the exact-cone margin's most robust equilibrium, projected onto the exact equilibrium
 //! subspace so that the residual is at rounding level.
 
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use crate::metrics::{
-    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint,
-    FacetVertices,
+    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint, FacetVertices,
 };
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -141,11 +143,14 @@ impl Default for SearchOptions {
 /// Facets of the current point kept to bound ε at the points polled from it.
 const BOUND_NORMALS: usize = 24;
 
+/// A point of the search: the chart coordinates of the four contacts.
+type Coords = [[f64; 2]; 4];
+
 /// ε at a point of the search: exactly (with the normals of the facets nearest the origin), or the
 /// cheaper question whether those facets, moved with their vertices, bound it by a threshold.
 struct Evaluator<'a> {
-    exact: &'a (dyn Fn(&[[f64; 2]; 4]) -> (f64, Vec<FacetVertices>) + Sync),
-    at_most: &'a (dyn Fn(&[[f64; 2]; 4], &[FacetVertices], f64) -> bool + Sync),
+    exact: &'a (dyn Fn(&Coords) -> (f64, Vec<FacetVertices>) + Sync),
+    at_most: &'a (dyn Fn(&Coords, &[FacetVertices], f64) -> bool + Sync),
 }
 
 /// Relative gain an improvement must exceed: keeps ties on symmetric objects from being resolved by
@@ -247,7 +252,11 @@ fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>
         0 => f64::INFINITY,
         _ => scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0),
     };
-    let near: Vec<FacetVertices> = exact.iter().flat_map(|s| s.1.iter().take(LATTICE_BOUND_FACETS)).copied().collect();
+    let near: Vec<FacetVertices> = exact
+        .iter()
+        .flat_map(|s| s.1.iter().take(LATTICE_BOUND_FACETS))
+        .copied()
+        .collect();
     // strictly below the bar, so that no tie with a kept point is decided by the bound
     let below = bar - 1e-12 * bar.abs();
     let rest: Vec<Option<(f64, usize)>> = (0..points.len())

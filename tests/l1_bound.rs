@@ -10,7 +10,10 @@ struct Lcg(u64);
 
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
     fn unit(&mut self) -> Vec3 {
@@ -47,7 +50,7 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
         let (e, facets) = epsilon_l1_with_facets(&x, mu, 4, &frame, 24);
         let exact = epsilon_l1(&x, mu, 4, &frame);
         assert!(e.to_bits() == exact.to_bits(), "{e} != {exact}");
-        if !(e > 0.0) {
+        if e.is_nan() || e <= 0.0 {
             continue;
         }
         closure += 1;
@@ -73,5 +76,8 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
         }
     }
     // the test exercises both answers
-    assert!(closure > 50 && rejected > 100 && kept > 100, "{closure} {rejected} {kept}");
+    assert!(
+        closure > 50 && rejected > 100 && kept > 100,
+        "{closure} {rejected} {kept}"
+    );
 }

@@ -54,9 +54,10 @@ pub fn epsilon_l1_at_most(
     facets.iter().any(|v| {
         // any unit vector bounds ε, so a plane too thin for the hull's tolerance still does
         hull::unit_normal(&w, v, 0.0).is_some_and(|u| {
-            let (hi, lo) = w.iter().map(|wk| dot(&u, wk)).fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), d| {
-                (a.max(d), b.min(d))
-            });
+            let (hi, lo) = w
+                .iter()
+                .map(|wk| dot(&u, wk))
+                .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), d| (a.max(d), b.min(d)));
             hi.min(-lo) <= threshold
         })
     })
