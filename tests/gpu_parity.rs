@@ -3,6 +3,7 @@
 //! they skipped.
 
 mod common;
+use common::Lcg;
 
 use quadgrasp::combin::{next_set, set_count};
 use quadgrasp::core::Friction;
@@ -37,23 +38,6 @@ fn reference(normals: &[Vec3], fr: &Friction) -> Vec<FaceSet> {
         if !next_set(n, &mut set) {
             return out;
         }
-    }
-}
-
-/// Small deterministic generator (tests must not depend on a seed source).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn unit(&mut self) -> Vec3 {
-        let (phi, z) = (self.next() * std::f64::consts::TAU, self.next() * 2.0 - 1.0);
-        let r = (1.0 - z * z).sqrt();
-        Vec3::new(r * phi.cos(), r * phi.sin(), z)
     }
 }
 

@@ -1,30 +1,12 @@
 //! The ε_L1 bound that lets the contact search skip hulls (`metrics::bound`): the value it returns is
 //! ε_L1's own, it is tight at the contacts its facets came from, and it never claims ε ≤ t when ε > t.
 
+mod common;
+use common::Lcg;
+
 use quadgrasp::core::WrenchFrame;
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::*;
-
-/// A fixed pseudo-random sequence in [−1, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = Vec3::new(self.next(), self.next(), self.next());
-            if v.norm() > 0.1 && v.norm() < 1.0 {
-                return v.normalize();
-            }
-        }
-    }
-}
 
 /// Four contacts on the unit sphere with inward normals: a grasp that is often, not always, closure.
 fn grasp(rng: &mut Lcg) -> Vec<ContactPoint> {
@@ -45,7 +27,7 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
     let mut rng = Lcg(7);
     let (mut closure, mut rejected, mut kept) = (0, 0, 0);
     for _ in 0..400 {
-        let mu = 0.2 + 0.3 * (rng.next() + 1.0);
+        let mu = 0.2 + 0.6 * rng.next();
         let x = grasp(&mut rng);
         let (e, facets) = epsilon_l1_with_facets(&x, mu, 4, &frame, 24);
         let exact = epsilon_l1(&x, mu, 4, &frame);
@@ -60,7 +42,7 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
             let y: Vec<ContactPoint> = x
                 .iter()
                 .map(|c| ContactPoint {
-                    point: c.point + Vec3::new(rng.next(), rng.next(), rng.next()) * scale,
+                    point: c.point + Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5) * (2.0 * scale),
                     normal: c.normal,
                 })
                 .collect();

@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: the bundled meshes and a plan runner.
 #![allow(dead_code)] // each test binary uses a different subset
 
+use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::cpu::CpuScreen;
@@ -62,4 +63,21 @@ pub fn random_polyhedron(points: &[[f64; 3]]) -> Option<Object> {
     Object::from_mesh("random".into(), mesh)
         .ok()
         .filter(|o| o.faces.len() >= 4)
+}
+
+/// Small deterministic generator (tests must not depend on a seed source).
+pub struct Lcg(pub u64);
+impl Lcg {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn unit(&mut self) -> Vec3 {
+        let (phi, z) = (self.next() * std::f64::consts::TAU, self.next() * 2.0 - 1.0);
+        let r = (1.0 - z * z).sqrt();
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    }
 }
