@@ -62,8 +62,8 @@ fn plan(object: &Object, rule: ContactRule, runs: usize) -> (PlanReport, f64) {
 
 fn main() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes");
-    println!("| object | faces | best set | ε paper | ε optimised | ε K=8 | ε K=12 | opt/K8 | opt/K12 | paper/K8 | plan paper (ms) | plan optimised (ms) | search (ms) | ε evaluations | K=8 (ms) | K=12 (ms) | K=8 / search |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| object | faces | best set | ε paper | ε optimised | ε K=8 | ε K=12 | opt/K8 | opt/K12 | paper/K8 | plan paper (ms) | plan optimised (ms) | search (ms) | ε evaluations | hulls | K=8 (ms) | K=12 (ms) | K=8 / search |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for name in MESHES {
         let object = Object::load(&dir.join(name)).unwrap();
         let (paper, t_paper) = plan(&object, ContactRule::Paper, 3);
@@ -112,12 +112,13 @@ fn main() {
         let t_search = t.elapsed().as_secs_f64() * 1e3;
         let (ep, eo) = (eps(&paper, ContactRule::Paper), eps(&opt, ContactRule::Optimized));
         println!(
-            "| {name} | {} | {set:?} | {ep:.4} | {eo:.4} | {k8:.4} | {k12:.4} | {:.1} % | {:.1} % | {:.1} % | {t_paper:.0} | {t_opt:.0} | {t_search:.0} | {} | {t8:.0} | {t12:.0} | {:.1}× |",
+            "| {name} | {} | {set:?} | {ep:.4} | {eo:.4} | {k8:.4} | {k12:.4} | {:.1} % | {:.1} % | {:.1} % | {t_paper:.0} | {t_opt:.0} | {t_search:.1} | {} | {} | {t8:.0} | {t12:.0} | {:.1}× |",
             object.faces.len(),
             100.0 * eo / k8,
             100.0 * eo / k12,
             100.0 * ep / k8,
             search.evaluations,
+            search.hulls,
             t8 / t_search,
         );
     }
