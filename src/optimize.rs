@@ -4,13 +4,18 @@
 //! ε_L1 depends only on the contact points and normals, so the force directions are left free inside
 //! their cones: any contacts with ε > 0 admit an equilibrium with every force strictly inside its cone.
 //! The search is a pattern search over the 2-D coordinates of the four contacts on their inset faces,
-//! started from the paper-rule contacts and from the best combinations of a coarse lattice. The forces
+//! started from the paper-rule contacts and from the best combinations of a coarse lattice. Most polls
+//! and lattice points are settled without a hull, by an upper bound of ε from the nearest facets of a
+//! point already evaluated (`metrics::epsilon_l1_at_most`); the decisions, and so the result, are the
+//! ones exact values would give. The forces
 //! reported are the exact-cone margin's most robust equilibrium, projected onto the exact equilibrium
 //! subspace so that the residual is at rounding level.
 
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
-use crate::metrics::{epsilon_l1, lattice_points, max_margin_forces, ContactPoint};
+use crate::metrics::{
+    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint, FacetVertices,
+};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
@@ -99,8 +104,10 @@ pub struct OptimizedContacts {
     pub forces: [Vec3; 4],
     /// ε_L1 (m = 4) of `points` as the search evaluated it.
     pub epsilon: f64,
-    /// ε evaluations spent.
+    /// ε evaluations spent (the decisions of the search: lattice scores and polls).
     pub evaluations: usize,
+    /// Those of them that built a hull; a bound from the current point's facets settled the others.
+    pub hulls: usize,
 }
 
 /// Tuning of the search; the defaults reach the K = 8 brute-force optimum on the shared meshes.
@@ -133,6 +140,19 @@ impl Default for SearchOptions {
     }
 }
 
+/// Facets of the current point kept to bound ε at the points polled from it.
+const BOUND_NORMALS: usize = 24;
+
+/// A point of the search: the chart coordinates of the four contacts.
+type Coords = [[f64; 2]; 4];
+
+/// ε at a point of the search: exactly (with the normals of the facets nearest the origin), or the
+/// cheaper question whether those facets, moved with their vertices, bound it by a threshold.
+struct Evaluator<'a> {
+    exact: &'a (dyn Fn(&Coords) -> (f64, Vec<FacetVertices>) + Sync),
+    at_most: &'a (dyn Fn(&Coords, &[FacetVertices], f64) -> bool + Sync),
+}
+
 /// Relative gain an improvement must exceed: keeps ties on symmetric objects from being resolved by
 /// rounding noise.
 const GAIN: f64 = 1e-9;
@@ -155,19 +175,21 @@ pub fn optimize_contacts(
     opts: &SearchOptions,
 ) -> Option<OptimizedContacts> {
     let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i]));
-    let eval = |x: &[[f64; 2]; 4]| -> f64 {
-        let c: Vec<ContactPoint> = (0..4)
+    let contacts = |x: &[[f64; 2]; 4]| -> Vec<ContactPoint> {
+        (0..4)
             .map(|i| ContactPoint {
                 point: charts[i].point(x[i]),
                 normal: normals[i],
             })
-            .collect();
-        let e = epsilon_l1(&c, mu, 4, frame);
-        if e.is_nan() {
-            f64::NEG_INFINITY
-        } else {
-            e
-        }
+            .collect()
+    };
+    let finite = |e: f64| if e.is_nan() { f64::NEG_INFINITY } else { e };
+    let ops = Evaluator {
+        exact: &|x| {
+            let (e, near) = epsilon_l1_with_facets(&contacts(x), mu, 4, frame, BOUND_NORMALS);
+            (finite(e), near)
+        },
+        at_most: &|x, near, threshold| epsilon_l1_at_most(&contacts(x), mu, 4, frame, near, threshold),
     };
     let mut starts: Vec<[[f64; 2]; 4]> = seeds
         .iter()
@@ -182,29 +204,22 @@ pub fn optimize_contacts(
                 .collect()
         })
         .collect();
-    let combos = index_combinations(&lat.iter().map(Vec::len).collect::<Vec<_>>());
-    let mut scored: Vec<(f64, usize)> = combos
-        .par_iter()
-        .enumerate()
-        .map(|(k, c)| (eval(&std::array::from_fn(|i| lat[i][c[i]])), k))
+    let combos: Vec<[[f64; 2]; 4]> = index_combinations(&lat.iter().map(Vec::len).collect::<Vec<_>>())
+        .iter()
+        .map(|c| std::array::from_fn(|i| lat[i][c[i]]))
         .collect();
-    let mut evaluations = scored.len();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    starts.extend(
-        scored
-            .iter()
-            .take(opts.lattice_seeds)
-            .filter(|s| s.0 > 0.0)
-            .map(|s| std::array::from_fn(|i| lat[i][combos[s.1][i]])),
-    );
+    let mut evaluations = combos.len();
+    let (best, mut hulls) = best_combinations(&combos, opts.lattice_seeds, &ops);
+    starts.extend(best.iter().filter(|s| s.0 > 0.0).map(|s| combos[s.1]));
 
-    let results: Vec<([[f64; 2]; 4], f64, usize)> = starts
+    let results: Vec<([[f64; 2]; 4], f64, usize, usize)> = starts
         .par_iter()
-        .map(|x0| pattern_search(&charts, *x0, &eval, opts))
+        .map(|x0| pattern_search(&charts, *x0, &ops, opts))
         .collect();
     evaluations += results.iter().map(|r| r.2).sum::<usize>();
+    hulls += results.iter().map(|r| r.3).sum::<usize>();
     // best ε; ties to the earliest start, so the answer does not depend on the thread count
-    let (x, epsilon, _) = results
+    let (x, epsilon, _, _) = results
         .into_iter()
         .reduce(|a, b| if b.1 > a.1 + GAIN * a.1.abs() { b } else { a })?;
     if !(epsilon > 0.0) {
@@ -217,8 +232,50 @@ pub fn optimize_contacts(
         forces,
         epsilon,
         evaluations,
+        hulls,
     })
 }
+
+/// Every `LATTICE_SAMPLE`-th lattice combination is scored exactly first (not a multiple of 3, so the
+/// sample covers every face's points).
+const LATTICE_SAMPLE: usize = 10;
+
+/// The `keep` best of `points` as (ε, index), best first, ties to the first index, and the hulls built.
+/// A sample is scored exactly first; any other point whose bound from the sample's nearest facets is
+/// below the sample's `keep`-th best cannot be among the best and builds no hull.
+fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>) -> (Vec<(f64, usize)>, usize) {
+    let sampled: Vec<usize> = (0..points.len()).step_by(LATTICE_SAMPLE).collect();
+    let exact: Vec<(f64, Vec<FacetVertices>)> = sampled.par_iter().map(|&k| (eval.exact)(&points[k])).collect();
+    let mut scored: Vec<(f64, usize)> = exact.iter().zip(&sampled).map(|(s, &k)| (s.0, k)).collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let bar = match keep {
+        0 => f64::INFINITY,
+        _ => scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0),
+    };
+    let near: Vec<FacetVertices> = exact
+        .iter()
+        .flat_map(|s| s.1.iter().take(LATTICE_BOUND_FACETS))
+        .copied()
+        .collect();
+    // strictly below the bar, so that no tie with a kept point is decided by the bound
+    let below = bar - 1e-12 * bar.abs();
+    let rest: Vec<Option<(f64, usize)>> = (0..points.len())
+        .into_par_iter()
+        .filter(|k| k % LATTICE_SAMPLE != 0)
+        .map(|k| {
+            let pruned = bar > 0.0 && (bar.is_infinite() || (eval.at_most)(&points[k], &near, below));
+            (!pruned).then(|| ((eval.exact)(&points[k]).0, k))
+        })
+        .collect();
+    let hulls = sampled.len() + rest.iter().flatten().count();
+    scored.extend(rest.into_iter().flatten());
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    scored.truncate(keep);
+    (scored, hulls)
+}
+
+/// Nearest facets of each sampled lattice combination that bound the others.
+const LATTICE_BOUND_FACETS: usize = 8;
 
 /// Every index combination of four ranges, last varying fastest.
 fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
@@ -240,15 +297,18 @@ fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
 /// `random_directions` pseudo-random 8-D directions (a fixed sequence, so runs repeat exactly): ε is
 /// a minimum over hull facets, and at its kinks only moves of several contacts together gain. A
 /// gaining move is repeated while it gains; the step halves when a round gains nothing. Ends after at
-/// most `opts.max_evaluations` evaluations.
+/// most `opts.max_evaluations` evaluations. A poll that the current point's facet normals already
+/// bound below the gain needed builds no hull (same decision, so the same path). Returns the point, its
+/// ε, the evaluations and the hulls built.
 fn pattern_search(
     charts: &[Chart; 4],
     mut x: [[f64; 2]; 4],
-    eval: &(impl Fn(&[[f64; 2]; 4]) -> f64 + Sync),
+    eval: &Evaluator<'_>,
     opts: &SearchOptions,
-) -> ([[f64; 2]; 4], f64, usize) {
-    let mut e = eval(&x);
+) -> ([[f64; 2]; 4], f64, usize, usize) {
+    let (mut e, mut near) = (eval.exact)(&x);
     let mut n = 1;
+    let mut hulls = 1;
     let mut step = opts.first_step;
     let mut rng = 0x9e37_79b9_7f4a_7c15u64;
     let mut dirs: Vec<[[f64; 2]; 4]> = Vec::new();
@@ -295,10 +355,15 @@ fn pattern_search(
                     if n >= opts.max_evaluations {
                         break 'rounds;
                     }
-                    let ey = eval(&y);
                     n += 1;
-                    if ey > e + GAIN * e.abs().max(1e-12) {
-                        (x, e, gained) = (y, ey, true);
+                    let threshold = e + GAIN * e.abs().max(1e-12);
+                    if (eval.at_most)(&y, &near, threshold) {
+                        break;
+                    }
+                    let (ey, ny) = (eval.exact)(&y);
+                    hulls += 1;
+                    if ey > threshold {
+                        (x, e, near, gained) = (y, ey, ny, true);
                     } else {
                         break;
                     }
@@ -309,7 +374,7 @@ fn pattern_search(
             step *= 0.5;
         }
     }
-    (x, e, n)
+    (x, e, n, hulls)
 }
 
 /// Unit force directions of an exact equilibrium strictly inside the cones: the exact-cone margin's

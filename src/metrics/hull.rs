@@ -79,14 +79,22 @@ fn sub<const D: usize>(a: &[f64; D], b: &[f64; D]) -> [f64; D] {
 
 /// Unit normal of the hyperplane through `pts[v]`, oriented away from `inner` (see `orient`), with its offset; `None`
 /// when the D points are affinely dependent (an elimination pivot below `min_width`).
-/// The normal is the null vector of the D−1 edge vectors, by Gaussian elimination with full pivoting,
-/// which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
 fn plane<const D: usize>(
     pts: &[[f64; D]],
     v: &[usize; D],
     inner: &[[f64; D]],
     min_width: f64,
 ) -> Option<([f64; D], f64)> {
+    let mut n = unit_normal(pts, v, min_width)?;
+    let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
+    orient(&mut n, &mut off, inner);
+    Some((n, off))
+}
+
+/// A unit normal (either sign) of the hyperplane through `pts[v]`; `None` when an elimination pivot is
+/// at most `min_width`. The null vector of the D−1 edge vectors, by Gaussian elimination with full
+/// pivoting, which is as accurate as QR here and several times cheaper (this is the hull's innermost cost).
+pub(crate) fn unit_normal<const D: usize>(pts: &[[f64; D]], v: &[usize; D], min_width: f64) -> Option<[f64; D]> {
     let p0 = &pts[v[0]];
     let mut a = [[0.0; D]; D];
     for r in 0..D - 1 {
@@ -140,9 +148,7 @@ fn plane<const D: usize>(
     for x in n.iter_mut() {
         *x /= len;
     }
-    let mut off = v.iter().map(|&i| dot(&n, &pts[i])).sum::<f64>() / D as f64;
-    orient(&mut n, &mut off, inner);
-    Some((n, off))
+    Some(n)
 }
 
 /// Fast path for a new facet through the apex and the ridge shared by facets with normals `nf` and `ng`:
@@ -302,6 +308,51 @@ fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
     key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128)
 }
 
+/// The ridges `(key, facet, slot)` in pairs of equal keys, by open addressing (sorting the keys was a
+/// quarter of the hull's time); `Inconsistent` when a key is left without a partner. A key seen a third
+/// time starts a new pair, as consecutive pairs of a sorted list would. `table` holds 1 + the index of
+/// a ridge waiting for its partner, 0 for an empty slot, `u32::MAX` for a paired one (probes pass it).
+fn pair_ridges(
+    ridges: &[(u128, usize, usize)],
+    table: &mut Vec<u32>,
+) -> Result<Vec<(usize, usize, usize, usize)>, HullError> {
+    const PAIRED: u32 = u32::MAX;
+    let bits = (2 * ridges.len()).max(2).next_power_of_two().trailing_zeros();
+    table.clear();
+    table.resize(1 << bits, 0);
+    let mask = (1usize << bits) - 1;
+    let mut pairs = Vec::with_capacity(ridges.len() / 2);
+    let mut open = 0usize;
+    for (r, &(key, f, s)) in ridges.iter().enumerate() {
+        let h = ((key as u64) ^ ((key >> 64) as u64)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let mut i = (h >> (64 - bits)) as usize;
+        loop {
+            match table[i] {
+                0 => {
+                    table[i] = r as u32 + 1;
+                    open += 1;
+                    break;
+                }
+                PAIRED => {}
+                q if ridges[q as usize - 1].0 == key => {
+                    let (_, g, t) = ridges[q as usize - 1];
+                    pairs.push((g, t, f, s));
+                    table[i] = PAIRED;
+                    open -= 1;
+                    break;
+                }
+                _ => {}
+            }
+            i = (i + 1) & mask;
+        }
+    }
+    if open == 0 {
+        Ok(pairs)
+    } else {
+        Err(HullError::Inconsistent)
+    }
+}
+
 /// Convex hull facets of `pts` (2 ≤ D ≤ 6, fewer than 2³² points). Points within tolerance of the hull
 /// may be left out of it; no point is farther than 10 tolerances outside any facet (checked).
 pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
@@ -402,6 +453,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
     let mut horizon: Vec<(usize, usize)> = Vec::new();
     let mut stack: Vec<usize> = Vec::new();
     let mut ridges: Vec<(u128, usize, usize)> = Vec::new();
+    let mut table: Vec<u32> = Vec::new();
     while let Some(start) = pending.pop() {
         if !facets[start].alive || facets[start].outside.is_empty() {
             continue;
@@ -485,15 +537,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
                 ridges.push((ridge_key(&facets[new].vertices, j, k), new, k));
             }
         }
-        ridges.sort_unstable_by_key(|r| r.0);
-        if !ridges.len().is_multiple_of(2) {
-            return Err(HullError::Inconsistent);
-        }
-        for pair in ridges.chunks(2) {
-            let ((ka, fa, sa), (kb, fb, sb)) = (pair[0], pair[1]);
-            if ka != kb {
-                return Err(HullError::Inconsistent);
-            }
+        for (fa, sa, fb, sb) in pair_ridges(&ridges, &mut table)? {
             facets[fa].neighbors[sa] = fb;
             facets[fb].neighbors[sb] = fa;
         }
