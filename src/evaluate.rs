@@ -5,7 +5,7 @@
 
 use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
-use crate::plan::{Object, Planner};
+use crate::plan::{Object, Planner, SearchMode};
 use crate::position::PositionMode;
 use crate::screen::cpu::CpuScreen;
 use crate::verify::verify_grasp;
@@ -219,7 +219,9 @@ pub fn force_closure(m: &GraspMetrics) -> bool {
 }
 
 /// Q (and its factors and rank) of the grasp's face set among all valid sets, or `null` when the faces
-/// are not four distinct ones forming a valid set.
+/// are not four distinct ones forming a valid set. Where `plan` would screen every set (the search
+/// mode resolves to exhaustive) so does this, and `valid_sets` counts them; beyond, the set's rank
+/// comes from the best-first search ([`crate::search::rank_of`]) and `valid_sets` is `null`.
 fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, String> {
     let mut sorted = faces.to_vec();
     sorted.sort_unstable();
@@ -227,10 +229,18 @@ fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Value, String>
     if sorted.len() < 4 {
         return Ok(Value::Null);
     }
-    let outcome = planner.screen(&mut CpuScreen::default()).map_err(|e| e.to_string())?;
-    let ranked = planner.best_sets(&outcome, usize::MAX);
-    Ok(ranked.iter().find(|s| s.faces[..] == sorted[..]).map_or(Value::Null, |s| {
-        json!({"faces": s.faces, "rank": s.rank, "valid_sets": ranked.len(), "quality": s.quality, "q1": s.q1, "q2": s.q2, "q3": s.q3})
+    if planner.options.search.resolve(planner.object.faces.len()) == SearchMode::Exhaustive {
+        let outcome = planner.screen(&mut CpuScreen::default()).map_err(|e| e.to_string())?;
+        let ranked = planner.best_sets(&outcome, usize::MAX);
+        return Ok(ranked.iter().find(|s| s.faces[..] == sorted[..]).map_or(Value::Null, |s| {
+            json!({"faces": s.faces, "rank": s.rank, "valid_sets": ranked.len(), "quality": s.quality, "q1": s.q1, "q2": s.q2, "q3": s.q3})
+        }));
+    }
+    let set: crate::core::FaceSet = std::array::from_fn(|k| sorted[k] as u32);
+    let found = crate::search::rank_of(planner, &set, &Default::default()).map_err(|e| e.to_string())?;
+    Ok(found.map_or(Value::Null, |r| {
+        let q = r.quality;
+        json!({"faces": set, "rank": r.rank, "valid_sets": null, "quality": q.q, "q1": q.q1, "q2": q.q2, "q3": q.q3})
     }))
 }
 

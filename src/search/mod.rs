@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::RwLock;
 use stream::{Bound, Entry, Stopped, Stream, StreamStats};
 
 /// What the search did, for the report's `counts.search` (sums over the four searches).
@@ -47,7 +47,7 @@ pub struct SearchCounts {
     pub hulls: u64,
     /// Sets whose orientation test, force directions and position LP ran (each set at most once).
     pub position_tests: u64,
-    /// Valid sets met (among the verdicts kept, at most 2^21).
+    /// Valid sets among the position tests.
     pub valid_seen: u64,
     /// Passes over the set tree.
     pub passes: u64,
@@ -113,29 +113,58 @@ const EVAL_CHUNK_MAX: usize = 4096;
 /// once (orientation δ test, force directions, position LP — what the exhaustive screen decides).
 struct Evaluator<'p, 'a> {
     planner: &'p Planner<'a>,
-    validity: Mutex<HashMap<FaceSet, Option<ForceDirections>>>,
-    /// Hulls already computed by an earlier search, up to [`HULL_CACHE`] of them.
-    hull_cache: Mutex<HashMap<FaceSet, (f64, crate::geom::Vec3)>>,
+    /// Verdicts and hulls of the first three searches, up to [`HULL_CACHE`] of each: the last search
+    /// reuses them, and only reads, since nothing asks for its own again.
+    validity: RwLock<HashMap<FaceSet, Option<ForceDirections>>>,
+    hull_cache: RwLock<HashMap<FaceSet, (f64, crate::geom::Vec3)>>,
+    keep: AtomicBool,
+    length_tol: f64,
     hulls: AtomicU64,
     tests: AtomicU64,
+    valid: AtomicU64,
 }
 
 impl Evaluator<'_, '_> {
+    fn new<'p, 'a>(planner: &'p Planner<'a>) -> Evaluator<'p, 'a> {
+        Evaluator {
+            planner,
+            validity: RwLock::new(HashMap::new()),
+            hull_cache: RwLock::new(HashMap::new()),
+            keep: AtomicBool::new(true),
+            length_tol: planner.length_tolerance(),
+            hulls: AtomicU64::new(0),
+            tests: AtomicU64::new(0),
+            valid: AtomicU64::new(0),
+        }
+    }
+
+    /// d_c of a hull centroid `g`, rounded as q1 rounds it.
+    fn dc(&self, g: &crate::geom::Vec3) -> f64 {
+        let shape = SetShape {
+            hull_volume: 0.0,
+            hull_centroid: *g,
+            inradius: 0.0,
+        };
+        centroid_distance(&shape, &self.planner.frame.center_of_mass, self.length_tol)
+    }
+
     fn hull(&self, set: &FaceSet) -> (f64, crate::geom::Vec3) {
         self.hulls.fetch_add(1, Ordering::Relaxed);
-        if let Some(h) = self.hull_cache.lock().expect("hull cache").get(set) {
+        if let Some(h) = self.hull_cache.read().expect("hull cache").get(set) {
             return *h;
         }
         let h = faces_hull(set.map(|i| &self.planner.object.faces[i as usize].vertices[..]));
-        let mut cache = self.hull_cache.lock().expect("hull cache");
-        if cache.len() < HULL_CACHE {
-            cache.insert(*set, h);
+        if self.keep.load(Ordering::Relaxed) {
+            let mut cache = self.hull_cache.write().expect("hull cache");
+            if cache.len() < HULL_CACHE {
+                cache.insert(*set, h);
+            }
         }
         h
     }
 
     fn valid(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
-        if let Some(v) = self.validity.lock().expect("validity cache").get(set) {
+        if let Some(v) = self.validity.read().expect("validity cache").get(set) {
             return *v;
         }
         self.tests.fetch_add(1, Ordering::Relaxed);
@@ -145,11 +174,22 @@ impl Evaluator<'_, '_> {
         } else {
             None
         };
-        let mut cache = self.validity.lock().expect("validity cache");
-        if cache.len() < HULL_CACHE {
-            cache.insert(*set, v);
+        if v.is_some() {
+            self.valid.fetch_add(1, Ordering::Relaxed);
+        }
+        if self.keep.load(Ordering::Relaxed) {
+            let mut cache = self.validity.write().expect("validity cache");
+            if cache.len() < HULL_CACHE {
+                cache.insert(*set, v);
+            }
         }
         v
+    }
+
+    fn counts(&self, counts: &mut SearchCounts) {
+        counts.hulls = self.hulls.load(Ordering::Relaxed);
+        counts.position_tests = self.tests.load(Ordering::Relaxed);
+        counts.valid_seen = self.valid.load(Ordering::Relaxed);
     }
 }
 
@@ -256,44 +296,33 @@ const K_VOLUME: usize = 1024;
 const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 1024;
 
-/// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
-pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
+/// Per-face bound data of `planner`'s object.
+fn prep_of(planner: &Planner<'_>) -> Prep {
     let object = planner.object;
-    let com = planner.frame.center_of_mass;
-    let length_tol = planner.length_tolerance();
-    let prep = Prep::new(
+    Prep::new(
         &object.faces,
         planner.normals(),
         planner.friction.sin_alpha,
-        com,
+        planner.frame.center_of_mass,
         object.mass.bbox_diagonal,
-    );
-    let ev = Evaluator {
-        planner,
-        validity: Mutex::new(HashMap::new()),
-        hull_cache: Mutex::new(HashMap::new()),
-        hulls: AtomicU64::new(0),
-        tests: AtomicU64::new(0),
-    };
-    let mut counts = SearchCounts::default();
+    )
+}
+
+/// The exact normalisers (searches 1–3), `None` when no set is valid.
+fn find_normalizers(
+    ev: &Evaluator<'_, '_>,
+    prep: &Prep,
+    ctl: &Control<'_>,
+    counts: &mut SearchCounts,
+) -> Result<Option<Normalizers>, Stopped> {
+    let length_tol = ev.length_tol;
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
-    let dc_of = |g: &crate::geom::Vec3| {
-        centroid_distance(
-            &SetShape {
-                hull_volume: 0.0,
-                hull_centroid: *g,
-                inradius: 0.0,
-            },
-            &com,
-            length_tol,
-        )
-    };
 
     // 1. V_cmax.
     let v_star = Cell::new(0.0);
-    let volume = VolumeBound(&prep);
-    let mut s = Stream::new(&prep, &volume, K_VOLUME, true);
+    let volume = VolumeBound(prep);
+    let mut s = Stream::new(prep, &volume, K_VOLUME, true);
     scan(
         &mut s,
         ctl,
@@ -314,20 +343,14 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
     )?;
     counts.add_stream(&s.stats);
     if known.is_empty() {
-        counts.hulls = ev.hulls.load(Ordering::Relaxed);
-        counts.position_tests = ev.tests.load(Ordering::Relaxed);
-        return Ok(SearchOutcome {
-            ranked: Vec::new(),
-            normalizers: None,
-            counts,
-        });
+        return Ok(None);
     }
     let v_max = v_star.get();
 
     // 2. d_cmax.
-    let d_star = Cell::new(known.iter().map(|(_, g)| dc_of(g)).fold(0.0, f64::max));
-    let distance = DistanceBound(&prep);
-    let mut s = Stream::new(&prep, &distance, K_DISTANCE, true);
+    let d_star = Cell::new(known.iter().map(|(_, g)| ev.dc(g)).fold(0.0, f64::max));
+    let distance = DistanceBound(prep);
+    let mut s = Stream::new(prep, &distance, K_DISTANCE, true);
     scan(
         &mut s,
         ctl,
@@ -335,13 +358,13 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         &d_star,
         |solver, e, f| {
             let (v, g) = ev.hull(&e.set);
-            let d = dc_of(&g);
+            let d = ev.dc(&g);
             (v, g, (d > f).then(|| ev.valid(solver, &e.set).is_some()))
         },
         |_, (v, g, valid)| {
             if valid == Some(true) {
                 known.push((v, g));
-                d_star.set(d_star.get().max(dc_of(&g)));
+                d_star.set(d_star.get().max(ev.dc(&g)));
             }
         },
     )?;
@@ -350,14 +373,11 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
 
     // 3. Is some valid set nearer to c_m than d_cmax − tol?
     let below = dc_max - length_tol;
-    let mut dc_flat = !(dc_max > length_tol) || !known.iter().any(|(_, g)| dc_of(g) < below);
+    let mut dc_flat = !(dc_max > length_tol) || !known.iter().any(|(_, g)| ev.dc(g) < below);
     if dc_flat && dc_max > length_tol {
-        let near = NearBound {
-            prep: &prep,
-            length_tol,
-        };
+        let near = NearBound { prep, length_tol };
         let floor = Cell::new(-below);
-        let mut s = Stream::new(&prep, &near, K_DISTANCE, true);
+        let mut s = Stream::new(prep, &near, K_DISTANCE, true);
         scan(
             &mut s,
             ctl,
@@ -365,7 +385,7 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
             &floor,
             |solver, e, _| {
                 let (_, g) = ev.hull(&e.set);
-                dc_of(&g) < below && ev.valid(solver, &e.set).is_some()
+                ev.dc(&g) < below && ev.valid(solver, &e.set).is_some()
             },
             |_, found| {
                 if found {
@@ -376,15 +396,63 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         )?;
         counts.add_stream(&s.stats);
     }
-    let norm = Normalizers {
+    Ok(Some(Normalizers {
         dc_max,
         v_max,
         dc_flat,
         length_tol,
+    }))
+}
+
+/// The set's exact quality, or `None` when it is not valid or its Q is surely below `floor` (q1 and
+/// q2 exact from the hull, q3 at most its bound, before the force directions and the LP).
+fn exact_quality(
+    ev: &Evaluator<'_, '_>,
+    quality: &QualityBound<'_>,
+    solver: &mut PositionSolver,
+    set: &FaceSet,
+    floor: f64,
+) -> Option<(ValidSet, Quality)> {
+    let norm = &quality.norm;
+    let (v, g) = ev.hull(set);
+    let q12 = quality.q1_at_least(ev.dc(&g)) * if norm.v_max > 0.0 { v / norm.v_max } else { 0.0 };
+    if q12 * Q3_MAX < floor {
+        return None;
+    }
+    let d = ev.valid(solver, set)?;
+    let shape = SetShape {
+        hull_volume: v,
+        hull_centroid: g,
+        inradius: inradius(&d.forces),
+    };
+    let q = norm.quality(&shape, &ev.planner.frame.center_of_mass);
+    Some((
+        ValidSet {
+            faces: *set,
+            directions: d,
+            shape,
+        },
+        q,
+    ))
+}
+
+/// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
+pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
+    let prep = prep_of(planner);
+    let ev = Evaluator::new(planner);
+    let mut counts = SearchCounts::default();
+    let Some(norm) = find_normalizers(&ev, &prep, ctl, &mut counts)? else {
+        ev.counts(&mut counts);
+        return Ok(SearchOutcome {
+            ranked: Vec::new(),
+            normalizers: None,
+            counts,
+        });
     };
 
-    // 4. The top N by Q.
+    // 4. The top N by Q; nothing asks for its hulls and verdicts again.
     let quality = QualityBound { prep: &prep, norm };
+    ev.keep.store(false, Ordering::Relaxed);
     let floor = Cell::new(0.0);
     let mut best: Vec<(i64, ValidSet, Quality)> = Vec::with_capacity(top + 1);
     let mut s = Stream::new(&prep, &quality, K_QUALITY.max(top), true);
@@ -394,32 +462,11 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
             ctl,
             Stage::TopSets,
             &floor,
-            |solver, e, f| {
-                let (v, g) = ev.hull(&e.set);
-                let q12 = quality.q1_at_least(dc_of(&g)) * if v_max > 0.0 { v / v_max } else { 0.0 };
-                if q12 * Q3_MAX < f {
-                    return None;
-                }
-                let d = ev.valid(solver, &e.set)?;
-                let shape = SetShape {
-                    hull_volume: v,
-                    hull_centroid: g,
-                    inradius: inradius(&d.forces),
-                };
-                let q = norm.quality(&shape, &com);
-                Some((
-                    ValidSet {
-                        faces: e.set,
-                        directions: d,
-                        shape,
-                    },
-                    q,
-                ))
-            },
+            |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f),
             |_, r| {
                 let Some((v, q)) = r else { return };
                 let key = crate::plan::quality_key(q.q);
-                let pos = best.partition_point(|(k, b, _)| *k > key || (*k == key && b.faces < v.faces));
+                let pos = best.partition_point(|(k, b, _)| ranks_before((*k, &b.faces), (key, &v.faces)));
                 if pos < top {
                     best.insert(pos, (key, v, q));
                     best.truncate(top);
@@ -432,20 +479,67 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         )?;
     }
     counts.add_stream(&s.stats);
-    counts.hulls = ev.hulls.load(Ordering::Relaxed);
-    counts.position_tests = ev.tests.load(Ordering::Relaxed);
-    counts.valid_seen = ev
-        .validity
-        .lock()
-        .expect("validity cache")
-        .values()
-        .filter(|v| v.is_some())
-        .count() as u64;
+    ev.counts(&mut counts);
     Ok(SearchOutcome {
         ranked: best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),
         counts,
     })
+}
+
+/// Whether the ranking puts (key `a.0`, faces `a.1`) before `b`: a higher Q key, then smaller faces.
+fn ranks_before(a: (i64, &FaceSet), b: (i64, &FaceSet)) -> bool {
+    a.0 > b.0 || (a.0 == b.0 && a.1 < b.1)
+}
+
+/// A set's place among all valid sets.
+#[derive(Clone, Debug)]
+pub struct SetRank {
+    pub quality: Quality,
+    /// 1 for the best set, as the exhaustive ranking numbers them.
+    pub rank: u64,
+    pub counts: SearchCounts,
+}
+
+/// The rank and quality of `set` (face ids ascending) among all valid sets, `None` when it is not
+/// valid: its Q exactly, then the valid sets ranking before it, counted by a search over the sets
+/// whose bound reaches its Q (never the full position phase on every set).
+pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
+    let prep = prep_of(planner);
+    let ev = Evaluator::new(planner);
+    let mut counts = SearchCounts::default();
+    let Some(norm) = find_normalizers(&ev, &prep, ctl, &mut counts)? else {
+        return Ok(None);
+    };
+    ev.keep.store(false, Ordering::Relaxed);
+    let quality = QualityBound { prep: &prep, norm };
+    let Some((_, q)) = exact_quality(&ev, &quality, &mut PositionSolver::new(), set, f64::NEG_INFINITY) else {
+        return Ok(None);
+    };
+    let key = crate::plan::quality_key(q.q);
+    // a set below this floor has a lower key
+    let floor = Cell::new(q.q - 1e-9);
+    let mut before = 0u64;
+    let mut s = Stream::new(&prep, &quality, K_QUALITY, true);
+    scan(
+        &mut s,
+        ctl,
+        Stage::TopSets,
+        &floor,
+        |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f).map(|(_, q)| crate::plan::quality_key(q.q)),
+        |e, k| {
+            if k.is_some_and(|k| ranks_before((k, &e.set), (key, set))) {
+                before += 1;
+            }
+        },
+    )?;
+    counts.add_stream(&s.stats);
+    ev.counts(&mut counts);
+    Ok(Some(SetRank {
+        quality: q,
+        rank: before + 1,
+        counts,
+    }))
 }
 
 #[cfg(test)]
@@ -462,9 +556,16 @@ mod tests {
     }
 
     /// Every bound, at every depth, is at least the exact value of every set below it.
-    fn assert_admissible(name: &str) {
+    fn assert_admissible(name: &str, mu: f64) {
         let obj = object(name);
-        let planner = Planner::new(&obj, PlanOptions::default()).unwrap();
+        let planner = Planner::new(
+            &obj,
+            PlanOptions {
+                mu,
+                ..PlanOptions::default()
+            },
+        )
+        .unwrap();
         let com = planner.frame.center_of_mass;
         let tol = planner.length_tolerance();
         let outcome = planner.screen(&mut CpuScreen::new()).unwrap();
@@ -487,10 +588,7 @@ mod tests {
             },
             QualityBound { prep: &prep, norm },
         );
-        let q_of: HashMap<FaceSet, f64> = valid
-            .iter()
-            .map(|v| (v.faces, norm.quality(&v.shape, &com).q))
-            .collect();
+        let q_of: HashMap<FaceSet, Quality> = valid.iter().map(|v| (v.faces, norm.quality(&v.shape, &com))).collect();
         let n = obj.faces.len();
         for i in 0..n {
             for j in i + 1..n {
@@ -515,11 +613,11 @@ mod tests {
                         assert!(d <= sd, "{name} {set:?} d_c {d} > bound {sd}");
                         let near = -nb.set(&t4, l, f64::NEG_INFINITY);
                         assert!(near <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {near}");
-                        if let Some(&q) = q_of.get(&set) {
+                        if let Some(&Quality { q, .. }) = q_of.get(&set) {
                             let sq = qb.set(&t2, l, f64::NEG_INFINITY);
                             assert!(
                                 q <= sq && q <= tq && q <= pq,
-                                "{name} {set:?} Q {q} set {sq} triple {tq} pair {pq}"
+                                "{name} μ {mu} {set:?} Q {q} set {sq} triple {tq} pair {pq}"
                             );
                         }
                     }
@@ -536,7 +634,54 @@ mod tests {
             "plate_with_hole.obj",
             "icosphere_1.obj",
         ] {
-            assert_admissible(name);
+            for mu in [0.2, 0.36, 0.8] {
+                assert_admissible(name, mu);
+            }
+        }
+    }
+
+    #[test]
+    fn rank_of_equals_the_exhaustive_rank_and_quality() {
+        for (name, mu) in [
+            ("tetrakis_hexahedron.obj", 0.36),
+            ("l_bracket.obj", 0.2),
+            ("plate_with_hole.obj", 0.8),
+        ] {
+            let obj = object(name);
+            let planner = Planner::new(
+                &obj,
+                PlanOptions {
+                    mu,
+                    ..PlanOptions::default()
+                },
+            )
+            .unwrap();
+            let ranked = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), usize::MAX);
+            assert!(ranked.len() > 3, "{name}");
+            for s in [0, 1, ranked.len() / 2, ranked.len() - 1].map(|k| &ranked[k]) {
+                let set = s.faces.map(|f| f as u32);
+                let r = rank_of(&planner, &set, &Control::default())
+                    .unwrap()
+                    .expect("a valid set");
+                let q = r.quality;
+                assert_eq!(
+                    (r.rank as usize, q.q, q.q1, q.q2, q.q3),
+                    (s.rank, s.quality, s.q1, s.q2, s.q3),
+                    "{name} μ {mu} {set:?}"
+                );
+            }
+            let valid: std::collections::HashSet<[usize; 4]> = ranked.iter().map(|s| s.faces).collect();
+            let n = obj.faces.len() as u32;
+            let invalid = (0..n)
+                .flat_map(|i| {
+                    (i + 1..n).flat_map(move |j| (j + 1..n).flat_map(move |k| (k + 1..n).map(move |l| [i, j, k, l])))
+                })
+                .find(|s| !valid.contains(&s.map(|f| f as usize)))
+                .expect("an invalid set");
+            assert!(
+                rank_of(&planner, &invalid, &Control::default()).unwrap().is_none(),
+                "{name} {invalid:?}"
+            );
         }
     }
 
