@@ -102,7 +102,7 @@ impl From<Stopped> for Interrupted {
 
 /// Hulls (and verdicts) kept for the later searches, each about 80 bytes (200 for a verdict) with the
 /// map's overhead: a bound on the memory that trades it for recomputation on large objects.
-const HULL_CACHE: usize = 1 << 21;
+const HULL_CACHE: usize = 1 << 20;
 
 /// Candidates evaluated in parallel at a time: few at first, so a rising threshold skips work soon,
 /// then more while the floor stays put (each parallel step has a fixed cost).
