@@ -145,11 +145,11 @@ pub struct PlanOptions {
 /// How `plan` finds its best face sets; all give the same sets and values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum SearchMode {
-    /// Exhaustive up to [`AUTO_EXHAUSTIVE_SETS`] sets (faster there, and its memory is bounded by
-    /// the set count), best-first beyond.
+    /// Exhaustive up to 200 000 sets (`AUTO_EXHAUSTIVE_SETS`; it keeps Table 1's counts there, and its
+    /// memory is bounded by the set count), best-first beyond.
     #[default]
     Auto,
-    /// Exact best-first search with admissible bounds ([`crate::search`]): memory bounded whatever
+    /// Exact best-first search with admissible bounds (the `search` module): memory bounded whatever
     /// the object.
     BestFirst,
     /// Screens and keeps every valid set, then ranks them (the reference; Table 1's counts).

@@ -544,7 +544,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
 
 #[cfg(test)]
 mod tests {
-    use super::bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound};
+    use super::bounds::{DistanceBound, NearBound, QualityBound, VolumeBound};
     use super::stream::Bound;
     use super::*;
     use crate::plan::{Object, PlanOptions};
@@ -555,30 +555,28 @@ mod tests {
         Object::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes").join(name)).expect("mesh")
     }
 
-    /// Every bound, at every depth, is at least the exact value of every set below it.
-    fn assert_admissible(name: &str, mu: f64) {
-        let obj = object(name);
-        let planner = Planner::new(
-            &obj,
+    fn planner_at(obj: &Object, mu: f64) -> Planner<'_> {
+        Planner::new(
+            obj,
             PlanOptions {
                 mu,
                 ..PlanOptions::default()
             },
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    /// Every bound, at every depth, is at least the exact value of every set below it.
+    fn assert_admissible(name: &str, mu: f64) {
+        let obj = object(name);
+        let planner = planner_at(&obj, mu);
         let com = planner.frame.center_of_mass;
         let tol = planner.length_tolerance();
         let outcome = planner.screen(&mut CpuScreen::new()).unwrap();
         let valid = outcome.valid.unwrap();
         let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
         let norm = Normalizers::of_all(&shapes, &com, tol);
-        let prep = Prep::new(
-            &obj.faces,
-            planner.normals(),
-            planner.friction.sin_alpha,
-            com,
-            obj.mass.bbox_diagonal,
-        );
+        let prep = prep_of(&planner);
         let (vb, db, nb, qb) = (
             VolumeBound(&prep),
             DistanceBound(&prep),
@@ -648,14 +646,7 @@ mod tests {
             ("plate_with_hole.obj", 0.8),
         ] {
             let obj = object(name);
-            let planner = Planner::new(
-                &obj,
-                PlanOptions {
-                    mu,
-                    ..PlanOptions::default()
-                },
-            )
-            .unwrap();
+            let planner = planner_at(&obj, mu);
             let ranked = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), usize::MAX);
             assert!(ranked.len() > 3, "{name}");
             for s in [0, 1, ranked.len() / 2, ranked.len() - 1].map(|k| &ranked[k]) {
