@@ -6,7 +6,7 @@
 use crate::core::tolerance::{CLOSURE_TOLERANCE, NORMAL_ANGLE, ON_FACE, REL_MARGIN};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
-use crate::plan::{Object, PlanError, Planner};
+use crate::plan::{Object, PlanError, Planner, SearchMode};
 use crate::position::PositionMode;
 use crate::report::{EvaluateReport, EvaluatedContact, MetricsJson, RegionCheckJson, SetQualityJson, EVALUATE_SCHEMA};
 use crate::screen::cpu::CpuScreen;
@@ -301,7 +301,9 @@ pub fn force_closure(m: &GraspMetrics) -> bool {
 }
 
 /// Q (and its factors and rank) of the grasp's face set among all valid sets, or `None` when the faces
-/// are not four distinct ones forming a valid set.
+/// are not four distinct ones forming a valid set. Where `plan` would screen every set (the search
+/// mode resolves to exhaustive) so does this, and `valid_sets` counts them; beyond, the set's rank
+/// comes from the best-first search ([`crate::search::rank_of`]) and `valid_sets` is `None`.
 fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Option<SetQualityJson>, EvaluateError> {
     let mut sorted = faces.to_vec();
     sorted.sort_unstable();
@@ -309,20 +311,33 @@ fn face_set_quality(planner: &Planner, faces: &[usize]) -> Result<Option<SetQual
     if sorted.len() < 4 {
         return Ok(None);
     }
-    let outcome = planner.screen(&mut CpuScreen::default())?;
-    let ranked = planner.best_sets(&outcome, usize::MAX);
-    Ok(ranked
-        .iter()
-        .find(|s| s.faces[..] == sorted[..])
-        .map(|s| SetQualityJson {
-            faces: s.faces,
-            q1: s.q1,
-            q2: s.q2,
-            q3: s.q3,
-            quality: s.quality,
-            rank: s.rank,
-            valid_sets: ranked.len(),
-        }))
+    if planner.options.search.resolve(planner.object.faces.len()) == SearchMode::Exhaustive {
+        let outcome = planner.screen(&mut CpuScreen::default())?;
+        let ranked = planner.best_sets(&outcome, usize::MAX);
+        return Ok(ranked
+            .iter()
+            .find(|s| s.faces[..] == sorted[..])
+            .map(|s| SetQualityJson {
+                faces: s.faces,
+                q1: s.q1,
+                q2: s.q2,
+                q3: s.q3,
+                quality: s.quality,
+                rank: s.rank,
+                valid_sets: Some(ranked.len()),
+            }));
+    }
+    let set: crate::core::FaceSet = std::array::from_fn(|k| sorted[k] as u32);
+    let found = crate::search::rank_of(planner, &set, &Default::default()).map_err(|_| PlanError::Interrupted)?;
+    Ok(found.map(|r| SetQualityJson {
+        faces: [sorted[0], sorted[1], sorted[2], sorted[3]],
+        q1: r.quality.q1,
+        q2: r.quality.q2,
+        q3: r.quality.q3,
+        quality: r.quality.q,
+        rank: r.rank as usize,
+        valid_sets: None,
+    }))
 }
 
 /// Adds `in_regions` to an evaluation `report` when `plan_text` is a plan whose grasp `grasp` (default the

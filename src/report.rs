@@ -182,7 +182,7 @@ fn paper_rule() -> ContactRule {
 }
 
 /// Schema of `quadgrasp evaluate`.
-pub const EVALUATE_SCHEMA: &str = "quadgrasp.evaluate/1";
+pub const EVALUATE_SCHEMA: &str = "quadgrasp.evaluate/2";
 
 /// The evaluation of a given grasp (`quadgrasp evaluate`). Fields are in alphabetical order, the order
 /// the file has always had; the optional ones appear only when computed.
@@ -229,7 +229,9 @@ pub struct SetQualityJson {
     pub q3: f64,
     pub quality: f64,
     pub rank: usize,
-    pub valid_sets: usize,
+    /// How many sets are valid; `None` where the rank came from the best-first search, which does not
+    /// count them.
+    pub valid_sets: Option<usize>,
 }
 
 /// Whether the contacts of an evaluated grasp lie in the certified regions of grasp `grasp` of a plan.
