@@ -559,7 +559,7 @@ mod tests {
         Planner::new(
             obj,
             PlanOptions {
-                mu,
+                friction: crate::core::Friction::new(mu).expect("a valid μ"),
                 ..PlanOptions::default()
             },
         )
