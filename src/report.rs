@@ -2,7 +2,7 @@
 //! Field order here is the field order in the file; keep it stable (outputs are compared byte for byte).
 
 use crate::core::{ContactRule, GraspType};
-use crate::metrics::GraspMetrics;
+pub use crate::metrics::MetricsJson;
 use serde::{Deserialize, Serialize};
 
 pub const PLAN_SCHEMA: &str = "quadgrasp.plan/2";
@@ -95,37 +95,6 @@ pub struct GraspJson {
     pub regions: Option<Vec<RegionJson>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regions_certificate: Option<RegionCertificateJson>,
-}
-
-/// The standard metrics of a grasp as the JSON records them (docs/method.md §3 conventions): each
-/// null where it is undefined (a hull that could not be built) or absent (older reports). Fields are in
-/// alphabetical order, the order the files have always had.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
-#[serde(default)]
-pub struct MetricsJson {
-    pub epsilon_l1_m4: Option<f64>,
-    pub epsilon_l1_m8: Option<f64>,
-    pub epsilon_linf_m4: Option<f64>,
-    /// The exact-cone margin at the grasp's μ; > 0 iff force closure.
-    pub exact_cone_margin: Option<f64>,
-    pub gws_volume_m8: Option<f64>,
-    /// Smallest μ with exact-cone force closure; null when none up to the search's cap gives it.
-    pub min_mu: Option<f64>,
-}
-
-impl From<&GraspMetrics> for MetricsJson {
-    /// Non-finite values become null, as JSON has no NaN.
-    fn from(m: &GraspMetrics) -> Self {
-        let finite = |x: f64| x.is_finite().then_some(x);
-        MetricsJson {
-            epsilon_l1_m4: finite(m.epsilon_l1_m4),
-            epsilon_l1_m8: finite(m.epsilon_l1_m8),
-            epsilon_linf_m4: finite(m.epsilon_linf_m4),
-            exact_cone_margin: finite(m.exact_cone_margin),
-            gws_volume_m8: finite(m.gws_volume_m8),
-            min_mu: m.min_mu.and_then(finite),
-        }
-    }
 }
 
 /// One finger's certified region: any point of it, with any points of the other regions, is force closure.

@@ -250,7 +250,7 @@ fn collinear_contacts_are_rank_deficient_and_score_zero() {
     assert!(exact_cone_margin(&g, MU, &frame) <= 0.0);
     assert_eq!(min_mu(&g, &frame), None);
     let m = grasp_metrics(&g, MU, &frame);
-    assert_eq!(m.min_mu, None);
+    assert!(m.min_mu.is_nan(), "no μ up to the cap reads NaN (null in the JSON)");
     assert!(m.exact_cone_margin <= 0.0);
 }
 
@@ -263,10 +263,30 @@ fn grasp_metrics_gathers_the_metrics_and_round_trips_through_json() {
     assert_eq!(m.epsilon_l1_m8, epsilon_l1(&g, MU, 8, &frame));
     assert_eq!(m.epsilon_linf_m4, epsilon_linf(&g, MU, 4, &frame));
     assert_eq!(m.gws_volume_m8, gws_volume(&g, MU, 8, &frame));
-    assert_eq!(m.min_mu, min_mu(&g, &frame));
+    assert_eq!(Some(m.min_mu), min_mu(&g, &frame));
     assert!(m.exact_cone_margin > 0.0);
     let back: GraspMetrics = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
     assert_eq!(back, m);
+}
+
+#[test]
+fn the_registry_is_the_json_schema_and_each_metric_alone_gives_its_field() {
+    let g = cube_sides_grasp();
+    let frame = origin_frame();
+    let keys: Vec<&str> = METRICS.iter().map(|(k, _)| *k).collect();
+    let mut sorted = keys.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(keys, sorted, "keys are unique and in the files' alphabetical order");
+    let all = serde_json::to_value(grasp_metrics(&g, MU, &frame)).unwrap();
+    let json = serde_json::to_value(MetricsJson::from(&grasp_metrics(&g, MU, &frame))).unwrap();
+    let json_keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(json_keys, keys);
+    for (key, metric) in METRICS {
+        // a fresh input: no hull shared with another metric
+        let alone = metric.compute(&MetricInput::new(&g, MU, &frame));
+        assert_eq!(all[key].as_f64(), Some(alone), "{key}");
+    }
 }
 
 #[test]

@@ -33,7 +33,7 @@ pub fn epsilon_l1_with_facets(
     };
     near.sort_by(|a, b| a.0.total_cmp(&b.0));
     let near = near.into_iter().take(keep).map(|(_, v)| v).collect();
-    (depth_of(hull), near)
+    (depth_of(&hull), near)
 }
 
 /// Whether, for these contacts, the plane through the wrenches of one of `facets` has a unit normal u

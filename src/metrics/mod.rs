@@ -5,14 +5,15 @@
 mod bound;
 pub mod hull;
 mod linf;
+mod registry;
 mod socp;
 
 use crate::geom::{tangent_basis, Vec3};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 pub use bound::{epsilon_l1_at_most, epsilon_l1_with_facets, FacetVertices};
-pub use socp::{exact_cone_margin, max_margin_forces, min_mu, MIN_MU_CAP};
+pub use registry::{grasp_metrics, GraspMetric, GraspMetrics, MetricInput, MetricsJson, PrimitiveHull, METRICS};
+pub use socp::{exact_cone_margin, max_margin_forces, min_mu, ExactConeMargin, MinMu, MIN_MU_CAP};
 
 /// A point contact with Coulomb friction.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,10 +50,10 @@ pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &
 /// or the points do not span 6-D, NaN when the hull cannot be built reliably (`HullError::Inconsistent`,
 /// which happens on some inputs that are near-degenerate at 1e-7: a wrong 0 would read "not closure").
 fn origin_depth(points: &[[f64; 6]]) -> f64 {
-    depth_of(hull::convex_hull(points))
+    depth_of(&hull::convex_hull(points))
 }
 
-fn depth_of(hull: Result<Vec<hull::Facet<6>>, hull::HullError>) -> f64 {
+fn depth_of(hull: &Result<Vec<hull::Facet<6>>, hull::HullError>) -> f64 {
     match hull {
         Ok(facets) => facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min).max(0.0),
         Err(hull::HullError::Degenerate { .. }) => 0.0,
@@ -66,6 +67,18 @@ pub fn epsilon_l1(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFr
     origin_depth(&primitive_wrenches(contacts, mu, m, frame))
 }
 
+/// ε_L1 ([`epsilon_l1`]) with m-sided pyramids, from the hull it shares with [`GwsVolume`].
+pub struct EpsilonL1 {
+    /// Sides of each contact's pyramid.
+    pub m: usize,
+}
+
+impl GraspMetric for EpsilonL1 {
+    fn compute(&self, g: &MetricInput) -> f64 {
+        g.with_primitive_hull(self.m, |h| depth_of(&h.hull))
+    }
+}
+
 /// Ferrari–Canny ε with each normal force ≤ 1: the same depth for the Minkowski sum over contacts of
 /// conv(0, w_i1..w_im), from the summands' faces (`linf`); 0 when the sum does not span 6-D, decided as
 /// the hull decides it.
@@ -75,6 +88,18 @@ pub fn epsilon_linf(contacts: &[ContactPoint], mu: f64, m: usize, frame: &Wrench
         return 0.0;
     }
     linf::minkowski_depth(&w, m)
+}
+
+/// ε_L∞ ([`epsilon_linf`]) with m-sided pyramids.
+pub struct EpsilonLinf {
+    /// Sides of each contact's pyramid.
+    pub m: usize,
+}
+
+impl GraspMetric for EpsilonLinf {
+    fn compute(&self, g: &MetricInput) -> f64 {
+        epsilon_linf(g.contacts, g.mu, self.m, g.frame)
+    }
 }
 
 /// [`epsilon_linf`] by a 6-D hull of the (m+1)^n sums of one choice per contact: the reference the
@@ -93,7 +118,7 @@ pub fn epsilon_linf_by_hull(contacts: &[ContactPoint], mu: f64, m: usize, frame:
             })
             .sum()
     };
-    depth_of(hull::convex_hull_with_support(&minkowski_points(&w, m), support))
+    depth_of(&hull::convex_hull_with_support(&minkowski_points(&w, m), support))
 }
 
 fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
@@ -117,61 +142,27 @@ fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
 
 /// 6-D volume of conv(all primitive wrenches); 0 when they do not span 6-D, NaN when the hull fails.
 pub fn gws_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
-    epsilon_l1_and_volume(contacts, mu, m, frame).1
+    let w = primitive_wrenches(contacts, mu, m, frame);
+    volume_of(&w, &hull::convex_hull(&w))
 }
 
-/// [`epsilon_l1`] and [`gws_volume`] from one hull (they are the depth and the volume of the same one).
-fn epsilon_l1_and_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> (f64, f64) {
-    let w = primitive_wrenches(contacts, mu, m, frame);
-    let hull = hull::convex_hull(&w);
-    let volume = match &hull {
-        Ok(facets) => hull::volume(&w, facets),
+fn volume_of(w: &[[f64; 6]], hull: &Result<Vec<hull::Facet<6>>, hull::HullError>) -> f64 {
+    match hull {
+        Ok(facets) => hull::volume(w, facets),
         Err(hull::HullError::Degenerate { .. }) => 0.0,
         Err(hull::HullError::Inconsistent) => f64::NAN,
-    };
-    (depth_of(hull), volume)
+    }
 }
 
-/// Every metric of one grasp, as reported with it.
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-pub struct GraspMetrics {
-    pub epsilon_l1_m4: f64,
-    pub epsilon_l1_m8: f64,
-    pub epsilon_linf_m4: f64,
-    pub gws_volume_m8: f64,
-    /// Smallest μ with exact-cone force closure; `None` when none up to `MIN_MU_CAP` gives it.
-    pub min_mu: Option<f64>,
-    /// The exact-cone margin at the grasp's μ (see `exact_cone_margin`); > 0 iff force closure.
-    pub exact_cone_margin: f64,
+/// The GWS volume ([`gws_volume`]) with m-sided pyramids, from the hull it shares with [`EpsilonL1`].
+pub struct GwsVolume {
+    /// Sides of each contact's pyramid.
+    pub m: usize,
 }
 
-/// Every metric of one grasp; ε_L∞ (the costliest) runs beside the others on the rayon pool.
-pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
-    let (epsilon_linf_m4, (min_mu, rest)) = rayon::join(
-        || epsilon_linf(contacts, mu, 4, frame),
-        || {
-            rayon::join(
-                || min_mu(contacts, frame),
-                || {
-                    let (l1_m8, volume_m8) = epsilon_l1_and_volume(contacts, mu, 8, frame);
-                    (
-                        epsilon_l1(contacts, mu, 4, frame),
-                        l1_m8,
-                        volume_m8,
-                        exact_cone_margin(contacts, mu, frame),
-                    )
-                },
-            )
-        },
-    );
-    let (epsilon_l1_m4, epsilon_l1_m8, gws_volume_m8, exact_cone_margin) = rest;
-    GraspMetrics {
-        epsilon_l1_m4,
-        epsilon_l1_m8,
-        epsilon_linf_m4,
-        gws_volume_m8,
-        min_mu,
-        exact_cone_margin,
+impl GraspMetric for GwsVolume {
+    fn compute(&self, g: &MetricInput) -> f64 {
+        g.with_primitive_hull(self.m, |h| volume_of(&h.wrenches, &h.hull))
     }
 }
 

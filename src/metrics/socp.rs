@@ -1,6 +1,6 @@
 //! Exact-cone force closure by second-order cone programming (clarabel), and the smallest μ giving it.
 
-use super::{wrench, ContactPoint};
+use super::{wrench, ContactPoint, GraspMetric, MetricInput};
 use crate::core::WrenchFrame;
 use crate::geom::{tangent_basis, Vec3};
 use crate::lp::{LpStatus, Simplex};
@@ -59,6 +59,24 @@ fn wrench_map_rank(contacts: &[ContactPoint], frame: &WrenchFrame) -> usize {
         rank += 1;
     }
     rank
+}
+
+/// The exact-cone margin ([`exact_cone_margin`]) at the grasp's μ.
+pub struct ExactConeMargin;
+
+impl GraspMetric for ExactConeMargin {
+    fn compute(&self, g: &MetricInput) -> f64 {
+        exact_cone_margin(g.contacts, g.mu, g.frame)
+    }
+}
+
+/// Smallest μ with exact-cone closure ([`min_mu`]); NaN when none up to [`MIN_MU_CAP`].
+pub struct MinMu;
+
+impl GraspMetric for MinMu {
+    fn compute(&self, g: &MetricInput) -> f64 {
+        min_mu(g.contacts, g.frame).unwrap_or(f64::NAN)
+    }
 }
 
 /// Exact-cone force-closure margin: max s such that Σ W_i f_i = 0, Σ n_i·f_i = 1 and

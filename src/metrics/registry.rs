@@ -1,0 +1,128 @@
+//! The metrics reported with every grasp, as one registry: each metric is a type implementing
+//! [`GraspMetric`] and one line in the `registry!` invocation below, which also declares its field in
+//! [`GraspMetrics`] and in the JSON's [`MetricsJson`]. A new metric is its own file plus that line.
+
+use super::hull::{self, Facet, HullError};
+use super::{primitive_wrenches, ContactPoint};
+use crate::core::WrenchFrame;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// One grasp as every metric reads it, with the hulls they share (ε_L1 and the GWS volume are the depth
+/// and the volume of the same hull: it is built once per pyramid size however many metrics ask).
+pub struct MetricInput<'a> {
+    /// The contacts, with inward unit normals.
+    pub contacts: &'a [ContactPoint],
+    /// Coulomb friction coefficient.
+    pub mu: f64,
+    /// Reference point and torque scale of the wrenches.
+    pub frame: &'a WrenchFrame,
+    hulls: Mutex<Vec<(usize, Arc<OnceLock<PrimitiveHull>>)>>,
+}
+
+/// The primitive wrenches of an m-sided pyramid per contact and their convex hull.
+pub struct PrimitiveHull {
+    /// The m wrenches of each contact, contact-major (see [`primitive_wrenches`]).
+    pub wrenches: Vec<[f64; 6]>,
+    /// Their 6-D hull, or why it could not be built.
+    pub hull: Result<Vec<Facet<6>>, HullError>,
+}
+
+impl<'a> MetricInput<'a> {
+    /// The grasp `contacts` under friction `mu` in `frame`.
+    pub fn new(contacts: &'a [ContactPoint], mu: f64, frame: &'a WrenchFrame) -> Self {
+        MetricInput {
+            contacts,
+            mu,
+            frame,
+            hulls: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// `f` of the hull of the m-sided pyramids, built by the first metric that asks (the others wait
+    /// for it; the hull never calls into rayon, so waiting cannot deadlock the pool).
+    pub fn with_primitive_hull<R>(&self, m: usize, f: impl FnOnce(&PrimitiveHull) -> R) -> R {
+        let cell = {
+            let mut hulls = self.hulls.lock().unwrap_or_else(|e| e.into_inner());
+            match hulls.iter().find(|(k, _)| *k == m) {
+                Some((_, cell)) => cell.clone(),
+                None => {
+                    let cell = Arc::new(OnceLock::new());
+                    hulls.push((m, cell.clone()));
+                    cell
+                }
+            }
+        };
+        f(cell.get_or_init(|| {
+            let wrenches = primitive_wrenches(self.contacts, self.mu, m, self.frame);
+            let hull = hull::convex_hull(&wrenches);
+            PrimitiveHull { wrenches, hull }
+        }))
+    }
+}
+
+/// A grasp metric: one number per grasp, NaN where it is undefined (JSON null).
+pub trait GraspMetric: Sync {
+    /// The metric of the grasp `input`.
+    fn compute(&self, input: &MetricInput) -> f64;
+}
+
+macro_rules! registry {
+    ($($(#[$doc:meta])* $name:ident: $metric:expr,)*) => {
+        /// Every reported metric under its JSON key, in the files' (alphabetical) order.
+        pub static METRICS: &[(&str, &dyn GraspMetric)] = &[$((stringify!($name), &$metric)),*];
+
+        /// Every metric of one grasp, as reported with it; NaN where undefined.
+        #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+        pub struct GraspMetrics {
+            $($(#[$doc])* pub $name: f64,)*
+        }
+
+        /// The metrics of a grasp as the JSON records them (docs/method.md §3 conventions): each null
+        /// where it is undefined or absent (older reports).
+        #[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq)]
+        #[serde(default)]
+        pub struct MetricsJson {
+            $($(#[$doc])* pub $name: Option<f64>,)*
+        }
+
+        impl GraspMetrics {
+            /// The metrics from their values in [`METRICS`] order.
+            fn from_values(values: &[f64]) -> Self {
+                let mut v = values.iter().copied();
+                GraspMetrics { $($name: v.next().unwrap_or(f64::NAN),)* }
+            }
+        }
+
+        impl From<&GraspMetrics> for MetricsJson {
+            /// Non-finite values become null, as JSON has no NaN.
+            fn from(m: &GraspMetrics) -> Self {
+                MetricsJson { $($name: m.$name.is_finite().then_some(m.$name),)* }
+            }
+        }
+    };
+}
+
+registry! {
+    /// Ferrari–Canny ε, Σ normal forces ≤ 1, 4-sided pyramids.
+    epsilon_l1_m4: super::EpsilonL1 { m: 4 },
+    /// Ferrari–Canny ε, Σ normal forces ≤ 1, 8-sided pyramids.
+    epsilon_l1_m8: super::EpsilonL1 { m: 8 },
+    /// Ferrari–Canny ε, each normal force ≤ 1, 4-sided pyramids.
+    epsilon_linf_m4: super::EpsilonLinf { m: 4 },
+    /// The exact-cone margin at the grasp's μ; > 0 iff force closure.
+    exact_cone_margin: super::ExactConeMargin,
+    /// 6-D volume of the grasp wrench space, 8-sided pyramids.
+    gws_volume_m8: super::GwsVolume { m: 8 },
+    /// Smallest μ with exact-cone force closure; NaN (null) when none up to `MIN_MU_CAP` gives it.
+    min_mu: super::MinMu,
+}
+
+/// Every registered metric of one grasp, in parallel on the rayon pool (ε_L∞, the costliest, beside
+/// the others).
+pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
+    let input = MetricInput::new(contacts, mu, frame);
+    let values: Vec<f64> = METRICS.par_iter().map(|(_, m)| m.compute(&input)).collect();
+    GraspMetrics::from_values(&values)
+}
