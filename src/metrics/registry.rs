@@ -119,10 +119,14 @@ registry! {
     min_mu: super::MinMu,
 }
 
-/// Every registered metric of one grasp, in parallel on the rayon pool (ε_L∞, the costliest, beside
-/// the others).
+/// Every registered metric of one grasp, each its own task on the rayon pool (min μ and ε_L∞, the costliest,
+/// beside the others).
 pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
     let input = MetricInput::new(contacts, mu, frame);
-    let values: Vec<f64> = METRICS.par_iter().map(|(_, m)| m.compute(&input)).collect();
+    let values: Vec<f64> = METRICS
+        .par_iter()
+        .with_max_len(1)
+        .map(|(_, m)| m.compute(&input))
+        .collect();
     GraspMetrics::from_values(&values)
 }
