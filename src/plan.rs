@@ -24,26 +24,37 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+/// Why an object could not be loaded or planned on.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
+    /// The mesh file could not be read or failed validation.
     #[error("{0}")]
     Mesh(#[from] MeshError),
+    /// Splitting the mesh into planar convex faces failed.
     #[error("{0}")]
     Faces(#[from] FaceError),
+    /// The orientation screen backend failed.
     #[error("{0}")]
     Screen(#[from] ScreenError),
+    /// The friction coefficient μ is out of range.
     #[error(transparent)]
     BadFriction(#[from] BadFriction),
+    /// `inset` is outside [0, 1).
     #[error("--inset must be in [0, 1), got {0}")]
     BadInset(f64),
+    /// The centre of mass has a non-finite coordinate.
     #[error("center of mass must be finite, got {0:?}")]
     BadCenterOfMass([f64; 3]),
+    /// Fewer than four planar faces: no four-finger grasp exists.
     #[error("the object has {0} planar faces; a four-finger grasp needs at least 4")]
     TooFewFaces(usize),
+    /// Stopped by the stop flag (Ctrl-C) before finishing.
     #[error("interrupted")]
     Interrupted,
+    /// `top` is 0.
     #[error("--top must be at least 1")]
     NoSetsAsked,
+    /// `finger_radius` is negative or not finite.
     #[error("--finger-radius must be a finite number >= 0, got {0}")]
     BadFingerRadius(f64),
 }
@@ -51,14 +62,20 @@ pub enum PlanError {
 /// A loaded object: its mesh, planar convex faces and mass properties.
 #[derive(Clone, Debug)]
 pub struct Object {
+    /// Display name: the mesh file's name, or what the caller passed to `from_mesh`.
     pub name: String,
+    /// The validated triangle mesh.
     pub mesh: TriMesh,
+    /// The planar convex faces on the object's convex hull, `id` equal to their index.
     pub faces: Vec<Face>,
+    /// Volume, centre of mass and size of the mesh.
     pub mass: MassProperties,
     /// Faces of a union of convex pieces that are not on the object's convex hull (inside another piece
     /// or in a concavity): left out of `faces`, since only hull faces are known to be on the surface.
     pub inner_faces: usize,
+    /// Wall time of reading and validating the mesh file, in milliseconds (0 for `from_mesh`).
     pub load_ms: f64,
+    /// Wall time of splitting the mesh into faces, in milliseconds.
     pub faces_ms: f64,
 }
 
@@ -103,6 +120,7 @@ impl Object {
         })
     }
 
+    /// The faces as they are written in the report.
     pub fn face_json(&self) -> Vec<FaceJson> {
         self.faces
             .iter()
@@ -127,6 +145,7 @@ pub struct PlanOptions {
     pub inset: f64,
     /// Face sets listed in the report, best first.
     pub top: usize,
+    /// How the position phase tests a set (exact LP or the paper's test).
     pub position: PositionMode,
     /// How contacts are placed on the best set.
     pub contacts: ContactRule,
@@ -153,6 +172,7 @@ pub enum SearchMode {
 }
 
 impl SearchMode {
+    /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
             SearchMode::Auto => "auto",
@@ -197,14 +217,18 @@ impl Default for PlanOptions {
 /// A set that passed both phases, with what ranking and contacts need.
 #[derive(Clone, Debug)]
 pub struct ValidSet {
+    /// The four faces, ascending.
     pub faces: FaceSet,
+    /// The force directions the orientation phase found for the set.
     pub directions: ForceDirections,
+    /// The face geometry ranking and contact placement use.
     pub shape: SetShape,
 }
 
 /// The outcome of the screening phases.
 #[derive(Clone, Debug)]
 pub struct ScreenOutcome {
+    /// How many sets each phase examined and passed.
     pub counts: Counts,
     /// The valid sets, in ascending order; `None` when more of them passed than the memory budget
     /// allowed to keep (see [`Planner::screen_stream`]).
@@ -213,9 +237,13 @@ pub struct ScreenOutcome {
     pub position_ran: bool,
     /// The sink stopped the screen early (Ctrl-C): counts cover only what was examined.
     pub interrupted: bool,
+    /// Face sets the orientation phase examined.
     pub examined: u64,
+    /// Name of the orientation screen backend that ran.
     pub backend: String,
+    /// Wall time of the orientation phase, in milliseconds.
     pub orientation_ms: f64,
+    /// Wall time of the position phase, in milliseconds.
     pub position_ms: f64,
 }
 
@@ -225,10 +253,13 @@ pub type SurvivorSink<'a> = dyn FnMut(&[(FaceSet, bool)]) -> ControlFlow<()> + '
 
 /// The per-object context shared by the phases.
 pub struct Planner<'a> {
+    /// The object being planned on.
     pub object: &'a Object,
+    /// The options, as validated by `new`.
     pub options: PlanOptions,
     /// `options.friction`, at hand for the stages (the search reads it as a field).
     pub friction: Friction,
+    /// Centre of mass and torque scale r_max the wrenches are expressed in.
     pub frame: WrenchFrame,
     /// Inset face polygons in scaled coordinates (x − c_m)/r_max.
     scaled: Vec<Vec<Vec3>>,
@@ -238,6 +269,7 @@ pub struct Planner<'a> {
 }
 
 impl<'a> Planner<'a> {
+    /// Validates `options` against `object` and prepares the scaled face polygons.
     pub fn new(object: &'a Object, options: PlanOptions) -> Result<Planner<'a>, PlanError> {
         let friction = options.friction;
         if !(options.inset >= 0.0 && options.inset < 1.0) {

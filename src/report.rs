@@ -5,10 +5,13 @@ use crate::core::{ContactRule, GraspType};
 pub use crate::metrics::MetricsJson;
 use serde::{Deserialize, Serialize};
 
+/// Value of `PlanReport::schema`.
 pub const PLAN_SCHEMA: &str = "quadgrasp.plan/2";
 
+/// One planar face as written in the report.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct FaceJson {
+    /// Face id: the index into the report's `faces`, used by sets and contacts.
     pub id: usize,
     /// Inward unit normal.
     pub normal: [f64; 3],
@@ -19,7 +22,9 @@ pub struct FaceJson {
 /// Table 1 of the paper: N_C, N_SC, N_OC, N_PC.
 #[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
+    /// N_C: planar faces of the object.
     pub faces: usize,
+    /// N_SC: four-face sets, C(N_C, 4).
     pub sets: u64,
     /// Orientation survivors N_OC; `null` when not every set was tested (best-first search).
     pub orientation: Option<u64>,
@@ -30,30 +35,45 @@ pub struct Counts {
     pub search: Option<crate::search::SearchCounts>,
 }
 
+/// Wall times of the stages, in milliseconds.
 #[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
 pub struct Timings {
+    /// Reading and validating the mesh file.
     pub load: f64,
+    /// Splitting the mesh into faces.
     pub faces: f64,
+    /// The orientation screen.
     pub orientation: f64,
+    /// The position phase.
     pub position: f64,
+    /// Ranking the valid sets by Q.
     pub ranking: f64,
     /// The best-first search (all of its four searches); absent for the exhaustive screen.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub search: Option<f64>,
+    /// Placing and verifying the contacts.
     pub contacts: f64,
     /// Starting the screening backend (the CLI measures it; 0 when the caller made the backend).
     #[serde(default)]
     pub backend: f64,
+    /// The whole run.
     pub total: f64,
 }
 
+/// One of the best valid face sets.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct FaceSetJson {
+    /// 1-based position by Q, best first.
     pub rank: usize,
+    /// Face ids, ascending.
     pub faces: [usize; 4],
+    /// Q = q1·q2·q3 (docs/method.md §1.5).
     pub quality: f64,
+    /// q1 = (d_cmax − d_c)/d_cmax: how close the centroid of conv(A_1..A_4) is to c_m.
     pub q1: f64,
+    /// q2 = V_c/V_cmax: volume of conv(A_1..A_4) relative to the largest over the valid sets.
     pub q2: f64,
+    /// q3 = r_e/0.333: inradius about the origin of conv(n_f1..n_f4).
     pub q3: f64,
     /// Classes of grasp this set admits with forces along `force_directions`.
     pub types: Vec<GraspType>,
@@ -61,9 +81,12 @@ pub struct FaceSetJson {
     pub force_directions: [[f64; 3]; 4],
 }
 
+/// One fingertip contact of a grasp.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct ContactJson {
+    /// Id of the face the contact lies on.
     pub face: usize,
+    /// Contact point P_i, in object coordinates.
     pub point: [f64; 3],
     /// Inward unit normal of the face.
     pub normal: [f64; 3],
@@ -71,15 +94,20 @@ pub struct ContactJson {
     pub force: [f64; 3],
 }
 
+/// A grasp built and verified on one of the listed face sets.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct GraspJson {
+    /// `rank` of the face set in `face_sets` the grasp was built on.
     pub face_set_rank: usize,
+    /// Class of the grasp (concurrent, flat pencil or regulus).
     #[serde(rename = "type")]
     pub grasp_type: GraspType,
     /// Which rule placed the contacts; reports written before the field existed hold paper-rule grasps.
     #[serde(default = "paper_rule")]
     pub rule: ContactRule,
+    /// Face ids, in the order of `contacts`.
     pub faces: [usize; 4],
+    /// One contact per face, in the order of `faces`.
     pub contacts: Vec<ContactJson>,
     /// λ_i of Σ λ_i n_fi = 0, scaled so that Σ λ_i = 4.
     pub magnitudes: [f64; 4],
@@ -93,6 +121,7 @@ pub struct GraspJson {
     /// Independent contact regions, one per contact (`plan --regions`, see `regions`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regions: Option<Vec<RegionJson>>,
+    /// How the `regions` are certified; present with them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regions_certificate: Option<RegionCertificateJson>,
 }
@@ -100,19 +129,24 @@ pub struct GraspJson {
 /// One finger's certified region: any point of it, with any points of the other regions, is force closure.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct RegionJson {
+    /// Id of the face the region lies on.
     pub face: usize,
     /// Convex polygon in the face plane, counter-clockwise seen from outside.
     pub polygon: Vec<[f64; 3]>,
+    /// Radius of the largest disk inside `polygon` (object units).
     pub inradius: f64,
+    /// Area of `polygon` (object units squared).
     pub area: f64,
 }
 
 /// What certifies a grasp's regions.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct RegionCertificateJson {
+    /// Name of the certificate, `normal-fan-pyramid-<sides>`.
     pub method: String,
     /// Every combination in the regions has ε_L1 (inscribed pyramids of `pyramid_sides`) ≥ margin.
     pub margin: f64,
+    /// Sides of the pyramids inscribed in the friction cones.
     pub pyramid_sides: usize,
     /// ε_L1 of the grasp itself with the same pyramids.
     pub epsilon: f64,
@@ -120,14 +154,22 @@ pub struct RegionCertificateJson {
     pub baseline_radius: f64,
 }
 
+/// The `quadgrasp.plan/2` report of `quadgrasp plan` (docs/method.md §4).
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct PlanReport {
+    /// `PLAN_SCHEMA`.
     pub schema: String,
+    /// File name of the mesh.
     pub mesh: String,
+    /// Friction coefficient μ.
     pub mu: f64,
+    /// Centre of mass c_m the torques are taken about.
     pub center_of_mass: [f64; 3],
+    /// r_max: every torque is divided by it.
     pub torque_scale: f64,
+    /// The orientation screen that ran (`cpu`, or the GPU adapter).
     pub backend: String,
+    /// `exact` or `paper`.
     pub position_mode: String,
     /// "best-first" or "exhaustive" (plans of schema 1 were exhaustive).
     #[serde(default = "exhaustive")]
@@ -135,10 +177,15 @@ pub struct PlanReport {
     /// Fingertip radius the contact polygons were shrunk by (0: point fingers).
     #[serde(default)]
     pub finger_radius: f64,
+    /// All planar faces of the object.
     pub faces: Vec<FaceJson>,
+    /// Table 1 counts.
     pub counts: Counts,
+    /// Wall times of the stages.
     pub timings_ms: Timings,
+    /// The `top` best valid sets, best first.
     pub face_sets: Vec<FaceSetJson>,
+    /// The grasps built on the listed sets.
     pub grasps: Vec<GraspJson>,
 }
 
@@ -157,13 +204,16 @@ pub const EVALUATE_SCHEMA: &str = "quadgrasp.evaluate/2";
 /// the file has always had; the optional ones appear only when computed.
 #[derive(Serialize, Clone, Debug, PartialEq)]
 pub struct EvaluateReport {
+    /// Centre of mass c_m the torques are taken about.
     pub center_of_mass: [f64; 3],
+    /// The given contacts, in the given order.
     pub contacts: Vec<EvaluatedContact>,
     /// With given forces: |Σ λ_i (P_i − c_m) × f_i| / (Σ λ_i · r_max).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub equilibrium_residual: Option<f64>,
     /// Q of the grasp's face set among all valid sets; null when the faces do not form one.
     pub face_set: Option<SetQualityJson>,
+    /// The built-in force-closure decision for the given contacts.
     pub force_closure: bool,
     /// With given forces: whether each lies inside its friction cone.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -174,29 +224,43 @@ pub struct EvaluateReport {
     /// With given forces: the magnitudes that balance them best.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub magnitudes: Option<[f64; 4]>,
+    /// File name of the mesh.
     pub mesh: String,
+    /// Standard grasp metrics of the given contacts.
     pub metrics: MetricsJson,
+    /// Friction coefficient μ.
     pub mu: f64,
+    /// `EVALUATE_SCHEMA`.
     pub schema: &'static str,
+    /// r_max: every torque is divided by it.
     pub torque_scale: f64,
 }
 
 /// One contact of an [`EvaluateReport`]: the face it was found on and that face's inward normal.
 #[derive(Serialize, Clone, Debug, PartialEq)]
 pub struct EvaluatedContact {
+    /// Id of the face the contact lies on.
     pub face: usize,
+    /// Inward unit normal of that face.
     pub normal: [f64; 3],
+    /// The contact point, as given.
     pub point: [f64; 3],
 }
 
 /// Q (and its factors and rank) of a face set among the object's valid sets.
 #[derive(Serialize, Clone, Debug, PartialEq)]
 pub struct SetQualityJson {
+    /// Face ids, ascending.
     pub faces: [usize; 4],
+    /// q1 = (d_cmax − d_c)/d_cmax (docs/method.md §1.5).
     pub q1: f64,
+    /// q2 = V_c/V_cmax (docs/method.md §1.5).
     pub q2: f64,
+    /// q3 = r_e/0.333 (docs/method.md §1.5).
     pub q3: f64,
+    /// Q = q1·q2·q3.
     pub quality: f64,
+    /// 1-based position by Q among the valid sets.
     pub rank: usize,
     /// How many sets are valid; `None` where the rank came from the best-first search, which does not
     /// count them.
@@ -208,6 +272,7 @@ pub struct SetQualityJson {
 pub struct RegionCheckJson {
     /// Per contact.
     pub contacts: Vec<bool>,
+    /// 0-based index, in the plan's `grasps`, of the grasp whose regions were checked.
     pub grasp: usize,
     /// All of them.
     pub inside: bool,
