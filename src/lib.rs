@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
 //!
 //! The names a program needs are re-exported here: load an [`Object`], build a [`Planner`] with

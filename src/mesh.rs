@@ -25,7 +25,9 @@ pub use compound::MAX_PIECE_INTERSECTIONS;
 /// A closed, manifold, outward-wound triangle mesh with welded vertices.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions, in the file's units.
     pub vertices: Vec<Vec3>,
+    /// Vertex indices of each triangle, counter-clockwise seen from outside.
     pub triangles: Vec<[usize; 3]>,
     /// Zero-area triangles of the file that were removed (see `repair`): they carry no surface.
     pub removed_triangles: usize,
@@ -34,100 +36,202 @@ pub struct TriMesh {
 /// Uniform-density mass properties of the enclosed solid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MassProperties {
+    /// Enclosed volume (object units cubed).
     pub volume: f64,
+    /// Volume centroid.
     pub center_of_mass: Vec3,
     /// Largest distance from the centre of mass to a vertex: the torque scale of docs/method.md §3.
     pub r_max: f64,
+    /// Lower corner of the axis-aligned bounding box.
     pub bbox_min: Vec3,
+    /// Upper corner of the axis-aligned bounding box.
     pub bbox_max: Vec3,
+    /// Length of the bounding box's diagonal: the object's size, that relative tolerances scale by.
     pub bbox_diagonal: f64,
 }
 
+/// Why a mesh file was rejected: it cannot be read, or it is not one closed, manifold, outward-wound
+/// solid of a supported size (docs/method.md §2).
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
+    /// The file could not be opened or read.
     #[error("cannot read {path}: {source}")]
-    Unreadable { path: String, source: std::io::Error },
+    Unreadable {
+        /// The path as given.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Neither the content nor the extension names OBJ, STL, OFF or PLY.
     #[error("{file}: unknown mesh format (expected OBJ, STL, OFF or PLY by content or extension)")]
-    UnknownFormat { file: String },
+    UnknownFormat {
+        /// The file name.
+        file: String,
+    },
+    /// The file ends before its content is complete.
     #[error("{file}: truncated {format} file: {detail}")]
     Truncated {
+        /// The file name.
         file: String,
+        /// The format it was read as.
         format: &'static str,
+        /// What was missing.
         detail: String,
     },
+    /// The file's content does not follow its format.
     #[error("{file}: cannot parse {format}: {detail}")]
     Parse {
+        /// The file name.
         file: String,
+        /// The format it was read as.
         format: &'static str,
+        /// What could not be parsed.
         detail: String,
     },
+    /// The file holds no triangles.
     #[error("empty mesh: no triangles")]
     Empty,
+    /// A vertex has a NaN or infinite coordinate.
     #[error("vertex {vertex} has a non-finite coordinate ({x}, {y}, {z})")]
-    NonFinite { vertex: usize, x: f64, y: f64, z: f64 },
+    NonFinite {
+        /// Index of the vertex in the file.
+        vertex: usize,
+        /// Its x coordinate.
+        x: f64,
+        /// Its y coordinate.
+        y: f64,
+        /// Its z coordinate.
+        z: f64,
+    },
+    /// A face refers to a vertex the file does not have.
     #[error("vertex index out of range: {detail}")]
-    IndexOutOfRange { detail: String },
+    IndexOutOfRange {
+        /// Which index, and where.
+        detail: String,
+    },
+    /// A triangle whose corners weld together or whose area is below the tolerance, which the rest of
+    /// the surface is not closed without (else it is removed, see `repair`).
     #[error("degenerate triangle {triangle} {vertices:?}: {reason}")]
     DegenerateTriangle {
+        /// Index of the triangle.
         triangle: usize,
+        /// Its vertex indices.
         vertices: [usize; 3],
+        /// What makes it degenerate.
         reason: String,
     },
+    /// Fewer than the 4 triangles of the smallest closed polyhedron.
     #[error("a closed polyhedron needs at least 4 triangles, found {count}")]
-    TooFewTriangles { count: usize },
-    #[error("open mesh: edge {a}-{b} ({pa:?} to {pb:?}) belongs to one triangle only")]
-    OpenMesh {
-        a: usize,
-        b: usize,
-        pa: [f64; 3],
-        pb: [f64; 3],
-    },
-    #[error("non-manifold mesh: edge {a}-{b} ({pa:?} to {pb:?}) is shared by {count} triangles")]
-    NonManifold {
-        a: usize,
-        b: usize,
-        pa: [f64; 3],
-        pb: [f64; 3],
+    TooFewTriangles {
+        /// Triangles found.
         count: usize,
     },
-    #[error("inconsistent orientation: directed edge {a}->{b} ({pa:?} to {pb:?}) is used by two triangles")]
-    InconsistentOrientation {
+    /// An edge with one triangle: the surface has a hole.
+    #[error("open mesh: edge {a}-{b} ({pa:?} to {pb:?}) belongs to one triangle only")]
+    OpenMesh {
+        /// Index of the edge's first vertex.
         a: usize,
+        /// Index of the edge's second vertex.
         b: usize,
+        /// Position of vertex `a`.
         pa: [f64; 3],
+        /// Position of vertex `b`.
         pb: [f64; 3],
     },
+    /// An edge shared by more than two triangles.
+    #[error("non-manifold mesh: edge {a}-{b} ({pa:?} to {pb:?}) is shared by {count} triangles")]
+    NonManifold {
+        /// Index of the edge's first vertex.
+        a: usize,
+        /// Index of the edge's second vertex.
+        b: usize,
+        /// Position of vertex `a`.
+        pa: [f64; 3],
+        /// Position of vertex `b`.
+        pb: [f64; 3],
+        /// Triangles sharing the edge.
+        count: usize,
+    },
+    /// Two neighbouring triangles wound in opposite senses.
+    #[error("inconsistent orientation: directed edge {a}->{b} ({pa:?} to {pb:?}) is used by two triangles")]
+    InconsistentOrientation {
+        /// Index of the directed edge's start vertex.
+        a: usize,
+        /// Index of the directed edge's end vertex.
+        b: usize,
+        /// Position of vertex `a`.
+        pa: [f64; 3],
+        /// Position of vertex `b`.
+        pb: [f64; 3],
+    },
+    /// The enclosed volume is NaN or within the tolerance of zero.
     #[error("the mesh encloses (almost) no volume: |{volume:e}| <= {tolerance:e}")]
-    ZeroVolume { volume: f64, tolerance: f64 },
+    ZeroVolume {
+        /// The signed enclosed volume (object units cubed).
+        volume: f64,
+        /// `ZERO_VOLUME_TOLERANCE` times the bounding-box diagonal cubed.
+        tolerance: f64,
+    },
+    /// The bounding-box diagonal is outside `MIN_DIAGONAL` to `MAX_DIAGONAL`.
     #[error(
         "the object's size (bounding-box diagonal {diagonal:e}) is outside the supported range \
          {MIN_DIAGONAL:e} to {MAX_DIAGONAL:e}: rescale it (change its units)"
     )]
-    SizeOutOfRange { diagonal: f64 },
+    SizeOutOfRange {
+        /// The bounding-box diagonal (object units).
+        diagonal: f64,
+    },
+    /// The bounding-box centre is more than `MAX_OFFSET_RATIO` diagonals from the origin.
     #[error(
         "the object lies {ratio:.1e} of its own size from the origin (limit {MAX_OFFSET_RATIO:e}): coordinates \
          this far out keep too few digits of its shape to place contacts on it; move it near the origin"
     )]
-    FarFromOrigin { ratio: f64 },
+    FarFromOrigin {
+        /// Largest coordinate of the bounding-box centre, in bounding-box diagonals.
+        ratio: f64,
+    },
+    /// Two solids touch at a single vertex.
     #[error("the surface pinches at vertex {vertex} ({p:?}): solids touching at a point are not one solid")]
-    PinchedVertex { vertex: usize, p: [f64; 3] },
+    PinchedVertex {
+        /// Index of the vertex.
+        vertex: usize,
+        /// Its position.
+        p: [f64; 3],
+    },
+    /// The mesh holds several solids that are not convex pieces meeting one another.
     #[error(
         "the mesh holds {count} separate solids ({detail}): quadgrasp grasps one solid, or the union of \
          convex pieces that meet; split the file"
     )]
-    SeparateSolids { count: usize, detail: String },
+    SeparateSolids {
+        /// Number of solids.
+        count: usize,
+        /// Which pieces are apart.
+        detail: String,
+    },
+    /// A closed surface lies inside another (a cavity or a nested solid).
     #[error(
         "the mesh has {count} closed surfaces, one inside another (a cavity or a nested solid): only the \
          outer surface can be touched; remove the inner one (a cavity also moves the centre of mass: give --com)"
     )]
-    NestedShells { count: usize },
+    NestedShells {
+        /// Number of closed surfaces.
+        count: usize,
+    },
+    /// Two triangles of the surface cross each other.
     #[error("self-intersecting surface: triangles {a} and {b} cross each other")]
-    SelfIntersection { a: usize, b: usize },
+    SelfIntersection {
+        /// Index of one triangle.
+        a: usize,
+        /// Index of the other.
+        b: usize,
+    },
 }
 
 /// Smallest and largest bounding-box diagonal accepted: volumes (diagonal³) and wrench products stay
 /// far from underflow and overflow, and any physical unit fits.
 pub const MIN_DIAGONAL: f64 = 1e-30;
+/// Largest bounding-box diagonal accepted (see `MIN_DIAGONAL`).
 pub const MAX_DIAGONAL: f64 = 1e30;
 /// Largest distance of the bounding-box centre from the origin, in diagonals: a world coordinate then
 /// carries the object's shape to 1e6 × 2.2e-16 ≈ 2e-10 of its size, well inside the 1e-7 the
