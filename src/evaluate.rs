@@ -17,58 +17,103 @@ use serde_json::Value;
 /// Why a given grasp cannot be evaluated: each message names the contact or field at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum EvaluateError {
+    /// The input is not JSON.
     #[error("not JSON: {0}")]
     NotJson(serde_json::Error),
+    /// `--grasp` asks for a grasp the plan does not have.
     #[error("the plan has {grasps} grasps; --grasp {asked} does not exist")]
-    NoSuchGrasp { grasps: usize, asked: usize },
+    NoSuchGrasp {
+        /// Grasps in the plan.
+        grasps: usize,
+        /// The index asked for (`--grasp`).
+        asked: usize,
+    },
+    /// `--grasp` was given but the input is not a plan.
     #[error("--grasp applies to a plan JSON; this file has no \"grasps\"")]
     GraspWithoutPlan,
+    /// The input has neither a `contacts` list nor `grasps`.
     #[error("no \"contacts\" list (expected {{\"contacts\": [{{\"point\": [x,y,z]}}, ...]}} or a plan)")]
     NoContacts,
+    /// The `contacts` list does not have the expected shape.
     #[error("bad contacts: {0}")]
     BadContacts(serde_json::Error),
+    /// The number of contacts given is not 4.
     #[error("a four-finger grasp needs 4 contacts, got {0}")]
     ContactCount(usize),
+    /// A coordinate of the 0-based contact is NaN or infinite.
     #[error("contact {0}: coordinates must be finite numbers")]
     NonFinite(usize),
     /// A recorded setting (`mu`, `center_of_mass`, `position_mode`) is present but malformed.
     #[error("\"{field}\" must be {expected}, got {got}")]
     BadSetting {
+        /// The field's name.
         field: &'static str,
+        /// What it must be.
         expected: &'static str,
+        /// Its value in the input.
         got: Value,
     },
+    /// A contact point lies on no face.
     #[error("contact {contact}: point {point:?} is not on the surface (off every face; nearest face plane at {nearest:.3e})")]
     OffSurface {
+        /// 0-based index of the contact.
         contact: usize,
+        /// The point as given.
         point: [f64; 3],
+        /// Distance from the point to the nearest face plane (object units).
         nearest: f64,
     },
+    /// A contact point lies on two faces.
     #[error("contact {contact}: point {point:?} is on the edge between faces {face} and {other} (its normal is ill-defined)")]
     OnEdge {
+        /// 0-based index of the contact.
         contact: usize,
+        /// The point as given.
         point: [f64; 3],
+        /// One face it lies on.
         face: usize,
+        /// Another face it lies on.
         other: usize,
     },
+    /// A given normal is more than the allowed angle from its face's inward normal.
     #[error("contact {contact}: normal {normal:?} disagrees with face {face}'s inward normal {face_normal:?} ({degrees:.3}°){}", if *inward { " (normals point into the object)" } else { "" })]
     NormalDisagrees {
+        /// 0-based index of the contact.
         contact: usize,
+        /// The normal as given.
         normal: [f64; 3],
+        /// The face the point lies on.
         face: usize,
+        /// That face's inward unit normal.
         face_normal: [f64; 3],
+        /// Angle between the two normals, in degrees.
         degrees: f64,
         /// More than 90° apart: the normals were given pointing into the object.
         inward: bool,
     },
+    /// The 0-based contact's given force direction is the zero vector.
     #[error("contact {0}: force direction is zero")]
     ZeroForce(usize),
+    /// A given force direction's length overflows.
     #[error("contact {contact}: force {force:?} is out of range (its length overflows)")]
-    ForceOverflow { contact: usize, force: [f64; 3] },
+    ForceOverflow {
+        /// 0-based index of the contact.
+        contact: usize,
+        /// The force direction as given.
+        force: [f64; 3],
+    },
+    /// Some but not all contacts give a force direction (the number that do).
     #[error("{0} of 4 contacts give a force direction: give all four or none")]
     SomeForces(usize),
+    /// The plan's grasp has a `regions` list that does not parse.
     #[error("grasp {grasp}: bad regions: {source}")]
-    BadRegions { grasp: usize, source: serde_json::Error },
+    BadRegions {
+        /// 0-based index of the grasp in the plan.
+        grasp: usize,
+        /// The parse error.
+        source: serde_json::Error,
+    },
+    /// Loading or planning on the object failed.
     #[error("{0}")]
     Plan(#[from] PlanError),
 }
@@ -76,9 +121,12 @@ pub enum EvaluateError {
 /// One contact as the input gives it.
 #[derive(Deserialize, Clone, Debug)]
 pub struct ContactInput {
+    /// The contact point, in object coordinates.
     pub point: [f64; 3],
+    /// The contact normal, if given: checked against the face the point lies on.
     #[serde(default)]
     pub normal: Option<[f64; 3]>,
+    /// The force direction at the contact, if given.
     #[serde(default)]
     pub force: Option<[f64; 3]>,
 }
@@ -116,8 +164,11 @@ pub fn parse_contacts(text: &str, grasp: Option<usize>) -> Result<Vec<ContactInp
 /// The settings a plan JSON records, each `None` when absent.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PlanSettings {
+    /// Friction coefficient μ (`mu`).
     pub mu: Option<f64>,
+    /// Centre of mass c_m (`center_of_mass`).
     pub center_of_mass: Option<Vec3>,
+    /// Position test (`position_mode`).
     pub position: Option<PositionMode>,
 }
 
