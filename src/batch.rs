@@ -10,22 +10,43 @@ use crate::screen::{pick_backend_for, BackendChoice, OrientationScreen, ScreenEr
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
+/// Schema of the JSONL records `quadgrasp screen` writes.
 pub const SCREEN_SCHEMA: &str = "quadgrasp.screen/1";
 
 /// Why a batch input could not be listed or a mesh of it not planned.
 #[derive(Debug, thiserror::Error)]
 pub enum BatchError {
+    /// A folder argument could not be listed.
     #[error("{arg}: {source}")]
-    Folder { arg: String, source: std::io::Error },
+    Folder {
+        /// The argument as given.
+        arg: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A glob pattern argument does not parse.
     #[error("{arg}: {source}")]
-    Pattern { arg: String, source: glob::PatternError },
+    Pattern {
+        /// The argument as given.
+        arg: String,
+        /// The pattern error.
+        source: glob::PatternError,
+    },
     /// A mesh that could not be loaded; the message names the file once.
     #[error("{}: {}", path.display(), without_file_name(path, source))]
-    Load { path: PathBuf, source: PlanError },
+    Load {
+        /// The mesh file.
+        path: PathBuf,
+        /// Why it could not be loaded.
+        source: PlanError,
+    },
+    /// An unknown `--backend` name.
     #[error("{0}")]
     Backend(#[from] UnknownName),
+    /// The orientation screen backend failed.
     #[error("{0}")]
     Screen(#[from] ScreenError),
+    /// Planning on a loaded mesh failed.
     #[error("{0}")]
     Plan(#[from] PlanError),
 }
@@ -93,7 +114,9 @@ pub fn expand_inputs(args: &[String]) -> Result<Vec<PathBuf>, BatchError> {
 /// sees the same partition, with no coordination and independent of which other files exist.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
+    /// I: this job's residue.
     pub index: u64,
+    /// N: the number of jobs.
     pub count: u64,
 }
 
@@ -114,6 +137,7 @@ impl std::str::FromStr for Shard {
 }
 
 impl Shard {
+    /// Whether the input of `key` belongs to this shard.
     pub fn contains(&self, key: &str) -> bool {
         fnv1a(key.as_bytes()) % self.count == self.index
     }

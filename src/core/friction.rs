@@ -12,9 +12,13 @@ pub struct BadFriction(pub f64);
 /// Coulomb friction: μ and the cone half-angle α = atan μ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Friction {
+    /// The friction coefficient μ.
     pub mu: f64,
+    /// The cone half-angle α = atan μ, in radians.
     pub alpha: f64,
+    /// sin α.
     pub sin_alpha: f64,
+    /// cos α.
     pub cos_alpha: f64,
 }
 

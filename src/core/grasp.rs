@@ -7,14 +7,19 @@ use serde::{Deserialize, Serialize};
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[serde(rename_all = "kebab-case")]
 pub enum GraspType {
+    /// The four lines of action meet in a point (§6.1).
     Concurrent,
+    /// Two pairs of lines of action meet, and both meeting points lie on one line (§6.2).
     FlatPencil,
+    /// The lines of action lie on a regulus (§6.3).
     Regulus,
 }
 
 impl GraspType {
+    /// The three classes.
     pub const ALL: [GraspType; 3] = [GraspType::Concurrent, GraspType::FlatPencil, GraspType::Regulus];
 
+    /// The name used in reports.
     pub fn name(self) -> &'static str {
         match self {
             GraspType::Concurrent => "concurrent",
@@ -36,6 +41,7 @@ pub enum ContactRule {
 }
 
 impl ContactRule {
+    /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
             ContactRule::Paper => "paper",

@@ -18,6 +18,7 @@ pub use grasp::{ContactRule, GraspType};
 pub struct UnknownName {
     /// What was being chosen, e.g. "backend".
     pub what: &'static str,
+    /// The name given.
     pub got: String,
     /// The names accepted, e.g. "auto, cpu or gpu".
     pub expected: &'static str,

@@ -16,16 +16,22 @@ pub const REL_TOLS: [f64; 3] = [1e-10, 1e-8, 1e-6];
 /// One hull facet: `normal · x ≤ offset` on the hull, `normal` of unit length pointing outwards.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Facet<const D: usize> {
+    /// Outward unit normal.
     pub normal: [f64; D],
+    /// The facet's plane is `normal · x = offset`.
     pub offset: f64,
     /// Indices into the input points of the D vertices spanning the facet.
     pub vertices: [usize; D],
 }
 
+/// Why a convex hull could not be built.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum HullError {
     /// The points span an affine space of dimension `rank` < D (within tolerance), so there is no D-volume.
-    Degenerate { rank: usize },
+    Degenerate {
+        /// The dimension the points span.
+        rank: usize,
+    },
     /// Rounding broke the construction at every tolerance tried. Seen on 26 of 6 300 wrench sets whose
     /// contacts carry 1e-7 noise (as from f32 meshes); never on exact or oracle test data.
     Inconsistent,

@@ -18,6 +18,7 @@ pub use socp::{exact_cone_margin, max_margin_forces, min_mu, ExactConeMargin, Mi
 /// A point contact with Coulomb friction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactPoint {
+    /// The contact position, in object coordinates.
     pub point: Vec3,
     /// Inward unit normal of the surface at `point`.
     pub normal: Vec3,
