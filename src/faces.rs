@@ -11,6 +11,7 @@ use crate::mesh::TriMesh;
 /// A convex planar face of the object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Face {
+    /// Index of the face in the object's face list.
     pub id: usize,
     /// Inward unit normal.
     pub normal: Vec3,
@@ -21,21 +22,38 @@ pub struct Face {
     pub vertices: Vec<Vec3>,
     /// Area centroid.
     pub centroid: Vec3,
+    /// Polygon area (object units squared).
     pub area: f64,
     /// The planar region the face belongs to (a non-convex region gives several faces).
     pub region: usize,
 }
 
+/// Why a mesh could not be split into planar convex faces.
 #[derive(Debug, thiserror::Error)]
 pub enum FaceError {
+    /// A tolerance of `FaceOptions` is out of range.
     #[error("invalid face options: {detail}")]
-    InvalidOptions { detail: String },
+    InvalidOptions {
+        /// Which option, and why.
+        detail: String,
+    },
+    /// The mesh is not one the face extraction accepts.
     #[error("invalid mesh for face extraction: {detail}")]
-    InvalidMesh { detail: String },
+    InvalidMesh {
+        /// What is wrong with it.
+        detail: String,
+    },
+    /// A planar region yields a face with no usable polygon.
     #[error("planar region {region} gives a degenerate face: {detail}")]
-    DegenerateFace { region: usize, detail: String },
+    DegenerateFace {
+        /// Index of the planar region.
+        region: usize,
+        /// What is degenerate.
+        detail: String,
+    },
 }
 
+/// Tolerances of the merge of triangles into planar regions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaceOptions {
     /// Largest angle (radians) between a triangle's normal and its region's seed normal; also the

@@ -15,16 +15,24 @@ pub const R_E_MAX: f64 = 0.333;
 /// The per-set ingredients of Q, computed once per valid set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SetShape {
+    /// V_c: volume of the convex hull of the four faces' vertices.
     pub hull_volume: f64,
+    /// Volume centroid of that hull (its distance to c_m is d_c).
     pub hull_centroid: Vec3,
+    /// r_e: radius of the largest origin-centred ball in conv(n_f1..n_f4).
     pub inradius: f64,
 }
 
+/// Q of one set and its factors (docs/method.md §1.5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Quality {
+    /// Q = q1·q2·q3.
     pub q: f64,
+    /// q1 = (d_cmax − d_c)/d_cmax, or 1 when every d_c is the same.
     pub q1: f64,
+    /// q2 = V_c/V_cmax.
     pub q2: f64,
+    /// q3 = r_e/0.333.
     pub q3: f64,
 }
 
@@ -186,6 +194,7 @@ pub struct Normalizers {
     pub v_max: f64,
     /// Every valid set's d_c is within `length_tol` of `dc_max` (then q1 = 1).
     pub dc_flat: bool,
+    /// Distances below it count as 0 (see above).
     pub length_tol: f64,
 }
 

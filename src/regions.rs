@@ -68,6 +68,7 @@ pub struct Region {
     pub polygon: Vec<Vec3>,
     /// Radius of the largest disk inside the polygon.
     pub inradius: f64,
+    /// Area of the polygon (object units squared).
     pub area: f64,
 }
 
@@ -80,6 +81,7 @@ pub struct ContactRegions {
     pub margin: f64,
     /// The prototype grasp's ε_L1 with the same pyramids.
     pub epsilon: f64,
+    /// Sides m of the pyramids inscribed in the friction cones.
     pub sides: usize,
     /// (ε − η)·r_max/√(1+μ²): the radius of the disks the simple perturbation bound certifies.
     pub baseline_radius: f64,
@@ -87,20 +89,38 @@ pub struct ContactRegions {
     pub constraints: usize,
 }
 
+/// Why no regions could be certified for a grasp.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RegionError {
+    /// The prototype grasp is not force closure with the inscribed pyramids.
     #[error("the grasp is not force closure with {sides}-sided pyramids (eps_L1 = {epsilon:.3e}); no region can be certified")]
-    NotForceClosure { sides: usize, epsilon: f64 },
+    NotForceClosure {
+        /// Sides m of the pyramids.
+        sides: usize,
+        /// The grasp's ε_L1 with them.
+        epsilon: f64,
+    },
+    /// The convex hull of the grasp's wrenches failed.
     #[error("the wrench hull could not be built: {0}")]
     Hull(HullError),
+    /// One contact or its face is unusable.
     #[error("contact {contact}: {detail}")]
-    BadContact { contact: usize, detail: ContactFault },
+    BadContact {
+        /// 0-based index of the contact.
+        contact: usize,
+        /// What is wrong with it.
+        detail: ContactFault,
+    },
+    /// `sides` is outside 3..=64.
     #[error("invalid region options: pyramid sides must be in 3..=64, got {0}")]
     BadSides(usize),
+    /// `margin_fraction` is outside (0, 1).
     #[error("invalid region options: the margin fraction must be in (0, 1), got {0}")]
     BadMargin(f64),
+    /// μ is not > 0.
     #[error("invalid region options: friction coefficient must be > 0, got {0}")]
     BadFriction(f64),
+    /// The number of contacts is not 4.
     #[error("invalid region options: a grasp needs 4 contacts, got {0}")]
     ContactCount(usize),
 }
@@ -108,14 +128,19 @@ pub enum RegionError {
 /// What is wrong with one contact of [`RegionError::BadContact`].
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ContactFault {
+    /// The face id is out of range.
     #[error("face {0} does not exist")]
     NoSuchFace(usize),
+    /// The face polygon has fewer than 3 vertices.
     #[error("its face has {0} vertices")]
     FewVertices(usize),
+    /// The contact normal is not of unit length.
     #[error("the normal is not a unit vector")]
     NotUnit,
+    /// The point is off its face plane by the given distance (object units).
     #[error("the point is {0:.3e} off its face plane")]
     OffPlane(f64),
+    /// The face polygon is clockwise seen from outside, or has no area.
     #[error("its face is not counter-clockwise seen from outside (or has no area)")]
     Clockwise,
 }
