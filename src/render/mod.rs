@@ -22,7 +22,9 @@ use crate::report::PlanReport;
 pub enum View {
     /// Azimuth 45°, elevation atan(1/√2): the viewer at (+1, −1, +1) sees the three faces of a box equally.
     Iso,
+    /// Azimuth 0°, elevation 0°: the viewer at −Y.
     Front,
+    /// Azimuth 0°, elevation 90°: looking down −Z.
     Top,
     /// Azimuth and elevation in degrees.
     AzEl(f64, f64),
@@ -40,6 +42,7 @@ impl View {
     }
 }
 
+/// A `--view` that is not `iso`, `front`, `top` or `AZ,EL` with −90 ≤ EL ≤ 90 (holds the text given).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("bad view '{0}': expected iso, front, top or AZ,EL in degrees with -90 <= EL <= 90 (e.g. 30,20)")]
 pub struct ParseViewError(String);
@@ -66,11 +69,14 @@ impl FromStr for View {
     }
 }
 
+/// What `quadgrasp render` draws and how.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderOptions {
+    /// Direction the object is seen from.
     pub view: View,
     /// Picture size in pixels (SVG user units).
     pub width: u32,
+    /// Picture height in pixels (SVG user units).
     pub height: u32,
     /// Write each visible face's id at its centroid.
     pub face_ids: bool,
@@ -93,18 +99,40 @@ impl Default for RenderOptions {
     }
 }
 
+/// Why a report could not be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RenderError {
+    /// The report lists no faces.
     #[error("the report has no faces to draw")]
     NoFaces,
+    /// The faces' bounding box has a zero or non-finite diagonal.
     #[error("the report's faces do not span a finite, non-degenerate box")]
     DegenerateObject,
+    /// `grasp` is not an index into the report's grasps.
     #[error("grasp {index} does not exist: the report has {count} grasps")]
-    NoSuchGrasp { index: usize, count: usize },
+    NoSuchGrasp {
+        /// The index asked for.
+        index: usize,
+        /// Grasps in the report.
+        count: usize,
+    },
+    /// A picture panel has no room to draw in.
     #[error("a {width}x{height} picture panel is too small to draw in")]
-    TooSmall { width: f64, height: f64 },
+    TooSmall {
+        /// Panel width in pixels.
+        width: f64,
+        /// Panel height in pixels.
+        height: f64,
+    },
+    /// The raster image of that size cannot be allocated.
     #[error("cannot allocate a {width}x{height} image")]
-    ImageSize { width: u32, height: u32 },
+    ImageSize {
+        /// Image width in pixels.
+        width: u32,
+        /// Image height in pixels.
+        height: u32,
+    },
+    /// The PNG encoder failed (its message).
     #[error("PNG encoding failed: {0}")]
     Png(String),
 }
@@ -112,11 +140,14 @@ pub enum RenderError {
 /// The object's axis-aligned bounding box, over all face vertices.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
+    /// Lower corner.
     pub min: Vec3,
+    /// Upper corner.
     pub max: Vec3,
 }
 
 impl Aabb {
+    /// The box of the report's face vertices; an error when there are none or the box is degenerate.
     pub fn of_report(report: &PlanReport) -> Result<Aabb, RenderError> {
         let mut points = report
             .faces
@@ -131,10 +162,12 @@ impl Aabb {
         Ok(Aabb { min, max })
     }
 
+    /// Midpoint of the box.
     pub fn center(&self) -> Vec3 {
         (self.min + self.max) / 2.0
     }
 
+    /// Length of the box's diagonal.
     pub fn diagonal(&self) -> f64 {
         (self.max - self.min).norm()
     }
@@ -151,7 +184,9 @@ pub const REGION_LIFT: f64 = 1e-3;
 pub struct Camera {
     /// Screen right, screen up and towards the viewer, as world unit vectors.
     pub right: Vec3,
+    /// Screen up, as a world unit vector.
     pub up: Vec3,
+    /// Towards the viewer, as a world unit vector.
     pub toward_viewer: Vec3,
     center: Vec3,
     scale: f64,

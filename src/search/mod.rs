@@ -37,7 +37,9 @@ use stream::{Bound, Entry, Stopped, Stream, StreamStats};
 pub struct SearchCounts {
     /// Sets left out with their face pair's bound, their triple's, or their own.
     pub pruned_by_pair: u64,
+    /// Sets left out with their face triple's bound.
     pub pruned_by_triple: u64,
+    /// Sets left out with their own bound.
     pub pruned_by_set: u64,
     /// Sets the f32 orientation certificate rejected (they fail the orientation test for sure).
     pub pruned_by_orientation: u64,
@@ -83,9 +85,11 @@ pub fn estimated_seconds(faces: usize, exhaustive: bool) -> f64 {
 
 /// The best sets with their exact qualities, best first.
 pub struct SearchOutcome {
+    /// The top sets and their Q, best first.
     pub ranked: Vec<(ValidSet, Quality)>,
     /// `None` when no set is valid.
     pub normalizers: Option<Normalizers>,
+    /// What the search did.
     pub counts: SearchCounts,
 }
 
@@ -254,13 +258,18 @@ fn scan<B: Bound, T: Send>(
 /// Which of the four searches is running.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
+    /// 1: V_cmax, the largest hull volume of a valid set.
     VolumeMax,
+    /// 2: d_cmax, the largest hull-centroid distance of a valid set.
     DistanceMax,
+    /// 3: whether some valid set has d_c below d_cmax by more than the length tolerance.
     DistanceSpread,
+    /// 4: the top N by Q.
     TopSets,
 }
 
 impl Stage {
+    /// Label for a progress display.
     pub fn name(self) -> &'static str {
         match self {
             Stage::VolumeMax => "V_cmax",
@@ -274,9 +283,11 @@ impl Stage {
 /// Where a search stands, for a progress display.
 #[derive(Clone, Copy, Debug)]
 pub struct Status {
+    /// The search running.
     pub stage: Stage,
     /// Passes over the set tree and sets bounded so far in this stage.
     pub passes: u64,
+    /// Sets bounded so far in this stage.
     pub bounded: u64,
     /// Candidates evaluated (exact hull, then validity where it matters) so far in this stage.
     pub evaluated: u64,
@@ -285,7 +296,9 @@ pub struct Status {
 /// Outside control of a search: a stop flag and a progress callback.
 #[derive(Clone, Copy, Default)]
 pub struct Control<'a> {
+    /// Set to `true` to stop the search (it then ends with `Interrupted`); `None`: never stopped.
     pub stop: Option<&'a AtomicBool>,
+    /// Called with the search's status as it goes; `None`: no progress display.
     pub progress: Option<&'a (dyn Fn(&Status) + Sync)>,
 }
 
@@ -495,9 +508,11 @@ fn ranks_before(a: (i64, &FaceSet), b: (i64, &FaceSet)) -> bool {
 /// A set's place among all valid sets.
 #[derive(Clone, Debug)]
 pub struct SetRank {
+    /// Q of the set and its factors.
     pub quality: Quality,
     /// 1 for the best set, as the exhaustive ranking numbers them.
     pub rank: u64,
+    /// What the search did.
     pub counts: SearchCounts,
 }
 
