@@ -21,14 +21,18 @@ use crate::geom::Vec3;
 use crate::lp::LpStatus;
 use lp_model::{FacePoint, LpModel, Scalar, Sign};
 
+/// The position test of a set that passed the orientation screen (docs/method.md §1.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum PositionMode {
+    /// One LP deciding whether contacts in equilibrium exist for any of the three classes (F3).
     #[default]
     Exact,
+    /// The paper's cases A, B and C over the sweeps D_i.
     Paper,
 }
 
 impl PositionMode {
+    /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
             PositionMode::Exact => "exact",
@@ -52,7 +56,9 @@ impl std::str::FromStr for PositionMode {
 /// for equilibrium only the line matters, so the exact mode allows both ways.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Sweep {
+    /// The line of action leaves the face into the object only (the paper's D_i).
     Inward,
+    /// The whole line of action, both ways from the face.
     Line,
 }
 
@@ -71,14 +77,18 @@ pub const PAIRINGS: [[usize; 4]; 3] = [[0, 1, 2, 3], [0, 2, 1, 3], [0, 3, 1, 2]]
 /// One face set ready for the LPs: scaled inset polygons, force directions and magnitudes.
 #[derive(Clone, Debug)]
 pub struct SetGeometry<'a> {
+    /// The inset face polygons, in scaled coordinates (x − c_m)/r_max.
     pub polygons: [&'a [Vec3]; 4],
+    /// Unit force directions n_f1..n_f4.
     pub forces: [Vec3; 4],
+    /// λ_i of Σ λ_i n_fi = 0.
     pub magnitudes: [f64; 4],
 }
 
 /// What an LP should optimise when its points are wanted, not just its feasibility.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Objective {
+    /// Any feasible point will do.
     Feasibility,
     /// The paper's "nearest to c_m" (§6), Euclidean (a small QP), so the answer is unique and moves
     /// with the object.
@@ -93,7 +103,9 @@ pub enum Objective {
 /// Contacts found by an LP (scaled coordinates), with the class of construction that produced them.
 #[derive(Clone, Copy, Debug)]
 pub struct LpContacts {
+    /// The contact points, in scaled coordinates.
     pub points: [Vec3; 4],
+    /// The class of the construction that gave them.
     pub construction: GraspType,
     /// The separation unknown of the construction (flat pencil: the offset s along n_l between the two
     /// meeting points; paper regulus: the common perpendiculars' signed length σ); 0 elsewhere.
@@ -105,9 +117,11 @@ pub struct LpContacts {
 /// fine for feasibility; contacts fix it at a chosen non-zero value instead.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Separation {
+    /// Left to the LP.
     Free,
     /// Maximise it (sign +1) or its negative (sign −1).
     Maximise(f64),
+    /// Fixed at this value.
     Fixed(f64),
 }
 
@@ -118,6 +132,7 @@ pub struct PositionSolver {
 }
 
 impl PositionSolver {
+    /// An empty workspace.
     pub fn new() -> Self {
         Self::default()
     }
