@@ -3,6 +3,7 @@
 
 use crate::core::tolerance::ROUNDOFF;
 
+/// A point or vector in object (or scaled) coordinates.
 pub type Vec3 = nalgebra::Vector3<f64>;
 
 /// Converts to the plain array form used in JSON and GPU uploads.
@@ -10,6 +11,7 @@ pub fn to_array(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
+/// Converts from the plain array form used in JSON.
 pub fn from_array(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }

@@ -1,4 +1,3 @@
-#![warn(missing_docs)]
 //! quadgrasp: four-finger force-closure grasps on polyhedral objects, after Prado & Suárez (2008).
 //!
 //! The names a program needs are re-exported here: load an [`Object`], build a [`Planner`] with
@@ -38,6 +37,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Index loops over the four fingers read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
+#![warn(missing_docs)]
 
 // Shared by every stage.
 pub mod core;

@@ -99,6 +99,7 @@ fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// The result of the search, in the coordinates of the input polygons.
 #[derive(Clone, Copy, Debug)]
 pub struct OptimizedContacts {
+    /// The contact points, one per polygon, in the order of the input.
     pub points: [Vec3; 4],
     /// Unit force directions of an exact equilibrium, strictly inside the cones.
     pub forces: [Vec3; 4],
@@ -119,6 +120,7 @@ pub struct SearchOptions {
     pub lattice_seeds: usize,
     /// First step, as a fraction of each face's radius; the search stops below `min_step`.
     pub first_step: f64,
+    /// Step, as a fraction of each face's radius, below which the search stops.
     pub min_step: f64,
     /// Pseudo-random 8-D poll directions per round, besides the axes and the radial move.
     pub random_directions: usize,

@@ -10,8 +10,11 @@ use nalgebra::Matrix3;
 /// The point of conv(p_1..p_4) nearest to the origin, with its convex weights.
 #[derive(Clone, Copy, Debug)]
 pub struct HullDistance {
+    /// Distance from the origin to `point`.
     pub distance: f64,
+    /// The nearest point of the hull.
     pub point: Vec3,
+    /// Convex weights of p_1..p_4 giving `point`.
     pub weights: [f64; 4],
 }
 

@@ -9,7 +9,9 @@ use crate::lp::{LpStatus, Simplex};
 /// Sign constraint of a scalar unknown.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Sign {
+    /// ≥ 0 (one column).
     NonNegative,
+    /// Any sign (two non-negative columns, their difference).
     Free,
 }
 
@@ -93,6 +95,7 @@ impl LpModel {
         }
     }
 
+    /// Adds a scalar unknown with this sign constraint.
     pub fn scalar(&mut self, sign: Sign) -> Scalar {
         let col = self.new_col();
         if sign == Sign::Free {
@@ -369,6 +372,7 @@ impl LpModel {
         out / total
     }
 
+    /// The value of scalar `s` in the last solution.
     pub fn scalar_value(&self, s: Scalar) -> f64 {
         match s.sign {
             Sign::NonNegative => self.x[s.col],

@@ -220,7 +220,9 @@ pub type UnrankRow = ([u32; 4], u64, [u32; 2]);
 /// A set the kernel did not drop, with its classification word (class | hint << 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RawSurvivor {
+    /// The four faces, ascending.
     pub set: FaceSet,
+    /// Class in bits 0..2, hint mask in bits 2..6.
     pub word: u32,
 }
 
@@ -261,10 +263,12 @@ pub struct GpuScreen {
 }
 
 impl GpuScreen {
+    /// The screen on `ctx`'s device with the default `GpuConfig`.
     pub fn new(ctx: &Arc<GpuContext>) -> Result<GpuScreen, ScreenError> {
         GpuScreen::with_config(ctx, GpuConfig::default())
     }
 
+    /// The screen on `ctx`'s device with `config`.
     pub fn with_config(ctx: &Arc<GpuContext>, config: GpuConfig) -> Result<GpuScreen, ScreenError> {
         let limits = ctx.device.limits();
         let max_entries =

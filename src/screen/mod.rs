@@ -28,18 +28,25 @@ pub struct ScreenStats {
     pub rechecked: u64,
 }
 
+/// Why an orientation screen could not start or finish.
 #[derive(Debug, thiserror::Error)]
 pub enum ScreenError {
+    /// No usable GPU adapter (which adapters were seen, in words).
     #[error("no GPU adapter found: {0}")]
     NoAdapter(String),
+    /// The GPU device reported an error (its message).
     #[error("GPU error: {0}")]
     Device(String),
+    /// Stopped before finishing.
     #[error("interrupted")]
     Interrupted,
+    /// Fewer than 4 faces.
     #[error("the object has {0} faces; at least 4 are needed")]
     TooFewFaces(usize),
+    /// More faces than the GPU screen handles (the count, the limit).
     #[error("the object has {0} faces; the GPU screen handles at most {1}")]
     TooManyFaces(usize, usize),
+    /// A GPU was asked for but the `gpu` feature is off.
     #[error("this build has no GPU support (the `gpu` feature is off)")]
     GpuDisabled,
 }
@@ -50,6 +57,7 @@ pub enum BackendChoice {
     /// A real (non-CPU) GPU adapter if there is one, else the CPU.
     #[default]
     Auto,
+    /// The CPU screen.
     Cpu,
     /// Any GPU adapter, software rasterisers included (how CI runs the kernels); an error if none.
     Gpu,

@@ -34,17 +34,22 @@ pub fn truncated_icosahedron_normals() -> Vec<Vec3> {
 /// One timed screen.
 #[derive(Clone, Debug)]
 pub struct Measurement {
+    /// Name of the screen that ran.
     pub backend: String,
+    /// Faces of the object.
     pub faces: usize,
     /// C(n, 4).
     pub sets: u64,
     /// Sets actually screened (less than `sets` when stopped at the budget).
     pub examined: u64,
+    /// Sets that passed the orientation screen.
     pub survivors: u64,
+    /// Wall time of the screen.
     pub seconds: f64,
 }
 
 impl Measurement {
+    /// Examined sets per second.
     pub fn sets_per_second(&self) -> f64 {
         self.examined as f64 / self.seconds
     }

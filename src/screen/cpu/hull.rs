@@ -21,12 +21,16 @@
 /// Codes in bits 0..2 of the classification word; bits 2..6 hold the hint mask.
 use crate::core::tolerance::{SCREEN_MARGIN, SCREEN_MIN_D2};
 
+/// Class code: fails, with a certificate (so the f64 criterion fails too).
 pub const CLASS_FAIL: u32 = 0;
+/// Class code: the f32 tests say it passes (still re-decided in f64).
 pub const CLASS_PASS: u32 = 1;
+/// Class code: neither certificate holds; the f64 test decides.
 pub const CLASS_UNCERTAIN: u32 = 2;
 /// Mask of the whole tetrahedron: the origin is inside.
 pub const HINT_INSIDE: u32 = 15;
 
+/// A vector in the f32 form the screen (and the GPU kernel) works in.
 pub type V3 = [f32; 3];
 
 #[inline(always)]

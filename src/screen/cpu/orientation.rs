@@ -15,12 +15,14 @@ const TASK: u64 = 1 << 16;
 /// Tasks per chunk handed to the sink: a chunk is 2^22 sets, at most 64 MiB of survivors.
 const TASKS_PER_CHUNK: u64 = 64;
 
+/// The orientation screen on the CPU threads (rayon).
 #[derive(Default)]
 pub struct CpuScreen {
     progress: Option<Progress>,
 }
 
 impl CpuScreen {
+    /// A screen with no progress display.
     pub fn new() -> CpuScreen {
         CpuScreen::default()
     }

@@ -20,6 +20,7 @@ pub fn combin_debug_source() -> String {
 
 /// Invocations per workgroup and consecutive ranks per invocation of `screen` (as in the WGSL).
 pub const WORKGROUP: u32 = 64;
+/// Consecutive ranks per invocation (see `WORKGROUP`).
 pub const PER_THREAD: u32 = 32;
 
 #[cfg(test)]
