@@ -40,7 +40,7 @@ pub enum BatchError {
         /// Why it could not be loaded.
         source: PlanError,
     },
-    /// An unknown `--backend` name.
+    /// A name that is not one of a choice's (such as `--backend`).
     #[error("{0}")]
     Backend(#[from] UnknownName),
     /// The orientation screen backend failed.

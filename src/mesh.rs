@@ -198,7 +198,7 @@ pub enum MeshError {
         /// Its position.
         p: [f64; 3],
     },
-    /// The mesh holds several solids that are not convex pieces meeting one another.
+    /// The mesh holds several solids that are not accepted as one union of convex pieces that meet.
     #[error(
         "the mesh holds {count} separate solids ({detail}): quadgrasp grasps one solid, or the union of \
          convex pieces that meet; split the file"
@@ -206,7 +206,7 @@ pub enum MeshError {
     SeparateSolids {
         /// Number of solids.
         count: usize,
-        /// Which pieces are apart.
+        /// Why they are not accepted as one solid.
         detail: String,
     },
     /// A closed surface lies inside another (a cavity or a nested solid).

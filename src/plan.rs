@@ -66,7 +66,8 @@ pub struct Object {
     pub name: String,
     /// The validated triangle mesh.
     pub mesh: TriMesh,
-    /// The planar convex faces on the object's convex hull, `id` equal to their index.
+    /// The planar convex faces, `id` equal to their index (of a union of convex pieces, only those on
+    /// its convex hull).
     pub faces: Vec<Face>,
     /// Volume, centre of mass and size of the mesh.
     pub mass: MassProperties,
@@ -219,9 +220,9 @@ impl Default for PlanOptions {
 pub struct ValidSet {
     /// The four faces, ascending.
     pub faces: FaceSet,
-    /// The force directions the orientation phase found for the set.
+    /// The force directions constructed for the set after it passed orientation.
     pub directions: ForceDirections,
-    /// The face geometry ranking and contact placement use.
+    /// The ingredients of Q.
     pub shape: SetShape,
 }
 
