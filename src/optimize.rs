@@ -11,6 +11,7 @@
 //! reported are the exact-cone margin's most robust equilibrium, projected onto the exact equilibrium
 //! subspace so that the residual is at rounding level.
 
+use crate::core::tolerance::REL_ZERO;
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use crate::metrics::{
@@ -260,7 +261,7 @@ fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>
         .copied()
         .collect();
     // strictly below the bar, so that no tie with a kept point is decided by the bound
-    let below = bar - 1e-12 * bar.abs();
+    let below = bar - REL_ZERO * bar.abs();
     let rest: Vec<Option<(f64, usize)>> = (0..points.len())
         .into_par_iter()
         .filter(|k| k % LATTICE_SAMPLE != 0)
@@ -358,7 +359,7 @@ fn pattern_search(
                         break 'rounds;
                     }
                     n += 1;
-                    let threshold = e + GAIN * e.abs().max(1e-12);
+                    let threshold = e + GAIN * e.abs().max(REL_ZERO);
                     if (eval.at_most)(&y, &near, threshold) {
                         break;
                     }

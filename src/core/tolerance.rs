@@ -21,6 +21,9 @@ pub const REL_ZERO: f64 = 1e-12;
 /// this fraction, a singular value must exceed this fraction of the largest, a point within this
 /// fraction of the object's size of a plane is on it.
 pub const REL_MARGIN: f64 = 1e-9;
+/// The grid Q is ranked on (`plan::quality_key` rounds Q × 1e9): sets whose Q round to one key tie, so a
+/// search's floor sits one step below the Q it must still reach.
+pub const QUALITY_GRID: f64 = 1e-9;
 
 // Mesh formats.
 

@@ -1,6 +1,7 @@
 //! Exact-cone force closure by second-order cone programming (clarabel), and the smallest μ giving it.
 
 use super::{wrench, ContactPoint, GraspMetric, MetricInput};
+use crate::core::tolerance::REL_MARGIN;
 use crate::core::WrenchFrame;
 use crate::geom::{tangent_basis, Vec3};
 use crate::lp::{LpStatus, Simplex};
@@ -42,7 +43,7 @@ fn wrench_map_rank(contacts: &[ContactPoint], frame: &WrenchFrame) -> usize {
                 }
             }
         }
-        if best.2 <= 1e-9 * scale {
+        if best.2 <= REL_MARGIN * scale {
             break;
         }
         m.swap(rank, best.0);
@@ -250,7 +251,7 @@ fn closure_for_every_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> bool 
                 }
             }
             let len = dot6(&v, &v).sqrt();
-            if len > 1e-9 * len0 {
+            if len > REL_MARGIN * len0 {
                 basis.push(v.map(|x| x / len));
             }
         }

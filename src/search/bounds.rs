@@ -13,6 +13,7 @@
 
 use super::clusters::ClusterVolumes;
 use super::stream::Bound;
+use crate::core::tolerance::REL_ZERO;
 use crate::geom::Vec3;
 use crate::quality::{Normalizers, R_E_MAX};
 use crate::screen::cpu::hull::{to_f32, V3};
@@ -90,7 +91,7 @@ impl Prep {
             n32: to_f32(normals),
             sin_alpha32: sin_alpha as f32,
             com,
-            tiny: 1e-12 * diagonal,
+            tiny: REL_ZERO * diagonal,
             clusters: ClusterVolumes::new(faces, diagonal),
             extent: faces
                 .iter()

@@ -10,6 +10,7 @@
 //! 1e-6 and an absolute 1e-9·diagonal³, far above the hull's own rounding (its tolerance is 1e-12 of
 //! the points' extent).
 
+use crate::core::tolerance::REL_MARGIN;
 use crate::faces::Face;
 use crate::geom::Vec3;
 use crate::quality::faces_hull;
@@ -54,7 +55,7 @@ impl ClusterVolumes {
                 }
             }
         }
-        let slack = 1e-9 * diagonal.powi(3);
+        let slack = REL_MARGIN * diagonal.powi(3);
         let volumes: Vec<f64> = quads
             .par_iter()
             .map(|q| {

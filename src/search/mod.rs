@@ -18,6 +18,7 @@ pub(crate) mod bounds;
 mod clusters;
 pub(crate) mod stream;
 
+use crate::core::tolerance::QUALITY_GRID;
 use crate::core::FaceSet;
 use crate::orientation::{passes_delta, ForceDirections};
 use crate::plan::{Planner, ValidSet};
@@ -485,7 +486,7 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
                     best.truncate(top);
                     if best.len() == top {
                         // a set whose bound is below this cannot reach the N-th key
-                        floor.set(best[top - 1].2.q - 1e-9);
+                        floor.set(best[top - 1].2.q - QUALITY_GRID);
                     }
                 }
             },
@@ -533,7 +534,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
     };
     let key = crate::plan::quality_key(q.q);
     // a set below this floor has a lower key
-    let floor = Cell::new(q.q - 1e-9);
+    let floor = Cell::new(q.q - QUALITY_GRID);
     let mut before = 0u64;
     let mut s = Stream::new(&prep, &quality, K_QUALITY, true);
     scan(
