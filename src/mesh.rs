@@ -837,8 +837,14 @@ impl TriMesh {
             // wrong with that closed rest is reported as such.
             let mut repaired = tris;
             match repair::remove_degenerate(&welded, &mut repaired, area_tol) {
-                Some(n) if uses_every_vertex(welded.len(), &repaired) && check_topology(&welded, &repaired).is_ok() => {
-                    let mut mesh = TriMesh::validated(welded, repaired, lo, hi, diag)?;
+                Some(n) if uses_every_vertex(welded.len(), &repaired) => {
+                    // an open or non-manifold rest: the degenerate triangle was needed, so it is the error
+                    let mut mesh = TriMesh::validated(welded, repaired, lo, hi, diag).map_err(|e| match e {
+                        MeshError::OpenMesh { .. }
+                        | MeshError::NonManifold { .. }
+                        | MeshError::InconsistentOrientation { .. } => error,
+                        other => other,
+                    })?;
                     mesh.removed_triangles = n;
                     return Ok(mesh);
                 }
