@@ -124,6 +124,11 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     // directed edges of the facets a point sees, packed as (from << 32) | to
     let mut seen_edges: Vec<u64> = Vec::with_capacity(32);
     for (q, pq) in p.iter().enumerate() {
+        // The first tetrahedron's corners are on the hull already: re-inserting one that rounding puts
+        // a hair beyond a later facet would fan it to its own edges and break the surface.
+        if [i0, i1, i2, i3].contains(&q) {
+            continue;
+        }
         let beyond = |f: &Facet| f.normal.dot(pq) - f.offset > eps;
         let Some(first) = facets.iter().position(beyond) else {
             continue;
@@ -435,6 +440,79 @@ mod tests {
         assert!((v - 0.18725711429159447).abs() < 1e-12, "{v}");
         let (v_ref, c_ref) = hull_volume_centroid_brute(&p);
         assert!((v - v_ref).abs() < 1e-12 && (c - c_ref).norm() < 1e-12, "{v_ref}");
+    }
+
+    /// Four side faces of a 64-sided cylinder in a random rotation (long thin quads from a float32 STL):
+    /// the corner of the first tetrahedron came last and, a rounding error beyond a later facet, was
+    /// inserted again, giving 0.000297 (the whole cylinder holds 0.000283). Volume by qhull (scipy).
+    #[test]
+    fn a_first_corner_is_never_inserted_again() {
+        let p = [
+            Vec3::new(-0.010545933619141579, -0.03677929565310478, -0.04400075972080231),
+            Vec3::new(-0.008582720533013344, -0.035293370485305786, -0.045614853501319885),
+            Vec3::new(0.042857713997364044, -0.013238504528999329, 0.037255313247442245),
+            Vec3::new(0.04089450091123581, -0.014724429696798325, 0.038869407027959824),
+            Vec3::new(-0.044907595962285995, -0.027379397302865982, -0.025172928348183632),
+            Vec3::new(-0.04313543438911438, -0.029679136350750923, -0.0256609246134758),
+            Vec3::new(0.008305000141263008, -0.0076242717914283276, 0.05720924213528633),
+            Vec3::new(0.0065328385680913925, -0.005324533209204674, 0.05769724026322365),
+            Vec3::new(-0.04889589175581932, 0.0051337433978915215, -0.03135022148489952),
+            Vec3::new(0.0025445425417274237, 0.027188608422875404, 0.05151994526386261),
+            Vec3::new(0.003750853007659316, 0.029501760378479958, 0.050155531615018845),
+            Vec3::new(-0.04768958315253258, 0.007446895819157362, -0.032714635133743286),
+            Vec3::new(-0.010244878940284252, 0.009744384326040745, -0.056569334119558334),
+            Vec3::new(0.04119555652141571, 0.03179924935102463, 0.026300832629203796),
+            Vec3::new(0.04313543438911438, 0.029679136350750923, 0.0256609246134758),
+            Vec3::new(-0.008305000141263008, 0.0076242717914283276, -0.05720924213528633)
+            
+        ];
+        let (v, _) = hull_volume_centroid(&p);
+        assert!((v / 0.00019291962057086997 - 1.0).abs() < 1e-9, "{v}");
+    }
+
+    /// Sides and caps of a prism with many sides, turned at random: every hull of four faces lies in
+    /// the (convex) prism, and the hull does not depend on the order of its points.
+    #[test]
+    fn hulls_of_a_turned_prism_lie_inside_it_and_ignore_point_order() {
+        let sides = 48;
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20 {
+            let axis = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
+            let turn = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), rnd() * 6.0);
+            let (r, h) = (0.03, 0.1);
+            // vertices rounded to f32, as an STL file stores them
+            let ring = |z: f64| -> Vec<Vec3> {
+                (0..sides)
+                    .map(|i| {
+                        let a = std::f64::consts::TAU * i as f64 / sides as f64;
+                        (turn * Vec3::new(r * a.cos(), r * a.sin(), z)).map(|x| x as f32 as f64)
+                    })
+                    .collect()
+            };
+            let (bottom, top) = (ring(-h / 2.0), ring(h / 2.0));
+            let mut faces: Vec<Vec<Vec3>> = (0..sides)
+                .map(|i| {
+                    let j = (i + 1) % sides;
+                    vec![bottom[i], bottom[j], top[j], top[i]]
+                })
+                .collect();
+            faces.push(bottom.clone());
+            faces.push(top.clone());
+            let inside = std::f64::consts::PI * r * r * h * (1.0 + 1e-6);
+            for _ in 0..200 {
+                let pick = [0, 1, 2, 3].map(|_| (rnd() * faces.len() as f64) as usize % faces.len());
+                let pts: Vec<Vec3> = pick.iter().flat_map(|&f| faces[f].iter().copied()).collect();
+                let (v, c) = hull_volume_centroid(&pts);
+                assert!(v <= inside, "{pick:?}: {v} > {inside}");
+                let reversed: Vec<Vec3> = pts.iter().rev().copied().collect();
+                let (v2, c2) = hull_volume_centroid(&reversed);
+                assert!((v - v2).abs() <= 1e-9 * inside && (c - c2).norm() <= 1e-9 * h, "{pick:?}: {v} vs {v2}");
+            }
+        }
     }
 
     #[test]
