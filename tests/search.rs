@@ -89,6 +89,16 @@ fn best_first_counts_say_what_was_not_counted() {
     assert_eq!(json["schema"], "quadgrasp.plan/2");
 }
 
+/// A 24-sided cylinder turned at random and stored as float32 STL (long thin side faces): the hull of
+/// four side faces once came out larger than the cylinder, so the exhaustive V_cmax was wrong and the
+/// best-first search (whose bounds rejected that set) disagreed with it.
+#[test]
+fn best_first_equals_exhaustive_on_a_turned_float32_cylinder() {
+    let object = Object::load(&common::repro_path("turned_float32_cylinder_24.stl")).unwrap();
+    let (best_first, exhaustive) = both(&object, PlanOptions::default());
+    assert_eq!(best_first, exhaustive);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
     #[test]
