@@ -463,8 +463,7 @@ mod tests {
             Vec3::new(-0.010244878940284252, 0.009744384326040745, -0.056569334119558334),
             Vec3::new(0.04119555652141571, 0.03179924935102463, 0.026300832629203796),
             Vec3::new(0.04313543438911438, 0.029679136350750923, 0.0256609246134758),
-            Vec3::new(-0.008305000141263008, 0.0076242717914283276, -0.05720924213528633)
-            
+            Vec3::new(-0.008305000141263008, 0.0076242717914283276, -0.05720924213528633),
         ];
         let (v, _) = hull_volume_centroid(&p);
         assert!((v / 0.00019291962057086997 - 1.0).abs() < 1e-9, "{v}");
@@ -510,7 +509,41 @@ mod tests {
                 assert!(v <= inside, "{pick:?}: {v} > {inside}");
                 let reversed: Vec<Vec3> = pts.iter().rev().copied().collect();
                 let (v2, c2) = hull_volume_centroid(&reversed);
-                assert!((v - v2).abs() <= 1e-9 * inside && (c - c2).norm() <= 1e-9 * h, "{pick:?}: {v} vs {v2}");
+                assert!(
+                    (v - v2).abs() <= 1e-9 * inside && (c - c2).norm() <= 1e-9 * h,
+                    "{pick:?}: {v} vs {v2}"
+                );
+            }
+        }
+    }
+
+    /// Real meshes (float32 coordinates, thin and many-sided faces): the hull of a face set must not
+    /// depend on the order of the faces, the way the first-corner bug did.
+    #[test]
+    fn hulls_of_real_face_sets_ignore_the_face_order() {
+        for file in [
+            "robosuite/milk.stl",
+            "pybullet/random_807.obj",
+            "repro/turned_float32_cylinder_24.stl",
+        ] {
+            let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures")
+                .join(file);
+            let obj = crate::plan::Object::load(&path).unwrap();
+            let (n, scale) = (obj.faces.len(), obj.mass.bbox_diagonal);
+            let mut seed = 11u64;
+            let mut pick = move || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (seed >> 33) as usize % n
+            };
+            for _ in 0..3000 {
+                let f = [pick(), pick(), pick(), pick()].map(|i| &obj.faces[i].vertices[..]);
+                let (v, c) = faces_hull(f);
+                let (v2, c2) = faces_hull([f[3], f[2], f[1], f[0]]);
+                assert!(
+                    (v - v2).abs() <= 1e-12 * scale.powi(3) && (c - c2).norm() <= 1e-9 * scale,
+                    "{file}: {v} vs {v2}"
+                );
             }
         }
     }
