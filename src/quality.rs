@@ -63,20 +63,38 @@ pub fn faces_hull(faces: [&[Vec3]; 4]) -> (f64, Vec3) {
 /// Points kept on the stack by [`set_shape`] (four faces of up to ten vertices).
 const MAX_POINTS: usize = 40;
 
-/// One hull facet: vertex indices counter-clockwise seen from outside, its outward unit normal and the
-/// normal's offset (x is beyond the facet iff normal·x − offset > 0).
+/// One hull facet: its vertices counter-clockwise seen from outside, and for the fast test its
+/// outward (unnormalised) normal n, the offset n·a of its first vertex a, |a|₁, and the rounding bound
+/// of n·q − n·a per unit of |q|₁ + |a|₁.
 #[derive(Clone, Copy)]
 struct Facet {
     v: [u32; 3],
     normal: Vec3,
     offset: f64,
+    a1: f64,
+    err: f64,
+}
+
+/// How the incremental hull decides that a point sees a facet.
+#[derive(Clone, Copy, PartialEq)]
+enum Sight {
+    /// Only where n·q − n·a exceeds its rounding bound: fast, and never wrong, but a point within
+    /// rounding of a plane may then see facets that form no disk (a ring, two patches).
+    Sure,
+    /// By Shewchuk's exact orientation test (the point strictly beyond the plane): the seen facets
+    /// always form a disk.
+    Exact,
 }
 
 /// Volume and volume centroid of the convex hull of a few points, by an incremental hull: a first
 /// tetrahedron of extreme points, then each point outside the hull replaces the facets it sees by a
-/// fan from their horizon. Points within a tolerance of the hull (duplicates, the coplanar vertices of
-/// a face) are skipped: they change neither volume nor centroid. A flat set has volume 0 and the
-/// points' mean as centroid.
+/// fan from their horizon. Points on or inside the hull (duplicates, the coplanar vertices of a face)
+/// are skipped: they change neither volume nor centroid. Seeing is decided without a tolerance, by
+/// the sign of n·q − n·a where rounding cannot flip it, and when that once leaves a horizon that is no
+/// single loop, the hull is built again with exact orientation tests. (A tolerance test let float32
+/// faces, whose vertices lie a few 1e-9 off their planes, make sliver facets whose tilted planes broke
+/// the surface: hulls larger than the object.) A set flat within 1e-12 of its extent has volume 0 and
+/// the points' mean as centroid.
 fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     let mean = p.iter().sum::<Vec3>() / p.len().max(1) as f64;
     let far = |from: &dyn Fn(&Vec3) -> f64| (0..p.len()).max_by(|&a, &b| from(&p[a]).total_cmp(&from(&p[b])));
@@ -95,65 +113,11 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     if plane.dot(&(p[i3] - p[i0])).abs() <= eps {
         return (0.0, mean);
     }
+    let first = [i0, i1, i2, i3];
     let inside = (p[i0] + p[i1] + p[i2] + p[i3]) / 4.0;
-    let facet = |a: usize, b: usize, c: usize| -> Facet {
-        let normal = (p[b] - p[a]).cross(&(p[c] - p[a]));
-        let normal = normal / normal.norm().max(f64::MIN_POSITIVE);
-        let offset = normal.dot(&p[a]);
-        Facet {
-            v: [a as u32, b as u32, c as u32],
-            normal,
-            offset,
-        }
-    };
-    let outward = |a: usize, b: usize, c: usize| -> Facet {
-        let f = facet(a, b, c);
-        if f.normal.dot(&inside) > f.offset {
-            facet(a, c, b)
-        } else {
-            f
-        }
-    };
-    let mut facets: Vec<Facet> = Vec::with_capacity(2 * p.len());
-    facets.extend([
-        outward(i0, i1, i2),
-        outward(i0, i1, i3),
-        outward(i0, i2, i3),
-        outward(i1, i2, i3),
-    ]);
-    // directed edges of the facets a point sees, packed as (from << 32) | to
-    let mut seen_edges: Vec<u64> = Vec::with_capacity(32);
-    for (q, pq) in p.iter().enumerate() {
-        // The first tetrahedron's corners are on the hull already: re-inserting one that rounding puts
-        // a hair beyond a later facet would fan it to its own edges and break the surface.
-        if [i0, i1, i2, i3].contains(&q) {
-            continue;
-        }
-        let beyond = |f: &Facet| f.normal.dot(pq) - f.offset > eps;
-        let Some(first) = facets.iter().position(beyond) else {
-            continue;
-        };
-        // drop the seen facets (those before `first` are unseen), keeping their edges
-        seen_edges.clear();
-        let mut kept = first;
-        for r in first..facets.len() {
-            let f = facets[r];
-            if r == first || beyond(&f) {
-                let [a, b, c] = f.v.map(u64::from);
-                seen_edges.extend([a << 32 | b, b << 32 | c, c << 32 | a]);
-            } else {
-                facets[kept] = f;
-                kept += 1;
-            }
-        }
-        facets.truncate(kept);
-        // the horizon: edges of seen facets whose reverse belongs to no seen facet, fanned to q
-        for &e in &seen_edges {
-            if !seen_edges.contains(&e.rotate_left(32)) {
-                facets.push(facet((e >> 32) as usize, (e & 0xFFFF_FFFF) as usize, q));
-            }
-        }
-    }
+    let facets = incremental_hull(p, first, &inside, Sight::Sure)
+        .or_else(|| incremental_hull(p, first, &inside, Sight::Exact))
+        .expect("an exact hull's horizons are single loops");
     let (mut vol, mut moment) = (0.0, Vec3::zeros());
     for f in &facets {
         let [a, b, c] = f.v.map(|i| p[i as usize] - inside);
@@ -162,6 +126,108 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
         moment += (a + b + c) / 4.0 * v;
     }
     (vol, inside + moment / vol)
+}
+
+/// The facets of the hull of `p` grown from the tetrahedron `first` (around `inside`), seeing as
+/// `sight` says; `None` when a point's horizon is no single loop (only with [`Sight::Sure`]).
+fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) -> Option<Vec<Facet>> {
+    let exact = |v: &Vec3| robust::Coord3D { x: v.x, y: v.y, z: v.z };
+    let l1 = |v: &Vec3| v.x.abs() + v.y.abs() + v.z.abs();
+    let facet = |v: [u32; 3]| -> Facet {
+        let [a, b, c] = v.map(|i| p[i as usize]);
+        let normal = (b - a).cross(&(c - a));
+        Facet {
+            v,
+            normal,
+            offset: normal.dot(&a),
+            a1: l1(&a),
+            // rounding of the differences, the cross product and both dot products, ×100 to spare
+            err: 1e-13 * l1(&(b - a)) * l1(&(c - a)),
+        }
+    };
+    // orient3d is negative when the last point lies on the side its first three turn counter-clockwise to
+    let beyond_exactly = |f: &Facet, q: &Vec3| {
+        let [a, b, c] = f.v.map(|i| exact(&p[i as usize]));
+        robust::orient3d(a, b, c, exact(q)) < 0.0
+    };
+    let sees = |f: &Facet, q: &Vec3, q1: f64| match sight {
+        Sight::Sure => f.normal.dot(q) - f.offset > f.err * (q1 + f.a1),
+        Sight::Exact => beyond_exactly(f, q),
+    };
+    let outward = |a: usize, b: usize, c: usize| -> Facet {
+        let f = facet([a as u32, b as u32, c as u32]);
+        if beyond_exactly(&f, inside) {
+            facet([a as u32, c as u32, b as u32])
+        } else {
+            f
+        }
+    };
+    let [i0, i1, i2, i3] = first;
+    let mut facets: Vec<Facet> = Vec::with_capacity(2 * p.len());
+    facets.extend([
+        outward(i0, i1, i2),
+        outward(i0, i1, i3),
+        outward(i0, i2, i3),
+        outward(i1, i2, i3),
+    ]);
+    // directed edges of the facets a point sees, packed as (from << 32) | to, and the horizon among them
+    let mut seen_edges: Vec<u64> = Vec::with_capacity(32);
+    let mut horizon: Vec<u64> = Vec::with_capacity(16);
+    for (q, pq) in p.iter().enumerate() {
+        // the first tetrahedron's corners are on the hull already
+        if first.contains(&q) {
+            continue;
+        }
+        let q1 = l1(pq);
+        let Some(start) = facets.iter().position(|f| sees(f, pq, q1)) else {
+            continue;
+        };
+        // the seen facets move to the end (those before `start` are unseen), keeping their edges
+        seen_edges.clear();
+        let mut kept = start;
+        for r in start..facets.len() {
+            let f = facets[r];
+            if r == start || sees(&f, pq, q1) {
+                let [a, b, c] = f.v.map(u64::from);
+                seen_edges.extend([a << 32 | b, b << 32 | c, c << 32 | a]);
+            } else {
+                facets[r] = facets[kept];
+                facets[kept] = f;
+                kept += 1;
+            }
+        }
+        // the horizon: edges of seen facets whose reverse belongs to no seen facet, fanned to q
+        horizon.clear();
+        horizon.extend(seen_edges.iter().filter(|e| !seen_edges.contains(&e.rotate_left(32))));
+        if !is_one_cycle(&horizon) {
+            debug_assert!(sight == Sight::Sure, "the seen facets of an exact hull form a disk");
+            return None;
+        }
+        facets.truncate(kept);
+        facets.extend(horizon.iter().map(|&e| facet([(e >> 32) as u32, e as u32, q as u32])));
+    }
+    Some(facets)
+}
+
+/// Whether directed edges (packed as `from << 32 | to`) form one simple closed cycle: each vertex
+/// starts one edge, and following them from the first edge visits all before it closes.
+fn is_one_cycle(edges: &[u64]) -> bool {
+    let Some(&start) = edges.first() else {
+        return false;
+    };
+    let from = |e: u64| e >> 32;
+    let mut at = start & 0xFFFF_FFFF;
+    for steps in 1..=edges.len() {
+        if at == from(start) {
+            return steps == edges.len();
+        }
+        let mut next = edges.iter().filter(|&&e| from(e) == at);
+        match (next.next(), next.next()) {
+            (Some(&e), None) => at = e & 0xFFFF_FFFF,
+            _ => return false,
+        }
+    }
+    false
 }
 
 /// Radius of the largest origin-centred sphere inside the tetrahedron of the force directions' tips:
@@ -466,7 +532,48 @@ mod tests {
             Vec3::new(-0.008305000141263008, 0.0076242717914283276, -0.05720924213528633),
         ];
         let (v, _) = hull_volume_centroid(&p);
-        assert!((v / 0.00019291962057086997 - 1.0).abs() < 1e-9, "{v}");
+        assert!((v / 0.00019291962057086997 - 1.0).abs() < 1e-12, "{v}");
+    }
+
+    /// Four faces of a plate with a hole, turned and stored as float32 (nearly coplanar vertices): the
+    /// tolerance test made sliver facets whose tilted planes broke the surface, giving 1.07e-8 where
+    /// qhull (scipy) finds 3.33e-9.
+    #[test]
+    fn nearly_coplanar_float32_faces_give_qhulls_volume() {
+        let p = [
+            Vec3::new(-0.002918983343988657, -0.0012903528986498713, -0.0012912909733131528),
+            Vec3::new(-0.0019866598304361105, -0.0005157170235179365, -0.0005627909558825195),
+            Vec3::new(-0.0003985661023762077, 0.0006027743220329285, -0.0010391679825261235),
+            Vec3::new(0.00025720425765030086, 0.0009466297924518585, -0.002244045026600361),
+            Vec3::new(-0.0019866598304361105, -0.0005157170235179365, -0.0005627909558825195),
+            Vec3::new(-0.0017101067351177335, -8.493662608088925e-05, 0.0013705859892070293),
+            Vec3::new(-0.001414146856404841, -0.0004852025886066258, 0.0014174357056617737),
+            Vec3::new(-0.001690699951723218, -0.0009159829933196306, -0.0005159412976354361),
+            Vec3::new(-0.0017101067351177335, -8.493662608088925e-05, 0.0013705859892070293),
+            Vec3::new(-0.00012201298522995785, 0.0010335547849535942, 0.0008942089625634253),
+            Vec3::new(0.00017394694441463798, 0.0006332888151519, 0.0009410586790181696),
+            Vec3::new(-0.001414146856404841, -0.0004852025886066258, 0.0014174357056617737),
+            Vec3::new(-0.0003985661023762077, 0.0006027743220329285, -0.0010391679825261235),
+            Vec3::new(-0.00010260617273161188, 0.00020250839588698, -0.000992318382486701),
+            Vec3::new(0.00017394694441463798, 0.0006332888151519, 0.0009410586790181696),
+            Vec3::new(-0.00012201298522995785, 0.0010335547849535942, 0.0008942089625634253),
+        ];
+        let (v, _) = hull_volume_centroid(&p);
+        assert!((v / 3.3333334258031874e-09 - 1.0).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn one_cycle_means_one_simple_loop() {
+        let e = |a: u64, b: u64| a << 32 | b;
+        assert!(is_one_cycle(&[e(1, 2), e(2, 3), e(3, 1)]));
+        assert!(is_one_cycle(&[e(2, 3), e(3, 1), e(1, 2)]));
+        assert!(!is_one_cycle(&[]));
+        assert!(!is_one_cycle(&[e(1, 2), e(2, 1), e(3, 4), e(4, 3)]), "two loops");
+        assert!(
+            !is_one_cycle(&[e(1, 2), e(2, 3), e(3, 1), e(1, 4), e(4, 5), e(5, 1)]),
+            "pinched"
+        );
+        assert!(!is_one_cycle(&[e(1, 2), e(2, 3)]), "open");
     }
 
     /// Sides and caps of a prism with many sides, turned at random: every hull of four faces lies in
@@ -541,7 +648,7 @@ mod tests {
                 let (v, c) = faces_hull(f);
                 let (v2, c2) = faces_hull([f[3], f[2], f[1], f[0]]);
                 assert!(
-                    (v - v2).abs() <= 1e-12 * scale.powi(3) && (c - c2).norm() <= 1e-9 * scale,
+                    (v - v2).abs() <= 1e-9 * v && (c - c2).norm() <= 1e-9 * scale,
                     "{file}: {v} vs {v2}"
                 );
             }
