@@ -716,9 +716,9 @@ impl Planner<'_> {
     }
 }
 
-/// Q on the ranking's 1e-9 grid: sets whose keys are equal tie, and ties go to smaller face ids.
+/// Q on the ranking's grid (`QUALITY_GRID`): sets whose keys are equal tie, and ties go to smaller face ids.
 pub fn quality_key(q: f64) -> i64 {
-    (q * 1e9).round() as i64
+    (q * crate::core::tolerance::QUALITY_SCALE).round() as i64
 }
 
 /// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic). Q is

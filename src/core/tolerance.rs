@@ -21,9 +21,17 @@ pub const REL_ZERO: f64 = 1e-12;
 /// this fraction, a singular value must exceed this fraction of the largest, a point within this
 /// fraction of the object's size of a plane is on it.
 pub const REL_MARGIN: f64 = 1e-9;
-/// The grid Q is ranked on (`plan::quality_key` rounds Q × 1e9): sets whose Q round to one key tie, so a
-/// search's floor sits one step below the Q it must still reach.
+/// The grid Q is ranked on (`plan::quality_key` rounds Q × [`QUALITY_SCALE`]): sets whose Q round to one
+/// key tie, so a search's floor sits one step below the Q it must still reach.
 pub const QUALITY_GRID: f64 = 1e-9;
+/// 1/[`QUALITY_GRID`], the factor `plan::quality_key` multiplies Q by. A constant of its own because a
+/// division by `QUALITY_GRID` would not round as this product does (1/1e-9 is not 1e9 in f64), and
+/// the keys must stay what they are.
+pub const QUALITY_SCALE: f64 = 1e9;
+
+/// Relative widening of an upper bound computed by a convex hull (the search's cluster volumes), far
+/// above the hull's own rounding ([`REL_ZERO`] of the points' extent), so that the bound stays one.
+pub const HULL_BOUND_WIDENING: f64 = 1e-6;
 
 // Mesh formats.
 
@@ -117,3 +125,14 @@ pub const FACET_BAND: f64 = 1e-5;
 pub const LP_TOL: f64 = 1e-12;
 /// Absolute: the least pivot the simplex accepts.
 pub const LP_PIVOT: f64 = 1e-9;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quality_scale_is_the_inverse_of_the_grid() {
+        assert_eq!(QUALITY_SCALE * QUALITY_GRID, 1.0);
+        assert_eq!((1.0 / QUALITY_GRID).round(), QUALITY_SCALE);
+    }
+}

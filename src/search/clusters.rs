@@ -7,10 +7,10 @@
 //! pair's) bound is the largest over every fourth (and third) cluster. Unlike the Steiner bound of
 //! `bounds`, this one stays tight when faces are large against the set, since no ball is added: on a
 //! convex object every cluster hull lies inside the object. Each tabled value is widened by a relative
-//! 1e-6 and an absolute 1e-9·diagonal³, far above the hull's own rounding (its tolerance is 1e-12 of
-//! the points' extent).
+//! `HULL_BOUND_WIDENING` (1e-6) and an absolute `REL_MARGIN`·diagonal³ (1e-9), far above the hull's
+//! own rounding (its tolerance is 1e-12 of the points' extent).
 
-use crate::core::tolerance::REL_MARGIN;
+use crate::core::tolerance::{HULL_BOUND_WIDENING, REL_MARGIN};
 use crate::faces::Face;
 use crate::geom::Vec3;
 use crate::quality::faces_hull;
@@ -63,7 +63,7 @@ impl ClusterVolumes {
                 if pts.iter().any(|p| p.is_empty()) {
                     0.0
                 } else {
-                    faces_hull(pts).0.max(0.0) * (1.0 + 1e-6) + slack
+                    faces_hull(pts).0.max(0.0) * (1.0 + HULL_BOUND_WIDENING) + slack
                 }
             })
             .collect();
