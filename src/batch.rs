@@ -5,13 +5,11 @@
 use crate::core::UnknownName;
 use crate::plan::{Object, PlanError, PlanOptions, Planner, ScreenOutcome};
 use crate::position::PositionMode;
-use crate::report::{FaceSetJson, PlanReport, PLAN_SCHEMA};
+use crate::report::{
+    BatchLine, ErrorRecord, FaceSetJson, PlanReport, Recorded, ScreenReport, ScreenTimings, PLAN_SCHEMA, SCREEN_SCHEMA,
+};
 use crate::screen::{pick_backend_for, BackendChoice, OrientationScreen, ScreenError};
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-
-/// Schema of the JSONL records `quadgrasp screen` writes.
-pub const SCREEN_SCHEMA: &str = "quadgrasp.screen/1";
 
 /// Why a batch input could not be listed or a mesh of it not planned.
 #[derive(Debug, thiserror::Error)]
@@ -186,23 +184,21 @@ pub fn plan_file(path: &Path, options: &PlanOptions, backend: &str) -> Result<Pl
     Ok(planner.plan(screen.as_mut())?)
 }
 
-/// A line of `plan --jsonl`: the `plan --json` report (compact) with `mesh` set to the key and
-/// `ok: true`, or an error record.
-pub fn plan_record(key: &str, result: &Result<PlanReport, impl std::fmt::Display>) -> Value {
-    match result {
-        Ok(report) => {
-            let mut v = serde_json::to_value(report).expect("a plan report serialises");
-            v["mesh"] = json!(key);
-            v["ok"] = json!(true);
-            v
-        }
-        Err(e) => error_record(PLAN_SCHEMA, key, &e.to_string()),
-    }
+/// The line of `plan --jsonl` for a mesh that was planned: the `plan --json` report (compact) with
+/// `mesh` set to the key, then `"ok": true`.
+pub fn plan_line(key: &str, report: PlanReport) -> Recorded<PlanReport> {
+    Recorded::new(PlanReport {
+        mesh: key.to_string(),
+        ..report
+    })
 }
 
-/// The line recording a mesh that failed: the batch goes on with the others.
-pub fn error_record(schema: &str, key: &str, error: &str) -> Value {
-    json!({"schema": schema, "mesh": key, "ok": false, "error": error})
+/// The line of `plan --jsonl` for a mesh: [`plan_line`], or an error record.
+pub fn plan_record(key: &str, result: Result<PlanReport, impl std::fmt::Display>) -> BatchLine<PlanReport> {
+    match result {
+        Ok(report) => BatchLine::Done(plan_line(key, report)),
+        Err(e) => BatchLine::Failed(ErrorRecord::new(PLAN_SCHEMA, key, &e.to_string())),
+    }
 }
 
 /// The summary of one screened mesh: the `screen --json` object and the line of `screen --jsonl`.
@@ -212,22 +208,27 @@ pub fn screen_record(
     mu: f64,
     position: PositionMode,
     out: &ScreenOutcome,
-    best: &[FaceSetJson],
-) -> Value {
-    let c = &out.counts;
-    json!({
-        "schema": SCREEN_SCHEMA,
-        "mesh": key,
-        "ok": true,
-        "mu": mu,
-        "backend": out.backend,
-        "phase": if out.position_ran { "both" } else { "orientation" },
-        "position_mode": position.name(),
-        "counts": {"faces": c.faces, "sets": c.sets, "orientation": c.orientation,
-                   "position": if out.position_ran { Some(c.position) } else { None }},
-        "timings_ms": {"load": object.load_ms, "faces": object.faces_ms, "orientation": out.orientation_ms, "position": out.position_ms},
-        "best_sets": best,
-        "best_sets_omitted": out.position_ran && out.valid.is_none(),
+    best: Vec<FaceSetJson>,
+) -> Recorded<ScreenReport> {
+    Recorded::new(ScreenReport {
+        schema: SCREEN_SCHEMA,
+        mesh: key.to_string(),
+        mu,
+        backend: out.backend.clone(),
+        phase: if out.position_ran { "both" } else { "orientation" },
+        position_mode: position.name(),
+        counts: crate::report::Counts {
+            position: out.counts.position.filter(|_| out.position_ran),
+            ..out.counts.clone()
+        },
+        timings_ms: ScreenTimings {
+            load: object.load_ms,
+            faces: object.faces_ms,
+            orientation: out.orientation_ms,
+            position: out.position_ms,
+        },
+        best_sets: best,
+        best_sets_omitted: out.position_ran && out.valid.is_none(),
     })
 }
 
@@ -260,6 +261,28 @@ mod tests {
                 s.index
             );
         }
+    }
+
+    #[test]
+    fn an_error_line_names_schema_mesh_and_error() {
+        let line = plan_record("in/a.obj", Err::<PlanReport, _>("a.obj: no faces"));
+        assert_eq!(
+            serde_json::to_string(&line).unwrap(),
+            r#"{"schema":"quadgrasp.plan/2","mesh":"in/a.obj","ok":false,"error":"a.obj: no faces"}"#
+        );
+    }
+
+    #[test]
+    fn a_plan_line_is_the_report_keyed_and_marked_ok() {
+        let path = Path::new("examples/meshes/tetrahedron.obj");
+        let report = plan_file(path, &PlanOptions::default(), "cpu").unwrap();
+        let line = serde_json::to_string(&plan_record("t.obj", Ok::<_, String>(report.clone()))).unwrap();
+        let report = serde_json::to_string(&PlanReport {
+            mesh: "t.obj".to_string(),
+            ..report
+        })
+        .unwrap();
+        assert_eq!(line, format!("{},\"ok\":true}}", report.strip_suffix('}').unwrap()));
     }
 
     #[test]

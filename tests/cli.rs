@@ -275,6 +275,67 @@ fn batch_screening_records_errors_and_resumes() {
 }
 
 #[test]
+fn batch_plan_lines_are_the_plan_reports_and_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |m: &str| dir.path().join(m).to_string_lossy().into_owned();
+    for m in ["cube.obj", "tetrahedron.obj", "octahedron.obj", "hexagonal_prism.obj"] {
+        std::fs::copy(mesh_path(m), path(m)).unwrap();
+    }
+    let out = path("out.jsonl");
+    let without_timings = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("timings_ms");
+        v
+    };
+    let r = run(&[
+        "plan",
+        &path("cube.obj"),
+        &path("tetrahedron.obj"),
+        "--jsonl",
+        &out,
+        "--backend",
+        "cpu",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2);
+    for (line, m) in lines.iter().zip(["cube.obj", "tetrahedron.obj"]) {
+        // schema first, `ok` last; the rest is `plan --json` with `mesh` the path as given
+        assert!(line.starts_with(r#"{"schema":"quadgrasp.plan/2","mesh":"#), "{line}");
+        assert!(line.ends_with(r#","ok":true}"#), "{line}");
+        let mut got: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(got["mesh"], path(m).as_str());
+        got.as_object_mut().unwrap().remove("ok");
+        got["mesh"] = m.into();
+        let single = run(&["plan", &path(m), "--json", "-", "--backend", "cpu"]);
+        let want: serde_json::Value = serde_json::from_slice(&single.stdout).unwrap();
+        assert_eq!(without_timings(got), without_timings(want));
+    }
+    // resume reads lines of earlier versions too: keys in any order, and the canonical `path` they kept
+    let canonical = std::fs::canonicalize(path("octahedron.obj")).unwrap();
+    let legacy = serde_json::json!({"ok": false, "error": "x", "path": canonical, "schema": "quadgrasp.plan/2",
+                                    "mesh": "elsewhere/octahedron.obj"});
+    std::fs::write(&out, format!("{text}{legacy}\n")).unwrap();
+    let all = ["cube.obj", "tetrahedron.obj", "octahedron.obj", "hexagonal_prism.obj"].map(path);
+    let mut args = vec!["plan"];
+    args.extend(all.iter().map(String::as_str));
+    args.extend(["--jsonl", &out, "--backend", "cpu"]);
+    let r = run(&args);
+    assert!(r.status.success());
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        stderr.contains("1 meshes planned (0 with errors), 3 already in"),
+        "{stderr}"
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(
+        (last["mesh"].as_str(), last["ok"].as_bool()),
+        (Some(path("hexagonal_prism.obj").as_str()), Some(true))
+    );
+}
+
+#[test]
 fn orientation_only_screen() {
     let r = run(&[
         "screen",

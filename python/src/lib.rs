@@ -13,7 +13,7 @@ use quadgrasp::evaluate::ContactInput;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{MeshError, TriMesh};
 use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner, SearchMode};
-use quadgrasp::report::PlanReport;
+use quadgrasp::report::{ErrorRecord, PlanReport, PLAN_SCHEMA};
 use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use std::ops::ControlFlow;
 use std::panic::AssertUnwindSafe;
@@ -151,6 +151,11 @@ fn to_json(v: &impl serde::Serialize) -> PyResult<String> {
     serde_json::to_string_pretty(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// A batch line: compact JSON.
+fn to_line(v: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 /// A loaded object (mesh, planar convex faces, mass properties); immutable, shareable across threads.
 #[pyclass(name = "NativeObject", module = "quadgrasp._native", frozen)]
 struct NativeObject {
@@ -271,7 +276,7 @@ impl NativeObject {
             } else {
                 Vec::new()
             };
-            to_json(&batch::screen_record(&object.name, &object, mu, position, &out, &best))
+            to_json(&batch::screen_record(&object.name, &object, mu, position, &out, best))
         })
     }
 
@@ -416,7 +421,7 @@ fn plan_record(
             },
             _ => return Err(value_error("give exactly one of path and object")),
         };
-        Ok(batch::plan_record(&key, &result).to_string())
+        to_line(&batch::plan_record(&key, result))
     })
 }
 
@@ -435,8 +440,8 @@ fn expand_inputs(args: Vec<String>) -> PyResult<Vec<String>> {
 
 /// The error line of `plan --jsonl` for `key`.
 #[pyfunction]
-fn error_record(key: &str, message: &str) -> String {
-    batch::error_record(quadgrasp::report::PLAN_SCHEMA, key, message).to_string()
+fn error_record(key: &str, message: &str) -> PyResult<String> {
+    to_line(&ErrorRecord::new(PLAN_SCHEMA, key, message))
 }
 
 /// Whether `key` belongs to shard "I/N" (the CLI's `--shard`).

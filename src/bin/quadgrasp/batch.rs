@@ -3,6 +3,7 @@
 use crate::error::CliError;
 use crate::{CliResult, INTERRUPTED};
 use quadgrasp::batch::Shard;
+use quadgrasp::report::ErrorRecord;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -20,12 +21,12 @@ pub(crate) fn select_shard(inputs: Vec<PathBuf>, shard: Option<Shard>) -> Vec<Pa
 
 /// Batch mode of `screen` and `plan`: one JSON line per input from `one` (an error line when it
 /// fails, and the batch goes on), appended to `jsonl`; inputs already recorded there are skipped.
-pub(crate) fn run_batch(
+pub(crate) fn run_batch<R: serde::Serialize>(
     inputs: &[PathBuf],
     jsonl: &Path,
-    schema: &str,
+    schema: &'static str,
     verb: &str,
-    mut one: impl FnMut(&Path) -> Result<serde_json::Value, CliError>,
+    mut one: impl FnMut(&Path) -> Result<R, CliError>,
 ) -> CliResult {
     // resume: meshes already recorded (by canonical path) are skipped
     let (mut out, done) = open_batch(jsonl)?;
@@ -36,11 +37,11 @@ pub(crate) fn run_batch(
             continue;
         }
         let line = match one(path) {
-            Ok(v) => v,
+            Ok(report) => serde_json::to_string(&report)?,
             Err(e) if INTERRUPTED.load(Ordering::SeqCst) => return Err(e),
             Err(e) => {
                 failed += 1;
-                quadgrasp::batch::error_record(schema, &key, &e.to_string())
+                serde_json::to_string(&ErrorRecord::new(schema, &key, &e.to_string()))?
             }
         };
         // one write() of the whole line (O_APPEND): a kill leaves whole lines or one torn tail
@@ -105,11 +106,18 @@ pub(crate) fn open_batch(jsonl: &Path) -> Result<(std::fs::File, std::collection
     }
     let done = String::from_utf8_lossy(&text[..whole])
         .lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter_map(|v| match v["path"].as_str() {
-            Some(p) => Some(p.to_string()),
-            None => v["mesh"].as_str().map(|m| canonical_key(Path::new(m))),
-        })
+        .filter_map(|l| serde_json::from_str::<RecordedMesh>(l).ok())
+        .filter_map(|r| r.path.or_else(|| r.mesh.map(|m| canonical_key(Path::new(&m)))))
         .collect();
     Ok((file, done))
+}
+
+/// What resume reads of a line: the mesh's key (`path`, the canonical path, in files of versions that
+/// wrote it; else `mesh`, the path as given).
+#[derive(serde::Deserialize)]
+struct RecordedMesh {
+    #[serde(default)]
+    path: Option<String>,
+    #[serde(default)]
+    mesh: Option<String>,
 }

@@ -24,7 +24,10 @@ use quadgrasp::evaluate::EvaluateError;
 use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{PlanOptions, Planner, SearchMode};
 use quadgrasp::regions::{grasp_regions, inset_face, polygon_inradius, RegionOptions};
-use quadgrasp::report::{PlanReport, PLAN_SCHEMA};
+use quadgrasp::report::{
+    FacesReport, OptimumReport, OptimumSet, PlanReport, Recorded, ScreenReport, FACES_SCHEMA, OPTIMUM_CONVENTIONS,
+    OPTIMUM_SCHEMA, PLAN_SCHEMA, SCREEN_SCHEMA,
+};
 use quadgrasp::Friction;
 use std::io::Write;
 use std::ops::ControlFlow;
@@ -100,10 +103,7 @@ fn run_plan(a: PlanArgs) -> CliResult {
         let inputs = select_shard(expand_inputs(&args)?, a.batch.shard);
         return run_batch(&inputs, jsonl, PLAN_SCHEMA, "planned", |path| {
             let report = quadgrasp::batch::plan_file(path, &options, &a.common.backend)?;
-            Ok(quadgrasp::batch::plan_record(
-                &quadgrasp::batch::key_of(path),
-                &Ok::<_, CliError>(report),
-            ))
+            Ok(quadgrasp::batch::plan_line(&quadgrasp::batch::key_of(path), report))
         });
     }
     if !a.more.is_empty() || a.batch.shard.is_some() {
@@ -344,8 +344,8 @@ fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
 }
 
-/// One screened mesh: its summary object (the `--json` / JSONL payload).
-fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<serde_json::Value, CliError> {
+/// One screened mesh: its summary (the `--json` / JSONL payload).
+fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<Recorded<ScreenReport>, CliError> {
     let object = load(path)?;
     let options = PlanOptions {
         friction: Friction::new(a.mu)?,
@@ -395,7 +395,7 @@ fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<s
     };
     let key = quadgrasp::batch::key_of(path);
     Ok(quadgrasp::batch::screen_record(
-        &key, &object, a.mu, a.position, &out, &best,
+        &key, &object, a.mu, a.position, &out, best,
     ))
 }
 
@@ -420,8 +420,7 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         return match &a.json {
             Some(t) => write_output(t, &(serde_json::to_string_pretty(&summary)? + "\n")),
             None => {
-                let c = &summary["counts"];
-                let t = &summary["timings_ms"];
+                let (c, t) = (&summary.report.counts, &summary.report.timings_ms);
                 say!(
                     "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}",
                     "mesh",
@@ -435,12 +434,12 @@ fn run_screen(a: ScreenArgs) -> CliResult {
                 say!(
                     "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
                     path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default(),
-                    c["faces"],
-                    c["sets"],
-                    c["orientation"],
-                    c["position"].as_u64().map_or("-".to_string(), |v| v.to_string()),
-                    t["orientation"].as_f64().unwrap_or(0.0),
-                    t["position"].as_f64().unwrap_or(0.0)
+                    c.faces,
+                    c.sets,
+                    c.orientation.map_or("-".to_string(), |v| v.to_string()),
+                    c.position.map_or("-".to_string(), |v| v.to_string()),
+                    t.orientation,
+                    t.position
                 );
                 Ok(())
             }
@@ -452,7 +451,7 @@ fn run_screen(a: ScreenArgs) -> CliResult {
         ));
     }
     let inputs = select_shard(inputs, a.batch.shard);
-    run_batch(&inputs, jsonl, quadgrasp::batch::SCREEN_SCHEMA, "screened", |path| {
+    run_batch(&inputs, jsonl, SCREEN_SCHEMA, "screened", |path| {
         screen_one(path, &a, None)
     })
 }
@@ -461,9 +460,12 @@ fn run_faces(a: FacesArgs) -> CliResult {
     let object = load(&a.mesh)?;
     match &a.json {
         Some(t) => {
-            let v =
-                serde_json::json!({"schema": "quadgrasp.faces/1", "mesh": object.name, "faces": object.face_json()});
-            write_output(t, &(serde_json::to_string_pretty(&v)? + "\n"))
+            let faces = FacesReport {
+                schema: FACES_SCHEMA,
+                mesh: object.name.clone(),
+                faces: object.face_json(),
+            };
+            write_output(t, &(serde_json::to_string_pretty(&faces)? + "\n"))
         }
         None => {
             say!("{}: {} faces", object.name, object.faces.len());
@@ -563,27 +565,33 @@ fn run_optimum(a: OptimumArgs) -> CliResult {
         let faces: [(Vec<Vec3>, Vec3); 4] = ids.map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
         let t = std::time::Instant::now();
         let (eps, points) = quadgrasp::metrics::brute_force_optimum(&faces, a.points, a.mu, &planner.frame, Some(&bar));
-        results.push(serde_json::json!({
-            "faces": ids, "optimum_eps4": eps, "points": points.map(|p| [p.x, p.y, p.z]), "ms": t.elapsed().as_secs_f64() * 1e3,
-        }));
+        results.push(OptimumSet {
+            faces: *ids,
+            optimum_eps4: eps,
+            points: points.map(|p| [p.x, p.y, p.z]),
+            ms: t.elapsed().as_secs_f64() * 1e3,
+        });
     }
     bar.finish_and_clear();
-    let out = serde_json::json!({
-        "schema": "quadgrasp.optimum/1", "mesh": object.name, "mu": a.mu, "points": a.points,
-        "conventions": "4-sided pyramid, torque about c_m divided by r_max, lattice inset 0.05 (docs/method.md §3)",
-        "sets": results,
-    });
+    let out = OptimumReport {
+        schema: OPTIMUM_SCHEMA,
+        mesh: object.name.clone(),
+        mu: a.mu,
+        points: a.points,
+        conventions: OPTIMUM_CONVENTIONS,
+        sets: results,
+    };
     match &a.json {
         Some(t) => write_output(t, &(serde_json::to_string_pretty(&out)? + "\n")),
         None => {
-            for r in out["sets"].as_array().into_iter().flatten() {
+            for r in &out.sets {
                 say!(
                     "{}: faces {} K = {}: optimum eps_L1 (m=4) = {:.7} ({:.0} ms)",
                     object.name,
-                    r["faces"],
+                    serde_json::to_string(&r.faces)?,
                     a.points,
-                    r["optimum_eps4"].as_f64().unwrap_or(0.0),
-                    r["ms"].as_f64().unwrap_or(0.0)
+                    r.optimum_eps4,
+                    r.ms
                 );
             }
             Ok(())
