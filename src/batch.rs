@@ -4,9 +4,8 @@
 
 use crate::core::UnknownName;
 use crate::plan::{Object, PlanError, PlanOptions, Planner, ScreenOutcome};
-use crate::position::PositionMode;
 use crate::report::{
-    BatchLine, ErrorRecord, FaceSetJson, PlanReport, Recorded, ScreenReport, ScreenTimings, PLAN_SCHEMA, SCREEN_SCHEMA,
+    BatchLine, ErrorRecord, PlanReport, Recorded, ScreenReport, ScreenTimings, PLAN_SCHEMA, SCREEN_SCHEMA,
 };
 use crate::screen::{pick_backend_for, BackendChoice, OrientationScreen, ScreenError};
 use std::path::{Path, PathBuf};
@@ -201,22 +200,21 @@ pub fn plan_record(key: &str, result: Result<PlanReport, impl std::fmt::Display>
     }
 }
 
-/// The summary of one screened mesh: the `screen --json` object and the line of `screen --jsonl`.
-pub fn screen_record(
-    key: &str,
-    object: &Object,
-    mu: f64,
-    position: PositionMode,
-    out: &ScreenOutcome,
-    best: Vec<FaceSetJson>,
-) -> Recorded<ScreenReport> {
+/// Valid sets a screen of `screen` (the CLI's and the Python package's) keeps for ranking (≈ 330 bytes
+/// each, so ≈ 1 GB at most); beyond it the sets are counted but not ranked.
+pub const VALID_BUDGET: usize = 3_000_000;
+
+/// The summary of mesh `key` screened by `planner` with outcome `out`, with its `top` best sets: the
+/// `screen --json` object and the line of `screen --jsonl`.
+pub fn screen_record(key: &str, planner: &Planner, out: &ScreenOutcome, top: usize) -> Recorded<ScreenReport> {
+    let object = planner.object;
     Recorded::new(ScreenReport {
         schema: SCREEN_SCHEMA,
         mesh: key.to_string(),
-        mu,
+        mu: planner.options.friction.mu,
         backend: out.backend.clone(),
         phase: if out.position_ran { "both" } else { "orientation" },
-        position_mode: position.name(),
+        position_mode: planner.options.position.name(),
         counts: crate::report::Counts {
             position: out.counts.position.filter(|_| out.position_ran),
             ..out.counts.clone()
@@ -227,7 +225,11 @@ pub fn screen_record(
             orientation: out.orientation_ms,
             position: out.position_ms,
         },
-        best_sets: best,
+        best_sets: if out.position_ran {
+            planner.best_sets(out, top)
+        } else {
+            Vec::new()
+        },
         best_sets_omitted: out.position_ran && out.valid.is_none(),
     })
 }

@@ -172,9 +172,11 @@ pub struct PlanSettings {
     pub position: Option<PositionMode>,
 }
 
-/// Reads `mu`, `center_of_mass` and `position_mode` of a plan (or contacts file); a field that is present
-/// but malformed is an error, never silently replaced by the default.
-pub fn plan_settings(v: &Value) -> Result<PlanSettings, EvaluateError> {
+/// Reads `mu`, `center_of_mass` and `position_mode` of a plan (or contacts file) `text`; a field that is
+/// present but malformed is an error, never silently replaced by the default. Text that is not JSON
+/// records none (`parse_contacts` reports it).
+pub fn plan_settings(text: &str) -> Result<PlanSettings, EvaluateError> {
+    let v: Value = serde_json::from_str(text).unwrap_or_default();
     let bad = |field, expected, got: &Value| EvaluateError::BadSetting {
         field,
         expected,

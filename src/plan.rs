@@ -14,7 +14,8 @@ use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
 use crate::report::{
-    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, PlanReport, Timings, PLAN_SCHEMA,
+    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, OptimumReport, OptimumSet, PlanReport, Timings,
+    OPTIMUM_CONVENTIONS, OPTIMUM_SCHEMA, PLAN_SCHEMA,
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
@@ -483,6 +484,45 @@ impl<'a> Planner<'a> {
                 self.face_set_json(r + 1, v, q, types)
             })
             .collect()
+    }
+
+    /// The paper's Table 2 reference (`quadgrasp optimum`): on each of `sets` (face ids), the best ε_L1
+    /// over `points`⁴ lattice combinations (`metrics::brute_force_optimum`), `progress` advanced by each.
+    pub fn optimum(
+        &self,
+        sets: &[[usize; 4]],
+        points: usize,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> OptimumReport {
+        let faces = &self.object.faces;
+        let sets = sets
+            .iter()
+            .map(|ids| {
+                let polygons = ids.map(|i| (faces[i].vertices.clone(), faces[i].normal));
+                let t = Instant::now();
+                let (eps, best) = crate::metrics::brute_force_optimum(
+                    &polygons,
+                    points,
+                    self.options.friction.mu,
+                    &self.frame,
+                    progress,
+                );
+                OptimumSet {
+                    faces: *ids,
+                    optimum_eps4: eps,
+                    points: best.map(|p| to_array(&p)),
+                    ms: ms(t),
+                }
+            })
+            .collect();
+        OptimumReport {
+            schema: OPTIMUM_SCHEMA,
+            mesh: self.object.name.clone(),
+            mu: self.options.friction.mu,
+            points,
+            conventions: OPTIMUM_CONVENTIONS,
+            sets,
+        }
     }
 
     /// The full plan: the best sets (by [`SearchMode`]), contacts on the best set, verification of

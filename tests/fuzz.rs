@@ -320,10 +320,8 @@ proptest! {
         if let Err(e) = quadgrasp::evaluate::parse_contacts(&wrapped, None) {
             assert_one_line(&e.to_string());
         }
-        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&wrapped) {
-            if let Err(e) = quadgrasp::evaluate::plan_settings(&v) {
-                assert_one_line(&e.to_string());
-            }
+        if let Err(e) = quadgrasp::evaluate::plan_settings(&wrapped) {
+            assert_one_line(&e.to_string());
         }
     }
 

@@ -21,9 +21,6 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-/// Valid sets `screen` keeps for ranking (as the CLI's `screen`): beyond it they are counted only.
-const VALID_BUDGET: usize = 3_000_000;
-
 const INTERNAL: &str = "internal error (a bug: please report it with the input file)";
 
 /// Runs `f` with the GIL released; a panic becomes a `RuntimeError`, never a crash of the interpreter.
@@ -264,19 +261,15 @@ impl NativeObject {
             }
         };
         let options = plan_options(mu, top, None, position, "optimized", 0.05)?;
-        let position = options.position;
         let object = self.inner.clone();
         detached(py, || {
             let planner = Planner::new(&object, options).map_err(plan_error)?;
             let mut screen = Interruptible::new(backend, quadgrasp::combin::set_count(object.faces.len()))?;
-            let out = planner.screen_stream(&mut screen, both, VALID_BUDGET, &mut |_| ControlFlow::Continue(()));
+            let out = planner.screen_stream(&mut screen, both, batch::VALID_BUDGET, &mut |_| {
+                ControlFlow::Continue(())
+            });
             let out = screen.finish(out)?;
-            let best = if out.position_ran {
-                planner.best_sets(&out, top)
-            } else {
-                Vec::new()
-            };
-            to_json(&batch::screen_record(&object.name, &object, mu, position, &out, best))
+            to_json(&batch::screen_record(&object.name, &planner, &out, top))
         })
     }
 

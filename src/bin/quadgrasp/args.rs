@@ -1,12 +1,16 @@
-//! The command line's arguments: one `clap` struct per subcommand and the shared groups.
+//! The command line's arguments: one `clap` struct per subcommand and the shared groups, and the library
+//! options they stand for.
 
+use crate::error::CliError;
 use clap::{Args, Parser, Subcommand};
 use quadgrasp::batch::Shard;
 use quadgrasp::core::ContactRule;
 use quadgrasp::geom::Vec3;
-use quadgrasp::plan::SearchMode;
+use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
+use quadgrasp::regions::RegionOptions;
 use quadgrasp::render::View;
+use quadgrasp::Friction;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -274,5 +278,45 @@ pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
     match parts[..] {
         [x, y, z] if parts.iter().all(|v| v.is_finite()) => Ok(Vec3::new(x, y, z)),
         _ => Err(format!("expected three finite numbers X,Y,Z, got '{s}'")),
+    }
+}
+
+impl PlanArgs {
+    /// The planner's options these arguments ask for.
+    pub(crate) fn options(&self) -> Result<PlanOptions, CliError> {
+        Ok(PlanOptions {
+            friction: Friction::new(self.common.mu)?,
+            center_of_mass: self.com,
+            inset: self.inset,
+            top: self.top,
+            position: self.position,
+            contacts: self.contacts,
+            search: self.search,
+            finger_radius: self.finger_radius,
+        })
+    }
+}
+
+impl RegionArgs {
+    /// The certificate's options, each flag checked against its range.
+    pub(crate) fn options(&self) -> Result<RegionOptions, CliError> {
+        if !(self.region_margin > 0.0 && self.region_margin < 1.0) {
+            return Err(CliError::OutOfRange {
+                flag: "--region-margin",
+                range: "in (0, 1)",
+                got: self.region_margin,
+            });
+        }
+        if !(3..=64).contains(&self.region_sides) {
+            return Err(CliError::OutOfRange {
+                flag: "--region-sides",
+                range: "in 3..=64",
+                got: self.region_sides as f64,
+            });
+        }
+        Ok(RegionOptions {
+            sides: self.region_sides,
+            margin_fraction: self.region_margin,
+        })
     }
 }

@@ -5,13 +5,15 @@ use crate::args::PictureArgs;
 use crate::error::CliError;
 use crate::CliResult;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use quadgrasp::plan::{Object, Planner};
+use quadgrasp::regions::{inset_face, polygon_inradius};
 use quadgrasp::render::{render_glb, render_png, render_svg, RenderOptions};
-use quadgrasp::report::PlanReport;
+use quadgrasp::report::{OptimumReport, PlanReport, ScreenReport};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Writes `text` to FILE atomically, or to stdout for "-".
-pub(crate) fn write_output(target: &str, text: &str) -> CliResult {
+fn write_output(target: &str, text: &str) -> CliResult {
     if target == "-" {
         let mut out = std::io::stdout().lock();
         return out
@@ -20,6 +22,11 @@ pub(crate) fn write_output(target: &str, text: &str) -> CliResult {
             .map_err(CliError::Stdout);
     }
     write_atomically(Path::new(target), text.as_bytes())
+}
+
+/// Writes `value` as pretty JSON (with a final newline) to FILE atomically, or to stdout for "-".
+pub(crate) fn write_json(target: &str, value: &impl serde::Serialize) -> CliResult {
+    write_output(target, &(serde_json::to_string_pretty(value)? + "\n"))
 }
 
 /// The one whole-file writer: a temporary file beside `path`, renamed into place once complete, so an
@@ -147,6 +154,125 @@ pub(crate) fn print_plan_summary(r: &PlanReport) {
     }
 }
 
+/// What stderr says about the object before a plan: triangles removed, faces that take no part.
+pub(crate) fn print_object_notes(planner: &Planner, finger_radius: f64) {
+    let object = planner.object;
+    if object.mesh.removed_triangles > 0 {
+        let n = object.mesh.removed_triangles;
+        eprintln!(
+            "{}: {n} zero-area triangle{} removed (no surface; the rest is closed without {})",
+            object.name,
+            if n == 1 { " was" } else { "s were" },
+            if n == 1 { "it" } else { "them" }
+        );
+    }
+    if object.inner_faces > 0 {
+        eprintln!(
+            "{}: the union of {} convex pieces; {} of their {} faces are not on its convex hull and take no part",
+            object.name,
+            object.mesh.pieces(),
+            object.inner_faces,
+            object.inner_faces + object.faces.len()
+        );
+    }
+    let too_small = planner.faces_too_small();
+    if too_small > 0 {
+        eprintln!(
+            "{}: {too_small} of {} faces are narrower than the finger (radius {}) and take no part",
+            object.name,
+            object.faces.len(),
+            finger_radius
+        );
+    }
+}
+
+/// The table of `screen` without `--json`: Table 1's counts and the phases' times.
+pub(crate) fn print_screen_summary(path: &Path, r: &ScreenReport) {
+    let (c, t) = (&r.counts, &r.timings_ms);
+    let count = |n: Option<u64>| n.map_or("-".to_string(), |v| v.to_string());
+    say!(
+        "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14} {:>12}",
+        "mesh",
+        "N_C",
+        "N_SC",
+        "N_OC",
+        "N_PC",
+        "orientation ms",
+        "position ms"
+    );
+    say!(
+        "{:<28} {:>6} {:>14} {:>12} {:>12} {:>14.1} {:>12.1}",
+        path.file_name().map(|f| f.to_string_lossy()).unwrap_or_default(),
+        c.faces,
+        c.sets,
+        count(c.orientation),
+        count(c.position),
+        t.orientation,
+        t.position
+    );
+}
+
+/// The summary of `regions` without `--json`: per chosen grasp its certificate and each region's size.
+pub(crate) fn print_regions_summary(planner: &Planner, report: &PlanReport, chosen: &[usize]) {
+    for &k in chosen {
+        let g = &report.grasps[k];
+        let (Some(regions), Some(cert)) = (&g.regions, &g.regions_certificate) else {
+            continue;
+        };
+        say!(
+            "grasp {k} on {:?}: eps_L1 (m = {}) {:.4}, certified margin {:.4}, baseline disk {:.4}",
+            g.faces,
+            cert.pyramid_sides,
+            cert.epsilon,
+            cert.margin,
+            cert.baseline_radius
+        );
+        for r in regions {
+            let face = polygon_inradius(&inset_face(planner, r.face));
+            say!(
+                "  face {:>4}: inradius {:.4} ({:.2} of the face's, {:.2} x baseline), area {:.4}, {} vertices",
+                r.face,
+                r.inradius,
+                r.inradius / face,
+                r.inradius / cert.baseline_radius,
+                r.area,
+                r.polygon.len()
+            );
+        }
+    }
+}
+
+/// The summary of `optimum` without `--json`: one line per face set.
+pub(crate) fn print_optimum_summary(r: &OptimumReport) -> CliResult {
+    for s in &r.sets {
+        say!(
+            "{}: faces {} K = {}: optimum eps_L1 (m=4) = {:.7} ({:.0} ms)",
+            r.mesh,
+            serde_json::to_string(&s.faces)?,
+            r.points,
+            s.optimum_eps4,
+            s.ms
+        );
+    }
+    Ok(())
+}
+
+/// The listing of `faces` without `--json`.
+pub(crate) fn print_faces(object: &Object) {
+    say!("{}: {} faces", object.name, object.faces.len());
+    for f in &object.faces {
+        say!(
+            "  {:>4}  normal [{:+.4}, {:+.4}, {:+.4}]  {} vertices  area {:.6}",
+            f.id,
+            f.normal.x,
+            f.normal.y,
+            f.normal.z,
+            f.vertices.len(),
+            f.area
+        );
+    }
+}
+
 /// A spinner on stderr for a best-first search, whose length is not known ahead; hidden when stderr
 /// is not a terminal.
 pub(crate) fn search_spinner(name: &str) -> ProgressBar {
@@ -156,13 +282,25 @@ pub(crate) fn search_spinner(name: &str) -> ProgressBar {
     bar
 }
 
-/// A progress bar on stderr with rate and ETA; hidden when stderr is not a terminal.
+/// A progress bar on stderr over `total` face sets, with rate and ETA; hidden when stderr is not a
+/// terminal.
 pub(crate) fn progress_bar(total: u64, name: &str) -> ProgressBar {
+    counting_bar(total, name, "sets")
+}
+
+/// `progress_bar` over `total` contact combinations (`optimum`).
+pub(crate) fn combinations_bar(total: u64, name: &str) -> ProgressBar {
+    counting_bar(total, name, "combinations")
+}
+
+fn counting_bar(total: u64, name: &str, what: &str) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {human_pos}/{human_len} sets  {per_sec}  ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:30}}] {{human_pos}}/{{human_len}} {what}  {{per_sec}}  ETA {{eta}}"
+        ))
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     bar.set_message(name.to_string());
     bar
