@@ -488,6 +488,17 @@ impl<'a> Planner<'a> {
 
     /// The paper's Table 2 reference (`quadgrasp optimum`): on each of `sets` (face ids), the best ε_L1
     /// over `points`⁴ lattice combinations (`metrics::brute_force_optimum`), `progress` advanced by each.
+    ///
+    /// ```
+    /// use quadgrasp::{Object, PlanOptions, Planner};
+    ///
+    /// let object = Object::load(std::path::Path::new("examples/meshes/tetrahedron.obj"))?;
+    /// let planner = Planner::new(&object, PlanOptions::default())?;
+    /// let report = planner.optimum(&[[0, 1, 2, 3]], 2, None);
+    /// assert_eq!((report.schema, report.points, report.sets.len()), ("quadgrasp.optimum/1", 2, 1));
+    /// assert!(report.sets[0].optimum_eps4 > 0.0); // the tetrahedron's one set is force closure
+    /// # Ok::<(), quadgrasp::PlanError>(())
+    /// ```
     pub fn optimum(
         &self,
         sets: &[[usize; 4]],

@@ -48,6 +48,16 @@ impl ErrorRecord {
 }
 
 /// One line of a batch file: the report of a mesh, or why it has none.
+///
+/// ```
+/// use quadgrasp::report::{BatchLine, ErrorRecord, PlanReport, PLAN_SCHEMA};
+///
+/// let line: BatchLine<PlanReport> = BatchLine::Failed(ErrorRecord::new(PLAN_SCHEMA, "in/a.obj", "a.obj: empty"));
+/// assert_eq!(
+///     serde_json::to_string(&line).unwrap(),
+///     r#"{"schema":"quadgrasp.plan/2","mesh":"in/a.obj","ok":false,"error":"a.obj: empty"}"#
+/// );
+/// ```
 #[derive(Serialize, Clone, Debug, PartialEq)]
 #[serde(untagged)]
 pub enum BatchLine<R> {
