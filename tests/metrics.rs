@@ -250,7 +250,8 @@ fn collinear_contacts_are_rank_deficient_and_score_zero() {
     assert!(exact_cone_margin(&g, MU, &frame) <= 0.0);
     assert_eq!(min_mu(&g, &frame), None);
     let m = grasp_metrics(&g, MU, &frame);
-    assert!(m.min_mu.is_nan(), "no μ up to the cap reads NaN (null in the JSON)");
+    assert_eq!(m.min_mu, None, "no μ up to the cap (null in the JSON)");
+    assert_eq!(MetricsJson::from(&m).min_mu, None);
     assert!(m.exact_cone_margin <= 0.0);
 }
 
@@ -263,7 +264,7 @@ fn grasp_metrics_gathers_the_metrics_and_round_trips_through_json() {
     assert_eq!(m.epsilon_l1_m8, epsilon_l1(&g, MU, 8, &frame));
     assert_eq!(m.epsilon_linf_m4, epsilon_linf(&g, MU, 4, &frame));
     assert_eq!(m.gws_volume_m8, gws_volume(&g, MU, 8, &frame));
-    assert_eq!(Some(m.min_mu), min_mu(&g, &frame));
+    assert_eq!(m.min_mu, min_mu(&g, &frame));
     assert!(m.exact_cone_margin > 0.0);
     let back: GraspMetrics = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
     assert_eq!(back, m);
@@ -284,8 +285,8 @@ fn the_registry_is_the_json_schema_and_each_metric_alone_gives_its_field() {
     assert_eq!(json_keys, keys);
     for (key, metric) in METRICS {
         // a fresh input: no hull shared with another metric
-        let alone = metric.compute(&MetricInput::new(&g, MU, &frame));
-        assert_eq!(all[key].as_f64(), Some(alone), "{key}");
+        let alone = metric.json(&MetricInput::new(&g, MU, &frame));
+        assert_eq!(all[key].as_f64(), alone, "{key}");
     }
 }
 

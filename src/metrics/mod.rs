@@ -12,7 +12,9 @@ use crate::geom::{tangent_basis, Vec3};
 use rayon::prelude::*;
 
 pub use bound::{epsilon_l1_at_most, epsilon_l1_with_facets, FacetVertices};
-pub use registry::{grasp_metrics, GraspMetric, GraspMetrics, MetricInput, MetricsJson, PrimitiveHull, METRICS};
+pub use registry::{
+    grasp_metrics, GraspMetric, GraspMetrics, JsonMetric, MetricInput, MetricValue, MetricsJson, PrimitiveHull, METRICS,
+};
 pub use socp::{exact_cone_margin, max_margin_forces, min_mu, ExactConeMargin, MinMu, MIN_MU_CAP};
 
 /// A point contact with Coulomb friction.
@@ -75,6 +77,7 @@ pub struct EpsilonL1 {
 }
 
 impl GraspMetric for EpsilonL1 {
+    type Value = f64;
     fn compute(&self, g: &MetricInput) -> f64 {
         g.with_primitive_hull(self.m, |h| depth_of(&h.hull))
     }
@@ -98,6 +101,7 @@ pub struct EpsilonLinf {
 }
 
 impl GraspMetric for EpsilonLinf {
+    type Value = f64;
     fn compute(&self, g: &MetricInput) -> f64 {
         epsilon_linf(g.contacts, g.mu, self.m, g.frame)
     }
@@ -162,6 +166,7 @@ pub struct GwsVolume {
 }
 
 impl GraspMetric for GwsVolume {
+    type Value = f64;
     fn compute(&self, g: &MetricInput) -> f64 {
         g.with_primitive_hull(self.m, |h| volume_of(&h.wrenches, &h.hull))
     }

@@ -1,11 +1,11 @@
 //! The metrics reported with every grasp, as one registry: each metric is a type implementing
-//! [`GraspMetric`] and one line in the `registry!` invocation below, which also declares its field in
-//! [`GraspMetrics`] and in the JSON's [`MetricsJson`]. A new metric is its own file plus that line.
+//! [`GraspMetric`] and one line in the `registry!` invocation below, which also declares its field (of
+//! the metric's value type) in [`GraspMetrics`] and in the JSON's [`MetricsJson`]. A new metric is its own
+//! file plus that line.
 
 use super::hull::{self, Facet, HullError};
 use super::{primitive_wrenches, ContactPoint};
 use crate::core::WrenchFrame;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -62,21 +62,55 @@ impl<'a> MetricInput<'a> {
     }
 }
 
-/// A grasp metric: one number per grasp, NaN where it is undefined (JSON null).
+/// A grasp metric: one value per grasp, of its field's type in [`GraspMetrics`].
 pub trait GraspMetric: Sync {
+    /// `f64`, NaN where it cannot be computed; or `Option<f64>` for a metric that may have no value
+    /// (min μ when no μ up to the cap gives closure).
+    type Value: MetricValue;
     /// The metric of the grasp `input`.
-    fn compute(&self, input: &MetricInput) -> f64;
+    fn compute(&self, input: &MetricInput) -> Self::Value;
+}
+
+/// The type of a metric's value, and what it is in the JSON.
+pub trait MetricValue: Copy + Send {
+    /// The JSON number, or `None` (null) where the value is undefined (NaN, infinite) or absent.
+    fn to_json(self) -> Option<f64>;
+}
+
+impl MetricValue for f64 {
+    fn to_json(self) -> Option<f64> {
+        self.is_finite().then_some(self)
+    }
+}
+
+impl MetricValue for Option<f64> {
+    fn to_json(self) -> Option<f64> {
+        self.and_then(f64::to_json)
+    }
+}
+
+/// Any [`GraspMetric`] seen through its JSON value, so that metrics of different value types share
+/// one table ([`METRICS`]).
+pub trait JsonMetric: Sync {
+    /// The metric of the grasp `input`, as the JSON records it.
+    fn json(&self, input: &MetricInput) -> Option<f64>;
+}
+
+impl<M: GraspMetric> JsonMetric for M {
+    fn json(&self, input: &MetricInput) -> Option<f64> {
+        self.compute(input).to_json()
+    }
 }
 
 macro_rules! registry {
-    ($($(#[$doc:meta])* $name:ident: $metric:expr,)*) => {
+    ($($(#[$doc:meta])* $name:ident: $value:ty = $metric:expr,)*) => {
         /// Every reported metric under its JSON key, in the files' (alphabetical) order.
-        pub static METRICS: &[(&str, &dyn GraspMetric)] = &[$((stringify!($name), &$metric)),*];
+        pub static METRICS: &[(&str, &dyn JsonMetric)] = &[$((stringify!($name), &$metric)),*];
 
-        /// Every metric of one grasp, as reported with it; NaN where undefined.
+        /// Every metric of one grasp, as reported with it.
         #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
         pub struct GraspMetrics {
-            $($(#[$doc])* pub $name: f64,)*
+            $($(#[$doc])* pub $name: $value,)*
         }
 
         /// The metrics of a grasp as the JSON records them (docs/method.md §3 conventions): each null
@@ -87,18 +121,21 @@ macro_rules! registry {
             $($(#[$doc])* pub $name: Option<f64>,)*
         }
 
-        impl GraspMetrics {
-            /// The metrics from their values in [`METRICS`] order.
-            fn from_values(values: &[f64]) -> Self {
-                let mut v = values.iter().copied();
-                GraspMetrics { $($name: v.next().unwrap_or(f64::NAN),)* }
-            }
+        /// Every registered metric of one grasp, each its own task on the rayon pool (min μ and ε_L∞, the
+        /// costliest, beside the others).
+        pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
+            let input = MetricInput::new(contacts, mu, frame);
+            $(let mut $name: Option<$value> = None;)*
+            rayon::scope(|s| {
+                $(s.spawn(|_| $name = Some($metric.compute(&input)));)*
+            });
+            GraspMetrics { $($name: $name.expect("every metric's task has run"),)* }
         }
 
         impl From<&GraspMetrics> for MetricsJson {
-            /// Non-finite values become null, as JSON has no NaN.
+            /// Undefined values become null, as JSON has no NaN.
             fn from(m: &GraspMetrics) -> Self {
-                MetricsJson { $($name: m.$name.is_finite().then_some(m.$name),)* }
+                MetricsJson { $($name: m.$name.to_json(),)* }
             }
         }
     };
@@ -106,27 +143,15 @@ macro_rules! registry {
 
 registry! {
     /// Ferrari–Canny ε, Σ normal forces ≤ 1, 4-sided pyramids.
-    epsilon_l1_m4: super::EpsilonL1 { m: 4 },
+    epsilon_l1_m4: f64 = super::EpsilonL1 { m: 4 },
     /// Ferrari–Canny ε, Σ normal forces ≤ 1, 8-sided pyramids.
-    epsilon_l1_m8: super::EpsilonL1 { m: 8 },
+    epsilon_l1_m8: f64 = super::EpsilonL1 { m: 8 },
     /// Ferrari–Canny ε, each normal force ≤ 1, 4-sided pyramids.
-    epsilon_linf_m4: super::EpsilonLinf { m: 4 },
+    epsilon_linf_m4: f64 = super::EpsilonLinf { m: 4 },
     /// The exact-cone margin at the grasp's μ; > 0 iff force closure.
-    exact_cone_margin: super::ExactConeMargin,
+    exact_cone_margin: f64 = super::ExactConeMargin,
     /// 6-D volume of the grasp wrench space, 8-sided pyramids.
-    gws_volume_m8: super::GwsVolume { m: 8 },
-    /// Smallest μ with exact-cone force closure; NaN (null) when none up to `MIN_MU_CAP` gives it.
-    min_mu: super::MinMu,
-}
-
-/// Every registered metric of one grasp, each its own task on the rayon pool (min μ and ε_L∞, the costliest,
-/// beside the others).
-pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
-    let input = MetricInput::new(contacts, mu, frame);
-    let values: Vec<f64> = METRICS
-        .par_iter()
-        .with_max_len(1)
-        .map(|(_, m)| m.compute(&input))
-        .collect();
-    GraspMetrics::from_values(&values)
+    gws_volume_m8: f64 = super::GwsVolume { m: 8 },
+    /// Smallest μ with exact-cone force closure; `None` (null) when none up to `MIN_MU_CAP` gives it.
+    min_mu: Option<f64> = super::MinMu,
 }

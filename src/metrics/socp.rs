@@ -66,17 +66,19 @@ fn wrench_map_rank(contacts: &[ContactPoint], frame: &WrenchFrame) -> usize {
 pub struct ExactConeMargin;
 
 impl GraspMetric for ExactConeMargin {
+    type Value = f64;
     fn compute(&self, g: &MetricInput) -> f64 {
         exact_cone_margin(g.contacts, g.mu, g.frame)
     }
 }
 
-/// Smallest μ with exact-cone closure ([`min_mu`]); NaN when none up to [`MIN_MU_CAP`].
+/// Smallest μ with exact-cone closure ([`min_mu`]); `None` when none up to [`MIN_MU_CAP`].
 pub struct MinMu;
 
 impl GraspMetric for MinMu {
-    fn compute(&self, g: &MetricInput) -> f64 {
-        min_mu(g.contacts, g.frame).unwrap_or(f64::NAN)
+    type Value = Option<f64>;
+    fn compute(&self, g: &MetricInput) -> Option<f64> {
+        min_mu(g.contacts, g.frame)
     }
 }
 
