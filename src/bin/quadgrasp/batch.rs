@@ -116,8 +116,6 @@ pub(crate) fn open_batch(jsonl: &Path) -> Result<(std::fs::File, std::collection
 /// wrote it; else `mesh`, the path as given).
 #[derive(serde::Deserialize)]
 struct RecordedMesh {
-    #[serde(default)]
     path: Option<String>,
-    #[serde(default)]
     mesh: Option<String>,
 }
