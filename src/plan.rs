@@ -14,7 +14,8 @@ use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape};
 use crate::report::{
-    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, PlanReport, Timings, PLAN_SCHEMA,
+    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, OptimumReport, OptimumSet, PlanReport, Timings,
+    OPTIMUM_CONVENTIONS, OPTIMUM_SCHEMA, PLAN_SCHEMA,
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
@@ -485,6 +486,56 @@ impl<'a> Planner<'a> {
             .collect()
     }
 
+    /// The paper's Table 2 reference (`quadgrasp optimum`): on each of `sets` (face ids), the best ε_L1
+    /// over `points`⁴ lattice combinations (`metrics::brute_force_optimum`), `progress` advanced by each.
+    ///
+    /// ```
+    /// use quadgrasp::{Object, PlanOptions, Planner};
+    ///
+    /// let object = Object::load(std::path::Path::new("examples/meshes/tetrahedron.obj"))?;
+    /// let planner = Planner::new(&object, PlanOptions::default())?;
+    /// let report = planner.optimum(&[[0, 1, 2, 3]], 2, None);
+    /// assert_eq!((report.schema, report.points, report.sets.len()), ("quadgrasp.optimum/1", 2, 1));
+    /// assert!(report.sets[0].optimum_eps4 > 0.0); // the tetrahedron's one set is force closure
+    /// # Ok::<(), quadgrasp::PlanError>(())
+    /// ```
+    pub fn optimum(
+        &self,
+        sets: &[[usize; 4]],
+        points: usize,
+        progress: Option<&indicatif::ProgressBar>,
+    ) -> OptimumReport {
+        let faces = &self.object.faces;
+        let sets = sets
+            .iter()
+            .map(|ids| {
+                let polygons = ids.map(|i| (faces[i].vertices.clone(), faces[i].normal));
+                let t = Instant::now();
+                let (eps, best) = crate::metrics::brute_force_optimum(
+                    &polygons,
+                    points,
+                    self.options.friction.mu,
+                    &self.frame,
+                    progress,
+                );
+                OptimumSet {
+                    faces: *ids,
+                    optimum_eps4: eps,
+                    points: best.map(|p| to_array(&p)),
+                    ms: ms(t),
+                }
+            })
+            .collect();
+        OptimumReport {
+            schema: OPTIMUM_SCHEMA,
+            mesh: self.object.name.clone(),
+            mu: self.options.friction.mu,
+            points,
+            conventions: OPTIMUM_CONVENTIONS,
+            sets,
+        }
+    }
+
     /// The full plan: the best sets (by [`SearchMode`]), contacts on the best set, verification of
     /// every grasp.
     pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
@@ -716,9 +767,9 @@ impl Planner<'_> {
     }
 }
 
-/// Q on the ranking's 1e-9 grid: sets whose keys are equal tie, and ties go to smaller face ids.
+/// Q on the ranking's grid (`QUALITY_GRID`): sets whose keys are equal tie, and ties go to smaller face ids.
 pub fn quality_key(q: f64) -> i64 {
-    (q * 1e9).round() as i64
+    (q * crate::core::tolerance::QUALITY_SCALE).round() as i64
 }
 
 /// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic). Q is

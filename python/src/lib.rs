@@ -13,16 +13,13 @@ use quadgrasp::evaluate::ContactInput;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{MeshError, TriMesh};
 use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner, SearchMode};
-use quadgrasp::report::PlanReport;
+use quadgrasp::report::{ErrorRecord, PlanReport, PLAN_SCHEMA};
 use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use std::ops::ControlFlow;
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-
-/// Valid sets `screen` keeps for ranking (as the CLI's `screen`): beyond it they are counted only.
-const VALID_BUDGET: usize = 3_000_000;
 
 const INTERNAL: &str = "internal error (a bug: please report it with the input file)";
 
@@ -151,6 +148,11 @@ fn to_json(v: &impl serde::Serialize) -> PyResult<String> {
     serde_json::to_string_pretty(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// A batch line: compact JSON.
+fn to_line(v: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 /// A loaded object (mesh, planar convex faces, mass properties); immutable, shareable across threads.
 #[pyclass(name = "NativeObject", module = "quadgrasp._native", frozen)]
 struct NativeObject {
@@ -259,19 +261,15 @@ impl NativeObject {
             }
         };
         let options = plan_options(mu, top, None, position, "optimized", 0.05)?;
-        let position = options.position;
         let object = self.inner.clone();
         detached(py, || {
             let planner = Planner::new(&object, options).map_err(plan_error)?;
             let mut screen = Interruptible::new(backend, quadgrasp::combin::set_count(object.faces.len()))?;
-            let out = planner.screen_stream(&mut screen, both, VALID_BUDGET, &mut |_| ControlFlow::Continue(()));
+            let out = planner.screen_stream(&mut screen, both, batch::VALID_BUDGET, &mut |_| {
+                ControlFlow::Continue(())
+            });
             let out = screen.finish(out)?;
-            let best = if out.position_ran {
-                planner.best_sets(&out, top)
-            } else {
-                Vec::new()
-            };
-            to_json(&batch::screen_record(&object.name, &object, mu, position, &out, &best))
+            to_json(&batch::screen_record(&object.name, &planner, &out, top))
         })
     }
 
@@ -416,7 +414,7 @@ fn plan_record(
             },
             _ => return Err(value_error("give exactly one of path and object")),
         };
-        Ok(batch::plan_record(&key, &result).to_string())
+        to_line(&batch::plan_record(&key, result))
     })
 }
 
@@ -435,8 +433,8 @@ fn expand_inputs(args: Vec<String>) -> PyResult<Vec<String>> {
 
 /// The error line of `plan --jsonl` for `key`.
 #[pyfunction]
-fn error_record(key: &str, message: &str) -> String {
-    batch::error_record(quadgrasp::report::PLAN_SCHEMA, key, message).to_string()
+fn error_record(key: &str, message: &str) -> PyResult<String> {
+    to_line(&ErrorRecord::new(PLAN_SCHEMA, key, message))
 }
 
 /// Whether `key` belongs to shard "I/N" (the CLI's `--shard`).
