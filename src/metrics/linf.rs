@@ -90,15 +90,24 @@ fn pieces(w: &[[f64; 6]]) -> [Vec<Piece>; 4] {
     by_dim
 }
 
+/// The wrenches and the workspace the candidate search shares.
+struct Wrenches<'a> {
+    /// Contact-major, `m` per contact.
+    w: &'a [[f64; 6]],
+    m: usize,
+    /// The wrenches' coordinates in the last finger's complement, rewritten by each call.
+    coords: Vec<[f64; 4]>,
+}
+
 /// Smallest h(u) over the candidate normals: one piece per finger from `fingers[i..]`, adding
 /// `5 − basis.len()` dimensions to the orthonormal `basis`, u the unit vector orthogonal to all five.
-fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &[[f64; 6]], m: usize) -> f64 {
+fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &mut Wrenches) -> f64 {
     let need = 5 - basis.len();
     if 3 * (fingers.len() - i) < need {
         return f64::INFINITY;
     }
     if i + 1 == fingers.len() {
-        return last_finger(&fingers[i][need], basis, w, m);
+        return last_finger(&fingers[i][need], basis, w);
     }
     let mut best = f64::INFINITY;
     let depth = basis.len();
@@ -111,7 +120,7 @@ fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &
                     None => continue 'pieces,
                 }
             }
-            best = best.min(search(fingers, i + 1, basis, w, m));
+            best = best.min(search(fingers, i + 1, basis, w));
         }
     }
     basis.truncate(depth);
@@ -121,7 +130,7 @@ fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &
 /// The last finger's candidates, in coordinates of the orthogonal complement C of `basis` (dimension
 /// d = 6 − basis.len() ≤ 4): the normal orthogonal to a piece of dimension d − 1 is Cᵀv with v the null
 /// vector of the piece's coordinates, and h(Cᵀv) comes from the wrenches' coordinates, computed once.
-fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &[[f64; 6]], m: usize) -> f64 {
+fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &mut Wrenches) -> f64 {
     let k = basis.len();
     let d = 6 - k;
     let mut all = [[0.0; 6]; 6];
@@ -149,7 +158,9 @@ fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &[[f64; 6]], m: usize) -
         }
         a
     };
-    let b: Vec<[f64; 4]> = w.iter().map(coords).collect();
+    let b = &mut w.coords;
+    b.clear();
+    b.extend(w.w.iter().map(coords));
     let mut best = f64::INFINITY;
     for piece in pieces {
         let mut a = [[0.0; 4]; 3];
@@ -157,7 +168,7 @@ fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &[[f64; 6]], m: usize) -
             *r = coords(q);
         }
         if let Some(v) = null_vector(&a, d) {
-            best = best.min(support_both_ways(&b, m, &v));
+            best = best.min(support_both_ways(b, w.m, &v));
         }
     }
     best
@@ -194,8 +205,10 @@ fn support_both_ways(b: &[[f64; 4]], m: usize, v: &[f64; 4]) -> f64 {
         let (mut hi, mut lo) = (0.0f64, 0.0f64);
         for bk in contact {
             let d = v[0] * bk[0] + v[1] * bk[1] + v[2] * bk[2] + v[3] * bk[3];
-            hi = hi.max(d);
-            lo = lo.min(d);
+            // comparisons rather than f64::max/min (one instruction each instead of NaN handling):
+            // the same values, as hi and lo are never NaN and a NaN d leaves both unchanged either way
+            hi = if d > hi { d } else { hi };
+            lo = if d < lo { d } else { lo };
         }
         up += hi;
         down -= lo;
@@ -207,5 +220,10 @@ fn support_both_ways(b: &[[f64; 4]], m: usize, v: &[f64; 4]) -> f64 {
 /// the caller has checked that the sum spans 6-D.
 pub(super) fn minkowski_depth(w: &[[f64; 6]], m: usize) -> f64 {
     let fingers: Vec<[Vec<Piece>; 4]> = w.chunks(m).map(pieces).collect();
-    search(&fingers, 0, &mut Vec::with_capacity(5), w, m).max(0.0)
+    let mut wrenches = Wrenches {
+        w,
+        m,
+        coords: Vec::with_capacity(w.len()),
+    };
+    search(&fingers, 0, &mut Vec::with_capacity(5), &mut wrenches).max(0.0)
 }
