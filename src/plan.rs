@@ -472,13 +472,18 @@ impl<'a> Planner<'a> {
     /// The `top` best valid sets of a screen, as the report lists them (empty if they were not kept).
     pub fn best_sets(&self, outcome: &ScreenOutcome, top: usize) -> Vec<FaceSetJson> {
         let Some(valid) = &outcome.valid else { return Vec::new() };
-        let mut solver = PositionSolver::new();
-        rank(valid, &self.frame.center_of_mass, self.length_tolerance())
-            .iter()
-            .take(top)
+        let order = rank(valid, &self.frame.center_of_mass, self.length_tolerance());
+        let ranked: Vec<(&ValidSet, &Quality)> = order.iter().take(top).map(|(idx, q)| (&valid[*idx], q)).collect();
+        self.face_set_jsons(&ranked)
+    }
+
+    /// The report's entries of ranked sets, best first: the classes each admits come from a few LPs per
+    /// set, so the sets run in parallel.
+    fn face_set_jsons(&self, ranked: &[(&ValidSet, &Quality)]) -> Vec<FaceSetJson> {
+        ranked
+            .par_iter()
             .enumerate()
-            .map(|(r, (idx, q))| {
-                let v = &valid[*idx];
+            .map_init(PositionSolver::new, |solver, (r, (v, q))| {
                 let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
                 self.face_set_json(r + 1, v, q, types)
             })
@@ -530,29 +535,37 @@ impl<'a> Planner<'a> {
         };
 
         let t = Instant::now();
-        let mut solver = PositionSolver::new();
-        let mut face_sets = Vec::new();
-        for (rank, (v, q)) in ranked.iter().enumerate() {
-            let types = solver.admitted_types(&self.geometry(&v.faces, &v.directions), self.options.position);
-            face_sets.push(self.face_set_json(rank + 1, v, q, types));
-        }
-        let mut grasps = match ranked.first() {
+        let face_sets = self.face_set_jsons(&ranked.iter().map(|(v, q)| (v, q)).collect::<Vec<_>>());
+        let grasps = match ranked.first() {
             Some((best, _)) => {
-                let paper = self.unscored_grasps_on(&mut solver, best, 1);
+                let mut paper = self.unscored_grasps_on(&mut PositionSolver::new(), best, 1);
                 match self.options.contacts {
-                    ContactRule::Paper => paper,
-                    ContactRule::Optimized => self
-                        .optimized_contacts(best, &paper)
-                        .map(|opt| self.optimized_json(best, 1, &opt))
-                        .into_iter()
-                        .chain(paper)
-                        .collect(),
+                    ContactRule::Paper => {
+                        self.score(&mut paper);
+                        paper
+                    }
+                    // the paper grasps' metrics (they dominate the contact step) beside the search, which
+                    // needs only their contacts
+                    ContactRule::Optimized => {
+                        let seeds = paper.clone();
+                        let (optimized, ()) = rayon::join(
+                            || {
+                                let mut g: Vec<GraspJson> = self
+                                    .optimized_contacts(best, &seeds)
+                                    .map(|opt| self.optimized_json(best, 1, &opt))
+                                    .into_iter()
+                                    .collect();
+                                self.score(&mut g);
+                                g
+                            },
+                            || self.score(&mut paper),
+                        );
+                        optimized.into_iter().chain(paper).collect()
+                    }
                 }
             }
             None => Vec::new(),
         };
-        // the metrics of every emitted grasp at once, in parallel (they dominate the contact step)
-        self.score(&mut grasps);
         let contacts_ms = ms(t);
 
         let com = self.frame.center_of_mass;
