@@ -109,6 +109,12 @@ pub const NORMAL_ANGLE: f64 = 1e-4;
 /// Primitive wrenches this close to a facet plane of the wrench hull, relative to the largest
 /// primitive wrench, count as on it.
 pub const FACET_BAND: f64 = 1e-5;
+/// Fraction of the wrench hull's tolerance below which an elimination pivot means a facet's vertices
+/// span no hyperplane (`metrics::hull`).
+pub const HULL_PIVOT: f64 = 1e-3;
+/// Fraction of the wrench hull's tolerance within which every vertex must lie on the plane the hinge
+/// fast path proposes, else the full elimination decides (`metrics::hull`).
+pub const HULL_HINGE_FIT: f64 = 1e-3;
 
 // Linear and conic programs.
 

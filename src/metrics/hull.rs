@@ -5,6 +5,7 @@
 //! A point closer than `tol` to the current hull is treated as inside, with `tol` relative to the spread of
 //! the input, so that the metrics behave alike whatever the units.
 
+use crate::core::tolerance::{HULL_HINGE_FIT, HULL_PIVOT};
 use std::fmt;
 
 /// Relative tolerances tried in turn: points within `tol · spread` of a facet plane are not outside it.
@@ -160,7 +161,8 @@ pub(crate) fn unit_normal<const D: usize>(pts: &[[f64; D]], v: &[usize; D], min_
 /// Fast path for a new facet through the apex and the ridge shared by facets with normals `nf` and `ng`:
 /// both normals are orthogonal to the ridge, so when they are not nearly parallel they span the ridge's
 /// orthogonal complement and the new normal is the combination of them orthogonal to (apex − ridge point).
-/// The result is kept only if every vertex lies on the plane to within 1e-3 of the hull tolerance;
+/// The result is kept only if every vertex lies on the plane to within [`HULL_HINGE_FIT`] of the hull
+/// tolerance;
 /// otherwise (nearly coplanar neighbours, inherited rounding) `None` asks for the full elimination.
 fn hinge_plane<const D: usize>(
     pts: &[[f64; D]],
@@ -193,7 +195,7 @@ fn hinge_plane<const D: usize>(
         *hk = dot(&n, &pts[i]);
     }
     let mut off = h.iter().sum::<f64>() / D as f64;
-    if h.iter().any(|&x| (x - off).abs() > 1e-3 * tol) {
+    if h.iter().any(|&x| (x - off).abs() > HULL_HINGE_FIT * tol) {
         return None;
     }
     orient(&mut n, &mut off, inner);
@@ -294,24 +296,28 @@ fn initial_simplex<const D: usize>(pts: &[[f64; D]], tol: f64) -> Result<Vec<usi
     Ok(chosen)
 }
 
-/// The D−2 vertices of `v` other than slots `j` and `k`, as one sortable number: the order-independent
-/// name of a ridge through the apex. Each vertex index takes 32 bits, hence D ≤ 6.
-fn ridge_key<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
-    let mut key = [u32::MAX; 4];
+/// The ridges of a new facet through its apex in slot `j`: for each other slot k (ascending), the D−2
+/// vertices other than slots `j` and `k` as one sortable number, the order-independent name of the ridge
+/// (ascending vertex indices, padded with `u32::MAX`). Each vertex index takes 32 bits, hence D ≤ 6.
+fn ridge_keys<const D: usize>(v: &[usize; D], j: usize) -> impl Iterator<Item = (usize, u128)> + '_ {
+    // the D−1 vertices other than the apex, sorted once for all D−1 ridges
+    let mut rest = [u32::MAX; 5];
     let mut n = 0;
     for (q, &x) in v.iter().enumerate() {
-        if q != j && q != k {
-            // Insertion sort: at most four entries.
-            let mut i = n;
-            while i > 0 && key[i - 1] > x as u32 {
-                key[i] = key[i - 1];
-                i -= 1;
-            }
-            key[i] = x as u32;
+        if q != j {
+            rest[n] = x as u32;
             n += 1;
         }
     }
-    key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128)
+    rest[..n].sort_unstable();
+    (0..D).filter(move |&k| k != j).map(move |k| {
+        let (mut key, mut m) = ([u32::MAX; 4], 0);
+        for &x in rest[..n].iter().filter(|&&x| x != v[k] as u32) {
+            key[m] = x;
+            m += 1;
+        }
+        (k, key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128))
+    })
 }
 
 /// The ridges `(key, facet, slot)` in pairs of equal keys, by open addressing (sorting the keys was a
@@ -362,7 +368,12 @@ fn pair_ridges(
 /// Convex hull facets of `pts` (2 ≤ D ≤ 6, fewer than 2³² points). Points within tolerance of the hull
 /// may be left out of it; no point is farther than 10 tolerances outside any facet (checked).
 pub fn convex_hull<const D: usize>(pts: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
-    convex_hull_with_support(pts, |n| pts.iter().map(|p| dot(n, p)).fold(f64::NEG_INFINITY, f64::max))
+    // (a comparison, not f64::max: NaNs are skipped alike and ±0 compare equal, so the check decides alike)
+    convex_hull_with_support(pts, |n| {
+        pts.iter()
+            .map(|p| dot(n, p))
+            .fold(f64::NEG_INFINITY, |m, d| if d > m { d } else { m })
+    })
 }
 
 /// [`convex_hull`] whose final check asks `support(normal)` for max over `pts` of normal · p instead of
@@ -414,7 +425,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
             inside[k] += pts[i][k] / (D + 1) as f64;
         }
     }
-    let min_width = tol * 1e-3;
+    let min_width = tol * HULL_PIVOT;
     let mut facets: Vec<Work<D>> = Vec::with_capacity(8 * D * D);
     for skip in 0..=D {
         let mut v = [0usize; D];
@@ -465,12 +476,17 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
             continue;
         }
         round += 1;
+        // the farthest outside point (the last of equals, as `max_by` would choose), one distance each
         let apex = {
             let f = &facets[start];
-            *f.outside
-                .iter()
-                .max_by(|&&a, &&b| f.dist(&pts[a]).total_cmp(&f.dist(&pts[b])))
-                .unwrap()
+            let (mut apex, mut far) = (f.outside[0], f.dist(&pts[f.outside[0]]));
+            for &i in &f.outside[1..] {
+                let d = f.dist(&pts[i]);
+                if d.total_cmp(&far).is_ge() {
+                    (apex, far) = (i, d);
+                }
+            }
+            apex
         };
         let ap = &pts[apex];
         visible.clear();
@@ -536,12 +552,7 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
         // New facets meet each other across ridges through the apex; pair them by the D−2 horizon vertices.
         ridges.clear();
         for (new, &(_, j)) in (first_new..).zip(horizon.iter()) {
-            for k in 0..D {
-                if k == j {
-                    continue;
-                }
-                ridges.push((ridge_key(&facets[new].vertices, j, k), new, k));
-            }
+            ridges.extend(ridge_keys(&facets[new].vertices, j).map(|(k, key)| (key, new, k)));
         }
         for (fa, sa, fb, sb) in pair_ridges(&ridges, &mut table)? {
             facets[fa].neighbors[sa] = fb;
@@ -629,6 +640,62 @@ mod tests {
         assert_eq!(f.len(), 4);
         for facet in &f {
             assert!(facet.offset.abs() < 1e-12 || (facet.offset - 1.0).abs() < 1e-12);
+        }
+    }
+
+    /// The ridge name as it was built per ridge (insertion sort of the D−2 other vertices): the
+    /// reference for `ridge_keys`, which sorts once per facet.
+    fn ridge_key_by_insertion<const D: usize>(v: &[usize; D], j: usize, k: usize) -> u128 {
+        let mut key = [u32::MAX; 4];
+        let mut n = 0;
+        for (q, &x) in v.iter().enumerate() {
+            if q != j && q != k {
+                let mut i = n;
+                while i > 0 && key[i - 1] > x as u32 {
+                    key[i] = key[i - 1];
+                    i -= 1;
+                }
+                key[i] = x as u32;
+                n += 1;
+            }
+        }
+        key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128)
+    }
+
+    fn assert_ridge_keys<const D: usize>(v: [usize; D]) {
+        for j in 0..D {
+            let keys: Vec<(usize, u128)> = ridge_keys(&v, j).collect();
+            let reference: Vec<(usize, u128)> = (0..D)
+                .filter(|&k| k != j)
+                .map(|k| (k, ridge_key_by_insertion(&v, j, k)))
+                .collect();
+            assert_eq!(keys, reference, "{v:?}, apex slot {j}");
+        }
+    }
+
+    #[test]
+    fn ridge_keys_name_each_ridge_as_the_insertion_sort_did() {
+        let mut state = 7u64;
+        for _ in 0..2000 {
+            let mut next = || {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 33) as usize % 1000
+            };
+            let mut v6 = [0usize; 6];
+            for q in 0..6 {
+                // distinct vertices, in any order
+                v6[q] = loop {
+                    let x = next();
+                    if !v6[..q].contains(&x) {
+                        break x;
+                    }
+                };
+            }
+            assert_ridge_keys(v6);
+            assert_ridge_keys([v6[0], v6[1], v6[2]]);
+            assert_ridge_keys([v6[0], v6[1], v6[2], v6[3], v6[4]]);
         }
     }
 
