@@ -123,6 +123,27 @@ pub const HULL_PIVOT: f64 = 1e-3;
 /// Fraction of the wrench hull's tolerance within which every vertex must lie on the plane the hinge
 /// fast path proposes, else the full elimination decides (`metrics::hull`).
 pub const HULL_HINGE_FIT: f64 = 1e-3;
+/// Relative tolerances the wrench hull tries in turn (points within `tol · spread` of a facet plane are
+/// not outside it): quickhull without facet merging can go wrong on
+/// near-degenerate input (the facets a new point sees stop being connected), so every result is checked
+/// against all points and a failed check is retried with the next, coarser one (`metrics::hull`).
+pub const HULL_REL_TOLS: [f64; 3] = [1e-10, 1e-8, 1e-6];
+/// min μ's bisection stops when the bracket is this narrow relative to its top (`metrics::socp`).
+pub const MIN_MU_REL_TOL: f64 = 1e-9;
+/// Absolute floor of min μ's bisection: a min μ below it is reported as the bracket's top.
+pub const MIN_MU_FLOOR: f64 = 1e-9;
+/// Net-wrench residual (Σ |components|, Σ λ_i = 1) within which normal forces alone count as
+/// balancing, and the share below which a contact counts as unloaded (min μ = 0 test).
+pub const NORMAL_BALANCE_TOL: f64 = 1e-10;
+
+// Search bounds.
+
+/// Relative widening of every bound of the best-first search (and narrowing of every lower bound), so
+/// that rounding cannot make a bound smaller than the exact value it bounds (`search::bounds`).
+pub const BOUND_WIDENING: f64 = 1e-9;
+/// Normals closer than this (1 − cos) count as parallel in the search's bounds: a set of four such
+/// faces may be flat, and the Minkowski–Radon frames do not apply to it.
+pub const PARALLEL_NORMALS: f64 = 1e-3;
 
 // Linear and conic programs.
 

@@ -5,14 +5,8 @@
 //! A point closer than `tol` to the current hull is treated as inside, with `tol` relative to the spread of
 //! the input, so that the metrics behave alike whatever the units.
 
-use crate::core::tolerance::{HULL_HINGE_FIT, HULL_PIVOT};
+use crate::core::tolerance::{HULL_HINGE_FIT, HULL_PIVOT, HULL_REL_TOLS};
 use std::fmt;
-
-/// Relative tolerances tried in turn: points within `tol · spread` of a facet plane are not outside it.
-/// Quickhull without facet merging can go wrong on near-degenerate input (the set of facets visible from
-/// a new point stops being connected); every result is therefore checked against all points, and a failed
-/// check is retried with a coarser tolerance.
-pub const REL_TOLS: [f64; 3] = [1e-10, 1e-8, 1e-6];
 
 /// One hull facet: `normal · x ≤ offset` on the hull, `normal` of unit length pointing outwards.
 #[derive(Clone, Debug, PartialEq)]
@@ -386,7 +380,7 @@ pub fn convex_hull_with_support<const D: usize>(
     assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
     assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
     let (simplex, spread) = start(pts)?;
-    for rel in REL_TOLS {
+    for rel in HULL_REL_TOLS {
         let tol = rel * spread;
         if let Ok(facets) = quickhull(pts, &simplex, tol) {
             let contains_all = facets.iter().all(|f| support(&f.normal) <= f.offset + 10.0 * tol);
@@ -415,7 +409,7 @@ fn start<const D: usize>(pts: &[[f64; D]]) -> Result<(Vec<usize>, f64), HullErro
         return Err(HullError::Degenerate { rank: 0 });
     }
     // Rank is decided once, at the finest tolerance, so retries cannot turn a hull into a degenerate set.
-    Ok((initial_simplex(pts, REL_TOLS[0] * spread)?, spread))
+    Ok((initial_simplex(pts, HULL_REL_TOLS[0] * spread)?, spread))
 }
 
 fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> Result<Vec<Facet<D>>, HullError> {

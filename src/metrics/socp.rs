@@ -1,7 +1,7 @@
 //! Exact-cone force closure by second-order cone programming (clarabel), and the smallest μ giving it.
 
 use super::{wrench, ContactPoint, GraspMetric, MetricInput};
-use crate::core::tolerance::REL_MARGIN;
+use crate::core::tolerance::{MIN_MU_FLOOR, MIN_MU_REL_TOL, NORMAL_BALANCE_TOL, REL_MARGIN};
 use crate::core::WrenchFrame;
 use crate::geom::{tangent_basis, Vec3};
 use crate::lp::{LpStatus, Simplex};
@@ -183,17 +183,6 @@ fn margin_solution(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> O
         _ => None,
     }
 }
-
-/// Bisection on the margin's sign stops when the bracket is this narrow relative to its top, or when its
-/// top falls below `MIN_MU_FLOOR`.
-const MIN_MU_REL_TOL: f64 = 1e-9;
-
-/// Absolute floor of the bisection: a min μ below it is reported as the bracket's top (≤ the floor).
-const MIN_MU_FLOOR: f64 = 1e-9;
-
-/// Net-wrench residual (Σ |components|, Σ λ_i = 1) within which normal forces alone count as balancing,
-/// and the share below which a contact counts as unloaded.
-const NORMAL_BALANCE_TOL: f64 = 1e-10;
 
 /// Smallest μ giving exact-cone force closure. `Some(0.0)` when the grasp is force-closure for every μ > 0
 /// (`closure_for_every_mu`: 0 is then the infimum, not attained). Otherwise bisection on the margin's

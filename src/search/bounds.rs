@@ -13,14 +13,11 @@
 
 use super::clusters::ClusterVolumes;
 use super::stream::Bound;
-use crate::core::tolerance::REL_ZERO;
+use crate::core::tolerance::{BOUND_WIDENING, PARALLEL_NORMALS, REL_ZERO};
 use crate::geom::Vec3;
 use crate::quality::{Normalizers, R_E_MAX};
 use crate::screen::cpu::hull::{to_f32, V3};
 use std::f64::consts::PI;
-
-/// Relative widening of every bound (and narrowing of every lower bound).
-const SLACK: f64 = 1e-9;
 
 /// Per-face data of the bounds.
 pub(crate) struct Prep {
@@ -60,9 +57,6 @@ const AXES: [[f64; 3]; 9] = [
     [0.0, -1.0, 1.0],
 ];
 const FRAMES: [[usize; 3]; 4] = [[0, 1, 2], [3, 4, 2], [5, 6, 1], [7, 8, 0]];
-
-/// Normals closer than this (1 − cos) count as parallel: a set of four such faces may be flat.
-const PARALLEL: f64 = 1e-3;
 
 impl Prep {
     pub fn new(faces: &[crate::faces::Face], normals: &[Vec3], sin_alpha: f64, com: Vec3, diagonal: f64) -> Prep {
@@ -112,15 +106,15 @@ impl Prep {
     }
 
     fn up_len(&self, x: f64) -> f64 {
-        x * (1.0 + SLACK) + self.tiny
+        x * (1.0 + BOUND_WIDENING) + self.tiny
     }
 
     fn up_vol(&self, x: f64) -> f64 {
-        x * (1.0 + SLACK) + self.tiny.powi(3)
+        x * (1.0 + BOUND_WIDENING) + self.tiny.powi(3)
     }
 
     fn down_len(&self, x: f64) -> f64 {
-        (x * (1.0 - SLACK) - self.tiny).max(0.0)
+        (x * (1.0 - BOUND_WIDENING) - self.tiny).max(0.0)
     }
 }
 
@@ -141,7 +135,7 @@ pub(crate) struct TripleGeo {
     r3: f64,
     /// The three faces' joint extent along each of the [`AXES`].
     extent3: [(f64, f64); AXES.len()],
-    /// Whether the three normals are parallel (see [`PARALLEL`]).
+    /// Whether the three normals are parallel (see [`PARALLEL_NORMALS`]).
     parallel3: bool,
 }
 
@@ -175,7 +169,7 @@ impl Prep {
     }
 
     fn parallel(&self, a: usize, b: usize) -> bool {
-        self.normals[a].dot(&self.normals[b]) > 1.0 - PARALLEL
+        self.normals[a].dot(&self.normals[b]) > 1.0 - PARALLEL_NORMALS
     }
 
     /// Bounds on d_c from the exact extent [a, b] of C_D along the axes of each frame: its centroid
@@ -379,7 +373,7 @@ pub(crate) struct QualityBound<'a> {
 }
 
 /// The largest q3: r_e ≤ 1/3.
-pub(crate) const Q3_MAX: f64 = (1.0 / 3.0) / R_E_MAX * (1.0 + SLACK);
+pub(crate) const Q3_MAX: f64 = (1.0 / 3.0) / R_E_MAX * (1.0 + BOUND_WIDENING);
 
 impl QualityBound<'_> {
     fn q2_bound(&self, v: f64) -> f64 {
@@ -397,7 +391,7 @@ impl QualityBound<'_> {
         if n.dc_flat {
             1.0
         } else {
-            (((n.dc_max - lo) / n.dc_max).max(0.0) * (1.0 + SLACK)).min(1.0 + SLACK)
+            (((n.dc_max - lo) / n.dc_max).max(0.0) * (1.0 + BOUND_WIDENING)).min(1.0 + BOUND_WIDENING)
         }
     }
 }
