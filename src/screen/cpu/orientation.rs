@@ -12,8 +12,10 @@ use std::ops::ControlFlow;
 
 /// Sets per parallel task; large enough to amortise scheduling, small enough to stream.
 const TASK: u64 = 1 << 16;
-/// Tasks per chunk handed to the sink: a chunk is 2^22 sets, at most 64 MiB of survivors.
-const TASKS_PER_CHUNK: u64 = 64;
+/// Tasks per chunk handed to the sink: a chunk is 2^20 sets, at most 16 MiB of survivors, and its
+/// position phase a few seconds at most, so a stop request (Ctrl-C in Python, checked between chunks)
+/// is answered soon.
+const TASKS_PER_CHUNK: u64 = 16;
 
 /// The orientation screen on the CPU threads (rayon).
 #[derive(Default)]
