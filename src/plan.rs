@@ -368,11 +368,21 @@ impl<'a> Planner<'a> {
 
     /// Position phase of one orientation survivor: its force directions if it passes.
     pub(crate) fn position_of(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
+        self.position_gated(solver, set, |_| true)
+    }
+
+    /// [`Self::position_of`], where a set whose force directions `gate` refuses goes no further (no LP).
+    pub(crate) fn position_gated(
+        &self,
+        solver: &mut PositionSolver,
+        set: &FaceSet,
+        gate: impl FnOnce(&ForceDirections) -> bool,
+    ) -> Option<ForceDirections> {
         if set.iter().any(|&i| self.scaled[i as usize].is_empty()) {
             return None;
         }
         let n = set.map(|i| self.normals[i as usize]);
-        let directions = force_directions(&n, &self.friction)?;
+        let directions = force_directions(&n, &self.friction).filter(gate)?;
         solver
             .admits(&self.geometry(set, &directions), self.options.position)
             .then_some(directions)

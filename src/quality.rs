@@ -97,29 +97,40 @@ enum Sight {
 /// the points' mean as centroid.
 fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     let mean = p.iter().sum::<Vec3>() / p.len().max(1) as f64;
-    let far = |from: &dyn Fn(&Vec3) -> f64| (0..p.len()).max_by(|&a, &b| from(&p[a]).total_cmp(&from(&p[b])));
-    let Some(i0) = far(&|v| -v.x) else { return (0.0, mean) };
-    let i1 = far(&|v| (v - p[i0]).norm_squared()).expect("non-empty");
-    let scale = (p[i1] - p[i0]).norm();
-    let eps = REL_ZERO * scale;
-    let d01 = (p[i1] - p[i0]) / scale.max(f64::MIN_POSITIVE);
-    let i2 = far(&|v| (v - p[i0]).cross(&d01).norm()).expect("non-empty");
-    let plane = (p[i1] - p[i0]).cross(&(p[i2] - p[i0]));
-    if !(scale > 0.0) || plane.norm() <= eps * scale {
+    let Some((first, inside)) = first_tetrahedron(p) else {
         return (0.0, mean);
-    }
-    let plane = plane.normalize();
-    let i3 = far(&|v| plane.dot(&(v - p[i0])).abs()).expect("non-empty");
-    if plane.dot(&(p[i3] - p[i0])).abs() <= eps {
-        return (0.0, mean);
-    }
-    let first = [i0, i1, i2, i3];
-    let inside = (p[i0] + p[i1] + p[i2] + p[i3]) / 4.0;
+    };
     let facets = incremental_hull(p, first, &inside, Sight::Sure)
         .or_else(|| incremental_hull(p, first, &inside, Sight::Exact))
         .expect("an exact hull's horizons are single loops");
+    volume_centroid(p, &facets, &inside)
+}
+
+/// Four extreme points of `p` spanning a solid tetrahedron and its centroid, `None` when `p` is flat
+/// within 1e-12 of its extent.
+fn first_tetrahedron(p: &[Vec3]) -> Option<([usize; 4], Vec3)> {
+    let i0 = farthest(p, |v| -v.x)?;
+    let i1 = farthest(p, |v| (v - p[i0]).norm_squared()).expect("non-empty");
+    let scale = (p[i1] - p[i0]).norm();
+    let eps = REL_ZERO * scale;
+    let d01 = (p[i1] - p[i0]) / scale.max(f64::MIN_POSITIVE);
+    let i2 = farthest(p, |v| (v - p[i0]).cross(&d01).norm()).expect("non-empty");
+    let plane = (p[i1] - p[i0]).cross(&(p[i2] - p[i0]));
+    if !(scale > 0.0) || plane.norm() <= eps * scale {
+        return None;
+    }
+    let plane = plane.normalize();
+    let i3 = farthest(p, |v| plane.dot(&(v - p[i0])).abs()).expect("non-empty");
+    if plane.dot(&(p[i3] - p[i0])).abs() <= eps {
+        return None;
+    }
+    Some(([i0, i1, i2, i3], (p[i0] + p[i1] + p[i2] + p[i3]) / 4.0))
+}
+
+/// Volume and volume centroid of the hull `facets` of `p`, as cones from `inside`.
+fn volume_centroid(p: &[Vec3], facets: &[Facet], inside: &Vec3) -> (f64, Vec3) {
     let (mut vol, mut moment) = (0.0, Vec3::zeros());
-    for f in &facets {
+    for f in facets {
         let [a, b, c] = f.v.map(|i| p[i as usize] - inside);
         let v = a.dot(&b.cross(&c)) / 6.0;
         vol += v;
@@ -128,12 +139,30 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     (vol, inside + moment / vol)
 }
 
-/// The facets of the hull of `p` grown from the tetrahedron `first` (around `inside`), seeing as
-/// `sight` says; `None` when a point's horizon is no single loop (only with [`Sight::Sure`]).
-fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) -> Option<Vec<Facet>> {
-    let exact = |v: &Vec3| robust::Coord3D { x: v.x, y: v.y, z: v.z };
-    let l1 = |v: &Vec3| v.x.abs() + v.y.abs() + v.z.abs();
-    let facet = |v: [u32; 3]| -> Facet {
+/// The index of the point with the largest `key` (the last of equal ones, as `Iterator::max_by`
+/// picks), each key computed once.
+fn farthest(p: &[Vec3], key: impl Fn(&Vec3) -> f64) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for (i, v) in p.iter().enumerate() {
+        let k = key(v);
+        if best.is_none_or(|(_, b)| k.total_cmp(&b).is_ge()) {
+            best = Some((i, k));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+fn l1(v: &Vec3) -> f64 {
+    v.x.abs() + v.y.abs() + v.z.abs()
+}
+
+fn exact(v: &Vec3) -> robust::Coord3D<f64> {
+    robust::Coord3D { x: v.x, y: v.y, z: v.z }
+}
+
+impl Facet {
+    /// The facet of points `v` of `p` (in that turning order).
+    fn of(p: &[Vec3], v: [u32; 3]) -> Facet {
         let [a, b, c] = v.map(|i| p[i as usize]);
         let normal = (b - a).cross(&(c - a));
         Facet {
@@ -144,20 +173,31 @@ fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) 
             // rounding of the differences, the cross product and both dot products, ×100 to spare
             err: 1e-13 * l1(&(b - a)) * l1(&(c - a)),
         }
-    };
-    // orient3d is negative when the last point lies on the side its first three turn counter-clockwise to
-    let beyond_exactly = |f: &Facet, q: &Vec3| {
-        let [a, b, c] = f.v.map(|i| exact(&p[i as usize]));
+    }
+
+    /// Whether `q` lies strictly beyond the facet's plane, exactly (orient3d is negative when the last
+    /// point lies on the side its first three turn counter-clockwise to).
+    fn beyond_exactly(&self, p: &[Vec3], q: &Vec3) -> bool {
+        let [a, b, c] = self.v.map(|i| exact(&p[i as usize]));
         robust::orient3d(a, b, c, exact(q)) < 0.0
-    };
-    let sees = |f: &Facet, q: &Vec3, q1: f64| match sight {
-        Sight::Sure => f.normal.dot(q) - f.offset > f.err * (q1 + f.a1),
-        Sight::Exact => beyond_exactly(f, q),
-    };
+    }
+
+    /// Whether `q` (with |q|₁ = `q1`) sees the facet, decided as `sight` says.
+    fn seen_from(&self, p: &[Vec3], q: &Vec3, q1: f64, sight: Sight) -> bool {
+        match sight {
+            Sight::Sure => self.normal.dot(q) - self.offset > self.err * (q1 + self.a1),
+            Sight::Exact => self.beyond_exactly(p, q),
+        }
+    }
+}
+
+/// The facets of the hull of `p` grown from the tetrahedron `first` (around `inside`), seeing as
+/// `sight` says; `None` when a point's horizon is no single loop (only with [`Sight::Sure`]).
+fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) -> Option<Vec<Facet>> {
     let outward = |a: usize, b: usize, c: usize| -> Facet {
-        let f = facet([a as u32, b as u32, c as u32]);
-        if beyond_exactly(&f, inside) {
-            facet([a as u32, c as u32, b as u32])
+        let f = Facet::of(p, [a as u32, b as u32, c as u32]);
+        if f.beyond_exactly(p, inside) {
+            Facet::of(p, [a as u32, c as u32, b as u32])
         } else {
             f
         }
@@ -170,26 +210,43 @@ fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) 
         outward(i0, i2, i3),
         outward(i1, i2, i3),
     ]);
-    // directed edges of the facets a point sees, packed as (from << 32) | to, and the horizon among them
-    let mut seen_edges: Vec<u64> = Vec::with_capacity(32);
-    let mut horizon: Vec<u64> = Vec::with_capacity(16);
-    for (q, pq) in p.iter().enumerate() {
-        // the first tetrahedron's corners are on the hull already
-        if first.contains(&q) {
-            continue;
-        }
+    // the first tetrahedron's corners are on the hull already
+    let rest = (0..p.len()).filter(|q| !first.contains(q));
+    insert_points(p, &mut facets, rest, sight, &mut Edges::default()).then_some(facets)
+}
+
+/// Scratch lists of directed edges, packed as (from << 32) | to: those of the facets a point sees,
+/// and the horizon among them.
+#[derive(Default)]
+struct Edges {
+    seen: Vec<u64>,
+    horizon: Vec<u64>,
+}
+
+/// Adds `points` of `p` to the hull `facets`; `false` when a point's horizon is no single loop
+/// (only with [`Sight::Sure`]).
+fn insert_points(
+    p: &[Vec3],
+    facets: &mut Vec<Facet>,
+    points: impl Iterator<Item = usize>,
+    sight: Sight,
+    edges: &mut Edges,
+) -> bool {
+    let Edges { seen, horizon } = edges;
+    for q in points {
+        let pq = &p[q];
         let q1 = l1(pq);
-        let Some(start) = facets.iter().position(|f| sees(f, pq, q1)) else {
+        let Some(start) = facets.iter().position(|f| f.seen_from(p, pq, q1, sight)) else {
             continue;
         };
         // the seen facets move to the end (those before `start` are unseen), keeping their edges
-        seen_edges.clear();
+        seen.clear();
         let mut kept = start;
         for r in start..facets.len() {
             let f = facets[r];
-            if r == start || sees(&f, pq, q1) {
+            if r == start || f.seen_from(p, pq, q1, sight) {
                 let [a, b, c] = f.v.map(u64::from);
-                seen_edges.extend([a << 32 | b, b << 32 | c, c << 32 | a]);
+                seen.extend([a << 32 | b, b << 32 | c, c << 32 | a]);
             } else {
                 facets[r] = facets[kept];
                 facets[kept] = f;
@@ -198,15 +255,62 @@ fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) 
         }
         // the horizon: edges of seen facets whose reverse belongs to no seen facet, fanned to q
         horizon.clear();
-        horizon.extend(seen_edges.iter().filter(|e| !seen_edges.contains(&e.rotate_left(32))));
-        if !is_one_cycle(&horizon) {
+        horizon.extend(seen.iter().filter(|e| !seen.contains(&e.rotate_left(32))));
+        if !is_one_cycle(horizon) {
             debug_assert!(sight == Sight::Sure, "the seen facets of an exact hull form a disk");
-            return None;
+            return false;
         }
         facets.truncate(kept);
-        facets.extend(horizon.iter().map(|&e| facet([(e >> 32) as u32, e as u32, q as u32])));
+        facets.extend(
+            horizon
+                .iter()
+                .map(|&e| Facet::of(p, [(e >> 32) as u32, e as u32, q as u32])),
+        );
     }
-    Some(facets)
+    true
+}
+
+/// The hull of some faces' vertices, kept so that its hulls with one more face each cost only that
+/// face's insertion: the search's filter for the many sets that share three faces. Its volumes and
+/// centroids are those of [`faces_hull`] up to rounding (the points go in in another order), so
+/// they serve as bounds with a margin, never as reported values.
+pub(crate) struct GrowingHull {
+    points: Vec<Vec3>,
+    facets: Vec<Facet>,
+    inside: Vec3,
+}
+
+/// Reused buffers of [`GrowingHull::with`].
+#[derive(Default)]
+pub(crate) struct GrowScratch {
+    points: Vec<Vec3>,
+    facets: Vec<Facet>,
+    edges: Edges,
+}
+
+impl GrowingHull {
+    /// The hull of `faces`' vertices; `None` when they are flat.
+    pub fn new(faces: &[&[Vec3]]) -> Option<GrowingHull> {
+        let points: Vec<Vec3> = faces.iter().flat_map(|f| f.iter().copied()).collect();
+        let (first, inside) = first_tetrahedron(&points)?;
+        let facets = incremental_hull(&points, first, &inside, Sight::Sure)
+            .or_else(|| incremental_hull(&points, first, &inside, Sight::Exact))
+            .expect("an exact hull's horizons are single loops");
+        Some(GrowingHull { points, facets, inside })
+    }
+
+    /// Volume and volume centroid of the hull of its points and `more`; `None` in the rare case that
+    /// the fast insertion meets a horizon that is no single loop.
+    pub fn with(&self, more: &[Vec3], scratch: &mut GrowScratch) -> Option<(f64, Vec3)> {
+        let GrowScratch { points, facets, edges } = scratch;
+        points.clear();
+        points.extend_from_slice(&self.points);
+        points.extend_from_slice(more);
+        facets.clear();
+        facets.extend_from_slice(&self.facets);
+        let added = self.points.len()..points.len();
+        insert_points(points, facets, added, Sight::Sure, edges).then(|| volume_centroid(points, facets, &self.inside))
+    }
 }
 
 /// Whether directed edges (packed as `from << 32 | to`) form one simple closed cycle: each vertex
@@ -511,6 +615,49 @@ mod tests {
     /// Four side faces of a 64-sided cylinder in a random rotation (long thin quads from a float32 STL):
     /// the corner of the first tetrahedron came last and, a rounding error beyond a later facet, was
     /// inserted again, giving 0.000297 (the whole cylinder holds 0.000283). Volume by qhull (scipy).
+    /// A hull grown from three faces' hull by a fourth face has the exact hull's volume and centroid
+    /// up to rounding, whatever the faces (real fixtures, float32 ones turned at random included).
+    #[test]
+    fn a_grown_hull_is_the_faces_hull_up_to_rounding() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for path in [
+            "examples/meshes/icosphere_1.obj",
+            "examples/meshes/plate_with_hole.obj",
+            "tests/fixtures/repro/turned_float32_cylinder_24.stl",
+        ] {
+            let obj = crate::plan::Object::load(&dir.join(path)).expect("fixture");
+            let n = obj.faces.len() as u64;
+            let mut seed = 7u64;
+            let mut next = || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((seed >> 33) % n) as usize
+            };
+            let mut scratch = GrowScratch::default();
+            let mut compared = 0;
+            for _ in 0..400 {
+                let set = [next(), next(), next(), next()];
+                if (1..4).any(|k| set[..k].contains(&set[k])) {
+                    continue;
+                }
+                let faces = set.map(|f| &obj.faces[f].vertices[..]);
+                let (v, g) = faces_hull(faces);
+                let Some(hull) = GrowingHull::new(&faces[..3]) else {
+                    continue;
+                };
+                let Some((gv, gg)) = hull.with(faces[3], &mut scratch) else {
+                    continue;
+                };
+                let size = obj.mass.bbox_diagonal;
+                assert!((gv - v).abs() <= 1e-12 * size.powi(3), "{path} {set:?}: {gv} vs {v}");
+                if v > 1e-6 * size.powi(3) {
+                    assert!((gg - g).norm() <= 1e-9 * size, "{path} {set:?}: {gg} vs {g}");
+                }
+                compared += 1;
+            }
+            assert!(compared > 200, "{path}: {compared}");
+        }
+    }
+
     #[test]
     fn a_first_corner_is_never_inserted_again() {
         let p = [

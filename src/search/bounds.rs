@@ -145,6 +145,8 @@ struct TetraGeo {
     s: f64,
     l: f64,
     r: f64,
+    /// The cluster hulls' V_c bound (one table lookup, far in memory, shared by the bounds).
+    cluster: f64,
 }
 
 impl Prep {
@@ -226,6 +228,7 @@ impl Prep {
             s,
             l: l_sum,
             r: t.r3.max(self.r[l]),
+            cluster: self.clusters.set(i, j, k, l),
         }
     }
 
@@ -262,21 +265,18 @@ impl Prep {
         self.up_vol(v + shell(s, l, r)).min(self.clusters.triple(i, j, k))
     }
 
-    fn volume_set(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> f64 {
-        let [i, j, k] = t.idx;
-        self.up_vol(g.v + shell(g.s, g.l, g.r))
-            .min(self.clusters.set(i, j, k, l))
+    fn volume_set(&self, g: &TetraGeo) -> f64 {
+        self.up_vol(g.v + shell(g.s, g.l, g.r)).min(g.cluster)
     }
 
-    /// Lower and upper bounds on d_c = |g − c_m| of a set; `frames` adds the tighter but dearer
-    /// [`Self::radon_frames`].
-    fn centroid_distance_range(&self, t: &TripleGeo, l: usize, g: &TetraGeo, frames: bool) -> (f64, f64) {
+    /// Lower and upper bounds on d_c = |g − c_m| of a set, before the widening ([`Self::widened`]).
+    fn centroid_distance_range(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> (f64, f64) {
         let [i, j, k] = t.idx;
         let pts = [self.c[i], self.c[j], self.c[k], self.c[l]];
         let g_t = (pts[0] + pts[1] + pts[2] + pts[3]) / 4.0;
         let far = pts.iter().map(|p| (p - g_t).norm()).fold(0.0, f64::max) + g.r;
         // |g − g_T| = (1 − V_T/V_c)·|g_rest − g_T| grows with V_c, so any bound on V_c serves.
-        let dv = shell(g.s, g.l, g.r).min((self.clusters.set(i, j, k, l) - g.v).max(0.0));
+        let dv = shell(g.s, g.l, g.r).min((g.cluster - g.v).max(0.0));
         let e = if g.v + dv > 0.0 { dv * far / (g.v + dv) } else { far };
         let pbar = (g_t - self.com).norm();
         // The centroid lies at depth ≥ width/4 in C_D (Minkowski–Radon): a second upper bound.
@@ -285,11 +285,19 @@ impl Prep {
             .map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm())
             .fold(0.0, f64::max)
             + g.r;
-        let (lo, hi) = (pbar - e, (pbar + e).min(radon));
-        let (lo, hi) = match frames.then(|| self.radon_frames(t, l)).flatten() {
+        (pbar - e, (pbar + e).min(radon))
+    }
+
+    /// `range` narrowed by the tighter but dearer [`Self::radon_frames`].
+    fn with_frames(&self, t: &TripleGeo, l: usize, (lo, hi): (f64, f64)) -> (f64, f64) {
+        match self.radon_frames(t, l) {
             Some((d, u)) => (lo.max(d), hi.min(u)),
             None => (lo, hi),
-        };
+        }
+    }
+
+    /// A distance range widened against rounding.
+    fn widened(&self, (lo, hi): (f64, f64)) -> (f64, f64) {
         (self.down_len(lo), self.up_len(hi))
     }
 }
@@ -307,7 +315,7 @@ impl Bound for VolumeBound<'_> {
         (self.0.volume_triple(&t), t)
     }
     fn set(&self, t: &TripleGeo, l: usize, _: f64) -> f64 {
-        self.0.volume_set(t, l, &self.0.tetra(t, l))
+        self.0.volume_set(&self.0.tetra(t, l))
     }
 }
 
@@ -323,12 +331,14 @@ impl Bound for DistanceBound<'_> {
         (f64::INFINITY, self.0.triple_geo(i, j, k))
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
-        let g = self.0.tetra(t, l);
-        let hi = self.0.centroid_distance_range(t, l, &g, false).1;
+        let p = self.0;
+        let g = p.tetra(t, l);
+        let range = p.centroid_distance_range(t, l, &g);
+        let hi = p.widened(range).1;
         if hi < threshold {
             return hi;
         }
-        self.0.centroid_distance_range(t, l, &g, true).1
+        p.widened(p.with_frames(t, l, range)).1
     }
 }
 
@@ -347,20 +357,22 @@ impl Bound for NearBound<'_> {
         (0.0, self.prep.triple_geo(i, j, k))
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
-        let g = self.prep.tetra(t, l);
-        let near = |frames| {
-            let lo = self.prep.centroid_distance_range(t, l, &g, frames).0;
+        let p = self.prep;
+        let g = p.tetra(t, l);
+        let near = |range| {
+            let lo = p.widened(range).0;
             if lo < self.length_tol {
                 0.0
             } else {
                 -lo
             }
         };
-        let b = near(false);
+        let range = p.centroid_distance_range(t, l, &g);
+        let b = near(range);
         if b < threshold {
             return b;
         }
-        near(true)
+        near(p.with_frames(t, l, range))
     }
 }
 
@@ -406,16 +418,19 @@ impl Bound for QualityBound<'_> {
         (self.q2_bound(self.prep.volume_triple(&t)), t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
-        let g = self.prep.tetra(t, l);
-        let q2 = self.q2_bound(self.prep.volume_set(t, l, &g));
+        let p = self.prep;
+        let g = p.tetra(t, l);
+        let q2 = self.q2_bound(p.volume_set(&g));
         // q1 ≤ q1_at_least(0): each refinement only when the looser bound still beats the threshold
-        let mut q = q2 * self.q1_at_least(0.0);
-        for frames in [false, true] {
-            if q == 0.0 || q < threshold {
-                return q;
-            }
-            q = q2 * self.q1_at_least(self.prep.centroid_distance_range(t, l, &g, frames).0);
+        let q = q2 * self.q1_at_least(0.0);
+        if q == 0.0 || q < threshold {
+            return q;
         }
-        q
+        let range = p.centroid_distance_range(t, l, &g);
+        let q = q2 * self.q1_at_least(p.widened(range).0);
+        if q == 0.0 || q < threshold {
+            return q;
+        }
+        q2 * self.q1_at_least(p.widened(p.with_frames(t, l, range)).0)
     }
 }

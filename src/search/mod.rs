@@ -18,12 +18,14 @@ pub(crate) mod bounds;
 mod clusters;
 pub(crate) mod stream;
 
-use crate::core::tolerance::QUALITY_GRID;
+use crate::core::tolerance::{HULL_BOUND_WIDENING, QUALITY_GRID, REL_MARGIN};
 use crate::core::FaceSet;
 use crate::orientation::{passes_delta, ForceDirections};
 use crate::plan::{Planner, ValidSet};
 use crate::position::PositionSolver;
-use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape};
+use crate::quality::{
+    centroid_distance, faces_hull, inradius, GrowScratch, GrowingHull, Normalizers, Quality, SetShape, R_E_MAX,
+};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -48,6 +50,9 @@ pub struct SearchCounts {
     pub bounded: u64,
     /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
     pub hulls: u64,
+    /// Hulls grown from the hull of a set's first three faces (shared by the sets of that triple):
+    /// the last search's filter before the exact hull.
+    pub grown_hulls: u64,
     /// Sets whose orientation test, force directions and position LP ran (each set at most once).
     pub position_tests: u64,
     /// Valid sets among the position tests.
@@ -169,26 +174,49 @@ impl Evaluator<'_, '_> {
     }
 
     fn valid(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
+        self.valid_gated(solver, set, |_| true)
+    }
+
+    /// [`Self::valid`], except that a set whose force directions `gate` refuses is not valid for the
+    /// caller and goes no further (no LP; not counted as a position test, never cached).
+    fn valid_gated(
+        &self,
+        solver: &mut PositionSolver,
+        set: &FaceSet,
+        gate: impl FnOnce(&ForceDirections) -> bool,
+    ) -> Option<ForceDirections> {
         if let Some(v) = self.validity.read().expect("validity cache").get(set) {
-            return *v;
+            return v.filter(gate);
+        }
+        let n = set.map(|i| self.planner.normals()[i as usize]);
+        if !passes_delta(&n, &self.planner.friction) {
+            self.tests.fetch_add(1, Ordering::Relaxed);
+            self.remember(set, None);
+            return None;
+        }
+        let mut refused = false;
+        let v = self.planner.position_gated(solver, set, |d| {
+            refused = !gate(d);
+            !refused
+        });
+        if refused {
+            return None;
         }
         self.tests.fetch_add(1, Ordering::Relaxed);
-        let n = set.map(|i| self.planner.normals()[i as usize]);
-        let v = if passes_delta(&n, &self.planner.friction) {
-            self.planner.position_of(solver, set)
-        } else {
-            None
-        };
         if v.is_some() {
             self.valid.fetch_add(1, Ordering::Relaxed);
         }
+        self.remember(set, v);
+        v
+    }
+
+    fn remember(&self, set: &FaceSet, v: Option<ForceDirections>) {
         if self.keep.load(Ordering::Relaxed) {
             let mut cache = self.validity.write().expect("validity cache");
             if cache.len() < HULL_CACHE {
                 cache.insert(*set, v);
             }
         }
-        v
     }
 
     fn counts(&self, counts: &mut SearchCounts) {
@@ -207,11 +235,24 @@ fn scan<B: Bound, T: Send>(
     stage: Stage,
     floor: &Cell<f64>,
     eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
+    apply: impl FnMut(&Entry, T),
+) -> Result<(), Stopped> {
+    scan_batches(stream, ctl, stage, floor, usize::MAX, eval, apply)
+}
+
+/// [`scan`] over at most `batches` of the stream's batches.
+fn scan_batches<B: Bound, T: Send>(
+    stream: &mut Stream<'_, B>,
+    ctl: &Control<'_>,
+    stage: Stage,
+    floor: &Cell<f64>,
+    batches: usize,
+    eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
     mut apply: impl FnMut(&Entry, T),
 ) -> Result<(), Stopped> {
     let stop = ctl.stop;
     let mut evaluated = 0u64;
-    loop {
+    for _ in 0..batches {
         let batch = stream.next_batch(floor.get(), stop)?;
         if batch.is_empty() {
             return Ok(());
@@ -254,6 +295,7 @@ fn scan<B: Bound, T: Send>(
             };
         }
     }
+    Ok(())
 }
 
 /// Which of the four searches is running.
@@ -418,22 +460,31 @@ fn find_normalizers(
     }))
 }
 
-/// The set's exact quality, or `None` when it is not valid or its Q is surely below `floor` (q1 and
-/// q2 exact from the hull, q3 at most its bound, before the force directions and the LP).
+/// The set's exact quality, or `None` when it is not valid or its Q is surely below `floor`: q1 and
+/// q2 exact from the hull (or at most `q12`, when the caller bounded them already) with q3 at most
+/// its bound, then q3 exact from the force directions, all before the position LP.
 fn exact_quality(
     ev: &Evaluator<'_, '_>,
     quality: &QualityBound<'_>,
     solver: &mut PositionSolver,
     set: &FaceSet,
     floor: f64,
+    q12: Option<f64>,
 ) -> Option<(ValidSet, Quality)> {
     let norm = &quality.norm;
-    let (v, g) = ev.hull(set);
-    let q12 = quality.q1_at_least(ev.dc(&g)) * if norm.v_max > 0.0 { v / norm.v_max } else { 0.0 };
+    let q12_of = |(v, g): (f64, crate::geom::Vec3)| {
+        quality.q1_at_least(ev.dc(&g)) * if norm.v_max > 0.0 { v / norm.v_max } else { 0.0 }
+    };
+    let mut hull = None;
+    let q12 = match q12 {
+        Some(q) => q,
+        None => q12_of(*hull.insert(ev.hull(set))),
+    };
     if q12 * Q3_MAX < floor {
         return None;
     }
-    let d = ev.valid(solver, set)?;
+    let d = ev.valid_gated(solver, set, |d| q12 * inradius(&d.forces) / R_E_MAX >= floor)?;
+    let (v, g) = hull.unwrap_or_else(|| ev.hull(set));
     let shape = SetShape {
         hull_volume: v,
         hull_centroid: g,
@@ -452,6 +503,21 @@ fn exact_quality(
 
 /// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
 pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
+    best_sets_warmed(planner, top, ctl, WARM_UP)
+}
+
+/// Best-first batches of the last search before its sweep: the first raises the floor within a few
+/// dozen sets, the second brings it near its final value on the slow pybullet objects (a sweep from
+/// a low floor sent twice the sets to the exact tests).
+const WARM_UP: [usize; 2] = [1024, 1 << 16];
+
+/// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweep does the work).
+fn best_sets_warmed(
+    planner: &Planner<'_>,
+    top: usize,
+    ctl: &Control<'_>,
+    warm_up: [usize; 2],
+) -> Result<SearchOutcome, Interrupted> {
     let prep = prep_of(planner);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
@@ -464,41 +530,175 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
         });
     };
 
-    // 4. The top N by Q; nothing asks for its hulls and verdicts again.
+    // 4. The top N by Q; nothing asks for its hulls and verdicts again. The first batch goes best
+    // first, which raises the floor fast; the rest is swept once in the tree's order.
     let quality = QualityBound { prep: &prep, norm };
     ev.keep.store(false, Ordering::Relaxed);
     let floor = Cell::new(0.0);
-    let mut best: Vec<(i64, ValidSet, Quality)> = Vec::with_capacity(top + 1);
-    let mut s = Stream::new(&prep, &quality, K_QUALITY.max(top), true);
+    let best = std::cell::RefCell::new(TopSets::new(top));
+    let mut s = Stream::new(&prep, &quality, warm_up[0].max(top), true);
+    let grown = AtomicU64::new(0);
     if top > 0 {
-        scan(
-            &mut s,
-            ctl,
-            Stage::TopSets,
-            &floor,
-            |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f),
-            |_, r| {
-                let Some((v, q)) = r else { return };
-                let key = crate::plan::quality_key(q.q);
-                let pos = best.partition_point(|(k, b, _)| ranks_before((*k, &b.faces), (key, &v.faces)));
-                if pos < top {
-                    best.insert(pos, (key, v, q));
-                    best.truncate(top);
-                    if best.len() == top {
-                        // a set whose bound is below this cannot reach the N-th key
-                        floor.set(best[top - 1].2.q - QUALITY_GRID);
+        let add = |found: Option<(ValidSet, Quality)>| {
+            if let Some((v, q)) = found {
+                if let Some(f) = best.borrow_mut().insert(v, q) {
+                    floor.set(f);
+                }
+            }
+        };
+        for k in warm_up.map(|k| k.max(top)) {
+            s.set_batch(k);
+            scan_batches(
+                &mut s,
+                ctl,
+                Stage::TopSets,
+                &floor,
+                1,
+                |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f, None),
+                |_, r| add(r),
+            )?;
+        }
+        let filter = GrowFilter::new(planner, &quality);
+        s.sweep(
+            floor.get(),
+            ctl.stop,
+            || (Sweeper::default(), TopSets::new(top)),
+            |(w, best), e, f| {
+                let found = filter.quality(&ev, w, &e.set, f);
+                found.and_then(|(v, q)| best.insert(v, q)).unwrap_or(f64::NEG_INFINITY)
+            },
+            |walks, stats| {
+                for (w, found) in walks {
+                    grown.fetch_add(w.grown, Ordering::Relaxed);
+                    for (_, v, q) in found.best {
+                        add(Some((v, q)));
                     }
                 }
+                report_sweep(ctl, stats, &ev);
+                floor.get()
             },
         )?;
     }
     counts.add_stream(&s.stats);
     ev.counts(&mut counts);
+    counts.grown_hulls = grown.load(Ordering::Relaxed);
     Ok(SearchOutcome {
-        ranked: best.into_iter().map(|(_, v, q)| (v, q)).collect(),
+        ranked: best.into_inner().best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),
         counts,
     })
+}
+
+/// The best `top` valid sets met so far, in the ranking's order, with their Q keys.
+struct TopSets {
+    top: usize,
+    best: Vec<(i64, ValidSet, Quality)>,
+}
+
+impl TopSets {
+    fn new(top: usize) -> TopSets {
+        TopSets {
+            top,
+            best: Vec::with_capacity(top + 1),
+        }
+    }
+
+    /// Adds a valid set; once `top` are known, the floor below which a bound cannot reach the N-th key.
+    fn insert(&mut self, v: ValidSet, q: Quality) -> Option<f64> {
+        let key = crate::plan::quality_key(q.q);
+        let pos = self
+            .best
+            .partition_point(|(k, b, _)| ranks_before((*k, &b.faces), (key, &v.faces)));
+        if pos < self.top {
+            self.best.insert(pos, (key, v, q));
+            self.best.truncate(self.top);
+        }
+        (self.top > 0 && self.best.len() == self.top).then(|| self.best[self.top - 1].2.q - QUALITY_GRID)
+    }
+}
+
+/// What the sets of one triple share in a walk of a sweep: its faces' hull, and the scratch space.
+#[derive(Default)]
+struct Sweeper {
+    solver: PositionSolver,
+    /// The current triple and its faces' hull (`None`: flat).
+    triple: Option<([u32; 3], Option<GrowingHull>)>,
+    scratch: GrowScratch,
+    /// Hulls grown so far.
+    grown: u64,
+}
+
+/// Progress of a sweep (it reports between blocks of first faces).
+fn report_sweep(ctl: &Control<'_>, stats: &StreamStats, ev: &Evaluator<'_, '_>) {
+    if let Some(report) = ctl.progress {
+        report(&Status {
+            stage: Stage::TopSets,
+            passes: stats.passes + 1,
+            bounded: stats.bounded,
+            evaluated: ev.hulls.load(Ordering::Relaxed),
+        });
+    }
+}
+
+/// The sweep's filter: a set's V_c and d_c from its hull grown from its first three faces' hull
+/// (shared by the ~10–50 sets of a triple that reach the sweep), with margins for the rounding in
+/// which that hull differs from the exact one, before the exact hull (three times dearer) is built.
+struct GrowFilter<'p, 'a> {
+    planner: &'p Planner<'a>,
+    quality: &'p QualityBound<'p>,
+    /// diagonal³ and diagonal⁴ of the object's bounding box, for the margins.
+    d3: f64,
+    d4: f64,
+}
+
+impl<'p, 'a> GrowFilter<'p, 'a> {
+    fn new(planner: &'p Planner<'a>, quality: &'p QualityBound<'p>) -> Self {
+        let d = planner.object.mass.bbox_diagonal;
+        GrowFilter {
+            planner,
+            quality,
+            d3: d.powi(3),
+            d4: d.powi(4),
+        }
+    }
+
+    /// [`exact_quality`] of a set met by the sweep, with q1·q2 bounded from its grown hull first.
+    fn quality(
+        &self,
+        ev: &Evaluator<'_, '_>,
+        w: &mut Sweeper,
+        set: &FaceSet,
+        floor: f64,
+    ) -> Option<(ValidSet, Quality)> {
+        let q12 = self.q12_bound(w, set);
+        exact_quality(ev, self.quality, &mut w.solver, set, floor, q12)
+    }
+
+    /// A bound on the set's q1·q2 from its grown hull with margins (`None` where that hull is flat or
+    /// failed: the exact hull decides). Rounding moves a volume by far less than
+    /// [`HULL_BOUND_WIDENING`] of it plus [`REL_MARGIN`]·diagonal³, and the centroid by far less than
+    /// [`REL_MARGIN`]·diagonal⁴/V.
+    fn q12_bound(&self, w: &mut Sweeper, set: &FaceSet) -> Option<f64> {
+        let planner = self.planner;
+        let faces = &planner.object.faces;
+        let key = [set[0], set[1], set[2]];
+        if w.triple.as_ref().is_none_or(|(t, _)| *t != key) {
+            let hull = GrowingHull::new(&key.map(|i| &faces[i as usize].vertices[..]));
+            w.triple = Some((key, hull));
+        }
+        let Some((_, Some(hull))) = &w.triple else {
+            return None;
+        };
+        let (v, g) = hull.with(&faces[set[3] as usize].vertices, &mut w.scratch)?;
+        w.grown += 1;
+        let norm = &self.quality.norm;
+        if !(v > 0.0) || !(norm.v_max > 0.0) {
+            return None;
+        }
+        let v_hi = v * (1.0 + HULL_BOUND_WIDENING) + REL_MARGIN * self.d3;
+        let d_lo = (g - planner.frame.center_of_mass).norm() - REL_MARGIN * self.d4 / v;
+        Some(self.quality.q1_at_least(d_lo.max(0.0)) * (v_hi / norm.v_max).min(1.0))
+    }
 }
 
 /// Whether the ranking puts (key `a.0`, faces `a.1`) before `b`: a higher Q key, then smaller faces.
@@ -529,26 +729,37 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
     };
     ev.keep.store(false, Ordering::Relaxed);
     let quality = QualityBound { prep: &prep, norm };
-    let Some((_, q)) = exact_quality(&ev, &quality, &mut PositionSolver::new(), set, f64::NEG_INFINITY) else {
+    let Some((_, q)) = exact_quality(&ev, &quality, &mut PositionSolver::new(), set, f64::NEG_INFINITY, None) else {
         return Ok(None);
     };
     let key = crate::plan::quality_key(q.q);
-    // a set below this floor has a lower key
-    let floor = Cell::new(q.q - QUALITY_GRID);
+    // a set below this floor has a lower key; the floor is known, so one sweep does it all
+    let floor = q.q - QUALITY_GRID;
     let mut before = 0u64;
     let mut s = Stream::new(&prep, &quality, K_QUALITY, true);
-    scan(
-        &mut s,
-        ctl,
-        Stage::TopSets,
-        &floor,
-        |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f).map(|(_, q)| crate::plan::quality_key(q.q)),
-        |e, k| {
-            if k.is_some_and(|k| ranks_before((k, &e.set), (key, set))) {
-                before += 1;
+    let filter = GrowFilter::new(planner, &quality);
+    let grown = AtomicU64::new(0);
+    s.sweep(
+        floor,
+        ctl.stop,
+        || (Sweeper::default(), 0u64),
+        |(w, n), e, f| {
+            let found = filter.quality(&ev, w, &e.set, f);
+            if found.is_some_and(|(_, q)| ranks_before((crate::plan::quality_key(q.q), &e.set), (key, set))) {
+                *n += 1;
             }
+            f64::NEG_INFINITY
+        },
+        |walks, stats| {
+            for (w, n) in walks {
+                grown.fetch_add(w.grown, Ordering::Relaxed);
+                before += n;
+            }
+            report_sweep(ctl, stats, &ev);
+            floor
         },
     )?;
+    counts.grown_hulls = grown.load(Ordering::Relaxed);
     counts.add_stream(&s.stats);
     ev.counts(&mut counts);
     Ok(Some(SetRank {
@@ -689,6 +900,34 @@ mod tests {
                 rank_of(&planner, &invalid, &Control::default()).unwrap().is_none(),
                 "{name} {invalid:?}"
             );
+        }
+    }
+
+    /// With warm-up batches of the top N only, the sweep finds nearly every set: the result must
+    /// still be the exhaustive top N, ties and all, and so must `rank_of`'s ranks.
+    #[test]
+    fn the_sweep_from_a_low_floor_finds_the_exhaustive_top_sets() {
+        for (name, mu) in [
+            ("tetrakis_hexahedron.obj", 0.36),
+            ("l_bracket.obj", 0.2),
+            ("plate_with_hole.obj", 0.8),
+            ("icosphere_1.obj", 0.36),
+        ] {
+            let obj = object(name);
+            let planner = planner_at(&obj, mu);
+            let exhaustive = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), 10);
+            let swept = best_sets_warmed(&planner, 10, &Control::default(), [1, 1]).unwrap();
+            assert!(swept.counts.grown_hulls > 0, "{name}: the sweep ran");
+            let got: Vec<_> = swept
+                .ranked
+                .iter()
+                .map(|(v, q)| (v.faces.map(|f| f as usize), q.q, q.q1, q.q2, q.q3))
+                .collect();
+            let want: Vec<_> = exhaustive
+                .iter()
+                .map(|s| (s.faces, s.quality, s.q1, s.q2, s.q3))
+                .collect();
+            assert_eq!(got, want, "{name} μ {mu}");
         }
     }
 

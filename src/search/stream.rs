@@ -104,6 +104,11 @@ impl<'a, B: Bound> Stream<'a, B> {
         }
     }
 
+    /// Sets the size of the next batches.
+    pub fn set_batch(&mut self, k: usize) {
+        self.k = k.max(1);
+    }
+
     /// The next at most `k` entries after the last one handed out whose bound is ≥ `floor`, best
     /// first; empty once no such set is left. Calls after the first take [`K_MAX`]: a search that
     /// needs more than one batch usually needs many, and each pass walks every set above the floor
@@ -129,10 +134,19 @@ impl<'a, B: Bound> Stream<'a, B> {
                 .map(|&i| {
                     let mut heap = BinaryHeap::new();
                     let mut stats = StreamStats::default();
-                    if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
+                    let done = self.walk(i, cursor, block_floor, stop, &mut stats, |e, _| {
+                        heap.push(Reverse(e));
+                        if heap.len() > k {
+                            heap.pop();
+                        }
+                        if heap.len() == k {
+                            heap.peek().expect("full heap").0.ub
+                        } else {
+                            f64::NEG_INFINITY
+                        }
+                    });
+                    if !done {
                         stopped.store(true, AtomicOrdering::Relaxed);
-                    } else {
-                        self.walk(i, k, cursor, block_floor, &mut heap, &mut stats);
                     }
                     (heap.into_iter().map(|Reverse(e)| e).collect(), stats)
                 })
@@ -155,20 +169,71 @@ impl<'a, B: Bound> Stream<'a, B> {
         // Fewer than k leaves means no heap ever filled, so nothing was cut but by `floor`.
         self.exhausted = all.len() < k;
         self.cursor = all.last().copied().or(self.cursor);
-        self.k = K_MAX;
+        self.k = self.k.max(K_MAX);
         Ok(all)
     }
 
-    /// One first face's subtree: pushes its leaves that beat its own threshold into `heap`.
+    /// Every remaining set (after the last one handed out) whose bound reaches the floor, each given
+    /// once to `leaf` as the walk meets it, in the tree's order: no batches, no sorting, no second
+    /// walk. For a search whose floor has settled, where the order of the rest saves no work, and
+    /// where the sets of one triple come one after another (`leaf` may reuse what they share).
+    ///
+    /// First faces go in blocks of [`BLOCK`], walked in parallel, each with its own state from
+    /// `state`; a walk cuts with the floor its block started with, raised to what `leaf` returns
+    /// (from what the walk found itself), and after each block `merge` takes the walks' states in
+    /// first-face order and returns the new floor. So what a sweep does and reports does not depend
+    /// on scheduling.
+    pub fn sweep<S: Send>(
+        &mut self,
+        floor: f64,
+        stop: Option<&AtomicBool>,
+        state: impl Fn() -> S + Sync,
+        leaf: impl Fn(&mut S, &Entry, f64) -> f64 + Sync,
+        mut merge: impl FnMut(Vec<S>, &StreamStats) -> f64,
+    ) -> Result<(), Stopped> {
+        if self.exhausted {
+            return Ok(());
+        }
+        let cursor = self.cursor;
+        let mut floor = floor;
+        let firsts: Vec<usize> = (0..self.prep.n.saturating_sub(3)).collect();
+        for block in firsts.chunks(BLOCK) {
+            let walks: Vec<Option<(S, StreamStats)>> = block
+                .par_iter()
+                .with_max_len(1)
+                .map(|&i| {
+                    let mut s = state();
+                    let mut stats = StreamStats::default();
+                    let done = self.walk(i, cursor, floor, stop, &mut stats, |e, threshold| {
+                        leaf(&mut s, &e, threshold)
+                    });
+                    done.then_some((s, stats))
+                })
+                .collect();
+            let mut states = Vec::with_capacity(walks.len());
+            for walk in walks {
+                let (s, stats) = walk.ok_or(Stopped)?;
+                self.stats.add(&stats);
+                states.push(s);
+            }
+            floor = floor.max(merge(states, &self.stats));
+        }
+        self.stats.passes += 1;
+        self.exhausted = true;
+        Ok(())
+    }
+
+    /// One first face's subtree: gives each leaf that beats the threshold (the floor, raised to what
+    /// `sink` returns) to `sink` with that threshold. `false` when `stop` was set (checked per triple).
     fn walk(
         &self,
         i: usize,
-        k: usize,
         cursor: Option<Entry>,
         floor: f64,
-        heap: &mut BinaryHeap<Reverse<Entry>>,
+        stop: Option<&AtomicBool>,
         stats: &mut StreamStats,
-    ) {
+        mut sink: impl FnMut(Entry, f64) -> f64,
+    ) -> bool {
         let (p, n) = (self.prep, self.prep.n);
         let s32 = p.sin_alpha32;
         let mut threshold = floor;
@@ -181,6 +246,9 @@ impl<'a, B: Bound> Stream<'a, B> {
                 continue;
             }
             for kk in j + 1..n - 1 {
+                if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
+                    return false;
+                }
                 let (tb, t) = self.bound.triple(i, j, kk);
                 let tb = tb.min(pb);
                 if tb < threshold {
@@ -217,16 +285,11 @@ impl<'a, B: Bound> Stream<'a, B> {
                     if cursor.is_some_and(|c| e >= c) {
                         continue; // handed out by an earlier pass
                     }
-                    heap.push(Reverse(e));
-                    if heap.len() > k {
-                        heap.pop();
-                    }
-                    if heap.len() == k {
-                        threshold = threshold.max(heap.peek().expect("full heap").0.ub);
-                    }
+                    threshold = threshold.max(sink(e, threshold));
                 }
             }
         }
+        true
     }
 }
 
