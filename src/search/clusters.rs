@@ -13,7 +13,7 @@
 use crate::core::tolerance::{HULL_BOUND_WIDENING, REL_MARGIN};
 use crate::faces::Face;
 use crate::geom::Vec3;
-use crate::quality::faces_hull;
+use crate::quality::{faces_hull, GrowScratch, GrowingHull};
 use rayon::prelude::*;
 
 /// Clusters at most: the table has `MAX_CLUSTERS⁴` entries (42 MB) and C(m + 3, 4) hulls (249 900).
@@ -45,33 +45,44 @@ impl ClusterVolumes {
             p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z)));
             p.dedup();
         }
-        let mut quads = Vec::new();
+        // Per triple of clusters a ≤ b ≤ c, its hull grown by each fourth cluster d ≥ c (a third of
+        // the cost of a hull from scratch; the table's widening covers the rounding in which a grown
+        // hull differs from the exact one).
+        let mut triples = Vec::new();
         for a in 0..m {
             for b in a..m {
                 for c in b..m {
-                    for d in c..m {
-                        quads.push([a, b, c, d]);
-                    }
+                    triples.push([a, b, c]);
                 }
             }
         }
         let slack = REL_MARGIN * diagonal.powi(3);
-        let volumes: Vec<f64> = quads
+        let widen = |v: f64| v.max(0.0) * (1.0 + HULL_BOUND_WIDENING) + slack;
+        let per_triple: Vec<Vec<([usize; 4], f64)>> = triples
             .par_iter()
-            .map(|q| {
-                let pts = q.map(|c| &points[c][..]);
-                if pts.iter().any(|p| p.is_empty()) {
-                    0.0
-                } else {
-                    faces_hull(pts).0.max(0.0) * (1.0 + HULL_BOUND_WIDENING) + slack
-                }
+            .map(|&[a, b, c]| {
+                let grown = GrowingHull::new(&[&points[a][..], &points[b][..], &points[c][..]]);
+                let mut scratch = GrowScratch::default();
+                (c..m)
+                    .map(|d| {
+                        let quad = [a, b, c, d];
+                        let pts = quad.map(|c| &points[c][..]);
+                        let v = if pts.iter().any(|p| p.is_empty()) {
+                            0.0
+                        } else {
+                            let fast = grown.as_ref().and_then(|g| g.with(pts[3], &mut scratch));
+                            widen(fast.map_or_else(|| faces_hull(pts).0, |(v, _)| v))
+                        };
+                        (quad, v)
+                    })
+                    .collect()
             })
             .collect();
         let mut set = vec![0.0f64; m * m * m * m];
-        for (q, &v) in quads.iter().zip(&volumes) {
+        for (q, v) in per_triple.iter().flatten() {
             for p in PERMUTATIONS {
                 let [a, b, c, d] = p.map(|i| q[i]);
-                set[((a * m + b) * m + c) * m + d] = v;
+                set[((a * m + b) * m + c) * m + d] = *v;
             }
         }
         let triple: Vec<f64> = set.chunks(m).map(|r| r.iter().cloned().fold(0.0, f64::max)).collect();

@@ -129,7 +129,11 @@ struct Evaluator<'p, 'a> {
     hull_cache: RwLock<HashMap<FaceSet, (f64, crate::geom::Vec3)>>,
     keep: AtomicBool,
     length_tol: f64,
+    /// diagonal³ and diagonal⁴ of the object's bounding box, for the grown hulls' margins.
+    d3: f64,
+    d4: f64,
     hulls: AtomicU64,
+    grown: AtomicU64,
     tests: AtomicU64,
     valid: AtomicU64,
 }
@@ -142,7 +146,10 @@ impl Evaluator<'_, '_> {
             hull_cache: RwLock::new(HashMap::new()),
             keep: AtomicBool::new(true),
             length_tol: planner.length_tolerance(),
+            d3: planner.object.mass.bbox_diagonal.powi(3),
+            d4: planner.object.mass.bbox_diagonal.powi(4),
             hulls: AtomicU64::new(0),
+            grown: AtomicU64::new(0),
             tests: AtomicU64::new(0),
             valid: AtomicU64::new(0),
         }
@@ -219,8 +226,39 @@ impl Evaluator<'_, '_> {
         }
     }
 
+    /// V_c and the hull centroid of `set` up to rounding, from the hull of its first three faces
+    /// (kept in `w` for the next sets of the same triple: a sweep meets them one after another), at a
+    /// third of an exact hull's cost. `None` where that hull is flat or the fast insertion failed.
+    fn grown_hull(&self, w: &mut Sweeper, set: &FaceSet) -> Option<(f64, crate::geom::Vec3)> {
+        let faces = &self.planner.object.faces;
+        let key = [set[0], set[1], set[2]];
+        if w.triple.as_ref().is_none_or(|(t, _)| *t != key) {
+            let hull = GrowingHull::new(&key.map(|i| &faces[i as usize].vertices[..]));
+            w.triple = Some((key, hull));
+        }
+        let Some((_, Some(hull))) = &w.triple else {
+            return None;
+        };
+        self.grown.fetch_add(1, Ordering::Relaxed);
+        hull.with(&faces[set[3] as usize].vertices, &mut w.scratch)
+            .filter(|(v, _)| *v > 0.0)
+    }
+
+    /// At least the exact V_c of a set whose grown hull has volume `v`: rounding moves a volume by far
+    /// less than [`HULL_BOUND_WIDENING`] of it plus [`REL_MARGIN`]·diagonal³.
+    fn volume_at_most(&self, v: f64) -> f64 {
+        v * (1.0 + HULL_BOUND_WIDENING) + REL_MARGIN * self.d3
+    }
+
+    /// At most the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`: rounding
+    /// moves the centroid by far less than [`REL_MARGIN`]·diagonal⁴/V.
+    fn distance_at_least(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
+        ((g - self.planner.frame.center_of_mass).norm() - REL_MARGIN * self.d4 / v).max(0.0)
+    }
+
     fn counts(&self, counts: &mut SearchCounts) {
         counts.hulls = self.hulls.load(Ordering::Relaxed);
+        counts.grown_hulls = self.grown.load(Ordering::Relaxed);
         counts.position_tests = self.tests.load(Ordering::Relaxed);
         counts.valid_seen = self.valid.load(Ordering::Relaxed);
     }
@@ -375,15 +413,16 @@ fn find_normalizers(
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
 
-    // 1. V_cmax.
+    // 1. V_cmax: a best-first batch, then a sweep with grown hulls before the exact ones.
     let v_star = Cell::new(0.0);
     let volume = VolumeBound(prep);
     let mut s = Stream::new(prep, &volume, K_VOLUME, true);
-    scan(
+    scan_batches(
         &mut s,
         ctl,
         Stage::VolumeMax,
         &v_star,
+        1,
         |solver, e, f| {
             let (v, g) = ev.hull(&e.set);
             (v, g, (v >= f).then(|| ev.valid(solver, &e.set).is_some()))
@@ -395,6 +434,32 @@ fn find_normalizers(
                     v_star.set(v);
                 }
             }
+        },
+    )?;
+    s.sweep(
+        v_star.get(),
+        ctl.stop,
+        || (Sweeper::default(), Vec::new()),
+        |(w, found), e, f| {
+            if ev.grown_hull(w, &e.set).is_some_and(|(v, _)| ev.volume_at_most(v) < f) {
+                return f64::NEG_INFINITY;
+            }
+            let (v, g) = ev.hull(&e.set);
+            if v >= f && ev.valid(&mut w.solver, &e.set).is_some() {
+                found.push((v, g));
+                return v;
+            }
+            f64::NEG_INFINITY
+        },
+        |walks, stats| {
+            for (_, found) in walks {
+                for (v, g) in found {
+                    known.push((v, g));
+                    v_star.set(v_star.get().max(v));
+                }
+            }
+            report_sweep(ctl, Stage::VolumeMax, stats, ev);
+            v_star.get()
         },
     )?;
     counts.add_stream(&s.stats);
@@ -537,7 +602,6 @@ fn best_sets_warmed(
     let floor = Cell::new(0.0);
     let best = std::cell::RefCell::new(TopSets::new(top));
     let mut s = Stream::new(&prep, &quality, warm_up[0].max(top), true);
-    let grown = AtomicU64::new(0);
     if top > 0 {
         let add = |found: Option<(ValidSet, Quality)>| {
             if let Some((v, q)) = found {
@@ -558,30 +622,27 @@ fn best_sets_warmed(
                 |_, r| add(r),
             )?;
         }
-        let filter = GrowFilter::new(planner, &quality);
         s.sweep(
             floor.get(),
             ctl.stop,
             || (Sweeper::default(), TopSets::new(top)),
             |(w, best), e, f| {
-                let found = filter.quality(&ev, w, &e.set, f);
+                let found = swept_quality(&ev, &quality, w, &e.set, f);
                 found.and_then(|(v, q)| best.insert(v, q)).unwrap_or(f64::NEG_INFINITY)
             },
             |walks, stats| {
-                for (w, found) in walks {
-                    grown.fetch_add(w.grown, Ordering::Relaxed);
+                for (_, found) in walks {
                     for (_, v, q) in found.best {
                         add(Some((v, q)));
                     }
                 }
-                report_sweep(ctl, stats, &ev);
+                report_sweep(ctl, Stage::TopSets, stats, &ev);
                 floor.get()
             },
         )?;
     }
     counts.add_stream(&s.stats);
     ev.counts(&mut counts);
-    counts.grown_hulls = grown.load(Ordering::Relaxed);
     Ok(SearchOutcome {
         ranked: best.into_inner().best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),
@@ -624,15 +685,13 @@ struct Sweeper {
     /// The current triple and its faces' hull (`None`: flat).
     triple: Option<([u32; 3], Option<GrowingHull>)>,
     scratch: GrowScratch,
-    /// Hulls grown so far.
-    grown: u64,
 }
 
 /// Progress of a sweep (it reports between blocks of first faces).
-fn report_sweep(ctl: &Control<'_>, stats: &StreamStats, ev: &Evaluator<'_, '_>) {
+fn report_sweep(ctl: &Control<'_>, stage: Stage, stats: &StreamStats, ev: &Evaluator<'_, '_>) {
     if let Some(report) = ctl.progress {
         report(&Status {
-            stage: Stage::TopSets,
+            stage,
             passes: stats.passes + 1,
             bounded: stats.bounded,
             evaluated: ev.hulls.load(Ordering::Relaxed),
@@ -640,65 +699,20 @@ fn report_sweep(ctl: &Control<'_>, stats: &StreamStats, ev: &Evaluator<'_, '_>) 
     }
 }
 
-/// The sweep's filter: a set's V_c and d_c from its hull grown from its first three faces' hull
-/// (shared by the ~10–50 sets of a triple that reach the sweep), with margins for the rounding in
-/// which that hull differs from the exact one, before the exact hull (three times dearer) is built.
-struct GrowFilter<'p, 'a> {
-    planner: &'p Planner<'a>,
-    quality: &'p QualityBound<'p>,
-    /// diagonal³ and diagonal⁴ of the object's bounding box, for the margins.
-    d3: f64,
-    d4: f64,
-}
-
-impl<'p, 'a> GrowFilter<'p, 'a> {
-    fn new(planner: &'p Planner<'a>, quality: &'p QualityBound<'p>) -> Self {
-        let d = planner.object.mass.bbox_diagonal;
-        GrowFilter {
-            planner,
-            quality,
-            d3: d.powi(3),
-            d4: d.powi(4),
-        }
-    }
-
-    /// [`exact_quality`] of a set met by the sweep, with q1·q2 bounded from its grown hull first.
-    fn quality(
-        &self,
-        ev: &Evaluator<'_, '_>,
-        w: &mut Sweeper,
-        set: &FaceSet,
-        floor: f64,
-    ) -> Option<(ValidSet, Quality)> {
-        let q12 = self.q12_bound(w, set);
-        exact_quality(ev, self.quality, &mut w.solver, set, floor, q12)
-    }
-
-    /// A bound on the set's q1·q2 from its grown hull with margins (`None` where that hull is flat or
-    /// failed: the exact hull decides). Rounding moves a volume by far less than
-    /// [`HULL_BOUND_WIDENING`] of it plus [`REL_MARGIN`]·diagonal³, and the centroid by far less than
-    /// [`REL_MARGIN`]·diagonal⁴/V.
-    fn q12_bound(&self, w: &mut Sweeper, set: &FaceSet) -> Option<f64> {
-        let planner = self.planner;
-        let faces = &planner.object.faces;
-        let key = [set[0], set[1], set[2]];
-        if w.triple.as_ref().is_none_or(|(t, _)| *t != key) {
-            let hull = GrowingHull::new(&key.map(|i| &faces[i as usize].vertices[..]));
-            w.triple = Some((key, hull));
-        }
-        let Some((_, Some(hull))) = &w.triple else {
-            return None;
-        };
-        let (v, g) = hull.with(&faces[set[3] as usize].vertices, &mut w.scratch)?;
-        w.grown += 1;
-        let norm = &self.quality.norm;
-        if !(v > 0.0) || !(norm.v_max > 0.0) {
-            return None;
-        }
-        let v_hi = v * (1.0 + HULL_BOUND_WIDENING) + REL_MARGIN * self.d3;
-        let d_lo = (g - planner.frame.center_of_mass).norm() - REL_MARGIN * self.d4 / v;
-        Some(self.quality.q1_at_least(d_lo.max(0.0)) * (v_hi / norm.v_max).min(1.0))
-    }
+/// [`exact_quality`] of a set met by a sweep, with q1·q2 bounded from its grown hull first.
+fn swept_quality(
+    ev: &Evaluator<'_, '_>,
+    quality: &QualityBound<'_>,
+    w: &mut Sweeper,
+    set: &FaceSet,
+    floor: f64,
+) -> Option<(ValidSet, Quality)> {
+    let norm = &quality.norm;
+    let q12 = ev
+        .grown_hull(w, set)
+        .filter(|_| norm.v_max > 0.0)
+        .map(|(v, g)| quality.q1_at_least(ev.distance_at_least(v, &g)) * (ev.volume_at_most(v) / norm.v_max).min(1.0));
+    exact_quality(ev, quality, &mut w.solver, set, floor, q12)
 }
 
 /// Whether the ranking puts (key `a.0`, faces `a.1`) before `b`: a higher Q key, then smaller faces.
@@ -737,29 +751,23 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
     let floor = q.q - QUALITY_GRID;
     let mut before = 0u64;
     let mut s = Stream::new(&prep, &quality, K_QUALITY, true);
-    let filter = GrowFilter::new(planner, &quality);
-    let grown = AtomicU64::new(0);
     s.sweep(
         floor,
         ctl.stop,
         || (Sweeper::default(), 0u64),
         |(w, n), e, f| {
-            let found = filter.quality(&ev, w, &e.set, f);
+            let found = swept_quality(&ev, &quality, w, &e.set, f);
             if found.is_some_and(|(_, q)| ranks_before((crate::plan::quality_key(q.q), &e.set), (key, set))) {
                 *n += 1;
             }
             f64::NEG_INFINITY
         },
         |walks, stats| {
-            for (w, n) in walks {
-                grown.fetch_add(w.grown, Ordering::Relaxed);
-                before += n;
-            }
-            report_sweep(ctl, stats, &ev);
+            before += walks.iter().map(|(_, n)| n).sum::<u64>();
+            report_sweep(ctl, Stage::TopSets, stats, &ev);
             floor
         },
     )?;
-    counts.grown_hulls = grown.load(Ordering::Relaxed);
     counts.add_stream(&s.stats);
     ev.counts(&mut counts);
     Ok(Some(SetRank {
