@@ -980,28 +980,51 @@ impl TriMesh {
             .collect()
     }
 
-    /// The point nearest to `p` on the triangles whose inward normal is within [`SNAP_ANGLE`] of `inward`
-    /// (the real triangles of a face) when `p` is farther than `keep_within` from them; `p` itself
+    /// `p` put back on the real triangles of its face (those whose inward normal is within
+    /// [`SNAP_ANGLE`] of `inward`) when it is farther than `keep_within` from them; `p` itself
     /// otherwise, or when there are none. A planar face merges triangles that are only coplanar within
     /// the face tolerances (METHOD.md §3), so a point placed on the merged polygon can be off the real
-    /// surface by up to that tolerance; this puts it back on, and leaves points that are already close
-    /// (exactly planar faces, float32 rounding) as constructed.
-    pub fn snap_to_surface(&self, p: &Vec3, inward: &Vec3, keep_within: f64) -> Vec3 {
+    /// surface by up to that tolerance; points already close (exactly planar faces, float32 rounding)
+    /// stay as constructed. The point moves along `along` (the contact's force direction) onto the
+    /// nearest triangle it meets that way, which leaves the force's line, and so the grasp's
+    /// equilibrium, unchanged; only where no triangle is met does it go to the nearest point.
+    pub fn snap_to_surface(&self, p: &Vec3, inward: &Vec3, along: &Vec3, keep_within: f64) -> Vec3 {
         let cos = SNAP_ANGLE.cos();
-        let nearest = self
+        let face: Vec<[Vec3; 3]> = self
             .triangles
             .iter()
-            .filter_map(|t| {
-                let (a, b, c) = (self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]);
+            .map(|t| [self.vertices[t[0]], self.vertices[t[1]], self.vertices[t[2]]])
+            .filter(|[a, b, c]| {
                 let n = (c - a).cross(&(b - a)); // inward for an outward-wound triangle
-                (n.dot(inward) >= cos * n.norm() * inward.norm()).then(|| closest_on_triangle(p, &a, &b, &c))
+                n.dot(inward) >= cos * n.norm() * inward.norm()
             })
+            .collect();
+        let nearest = face
+            .iter()
+            .map(|[a, b, c]| closest_on_triangle(p, a, b, c))
             .min_by(|x, y| (x - p).norm_squared().total_cmp(&(y - p).norm_squared()))
             .unwrap_or(*p);
-        if (nearest - p).norm() > keep_within {
-            nearest
-        } else {
-            *p
+        if (nearest - p).norm() <= keep_within {
+            return *p;
+        }
+        // p + t·along on a triangle's plane, kept where it lies in that triangle (within rounding)
+        let on_line = face
+            .iter()
+            .filter_map(|[a, b, c]| {
+                let n = (c - a).cross(&(b - a));
+                let facing = n.dot(along);
+                if !(facing.abs() > 0.1 * n.norm() * along.norm()) {
+                    return None;
+                }
+                let t = n.dot(&(a - p)) / facing;
+                let q = p + along * t;
+                ((closest_on_triangle(&q, a, b, c) - q).norm() <= 1e-3 * keep_within).then_some((t.abs(), q))
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        // a force inside its friction cone meets the plane after about distance / cos(angle to normal)
+        match on_line {
+            Some((t, q)) if t <= 4.0 * (nearest - p).norm() => q,
+            _ => nearest,
         }
     }
 
@@ -1098,4 +1121,46 @@ fn check_topology(vertices: &[Vec3], tris: &[[usize; 3]]) -> Result<(), MeshErro
         return Err(MeshError::InconsistentOrientation { a, b, pa, pb });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A square of two triangles bent by 1e-6 along its diagonal: a point on the merged plane goes
+    /// back onto the real triangle along the force, so its moment about any point is unchanged.
+    #[test]
+    fn snapping_moves_a_contact_along_its_force_line() {
+        let mesh = TriMesh {
+            vertices: vec![
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(1.0, 1.0, 1e-6),
+                Vec3::new(0.0, 1.0, 0.0),
+            ],
+            // wound clockwise seen from +z: outward normal −z, inward +z
+            triangles: vec![[0, 2, 1], [0, 3, 2]],
+            removed_triangles: 0,
+        };
+        let inward = Vec3::new(0.0, 0.0, 1.0);
+        let p = Vec3::new(0.7, 0.2, 0.0); // on the merged plane z = 0, below triangle 0-1-2
+        let force = Vec3::new(0.3, -0.2, 1.0).normalize();
+        let q = mesh.snap_to_surface(&p, &inward, &force, 1e-9);
+        let [a, b, c] = [0, 2, 1].map(|i| mesh.vertices[i]);
+        assert!(
+            (closest_on_triangle(&q, &a, &b, &c) - q).norm() < 1e-15,
+            "{q:?} on the triangle"
+        );
+        assert!(
+            (q - p).cross(&force).norm() < 1e-15,
+            "{q:?} on the force's line through {p:?}"
+        );
+        assert!((q - p).norm() > 1e-8, "it moved");
+        // within keep_within nothing moves
+        assert_eq!(mesh.snap_to_surface(&p, &inward, &force, 1e-5), p);
+        // a force along the plane meets no triangle: the nearest point
+        let flat = Vec3::new(1.0, 0.0, 0.0);
+        let r = mesh.snap_to_surface(&p, &inward, &flat, 1e-9);
+        assert!((r - closest_on_triangle(&p, &a, &b, &c)).norm() < 1e-15);
+    }
 }

@@ -749,7 +749,7 @@ impl<'a> Planner<'a> {
         let points: [Vec3; 4] = std::array::from_fn(|k| {
             self.object
                 .mesh
-                .snap_to_surface(&(com + scaled[k] * r), &normals[k], keep)
+                .snap_to_surface(&(com + scaled[k] * r), &normals[k], &forces[k], keep)
         });
         let check = verify_grasp(&points, &normals, forces, &self.friction, &self.frame);
         // the class is what the lines actually form, not what the construction aimed at
