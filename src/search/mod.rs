@@ -256,6 +256,11 @@ impl Evaluator<'_, '_> {
         ((g - self.planner.frame.center_of_mass).norm() - REL_MARGIN * self.d4 / v).max(0.0)
     }
 
+    /// At least the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`.
+    fn distance_at_most(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
+        (g - self.planner.frame.center_of_mass).norm() + REL_MARGIN * self.d4 / v
+    }
+
     fn counts(&self, counts: &mut SearchCounts) {
         counts.hulls = self.hulls.load(Ordering::Relaxed);
         counts.grown_hulls = self.grown.load(Ordering::Relaxed);
@@ -413,84 +418,39 @@ fn find_normalizers(
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
 
-    // 1. V_cmax: a best-first batch, then a sweep with grown hulls before the exact ones.
-    let v_star = Cell::new(0.0);
+    // 1. V_cmax, seeded with nothing, after one best-first batch; 2. d_cmax, seeded with the valid
+    // sets the first one met, swept at once: with no bound above the set level a best-first batch
+    // would bound every set once more (pybullet 045: 5.4 -> 2.5 s, 008: 3.7 -> 2.0 s).
     let volume = VolumeBound(prep);
-    let mut s = Stream::new(prep, &volume, K_VOLUME, true);
-    scan_batches(
-        &mut s,
+    let v_max = largest_valid(
+        ev,
         ctl,
         Stage::VolumeMax,
-        &v_star,
+        Stream::new(prep, &volume, K_VOLUME, true),
+        0.0,
         1,
-        |solver, e, f| {
-            let (v, g) = ev.hull(&e.set);
-            (v, g, (v >= f).then(|| ev.valid(solver, &e.set).is_some()))
-        },
-        |_, (v, g, valid)| {
-            if valid == Some(true) {
-                known.push((v, g));
-                if v > v_star.get() {
-                    v_star.set(v);
-                }
-            }
-        },
+        &mut known,
+        counts,
+        |v, _| v,
+        |v, _| ev.volume_at_most(v),
     )?;
-    s.sweep(
-        v_star.get(),
-        ctl.stop,
-        || (Sweeper::default(), Vec::new()),
-        |(w, found), e, f| {
-            if ev.grown_hull(w, &e.set).is_some_and(|(v, _)| ev.volume_at_most(v) < f) {
-                return f64::NEG_INFINITY;
-            }
-            let (v, g) = ev.hull(&e.set);
-            if v >= f && ev.valid(&mut w.solver, &e.set).is_some() {
-                found.push((v, g));
-                return v;
-            }
-            f64::NEG_INFINITY
-        },
-        |walks, stats| {
-            for (_, found) in walks {
-                for (v, g) in found {
-                    known.push((v, g));
-                    v_star.set(v_star.get().max(v));
-                }
-            }
-            report_sweep(ctl, Stage::VolumeMax, stats, ev);
-            v_star.get()
-        },
-    )?;
-    counts.add_stream(&s.stats);
     if known.is_empty() {
         return Ok(None);
     }
-    let v_max = v_star.get();
-
-    // 2. d_cmax.
-    let d_star = Cell::new(known.iter().map(|(_, g)| ev.dc(g)).fold(0.0, f64::max));
+    let seed = known.iter().map(|(_, g)| ev.dc(g)).fold(0.0, f64::max);
     let distance = DistanceBound(prep);
-    let mut s = Stream::new(prep, &distance, K_DISTANCE, true);
-    scan(
-        &mut s,
+    let dc_max = largest_valid(
+        ev,
         ctl,
         Stage::DistanceMax,
-        &d_star,
-        |solver, e, f| {
-            let (v, g) = ev.hull(&e.set);
-            let d = ev.dc(&g);
-            (v, g, (d > f).then(|| ev.valid(solver, &e.set).is_some()))
-        },
-        |_, (v, g, valid)| {
-            if valid == Some(true) {
-                known.push((v, g));
-                d_star.set(d_star.get().max(ev.dc(&g)));
-            }
-        },
+        Stream::new(prep, &distance, K_DISTANCE, true),
+        seed,
+        0,
+        &mut known,
+        counts,
+        |_, g| ev.dc(g),
+        |v, g| ev.distance_at_most(v, g),
     )?;
-    counts.add_stream(&s.stats);
-    let dc_max = d_star.get();
 
     // 3. Is some valid set nearer to c_m than d_cmax − tol?
     let below = dc_max - length_tol;
@@ -523,6 +483,75 @@ fn find_normalizers(
         dc_flat,
         length_tol,
     }))
+}
+
+/// The largest `score` (of a hull's volume and centroid) over the valid sets whose stream bound
+/// reaches `seed`, or `seed`: `warm_up` best-first batches raise the floor, then a sweep gives each set's
+/// score first from its grown hull (`at_most` bounds the exact score from it), then from the exact
+/// hull, and tests validity only where that reaches the floor. Valid sets met go to `known`.
+#[allow(clippy::too_many_arguments)]
+fn largest_valid<B: Bound>(
+    ev: &Evaluator<'_, '_>,
+    ctl: &Control<'_>,
+    stage: Stage,
+    mut s: Stream<'_, B>,
+    seed: f64,
+    warm_up: usize,
+    known: &mut Vec<(f64, crate::geom::Vec3)>,
+    counts: &mut SearchCounts,
+    score: impl Fn(f64, &crate::geom::Vec3) -> f64 + Sync,
+    at_most: impl Fn(f64, &crate::geom::Vec3) -> f64 + Sync,
+) -> Result<f64, Stopped> {
+    let star = Cell::new(seed);
+    let found = std::cell::RefCell::new(known);
+    let add = |v: f64, g: crate::geom::Vec3| {
+        found.borrow_mut().push((v, g));
+        star.set(star.get().max(score(v, &g)));
+    };
+    scan_batches(
+        &mut s,
+        ctl,
+        stage,
+        &star,
+        warm_up,
+        |solver, e, f| {
+            let (v, g) = ev.hull(&e.set);
+            (v, g, score(v, &g) >= f && ev.valid(solver, &e.set).is_some())
+        },
+        |_, (v, g, valid)| {
+            if valid {
+                add(v, g);
+            }
+        },
+    )?;
+    s.sweep(
+        star.get(),
+        ctl.stop,
+        || (Sweeper::default(), Vec::new()),
+        |(w, met), e, f| {
+            if ev.grown_hull(w, &e.set).is_some_and(|(v, g)| at_most(v, &g) < f) {
+                return f64::NEG_INFINITY;
+            }
+            let (v, g) = ev.hull(&e.set);
+            let x = score(v, &g);
+            if x >= f && ev.valid(&mut w.solver, &e.set).is_some() {
+                met.push((v, g));
+                return x;
+            }
+            f64::NEG_INFINITY
+        },
+        |walks, stats| {
+            for (_, met) in walks {
+                for (v, g) in met {
+                    add(v, g);
+                }
+            }
+            report_sweep(ctl, stage, stats, ev);
+            star.get()
+        },
+    )?;
+    counts.add_stream(&s.stats);
+    Ok(star.get())
 }
 
 /// The set's exact quality, or `None` when it is not valid or its Q is surely below `floor`: q1 and
