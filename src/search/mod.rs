@@ -389,9 +389,12 @@ pub struct Control<'a> {
 }
 
 /// First batch sizes: the volume and quality searches usually end within their first few dozen
-/// candidates; the distance searches have no pruning above the set level, so each pass walks every
-/// set and a large first batch saves passes.
+/// candidates. The distance searches have no pruning above the set level, so each pass walks every
+/// set: d_cmax takes one batch, whose sets are the likeliest to raise its floor (a sweep from the
+/// volume search's seed alone met twice the sets on some objects), then sweeps; the spread search
+/// (3) goes best first throughout, and a large batch saves it passes.
 const K_VOLUME: usize = 1024;
+const K_DISTANCE_MAX: usize = 1 << 13;
 const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 1024;
 
@@ -407,20 +410,20 @@ fn prep_of(planner: &Planner<'_>) -> Prep {
     )
 }
 
-/// The exact normalisers (searches 1–3), `None` when no set is valid.
+/// The exact normalisers (searches 1–3), `None` when no set is valid; d_cmax's best-first batch
+/// holds `distance_batch` sets.
 fn find_normalizers(
     ev: &Evaluator<'_, '_>,
     prep: &Prep,
     ctl: &Control<'_>,
+    distance_batch: usize,
     counts: &mut SearchCounts,
 ) -> Result<Option<Normalizers>, Stopped> {
     let length_tol = ev.length_tol;
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
 
-    // 1. V_cmax, seeded with nothing, after one best-first batch; 2. d_cmax, seeded with the valid
-    // sets the first one met, swept at once: with no bound above the set level a best-first batch
-    // would bound every set once more (pybullet 045: 5.4 -> 2.5 s, 008: 3.7 -> 2.0 s).
+    // 1. V_cmax, seeded with nothing; 2. d_cmax, seeded with the valid sets the first one met.
     let volume = VolumeBound(prep);
     let v_max = largest_valid(
         ev,
@@ -428,7 +431,6 @@ fn find_normalizers(
         Stage::VolumeMax,
         Stream::new(prep, &volume, K_VOLUME, true),
         0.0,
-        1,
         &mut known,
         counts,
         |v, _| v,
@@ -443,9 +445,8 @@ fn find_normalizers(
         ev,
         ctl,
         Stage::DistanceMax,
-        Stream::new(prep, &distance, K_DISTANCE, true),
+        Stream::new(prep, &distance, distance_batch, true),
         seed,
-        0,
         &mut known,
         counts,
         |_, g| ev.dc(g),
@@ -486,7 +487,7 @@ fn find_normalizers(
 }
 
 /// The largest `score` (of a hull's volume and centroid) over the valid sets whose stream bound
-/// reaches `seed`, or `seed`: `warm_up` best-first batches raise the floor, then a sweep gives each set's
+/// reaches `seed`, or `seed`: one best-first batch raises the floor, then a sweep gives each set's
 /// score first from its grown hull (`at_most` bounds the exact score from it), then from the exact
 /// hull, and tests validity only where that reaches the floor. Valid sets met go to `known`.
 #[allow(clippy::too_many_arguments)]
@@ -496,7 +497,6 @@ fn largest_valid<B: Bound>(
     stage: Stage,
     mut s: Stream<'_, B>,
     seed: f64,
-    warm_up: usize,
     known: &mut Vec<(f64, crate::geom::Vec3)>,
     counts: &mut SearchCounts,
     score: impl Fn(f64, &crate::geom::Vec3) -> f64 + Sync,
@@ -513,7 +513,7 @@ fn largest_valid<B: Bound>(
         ctl,
         stage,
         &star,
-        warm_up,
+        1,
         |solver, e, f| {
             let (v, g) = ev.hull(&e.set);
             (v, g, score(v, &g) >= f && ev.valid(solver, &e.set).is_some())
@@ -600,22 +600,33 @@ pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result
     best_sets_warmed(planner, top, ctl, WARM_UP)
 }
 
-/// Best-first batches of the last search before its sweep: the first raises the floor within a few
-/// dozen sets, the second brings it near its final value on the slow pybullet objects (a sweep from
-/// a low floor sent twice the sets to the exact tests).
-const WARM_UP: [usize; 2] = [1024, 1 << 16];
+/// Best-first batches before the sweeps of the d_cmax and top-N searches.
+#[derive(Clone, Copy)]
+struct WarmUp {
+    /// d_cmax's one batch.
+    distance: usize,
+    /// The top-N search's: the first raises the floor within a few dozen sets, the second brings it
+    /// near its final value on the slow pybullet objects (a sweep from a low floor sent twice the
+    /// sets to the exact tests).
+    top: [usize; 2],
+}
 
-/// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweep does the work).
+const WARM_UP: WarmUp = WarmUp {
+    distance: K_DISTANCE_MAX,
+    top: [1024, 1 << 16],
+};
+
+/// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweeps do the work).
 fn best_sets_warmed(
     planner: &Planner<'_>,
     top: usize,
     ctl: &Control<'_>,
-    warm_up: [usize; 2],
+    warm_up: WarmUp,
 ) -> Result<SearchOutcome, Interrupted> {
     let prep = prep_of(planner);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
-    let Some(norm) = find_normalizers(&ev, &prep, ctl, &mut counts)? else {
+    let Some(norm) = find_normalizers(&ev, &prep, ctl, warm_up.distance, &mut counts)? else {
         ev.counts(&mut counts);
         return Ok(SearchOutcome {
             ranked: Vec::new(),
@@ -630,7 +641,7 @@ fn best_sets_warmed(
     ev.keep.store(false, Ordering::Relaxed);
     let floor = Cell::new(0.0);
     let best = std::cell::RefCell::new(TopSets::new(top));
-    let mut s = Stream::new(&prep, &quality, warm_up[0].max(top), true);
+    let mut s = Stream::new(&prep, &quality, warm_up.top[0].max(top), true);
     if top > 0 {
         let add = |found: Option<(ValidSet, Quality)>| {
             if let Some((v, q)) = found {
@@ -639,7 +650,7 @@ fn best_sets_warmed(
                 }
             }
         };
-        for k in warm_up.map(|k| k.max(top)) {
+        for k in warm_up.top.map(|k| k.max(top)) {
             s.set_batch(k);
             scan_batches(
                 &mut s,
@@ -767,7 +778,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
     let prep = prep_of(planner);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
-    let Some(norm) = find_normalizers(&ev, &prep, ctl, &mut counts)? else {
+    let Some(norm) = find_normalizers(&ev, &prep, ctl, WARM_UP.distance, &mut counts)? else {
         return Ok(None);
     };
     ev.keep.store(false, Ordering::Relaxed);
@@ -940,8 +951,14 @@ mod tests {
         }
     }
 
-    /// With warm-up batches of the top N only, the sweep finds nearly every set: the result must
-    /// still be the exhaustive top N, ties and all, and so must `rank_of`'s ranks.
+    /// Warm-up batches so small that the sweeps do the work.
+    const TINY: WarmUp = WarmUp {
+        distance: 1,
+        top: [1, 1],
+    };
+
+    /// With tiny warm-up batches, the sweeps find nearly every set: the result must still be the
+    /// exhaustive top N, ties and all.
     #[test]
     fn the_sweep_from_a_low_floor_finds_the_exhaustive_top_sets() {
         for (name, mu) in [
@@ -953,7 +970,7 @@ mod tests {
             let obj = object(name);
             let planner = planner_at(&obj, mu);
             let exhaustive = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), 10);
-            let swept = best_sets_warmed(&planner, 10, &Control::default(), [1, 1]).unwrap();
+            let swept = best_sets_warmed(&planner, 10, &Control::default(), TINY).unwrap();
             assert!(swept.counts.grown_hulls > 0, "{name}: the sweep ran");
             let got: Vec<_> = swept
                 .ranked
@@ -977,11 +994,13 @@ mod tests {
             let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
             let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
             let exhaustive = Normalizers::of_all(&shapes, &com, planner.length_tolerance());
-            let found = best_sets(&planner, 10, &Control::default())
-                .unwrap()
-                .normalizers
-                .unwrap();
-            assert_eq!(found, exhaustive, "{name}");
+            for warm_up in [WARM_UP, TINY] {
+                let found = best_sets_warmed(&planner, 10, &Control::default(), warm_up)
+                    .unwrap()
+                    .normalizers
+                    .unwrap();
+                assert_eq!(found, exhaustive, "{name}");
+            }
         }
     }
 }
