@@ -73,9 +73,10 @@ impl SearchCounts {
 }
 
 /// Per-set costs behind [`estimated_seconds`], measured on this project's 2-core machine (wall time
-/// over C(N, 4)): the best-first search ~2 µs (pybullet's random object 023, 112 faces: 13 s), the
-/// exhaustive screen ~2.5 µs (icosphere_1: 3.9 s for 1.58 M sets).
-const BEST_FIRST_S_PER_SET: f64 = 2e-6;
+/// over C(N, 4)): the best-first search ~0.6 µs (icosphere_2, 320 faces: 259 s for 429 M sets;
+/// pybullet's random objects of 100–124 faces 0.3–0.6 µs), the exhaustive screen ~2.5 µs
+/// (icosphere_1: 3.9 s for 1.58 M sets).
+const BEST_FIRST_S_PER_SET: f64 = 0.6e-6;
 const EXHAUSTIVE_S_PER_SET: f64 = 2.5e-6;
 
 /// A rough forecast of a plan's search time from its set count alone: how much the bounds prune
