@@ -100,10 +100,15 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     let Some((first, inside)) = first_tetrahedron(p) else {
         return (0.0, mean);
     };
-    let facets = incremental_hull(p, first, &inside, Sight::Sure)
-        .or_else(|| incremental_hull(p, first, &inside, Sight::Exact))
-        .expect("an exact hull's horizons are single loops");
-    volume_centroid(p, &facets, &inside)
+    volume_centroid(p, &hull_from(p, first, &inside), &inside)
+}
+
+/// The facets of the hull of `p` grown from the tetrahedron `first`: fast where every point's
+/// horizon is a single loop, else again with exact predicates.
+fn hull_from(p: &[Vec3], first: [usize; 4], inside: &Vec3) -> Vec<Facet> {
+    incremental_hull(p, first, inside, Sight::Sure)
+        .or_else(|| incremental_hull(p, first, inside, Sight::Exact))
+        .expect("an exact hull's horizons are single loops")
 }
 
 /// Four extreme points of `p` spanning a solid tetrahedron and its centroid, `None` when `p` is flat
@@ -293,9 +298,7 @@ impl GrowingHull {
     pub fn new(faces: &[&[Vec3]]) -> Option<GrowingHull> {
         let points: Vec<Vec3> = faces.iter().flat_map(|f| f.iter().copied()).collect();
         let (first, inside) = first_tetrahedron(&points)?;
-        let facets = incremental_hull(&points, first, &inside, Sight::Sure)
-            .or_else(|| incremental_hull(&points, first, &inside, Sight::Exact))
-            .expect("an exact hull's horizons are single loops");
+        let facets = hull_from(&points, first, &inside);
         Some(GrowingHull { points, facets, inside })
     }
 
@@ -612,9 +615,6 @@ mod tests {
         assert!((v - v_ref).abs() < 1e-12 && (c - c_ref).norm() < 1e-12, "{v_ref}");
     }
 
-    /// Four side faces of a 64-sided cylinder in a random rotation (long thin quads from a float32 STL):
-    /// the corner of the first tetrahedron came last and, a rounding error beyond a later facet, was
-    /// inserted again, giving 0.000297 (the whole cylinder holds 0.000283). Volume by qhull (scipy).
     /// A hull grown from three faces' hull by a fourth face has the exact hull's volume and centroid
     /// up to rounding, whatever the faces (real fixtures, float32 ones turned at random included).
     #[test]
@@ -658,6 +658,9 @@ mod tests {
         }
     }
 
+    /// Four side faces of a 64-sided cylinder in a random rotation (long thin quads from a float32 STL):
+    /// the corner of the first tetrahedron came last and, a rounding error beyond a later facet, was
+    /// inserted again, giving 0.000297 (the whole cylinder holds 0.000283). Volume by qhull (scipy).
     #[test]
     fn a_first_corner_is_never_inserted_again() {
         let p = [

@@ -396,6 +396,12 @@ impl QualityBound<'_> {
         }
     }
 
+    /// q1·q2 of a set whose d_c is at least `dc_lo` and whose V_c is at most `v_hi`.
+    pub fn q12_at_most(&self, dc_lo: f64, v_hi: f64) -> f64 {
+        let v_max = self.norm.v_max;
+        self.q1_at_least(dc_lo) * if v_max > 0.0 { v_hi / v_max } else { 0.0 }
+    }
+
     /// q1 of a set whose d_c is at least `lo` (q1 decreases with d_c).
     pub fn q1_at_least(&self, lo: f64) -> f64 {
         let n = &self.norm;

@@ -567,13 +567,13 @@ fn exact_quality(
     q12: Option<f64>,
 ) -> Option<(ValidSet, Quality)> {
     let norm = &quality.norm;
-    let q12_of = |(v, g): (f64, crate::geom::Vec3)| {
-        quality.q1_at_least(ev.dc(&g)) * if norm.v_max > 0.0 { v / norm.v_max } else { 0.0 }
-    };
     let mut hull = None;
     let q12 = match q12 {
         Some(q) => q,
-        None => q12_of(*hull.insert(ev.hull(set))),
+        None => {
+            let (v, g) = *hull.insert(ev.hull(set));
+            quality.q12_at_most(ev.dc(&g), v)
+        }
     };
     if q12 * Q3_MAX < floor {
         return None;
@@ -748,11 +748,11 @@ fn swept_quality(
     set: &FaceSet,
     floor: f64,
 ) -> Option<(ValidSet, Quality)> {
-    let norm = &quality.norm;
+    let v_max = quality.norm.v_max;
     let q12 = ev
         .grown_hull(w, set)
-        .filter(|_| norm.v_max > 0.0)
-        .map(|(v, g)| quality.q1_at_least(ev.distance_at_least(v, &g)) * (ev.volume_at_most(v) / norm.v_max).min(1.0));
+        .filter(|_| v_max > 0.0)
+        .map(|(v, g)| quality.q12_at_most(ev.distance_at_least(v, &g), ev.volume_at_most(v).min(v_max)));
     exact_quality(ev, quality, &mut w.solver, set, floor, q12)
 }
 
