@@ -167,10 +167,17 @@ pub fn make_screen(name: &str, sets: u64) -> Result<Box<dyn OrientationScreen + 
     Ok(pick_backend_for(choice, sets)?)
 }
 
-/// How many sets a plan with `options` screens on `object` (none for a best-first search).
+/// A best-first search whose rough estimate ([`crate::search::estimated_seconds`]) is below this
+/// leaves `--backend auto` on the CPU: probing for a GPU costs ≈ 40 ms even where none is found.
+const GPU_SEARCH_MIN_S: f64 = 10.0;
+
+/// How many sets a plan with `options` on `object` could give a GPU: all C(n, 4) for an exhaustive
+/// screen and for a long best-first search (its bound pass), none for a short one.
 pub fn screened_sets(object: &Object, options: &PlanOptions) -> u64 {
-    match options.search.resolve(object.faces.len()) {
-        crate::plan::SearchMode::Exhaustive => crate::combin::set_count(object.faces.len()),
+    let n = object.faces.len();
+    match options.search.resolve(n) {
+        crate::plan::SearchMode::Exhaustive => crate::combin::set_count(n),
+        _ if crate::search::estimated_seconds(n, false) >= GPU_SEARCH_MIN_S => crate::combin::set_count(n),
         _ => 0,
     }
 }

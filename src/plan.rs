@@ -578,7 +578,13 @@ impl<'a> Planner<'a> {
             }
             SearchMode::BestFirst | SearchMode::Auto => {
                 let t = Instant::now();
-                let outcome = crate::search::best_sets(self, top, &self.control).map_err(|_| PlanError::Interrupted)?;
+                #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
+                let mut ctl = self.control;
+                #[cfg(feature = "gpu")]
+                {
+                    ctl.gpu = screen.device();
+                }
+                let outcome = crate::search::best_sets(self, top, &ctl).map_err(|_| PlanError::Interrupted)?;
                 let n = self.object.faces.len();
                 let counts = Counts {
                     faces: n,
@@ -591,7 +597,7 @@ impl<'a> Planner<'a> {
                     search: Some(ms(t)),
                     ..Timings::default()
                 };
-                (outcome.ranked, counts, "cpu".to_string(), timings)
+                (outcome.ranked, counts, outcome.backend, timings)
             }
         };
 

@@ -3,7 +3,9 @@
 //! they skipped.
 
 mod common;
-use common::Lcg;
+#[cfg(feature = "gpu")]
+use common::gpu;
+use common::{backends, Lcg};
 
 use quadgrasp::combin::{next_set, set_count};
 use quadgrasp::core::Friction;
@@ -73,32 +75,6 @@ fn adversarial(fr: &Friction) -> Vec<Vec3> {
 fn random_normals(seed: u64, count: usize) -> Vec<Vec3> {
     let mut g = Lcg(seed);
     (0..count).map(|_| g.unit()).collect()
-}
-
-/// The GPU context shared by all tests of this binary (device creation is slow on lavapipe).
-#[cfg(feature = "gpu")]
-fn gpu() -> Option<Arc<GpuContext>> {
-    use std::sync::OnceLock;
-    static CTX: OnceLock<Option<Arc<GpuContext>>> = OnceLock::new();
-    CTX.get_or_init(|| match GpuContext::new(true) {
-        Ok(ctx) => Some(Arc::new(ctx)),
-        Err(e) => {
-            eprintln!("skipping GPU backend: {e}");
-            None
-        }
-    })
-    .clone()
-}
-
-/// Every backend this machine has: the CPU always, the GPU when an adapter exists.
-#[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
-fn backends() -> Vec<Box<dyn OrientationScreen>> {
-    let mut out: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
-    #[cfg(feature = "gpu")]
-    if let Some(ctx) = gpu() {
-        out.push(Box::new(GpuScreen::new(&ctx).unwrap()));
-    }
-    out
 }
 
 fn assert_parity(normals: &[Vec3], fr: &Friction, what: &str) {

@@ -1,29 +1,43 @@
 //! The best-first search gives exactly what the exhaustive screen and ranking give: the same face
 //! sets in the same order, with the same Q, q1–q3, types and force directions, on every bundled mesh
-//! and on random convex polyhedra, for several μ, with and without a user-given centre of mass.
+//! and on random convex polyhedra, for several μ, with and without a user-given centre of mass; and
+//! so on every backend (with a GPU, its bound pass filters the sets first).
 
 mod common;
-use common::{load, plan_object, random_polyhedron, SMALL_MESHES};
+use common::{backends, load, plan_object, random_polyhedron, SMALL_MESHES};
 use proptest::prelude::*;
 use quadgrasp::core::ContactRule;
 use quadgrasp::geom::Vec3;
-use quadgrasp::plan::{Object, PlanOptions, SearchMode};
+use quadgrasp::plan::{Object, PlanOptions, Planner, SearchMode};
 use quadgrasp::Friction;
 
-/// The two searches' face sets, serialised (bit-exact comparison of every number).
-fn both(object: &Object, options: PlanOptions) -> (String, String) {
-    let run = |search| {
-        let r = plan_object(
-            object,
-            PlanOptions {
-                search,
-                contacts: ContactRule::Paper,
-                ..options.clone()
-            },
-        );
-        serde_json::to_string(&r.face_sets).unwrap()
+/// The best-first search's face sets on each backend and the exhaustive ones, serialised (bit-exact
+/// comparison of every number).
+fn both(object: &Object, options: PlanOptions) -> (Vec<String>, String) {
+    let options = |search| PlanOptions {
+        search,
+        contacts: ContactRule::Paper,
+        ..options.clone()
     };
-    (run(SearchMode::BestFirst), run(SearchMode::Exhaustive))
+    let planner = Planner::new(object, options(SearchMode::BestFirst)).unwrap();
+    let best_first = backends()
+        .iter_mut()
+        .map(|screen| {
+            let r = planner.plan(screen.as_mut()).unwrap();
+            assert_eq!(r.backend, screen.name(), "the bound pass ran where the screen would");
+            serde_json::to_string(&r.face_sets).unwrap()
+        })
+        .collect();
+    let exhaustive = plan_object(object, options(SearchMode::Exhaustive));
+    (best_first, serde_json::to_string(&exhaustive.face_sets).unwrap())
+}
+
+/// Asserts that every backend's best-first face sets equal the exhaustive ones.
+fn assert_same(object: &Object, options: PlanOptions, what: &str) {
+    let (best_first, exhaustive) = both(object, options);
+    for (k, b) in best_first.iter().enumerate() {
+        assert_eq!(b, &exhaustive, "{what}, backend {k}");
+    }
 }
 
 #[test]
@@ -42,8 +56,7 @@ fn best_first_equals_exhaustive_on_every_bundled_mesh() {
                     top: 10,
                     ..PlanOptions::default()
                 };
-                let (best_first, exhaustive) = both(&object, options);
-                assert_eq!(best_first, exhaustive, "{name} mu {mu} com {com:?}");
+                assert_same(&object, options, &format!("{name} mu {mu} com {com:?}"));
             }
         }
     }
@@ -95,8 +108,7 @@ fn best_first_counts_say_what_was_not_counted() {
 #[test]
 fn best_first_equals_exhaustive_on_a_turned_float32_cylinder() {
     let object = Object::load(&common::repro_path("turned_float32_cylinder_24.stl")).unwrap();
-    let (best_first, exhaustive) = both(&object, PlanOptions::default());
-    assert_eq!(best_first, exhaustive);
+    assert_same(&object, PlanOptions::default(), "turned float32 cylinder");
 }
 
 proptest! {
@@ -110,7 +122,9 @@ proptest! {
         let Some(object) = random_polyhedron(&points) else { return Ok(()) };
         let com = off.map(|o| object.mass.center_of_mass + Vec3::from(o));
         let (best_first, exhaustive) = both(&object, PlanOptions { friction: Friction::new(mu).unwrap(), center_of_mass: com, top: 10, ..PlanOptions::default() });
-        prop_assert_eq!(best_first, exhaustive, "{} faces", object.faces.len());
+        for b in &best_first {
+            prop_assert_eq!(b, &exhaustive, "{} faces", object.faces.len());
+        }
     }
 }
 

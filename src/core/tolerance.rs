@@ -81,6 +81,10 @@ pub const SCREEN_MARGIN: f32 = 1e-5;
 /// Absolute (f32): a nearest point of the normals' hull with squared norm below this is the origin,
 /// and gives no failure certificate. Shared with `screen/shader/hull.wgsl`.
 pub const SCREEN_MIN_D2: f32 = 1e-12;
+/// Relative margin (f32) by which the search's GPU bound pass pushes each quantity outward, also
+/// absolute against the object's scale; far above the rounding of its few dozen f32 operations
+/// (≈ 100 · 2^-24 ≈ 6e-6). Shared with `search/bounds.wgsl`.
+pub const FILTER_MARGIN: f32 = 1e-4;
 
 // Position.
 

@@ -107,7 +107,8 @@ impl GpuContext {
         self.info.device_type == wgpu::DeviceType::Cpu
     }
 
-    fn pipeline(&self, source: String, entry: &str) -> Result<wgpu::ComputePipeline, ScreenError> {
+    /// Compiles `source`'s entry point `entry` on this device.
+    pub(crate) fn pipeline(&self, source: String, entry: &str) -> Result<wgpu::ComputePipeline, ScreenError> {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(entry),
@@ -127,7 +128,7 @@ impl GpuContext {
         }
     }
 
-    fn buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    pub(crate) fn buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
         self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size,
@@ -148,6 +149,32 @@ impl GpuContext {
         let bytes = slice.get_mapped_range().map_err(gpu_err)?.to_vec();
         buf.unmap();
         Ok(bytes)
+    }
+
+    /// `config` within the device's limits on dispatches and buffers.
+    fn clamped(&self, config: GpuConfig) -> GpuConfig {
+        let limits = self.device.limits();
+        let max_entries =
+            (limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) / 8).min(u32::MAX as u64) as u32;
+        GpuConfig {
+            chunk_sets: config.chunk_sets.clamp(1, 1 << 31),
+            capacity: config.capacity.clamp(1, max_entries),
+            max_capacity: config.max_capacity.clamp(1, max_entries),
+        }
+    }
+
+    /// A GPU-side buffer initialised with `contents`.
+    pub(crate) fn buffer_init(&self, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents,
+            usage,
+        })
+    }
+
+    /// Queues a write of `data` into `buffer` (it lands before the next submitted dispatch).
+    pub(crate) fn write(&self, buffer: &wgpu::Buffer, data: &[u8]) {
+        self.queue.write_buffer(buffer, 0, data);
     }
 
     /// Workgroup grid for `groups` workgroups: 1-D while it fits, else 2-D (the kernels linearise).
@@ -253,48 +280,39 @@ struct Buffers {
     bind: wgpu::BindGroup,
 }
 
-/// The orientation screen on a wgpu device.
-pub struct GpuScreen {
+/// One compacting kernel (`shader/ranks.wgsl` with the kernel's `word_of`) set up for one object:
+/// it runs any rank range in chunks and hands back, per chunk and ascending, the sets the kernel did
+/// not drop. Bindings 0–3 are the shared ones (parameters, normals, counter, output); `extra` are the
+/// kernel's own, bound from 4 on.
+pub(crate) struct RankKernel {
     ctx: Arc<GpuContext>,
     pipeline: wgpu::ComputePipeline,
     config: GpuConfig,
-    progress: Option<Progress>,
-    retries: u64,
+    n: usize,
+    sin_alpha: f32,
+    extra: Vec<wgpu::Buffer>,
+    b: Buffers,
+    /// Overflows met so far (each one reran a chunk with a larger buffer or in halves).
+    pub retries: u64,
 }
 
-impl GpuScreen {
-    /// The screen on `ctx`'s device with the default `GpuConfig`.
-    pub fn new(ctx: &Arc<GpuContext>) -> Result<GpuScreen, ScreenError> {
-        GpuScreen::with_config(ctx, GpuConfig::default())
-    }
-
-    /// The screen on `ctx`'s device with `config`.
-    pub fn with_config(ctx: &Arc<GpuContext>, config: GpuConfig) -> Result<GpuScreen, ScreenError> {
-        let limits = ctx.device.limits();
-        let max_entries =
-            (limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) / 8).min(u32::MAX as u64) as u32;
-        let config = GpuConfig {
-            chunk_sets: config.chunk_sets.clamp(1, 1 << 31),
-            capacity: config.capacity.clamp(1, max_entries),
-            max_capacity: config.max_capacity.clamp(1, max_entries),
-        };
-        let pipeline = ctx.pipeline(orientation_source(), "screen")?;
-        Ok(GpuScreen {
-            ctx: ctx.clone(),
-            pipeline,
-            config,
-            progress: None,
-            retries: 0,
-        })
-    }
-
-    /// Overflows met so far (each one reran a chunk with a larger buffer or in halves).
-    pub fn retries(&self) -> u64 {
-        self.retries
-    }
-
-    fn buffers(&self, normals: &[Vec3], capacity: u32) -> Buffers {
-        let ctx = &self.ctx;
+impl RankKernel {
+    /// The kernel `pipeline` on `ctx` for an object with these (f64) normals.
+    pub fn new(
+        ctx: &Arc<GpuContext>,
+        pipeline: &wgpu::ComputePipeline,
+        config: GpuConfig,
+        normals: &[Vec3],
+        friction: &Friction,
+        extra: Vec<wgpu::Buffer>,
+    ) -> Result<RankKernel, ScreenError> {
+        let n = normals.len();
+        if n < 4 {
+            return Err(ScreenError::TooFewFaces(n));
+        }
+        if n > MAX_GPU_FACES {
+            return Err(ScreenError::TooManyFaces(n, MAX_GPU_FACES));
+        }
         let data: Vec<GpuNormal> = to_f32(normals)
             .iter()
             .map(|v| GpuNormal([v[0], v[1], v[2], 0.0]))
@@ -315,18 +333,37 @@ impl GpuScreen {
             4,
             wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         );
-        self.with_capacity(normals, params, counter, counter_read, capacity)
+        let b = Self::with_capacity(
+            ctx,
+            pipeline,
+            &extra,
+            [normals, params, counter, counter_read],
+            config.capacity,
+        );
+        Ok(RankKernel {
+            ctx: ctx.clone(),
+            pipeline: pipeline.clone(),
+            config,
+            n,
+            sin_alpha: friction.sin_alpha as f32,
+            extra,
+            b,
+            retries: 0,
+        })
+    }
+
+    /// The context the kernel runs on (to write its own buffers).
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
     }
 
     fn with_capacity(
-        &self,
-        normals: wgpu::Buffer,
-        params: wgpu::Buffer,
-        counter: wgpu::Buffer,
-        counter_read: wgpu::Buffer,
+        ctx: &GpuContext,
+        pipeline: &wgpu::ComputePipeline,
+        extra: &[wgpu::Buffer],
+        [normals, params, counter, counter_read]: [wgpu::Buffer; 4],
         capacity: u32,
     ) -> Buffers {
-        let ctx = &self.ctx;
         let size = capacity as u64 * 8;
         let out = ctx.buffer(
             "survivors",
@@ -338,27 +375,19 @@ impl GpuScreen {
             size,
             wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         );
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = [&params, &normals, &counter, &out]
+            .into_iter()
+            .chain(extra)
+            .enumerate()
+            .map(|(binding, buf)| wgpu::BindGroupEntry {
+                binding: binding as u32,
+                resource: buf.as_entire_binding(),
+            })
+            .collect();
         let bind = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("screen"),
-            layout: &self.pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: params.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: normals.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: counter.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: out.as_entire_binding(),
-                },
-            ],
+            label: Some("ranks"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
         });
         Buffers {
             normals,
@@ -372,19 +401,23 @@ impl GpuScreen {
         }
     }
 
-    fn grow(&self, b: Buffers, capacity: u32) -> Buffers {
-        self.with_capacity(b.normals, b.params, b.counter, b.counter_read, capacity)
+    fn grow(&mut self, capacity: u32) {
+        let ctx = self.ctx.clone();
+        let pipeline = self.pipeline.clone();
+        let b = &self.b;
+        let kept = [&b.normals, &b.params, &b.counter, &b.counter_read].map(|x| x.clone());
+        self.b = Self::with_capacity(&ctx, &pipeline, &self.extra, kept, capacity);
     }
 
     /// One dispatch over ranks `start..start+count`; survivors in no particular order.
-    fn run(&self, b: &Buffers, n: usize, s: f32, start: u64, count: u32) -> Result<Ran, ScreenError> {
-        let ctx = &self.ctx;
+    fn run(&self, start: u64, count: u32) -> Result<Ran, ScreenError> {
+        let (ctx, b) = (&self.ctx, &self.b);
         let params = Params {
             base: split64(start),
-            total: split64(set_count(n)),
+            total: split64(set_count(self.n)),
             count,
-            n: n as u32,
-            sin_alpha: s,
+            n: self.n as u32,
+            sin_alpha: self.sin_alpha,
             capacity: b.capacity,
         };
         ctx.queue.write_buffer(&b.params, 0, bytemuck::bytes_of(&params));
@@ -393,10 +426,10 @@ impl GpuScreen {
         let (gx, gy) = ctx.grid(groups);
         let mut enc = ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("screen") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ranks") });
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("screen"),
+                label: Some("ranks"),
                 timestamp_writes: None,
             });
             pass.set_pipeline(&self.pipeline);
@@ -427,24 +460,13 @@ impl GpuScreen {
 
     /// Kernel output for ranks `start..end` (any size: chunked, overflow handled), ascending, with
     /// the kernel's classification words. `on_chunk` gets each chunk's sets; `Break` stops.
-    pub fn raw_survivors(
+    pub fn survivors(
         &mut self,
-        normals: &[Vec3],
-        friction: &Friction,
         start: u64,
         end: u64,
         on_chunk: &mut dyn FnMut(u64, &[RawSurvivor]) -> ControlFlow<()>,
     ) -> Result<(), ScreenError> {
-        let n = normals.len();
-        if n < 4 {
-            return Err(ScreenError::TooFewFaces(n));
-        }
-        if n > MAX_GPU_FACES {
-            return Err(ScreenError::TooManyFaces(n, MAX_GPU_FACES));
-        }
-        let end = end.min(set_count(n));
-        let s = friction.sin_alpha as f32;
-        let mut b = self.buffers(normals, self.config.capacity);
+        let end = end.min(set_count(self.n));
         let mut pending: VecDeque<(u64, u32)> = VecDeque::new();
         let mut next = start;
         loop {
@@ -457,11 +479,11 @@ impl GpuScreen {
                 }
                 None => return Ok(()),
             };
-            match self.run(&b, n, s, first, count)? {
+            match self.run(first, count)? {
                 Ran::Overflow(found) => {
                     self.retries += 1;
                     if found <= self.config.max_capacity {
-                        b = self.grow(b, found);
+                        self.grow(found);
                         pending.push_front((first, count));
                     } else {
                         // count ≥ found > capacity ≥ 1, so both halves are non-empty
@@ -478,6 +500,54 @@ impl GpuScreen {
                 }
             }
         }
+    }
+}
+
+/// The orientation screen on a wgpu device.
+pub struct GpuScreen {
+    ctx: Arc<GpuContext>,
+    pipeline: wgpu::ComputePipeline,
+    config: GpuConfig,
+    progress: Option<Progress>,
+    retries: u64,
+}
+
+impl GpuScreen {
+    /// The screen on `ctx`'s device with the default `GpuConfig`.
+    pub fn new(ctx: &Arc<GpuContext>) -> Result<GpuScreen, ScreenError> {
+        GpuScreen::with_config(ctx, GpuConfig::default())
+    }
+
+    /// The screen on `ctx`'s device with `config`.
+    pub fn with_config(ctx: &Arc<GpuContext>, config: GpuConfig) -> Result<GpuScreen, ScreenError> {
+        Ok(GpuScreen {
+            ctx: ctx.clone(),
+            pipeline: ctx.pipeline(orientation_source(), "screen")?,
+            config: ctx.clamped(config),
+            progress: None,
+            retries: 0,
+        })
+    }
+
+    /// Overflows met so far (each one reran a chunk with a larger buffer or in halves).
+    pub fn retries(&self) -> u64 {
+        self.retries
+    }
+
+    /// Kernel output for ranks `start..end` (any size: chunked, overflow handled), ascending, with
+    /// the kernel's classification words. `on_chunk` gets each chunk's sets; `Break` stops.
+    pub fn raw_survivors(
+        &mut self,
+        normals: &[Vec3],
+        friction: &Friction,
+        start: u64,
+        end: u64,
+        on_chunk: &mut dyn FnMut(u64, &[RawSurvivor]) -> ControlFlow<()>,
+    ) -> Result<(), ScreenError> {
+        let mut kernel = RankKernel::new(&self.ctx, &self.pipeline, self.config, normals, friction, Vec::new())?;
+        let result = kernel.survivors(start, end, on_chunk);
+        self.retries += kernel.retries;
+        result
     }
 
     /// Runs the rank round-trip kernel: for each rank in `start..start+count`, the set, its rank
@@ -560,6 +630,10 @@ impl OrientationScreen for GpuScreen {
 
     fn set_progress(&mut self, progress: Progress) {
         self.progress = Some(progress);
+    }
+
+    fn device(&self) -> Option<&Arc<GpuContext>> {
+        Some(&self.ctx)
     }
 
     fn screen(

@@ -133,6 +133,11 @@ pub trait OrientationScreen {
     fn name(&self) -> String;
     /// Installs a progress callback for the following screens.
     fn set_progress(&mut self, progress: Progress);
+    /// The device this backend runs on, for a best-first search's bound pass (`None`: the CPU).
+    #[cfg(feature = "gpu")]
+    fn device(&self) -> Option<&std::sync::Arc<gpu::GpuContext>> {
+        None
+    }
     /// Screens all C(n,4) sets of `normals` (inward unit normals, face order).
     fn screen(
         &mut self,

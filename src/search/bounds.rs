@@ -12,7 +12,7 @@
 //! smaller than the exact value it bounds.
 
 use super::clusters::ClusterVolumes;
-use super::stream::Bound;
+use super::stream::{Bound, FilterMode, SetFilter};
 use crate::core::tolerance::{BOUND_WIDENING, PARALLEL_NORMALS, REL_ZERO};
 use crate::geom::Vec3;
 use crate::quality::{Normalizers, R_E_MAX};
@@ -41,6 +41,8 @@ pub(crate) struct Prep {
     /// Per face, the least and largest e·(v − c_m) over its vertices v, for each of the [`AXES`].
     extent: Vec<[(f64, f64); AXES.len()]>,
     normals: Vec<Vec3>,
+    /// A conservative pass the walks run before these bounds (the GPU's), if any.
+    pub filter: Option<Box<dyn SetFilter>>,
 }
 
 /// Axes of the four orthonormal frames of the Minkowski–Radon d_c bounds ([`FRAMES`] indexes them):
@@ -102,7 +104,18 @@ impl Prep {
                 })
                 .collect(),
             normals: normals.to_vec(),
+            filter: None,
         }
+    }
+
+    /// The centre of mass the distances are taken from.
+    pub fn center_of_mass(&self) -> Vec3 {
+        self.com
+    }
+
+    /// The cluster table behind the V_c bound.
+    pub fn clusters(&self) -> &ClusterVolumes {
+        &self.clusters
     }
 
     fn up_len(&self, x: f64) -> f64 {
@@ -317,6 +330,9 @@ impl Bound for VolumeBound<'_> {
     fn set(&self, t: &TripleGeo, l: usize, _: f64) -> f64 {
         self.0.volume_set(&self.0.tetra(t, l))
     }
+    fn filter_mode(&self) -> Option<FilterMode> {
+        Some(FilterMode::Volume)
+    }
 }
 
 /// d_c (q1 before normalisation); no useful bound above the set level.
@@ -339,6 +355,9 @@ impl Bound for DistanceBound<'_> {
             return hi;
         }
         p.widened(p.with_frames(t, l, range)).1
+    }
+    fn filter_mode(&self) -> Option<FilterMode> {
+        Some(FilterMode::Distance)
     }
 }
 
@@ -438,5 +457,23 @@ impl Bound for QualityBound<'_> {
             return q;
         }
         q2 * self.q1_at_least(p.widened(p.with_frames(t, l, range)).0)
+    }
+    fn filter_mode(&self) -> Option<FilterMode> {
+        Some(FilterMode::Quality(self.norm))
+    }
+}
+
+/// The set-level bound `mode` of one set (what a walk compares with `threshold`), for the tests of
+/// the filters that must keep every set it keeps.
+#[cfg(test)]
+pub(crate) fn set_bound(prep: &Prep, mode: &FilterMode, set: [usize; 4], threshold: f64) -> f64 {
+    fn at<B: Bound>(b: &B, [i, j, k, l]: [usize; 4], threshold: f64) -> f64 {
+        let (_, t) = b.triple(i, j, k);
+        b.set(&t, l, threshold)
+    }
+    match mode {
+        FilterMode::Volume => at(&VolumeBound(prep), set, threshold),
+        FilterMode::Distance => at(&DistanceBound(prep), set, threshold),
+        FilterMode::Quality(norm) => at(&QualityBound { prep, norm: *norm }, set, threshold),
     }
 }

@@ -99,6 +99,12 @@ impl ClusterVolumes {
         }
     }
 
+    /// The number of clusters m, each face's cluster, and the bound of every quadruple of clusters
+    /// (a, b, c, d) at `((a·m + b)·m + c)·m + d`: what the GPU's bound pass reads.
+    pub fn table(&self) -> (usize, &[u16], &[f64]) {
+        (self.m, &self.of, &self.set)
+    }
+
     #[inline]
     fn c(&self, f: usize) -> usize {
         self.of[f] as usize

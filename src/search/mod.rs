@@ -16,6 +16,8 @@
 
 pub(crate) mod bounds;
 mod clusters;
+#[cfg(feature = "gpu")]
+mod gpu;
 pub(crate) mod stream;
 
 use crate::core::tolerance::{HULL_BOUND_WIDENING, QUALITY_GRID, REL_MARGIN};
@@ -46,6 +48,10 @@ pub struct SearchCounts {
     pub pruned_by_set: u64,
     /// Sets the f32 orientation certificate rejected (they fail the orientation test for sure).
     pub pruned_by_orientation: u64,
+    /// Sets the GPU's bound pass left out (f32 bounds below the floor, or certain orientation
+    /// failures): the CPU never bounded them, so they are in no other count.
+    #[serde(default)]
+    pub pruned_by_gpu: u64,
     /// Sets whose own bound was computed.
     pub bounded: u64,
     /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
@@ -67,6 +73,7 @@ impl SearchCounts {
         self.pruned_by_triple += s.pruned_triples;
         self.pruned_by_set += s.pruned_sets;
         self.pruned_by_orientation += s.pruned_orientation;
+        self.pruned_by_gpu += s.pruned_filter;
         self.bounded += s.bounded;
         self.passes += s.passes;
     }
@@ -98,6 +105,8 @@ pub struct SearchOutcome {
     pub normalizers: Option<Normalizers>,
     /// What the search did.
     pub counts: SearchCounts,
+    /// Where the bound pass ran: "cpu", or "gpu (adapter)" when the GPU's filtered the sets first.
+    pub backend: String,
 }
 
 /// The search was stopped (Ctrl-C or a time limit) before it finished.
@@ -380,13 +389,17 @@ pub struct Status {
     pub evaluated: u64,
 }
 
-/// Outside control of a search: a stop flag and a progress callback.
+/// Outside control of a search: a stop flag, a progress callback and a device.
 #[derive(Clone, Copy, Default)]
 pub struct Control<'a> {
     /// Set to `true` to stop the search (it then ends with `Interrupted`); `None`: never stopped.
     pub stop: Option<&'a AtomicBool>,
     /// Called with the search's status as it goes; `None`: no progress display.
     pub progress: Option<&'a (dyn Fn(&Status) + Sync)>,
+    /// A device for the bound pass (`None`: the CPU bounds every set). If it cannot take the
+    /// object, stderr says so once and the CPU does.
+    #[cfg(feature = "gpu")]
+    pub gpu: Option<&'a std::sync::Arc<crate::screen::gpu::GpuContext>>,
 }
 
 /// First batch sizes: the volume and quality searches usually end within their first few dozen
@@ -399,16 +412,31 @@ const K_DISTANCE_MAX: usize = 1 << 13;
 const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 1024;
 
-/// Per-face bound data of `planner`'s object.
-fn prep_of(planner: &Planner<'_>) -> Prep {
+/// Per-face bound data of `planner`'s object, with the GPU's bound pass when `ctl` has a device;
+/// and where the bound pass runs, for reports.
+fn prep_of(planner: &Planner<'_>, ctl: &Control<'_>) -> (Prep, String) {
     let object = planner.object;
-    Prep::new(
+    #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
+    let mut prep = Prep::new(
         &object.faces,
         planner.normals(),
         planner.friction.sin_alpha,
         planner.frame.center_of_mass,
         object.mass.bbox_diagonal,
-    )
+    );
+    #[cfg(feature = "gpu")]
+    if let Some(ctx) = ctl.gpu {
+        match gpu::GpuFilter::new(ctx, &prep, planner.normals(), &planner.friction) {
+            Ok(filter) => {
+                prep.filter = Some(Box::new(filter));
+                return (prep, format!("gpu ({})", ctx.adapter_name()));
+            }
+            Err(e) => eprintln!("warning: the GPU cannot take the bound pass ({e}); the CPU bounds every set"),
+        }
+    }
+    #[cfg(not(feature = "gpu"))]
+    let _ = ctl;
+    (prep, "cpu".to_string())
 }
 
 /// The exact normalisers (searches 1–3), `None` when no set is valid; d_cmax's best-first batch
@@ -624,25 +652,38 @@ fn best_sets_warmed(
     ctl: &Control<'_>,
     warm_up: WarmUp,
 ) -> Result<SearchOutcome, Interrupted> {
-    let prep = prep_of(planner);
+    let (prep, backend) = prep_of(planner, ctl);
+    best_sets_on(planner, &prep, backend, top, ctl, warm_up)
+}
+
+/// [`best_sets_warmed`] with the bound data (and filter) `prep` of `planner`'s object.
+fn best_sets_on(
+    planner: &Planner<'_>,
+    prep: &Prep,
+    backend: String,
+    top: usize,
+    ctl: &Control<'_>,
+    warm_up: WarmUp,
+) -> Result<SearchOutcome, Interrupted> {
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
-    let Some(norm) = find_normalizers(&ev, &prep, ctl, warm_up.distance, &mut counts)? else {
+    let Some(norm) = find_normalizers(&ev, prep, ctl, warm_up.distance, &mut counts)? else {
         ev.counts(&mut counts);
         return Ok(SearchOutcome {
             ranked: Vec::new(),
             normalizers: None,
             counts,
+            backend,
         });
     };
 
     // 4. The top N by Q; nothing asks for its hulls and verdicts again. The first batch goes best
     // first, which raises the floor fast; the rest is swept once in the tree's order.
-    let quality = QualityBound { prep: &prep, norm };
+    let quality = QualityBound { prep, norm };
     ev.keep.store(false, Ordering::Relaxed);
     let floor = Cell::new(0.0);
     let best = std::cell::RefCell::new(TopSets::new(top));
-    let mut s = Stream::new(&prep, &quality, warm_up.top[0].max(top), true);
+    let mut s = Stream::new(prep, &quality, warm_up.top[0].max(top), true);
     if top > 0 {
         let add = |found: Option<(ValidSet, Quality)>| {
             if let Some((v, q)) = found {
@@ -688,6 +729,7 @@ fn best_sets_warmed(
         ranked: best.into_inner().best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),
         counts,
+        backend,
     })
 }
 
@@ -776,7 +818,7 @@ pub struct SetRank {
 /// valid: its Q exactly, then the valid sets ranking before it, counted by a search over the sets
 /// whose bound reaches its Q (never the full position phase on every set).
 pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
-    let prep = prep_of(planner);
+    let (prep, _) = prep_of(planner, ctl);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
     let Some(norm) = find_normalizers(&ev, &prep, ctl, WARM_UP.distance, &mut counts)? else {
@@ -852,7 +894,7 @@ mod tests {
         let valid = outcome.valid.unwrap();
         let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
         let norm = Normalizers::of_all(&shapes, &com, tol);
-        let prep = prep_of(&planner);
+        let (prep, _) = prep_of(&planner, &Control::default());
         let (vb, db, nb, qb) = (
             VolumeBound(&prep),
             DistanceBound(&prep),
@@ -983,6 +1025,76 @@ mod tests {
                 .map(|s| (s.faces, s.quality, s.q1, s.q2, s.q3))
                 .collect();
             assert_eq!(got, want, "{name} μ {mu}");
+        }
+    }
+
+    /// A filter that keeps what the f64 set bounds and the f32 orientation certificate keep (the
+    /// GPU's bound pass keeps more), and fails every `fail_every`-th request.
+    struct ExactFilter {
+        prep: Prep,
+        fail_every: usize,
+        requests: std::sync::atomic::AtomicUsize,
+    }
+
+    impl stream::SetFilter for ExactFilter {
+        fn survivors(
+            &self,
+            mode: &stream::FilterMode,
+            floor: f64,
+            ranks: std::ops::Range<u64>,
+        ) -> Option<Vec<FaceSet>> {
+            use crate::screen::cpu::hull::{class_of, classify_set, CLASS_FAIL};
+            if self.requests.fetch_add(1, Ordering::Relaxed) % self.fail_every == self.fail_every - 1 {
+                return None;
+            }
+            let p = &self.prep;
+            let mut set = crate::combin::unrank_set(p.n, ranks.start);
+            let mut out = Vec::new();
+            for _ in ranks {
+                let f32_normals = set.map(|f| p.n32[f]);
+                if class_of(classify_set(&f32_normals, p.sin_alpha32)) != CLASS_FAIL
+                    && !(bounds::set_bound(p, mode, set, floor) < floor)
+                {
+                    out.push(set.map(|f| f as u32));
+                }
+                crate::combin::next_set(p.n, &mut set);
+            }
+            Some(out)
+        }
+    }
+
+    /// With a filter in front, the walks bound only what it lists, and the answer is the unfiltered
+    /// one, also where some requests fail and the walk bounds those sets itself.
+    #[test]
+    fn filtered_walks_find_the_exhaustive_top_sets() {
+        for (name, mu) in [
+            ("tetrakis_hexahedron.obj", 0.36),
+            ("l_bracket.obj", 0.2),
+            ("icosphere_1.obj", 0.36),
+        ] {
+            let obj = object(name);
+            let planner = planner_at(&obj, mu);
+            let exhaustive = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), 10);
+            let want: Vec<_> = exhaustive
+                .iter()
+                .map(|s| (s.faces, s.quality, s.q1, s.q2, s.q3))
+                .collect();
+            for (warm_up, fail_every) in [(WARM_UP, usize::MAX), (TINY, 3)] {
+                let (mut prep, _) = prep_of(&planner, &Control::default());
+                prep.filter = Some(Box::new(ExactFilter {
+                    prep: prep_of(&planner, &Control::default()).0,
+                    fail_every,
+                    requests: Default::default(),
+                }));
+                let found = best_sets_on(&planner, &prep, String::new(), 10, &Control::default(), warm_up).unwrap();
+                assert!(found.counts.pruned_by_gpu > 0, "{name}: the filter dropped sets");
+                let got: Vec<_> = found
+                    .ranked
+                    .iter()
+                    .map(|(v, q)| (v.faces.map(|f| f as usize), q.q, q.q1, q.q2, q.q3))
+                    .collect();
+                assert_eq!(got, want, "{name} μ {mu} fail_every {fail_every}");
+            }
         }
     }
 

@@ -4,12 +4,14 @@
 //! bounded heaps. The next pass resumes strictly after the last entry handed out.
 
 use super::bounds::Prep;
-use crate::combin::binomial;
+use crate::combin::{binomial, rank_set, set_count};
 use crate::core::FaceSet;
+use crate::quality::Normalizers;
 use crate::screen::cpu::hull::{certifies, class_of, classify_set, triple_certificate, CLASS_FAIL};
 use rayon::prelude::*;
 use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
+use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 
 /// An admissible upper bound on a score, at three depths of the set tree (faces i < j < k < l).
@@ -24,6 +26,46 @@ pub(crate) trait Bound: Sync {
     /// Bound of the set {i, j, k, l}. Where it is below `threshold` (the set will be cut) it may be
     /// a looser, cheaper bound: what is at or above `threshold` must not depend on it.
     fn set(&self, t: &Self::Triple, l: usize, threshold: f64) -> f64;
+    /// The set-level bound's twin in a [`SetFilter`], if it has one.
+    fn filter_mode(&self) -> Option<FilterMode> {
+        None
+    }
+}
+
+/// Which set-level bound a [`SetFilter`] applies.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum FilterMode {
+    /// V_c.
+    Volume,
+    /// d_c.
+    Distance,
+    /// Q with these normalisers.
+    Quality(Normalizers),
+}
+
+/// A fast, conservative pass over ranges of sets before a walk bounds them one by one (the GPU's
+/// bound pass): it may keep sets the walk then cuts, never drop one the walk would keep.
+pub(crate) trait SetFilter: Sync + Send {
+    /// Among the sets of lexicographic ranks `ranks`, ascending, every one whose `mode` bound (the
+    /// f64 set level of `bounds`) may reach `floor` and that the f32 orientation certificate does not
+    /// reject, perhaps with others. `None` when the pass could not run: the walk then bounds every set.
+    fn survivors(&self, mode: &FilterMode, floor: f64, ranks: Range<u64>) -> Option<Vec<FaceSet>>;
+}
+
+/// Sets per request to a [`SetFilter`]: consecutive face pairs of one first face are asked for
+/// together up to this many sets (one dispatch's worth; at most 64 MB of survivors per walk).
+const FILTER_SETS: u64 = 1 << 22;
+
+/// The survivors of a [`SetFilter`] for consecutive face pairs of one first face, as a walk uses them.
+#[derive(Default)]
+struct Listed {
+    sets: Vec<FaceSet>,
+    /// Next unread entry of `sets`.
+    at: usize,
+    /// Second faces below this have been asked for.
+    until: usize,
+    /// Whether the last request failed (its pairs are bounded set by set).
+    failed: bool,
 }
 
 /// A set with its bound. Ordered by priority: a larger bound first, then smaller face ids (the
@@ -56,6 +98,8 @@ pub(crate) struct StreamStats {
     pub pruned_triples: u64,
     pub pruned_sets: u64,
     pub pruned_orientation: u64,
+    /// Sets a [`SetFilter`] left out.
+    pub pruned_filter: u64,
     pub bounded: u64,
     pub passes: u64,
 }
@@ -66,6 +110,7 @@ impl StreamStats {
         self.pruned_triples += o.pruned_triples;
         self.pruned_sets += o.pruned_sets;
         self.pruned_orientation += o.pruned_orientation;
+        self.pruned_filter += o.pruned_filter;
         self.bounded += o.bounded;
     }
 }
@@ -225,6 +270,9 @@ impl<'a, B: Bound> Stream<'a, B> {
 
     /// One first face's subtree: gives each leaf that beats the threshold (the floor, raised to what
     /// `sink` returns) to `sink` with that threshold. `false` when `stop` was set (checked per triple).
+    /// With a [`SetFilter`] in `prep` and a bound that has a twin there, the sets of each face pair
+    /// come from the filter (asked with the threshold of the time, which only rises), so the leaves
+    /// and thresholds are the unfiltered walk's: the filter only spares it bounding the sets it drops.
     fn walk(
         &self,
         i: usize,
@@ -234,60 +282,157 @@ impl<'a, B: Bound> Stream<'a, B> {
         stats: &mut StreamStats,
         mut sink: impl FnMut(Entry, f64) -> f64,
     ) -> bool {
-        let (p, n) = (self.prep, self.prep.n);
-        let s32 = p.sin_alpha32;
+        let n = self.prep.n;
+        // the filter drops certain orientation failures, which only an orientation stream may
+        let filter = (self.prep.filter.as_deref().filter(|_| self.orientation)).zip(self.bound.filter_mode());
+        let mut listed = Listed::default();
         let mut threshold = floor;
         for j in i + 1..n - 2 {
             // Each depth's bound is capped by its parent's, so leaves come out in the order of the
             // bounds the cuts use (a cut subtree never holds a leaf above the threshold).
             let pb = self.bound.pair(i, j);
+            let below = binomial((n - 1 - j) as u64, 2);
             if pb < threshold {
-                stats.pruned_pairs += binomial((n - 1 - j) as u64, 2);
+                stats.pruned_pairs += below;
                 continue;
             }
-            for kk in j + 1..n - 1 {
-                if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
-                    return false;
+            let mut walk = Triples {
+                stream: self,
+                i,
+                j,
+                pb,
+                cursor,
+                stats: &mut *stats,
+                threshold: &mut threshold,
+            };
+            let pair = filter.and_then(|(f, mode)| {
+                if j >= listed.until {
+                    listed = Self::request(f, &mode, *walk.threshold, n, i, j);
                 }
-                let (tb, t) = self.bound.triple(i, j, kk);
-                let tb = tb.min(pb);
-                if tb < threshold {
-                    stats.pruned_triples += (n - 1 - kk) as u64;
-                    continue;
+                (!listed.failed).then(|| listed.pair(j))
+            });
+            let done = match pair {
+                None => (j + 1..n - 1).all(|kk| walk.triple(kk, kk + 1..n, stop, &mut sink)),
+                Some(sets) => {
+                    walk.stats.pruned_filter += below - sets.len() as u64;
+                    sets.chunk_by(|a, b| a[2] == b[2])
+                        .all(|t| walk.triple(t[0][2] as usize, t.iter().map(|s| s[3] as usize), stop, &mut sink))
                 }
-                let cert = if self.orientation {
-                    triple_certificate(p.n32[i], p.n32[j], p.n32[kk], s32)
-                } else {
-                    None
-                };
-                for l in kk + 1..n {
-                    if cert.is_some_and(|(m, c)| certifies(m, c, p.n32[l])) {
-                        stats.pruned_orientation += 1;
-                        continue;
-                    }
-                    stats.bounded += 1;
-                    let ub = self.bound.set(&t, l, threshold);
-                    let ub = if ub.is_nan() { tb } else { ub.min(tb) };
-                    if ub < threshold {
-                        stats.pruned_sets += 1;
-                        continue;
-                    }
-                    if self.orientation
-                        && class_of(classify_set(&[p.n32[i], p.n32[j], p.n32[kk], p.n32[l]], s32)) == CLASS_FAIL
-                    {
-                        stats.pruned_orientation += 1;
-                        continue;
-                    }
-                    let e = Entry {
-                        ub,
-                        set: [i as u32, j as u32, kk as u32, l as u32],
-                    };
-                    if cursor.is_some_and(|c| e >= c) {
-                        continue; // handed out by an earlier pass
-                    }
-                    threshold = threshold.max(sink(e, threshold));
-                }
+            };
+            if !done {
+                return false;
             }
+        }
+        true
+    }
+
+    /// The filter's survivors for the pairs of first face `i` from second face `j` on, up to
+    /// [`FILTER_SETS`] sets (at least one pair).
+    fn request(f: &dyn SetFilter, mode: &FilterMode, threshold: f64, n: usize, i: usize, j: usize) -> Listed {
+        let mut until = j;
+        let mut count = 0;
+        while until < n - 2 && (until == j || count + binomial((n - 1 - until) as u64, 2) <= FILTER_SETS) {
+            count += binomial((n - 1 - until) as u64, 2);
+            until += 1;
+        }
+        let start = rank_set(n, [i, j, j + 1, j + 2]);
+        let end = if until < n - 2 {
+            rank_set(n, [i, until, until + 1, until + 2])
+        } else if i + 4 < n {
+            rank_set(n, [i + 1, i + 2, i + 3, i + 4])
+        } else {
+            set_count(n)
+        };
+        match f.survivors(mode, threshold, start..end) {
+            Some(sets) => Listed {
+                sets,
+                at: 0,
+                until,
+                failed: false,
+            },
+            None => Listed {
+                until,
+                failed: true,
+                ..Listed::default()
+            },
+        }
+    }
+}
+
+impl Listed {
+    /// The listed sets of second face `j` (those of pairs skipped before it are passed over).
+    fn pair(&mut self, j: usize) -> &[FaceSet] {
+        let j = j as u32;
+        let rest = &self.sets[self.at..];
+        let from = self.at + rest.partition_point(|s| s[1] < j);
+        let to = from + self.sets[from..].partition_point(|s| s[1] == j);
+        self.at = to;
+        &self.sets[from..to]
+    }
+}
+
+/// A walk's place at one face pair (i, j) with bound `pb`: it bounds the triples below.
+struct Triples<'w, 's, 'a, B: Bound> {
+    stream: &'s Stream<'a, B>,
+    i: usize,
+    j: usize,
+    pb: f64,
+    cursor: Option<Entry>,
+    stats: &'w mut StreamStats,
+    threshold: &'w mut f64,
+}
+
+impl<B: Bound> Triples<'_, '_, '_, B> {
+    /// Triple (i, j, kk) with the fourth faces `ls` (ascending): each leaf that beats the threshold
+    /// goes to `sink`. `false` when `stop` was set.
+    fn triple(
+        &mut self,
+        kk: usize,
+        ls: impl ExactSizeIterator<Item = usize>,
+        stop: Option<&AtomicBool>,
+        sink: &mut impl FnMut(Entry, f64) -> f64,
+    ) -> bool {
+        let (p, bound, i, j) = (self.stream.prep, self.stream.bound, self.i, self.j);
+        let s32 = p.sin_alpha32;
+        if stop.is_some_and(|s| s.load(AtomicOrdering::Relaxed)) {
+            return false;
+        }
+        let (tb, t) = bound.triple(i, j, kk);
+        let tb = tb.min(self.pb);
+        if tb < *self.threshold {
+            self.stats.pruned_triples += ls.len() as u64;
+            return true;
+        }
+        let orientation = self.stream.orientation;
+        let cert = if orientation {
+            triple_certificate(p.n32[i], p.n32[j], p.n32[kk], s32)
+        } else {
+            None
+        };
+        for l in ls {
+            if cert.is_some_and(|(m, c)| certifies(m, c, p.n32[l])) {
+                self.stats.pruned_orientation += 1;
+                continue;
+            }
+            self.stats.bounded += 1;
+            let ub = bound.set(&t, l, *self.threshold);
+            let ub = if ub.is_nan() { tb } else { ub.min(tb) };
+            if ub < *self.threshold {
+                self.stats.pruned_sets += 1;
+                continue;
+            }
+            if orientation && class_of(classify_set(&[p.n32[i], p.n32[j], p.n32[kk], p.n32[l]], s32)) == CLASS_FAIL {
+                self.stats.pruned_orientation += 1;
+                continue;
+            }
+            let e = Entry {
+                ub,
+                set: [i as u32, j as u32, kk as u32, l as u32],
+            };
+            if self.cursor.is_some_and(|c| e >= c) {
+                continue; // handed out by an earlier pass
+            }
+            *self.threshold = self.threshold.max(sink(e, *self.threshold));
         }
         true
     }

@@ -5,7 +5,39 @@ use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{Object, PlanOptions, Planner};
 use quadgrasp::report::PlanReport;
 use quadgrasp::screen::cpu::CpuScreen;
+#[cfg(feature = "gpu")]
+use quadgrasp::screen::gpu::{GpuContext, GpuScreen};
+use quadgrasp::screen::OrientationScreen;
 use std::path::PathBuf;
+#[cfg(feature = "gpu")]
+use std::sync::Arc;
+
+/// The GPU context shared by all tests of a binary (device creation is slow on lavapipe); `None`,
+/// after saying so on stderr, where wgpu finds no adapter at all.
+#[cfg(feature = "gpu")]
+pub fn gpu() -> Option<Arc<GpuContext>> {
+    use std::sync::OnceLock;
+    static CTX: OnceLock<Option<Arc<GpuContext>>> = OnceLock::new();
+    CTX.get_or_init(|| match GpuContext::new(true) {
+        Ok(ctx) => Some(Arc::new(ctx)),
+        Err(e) => {
+            eprintln!("skipping GPU backend: {e}");
+            None
+        }
+    })
+    .clone()
+}
+
+/// Every backend this machine has: the CPU always, the GPU when an adapter exists.
+#[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
+pub fn backends() -> Vec<Box<dyn OrientationScreen>> {
+    let mut out: Vec<Box<dyn OrientationScreen>> = vec![Box::new(CpuScreen::new())];
+    #[cfg(feature = "gpu")]
+    if let Some(ctx) = gpu() {
+        out.push(Box::new(GpuScreen::new(&ctx).unwrap()));
+    }
+    out
+}
 
 pub fn mesh_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

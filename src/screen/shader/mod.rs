@@ -8,9 +8,17 @@ pub const COMBIN: &str = include_str!("combin.wgsl");
 /// f32 classification (mirror of [`super::cpu::hull`]).
 pub const HULL: &str = include_str!("hull.wgsl");
 
+/// The rank loop of the compacting kernels (`screen`), each of which defines its `word_of`.
+pub const RANKS: &str = include_str!("ranks.wgsl");
+
 /// The orientation screen kernel (entry point `screen`).
 pub fn orientation_source() -> String {
-    [COMBIN, HULL, include_str!("orientation.wgsl")].concat()
+    [COMBIN, HULL, RANKS, include_str!("orientation.wgsl")].concat()
+}
+
+/// The best-first search's bound pass (entry point `screen`), beside its f64 twin in `search/bounds.rs`.
+pub fn bound_source() -> String {
+    [COMBIN, HULL, RANKS, include_str!("../../search/bounds.wgsl")].concat()
 }
 
 /// The rank round-trip test kernel (entry point `unrank_check`).
@@ -37,7 +45,7 @@ mod tests {
 
     /// The Rust twin of every constant the shaders declare, by its WGSL name.
     fn rust_twin(name: &str) -> Option<naga::Literal> {
-        use crate::core::tolerance::{SCREEN_MARGIN, SCREEN_MIN_D2};
+        use crate::core::tolerance::{FILTER_MARGIN, SCREEN_MARGIN, SCREEN_MIN_D2};
         use crate::screen::cpu::hull::{CLASS_FAIL, CLASS_PASS, CLASS_UNCERTAIN, HINT_INSIDE};
         use naga::Literal::{F32, U32};
         Some(match name {
@@ -47,6 +55,7 @@ mod tests {
             "HINT_INSIDE" => U32(HINT_INSIDE),
             "SCREEN_MARGIN" => F32(SCREEN_MARGIN),
             "SCREEN_MIN_D2" => F32(SCREEN_MIN_D2),
+            "FILTER_MARGIN" => F32(FILTER_MARGIN),
             "WORKGROUP" => U32(WORKGROUP),
             "PER_THREAD" => U32(PER_THREAD),
             _ => return None,
@@ -60,6 +69,7 @@ mod tests {
         let mut seen = 0;
         for (name, src) in [
             ("orientation", orientation_source()),
+            ("bound", bound_source()),
             ("combin_debug", combin_debug_source()),
         ] {
             let m = validate(name, &src);
@@ -85,6 +95,8 @@ mod tests {
             .find(|e| e.name == "screen")
             .expect("entry point screen");
         assert_eq!(ep.workgroup_size, [WORKGROUP, 1, 1]);
+        let b = validate("bound", &bound_source());
+        assert!(b.entry_points.iter().any(|e| e.name == "screen"));
         let d = validate("combin_debug", &combin_debug_source());
         assert!(d.entry_points.iter().any(|e| e.name == "unrank_check"));
     }
