@@ -113,6 +113,11 @@ impl Prep {
         self.com
     }
 
+    /// Per face, its least and largest e·(v − c_m) along each of the nine axes of the d_c frames.
+    pub fn extents(&self) -> &[[(f64, f64); AXES.len()]] {
+        &self.extent
+    }
+
     /// The cluster table behind the V_c bound.
     pub fn clusters(&self) -> &ClusterVolumes {
         &self.clusters

@@ -26,8 +26,14 @@ struct BoundParams {
 @group(0) @binding(6) var<storage, read> cluster_of: array<u32>;
 // V_c bound of every quadruple of clusters (rounded up), indexed ((a·m + b)·m + c)·m + d.
 @group(0) @binding(7) var<storage, read> cluster_v: array<f32>;
+// Per face and axis of AXES (bounds.rs): the least and largest e·(v − c_m) over its vertices, rounded
+// outward, at 9·face + axis.
+@group(0) @binding(8) var<storage, read> extent: array<vec2<f32>>;
 
 const FILTER_MARGIN: f32 = 1e-4;
+// Normals with a larger dot product may be parallel for bounds.rs (1 − PARALLEL_NORMALS), widened by
+// 1e-5 against rounding: the frames are used here only where the f64 bounds use them.
+const FLAT_DOT: f32 = 0.99899;
 
 fn up(x: f32, abs_margin: f32) -> f32 {
     return x * (1.0 + FILTER_MARGIN) + abs_margin;
@@ -75,17 +81,58 @@ fn set_bound(s: vec4<u32>) -> f32 {
     let pbar = length(g);
     let radon = up(max(max(length(0.75 * c[0] + 0.25 * g), length(0.75 * c[1] + 0.25 * g)),
                        max(length(0.75 * c[2] + 0.25 * g), length(0.75 * c[3] + 0.25 * g))) + r, l1);
+    let frames = radon_frames(s, l1);
     if (bound.mode == 1u) {
-        return min(up(pbar, l1) + e, radon);
+        return min(min(up(pbar, l1) + e, radon), frames.y);
     }
     // Q = q1·q2·q3 with q1 from the least d_c (1 below the length tolerance), q2 from V_c.
-    let lo = down(pbar, l1) - e;
+    let lo = max(down(pbar, l1) - e, frames.x);
     var q1 = 1.0;
     if (bound.dc_flat == 0u && lo >= bound.length_tol) {
         q1 = min(max(1.0 - lo / bound.dc_max, 0.0), 1.0);
     }
     let q2 = min(v_up / bound.v_max, 1.0) * bound.q3_max;
     return up(q1 * q2, 0.0);
+}
+
+// Least and largest d_c of set s from its extent along the axes of four orthonormal frames
+// (Minkowski–Radon, as in bounds.rs), pushed outward; (0, inf) where the set may be flat.
+fn radon_frames(s: vec4<u32>, l1: f32) -> vec2<f32> {
+    let n0 = normals[s.x].xyz;
+    if (dot(n0, normals[s.y].xyz) > FLAT_DOT && dot(n0, normals[s.z].xyz) > FLAT_DOT && dot(n0, normals[s.w].xyz) > FLAT_DOT) {
+        return vec2<f32>(0.0, bitcast<f32>(0x7f800000u));
+    }
+    var iv: array<vec2<f32>, 9>;
+    for (var a = 0u; a < 9u; a++) {
+        let x = extent[9u * s.x + a];
+        let y = extent[9u * s.y + a];
+        let z = extent[9u * s.z + a];
+        let w = extent[9u * s.w + a];
+        let lo = min(min(x.x, y.x), min(z.x, w.x));
+        let hi = max(max(x.y, y.y), max(z.y, w.y));
+        iv[a] = vec2<f32>((3.0 * lo + hi) / 4.0 - l1, (lo + 3.0 * hi) / 4.0 + l1);
+    }
+    let frames = array<vec3<u32>, 4>(vec3<u32>(0u, 1u, 2u), vec3<u32>(3u, 4u, 2u), vec3<u32>(5u, 6u, 1u), vec3<u32>(7u, 8u, 0u));
+    var least = 0.0;
+    var largest = bitcast<f32>(0x7f800000u);
+    for (var f = 0u; f < 4u; f++) {
+        var d2 = 0.0;
+        var u2 = 0.0;
+        for (var k = 0u; k < 3u; k++) {
+            let v = iv[frames[f][k]];
+            u2 += max(v.x * v.x, v.y * v.y);
+            var near = 0.0;
+            if (v.x > 0.0) {
+                near = v.x;
+            } else if (v.y < 0.0) {
+                near = -v.y;
+            }
+            d2 += near * near;
+        }
+        least = max(least, down(sqrt(d2), l1));
+        largest = min(largest, up(sqrt(u2), l1));
+    }
+    return vec2<f32>(least, largest);
 }
 
 fn word_of(s: vec4<u32>) -> u32 {

@@ -91,6 +91,11 @@ impl GpuFilter {
         let (m, of, table) = prep.clusters().table();
         let of: Vec<u32> = of.iter().map(|&c| c as u32).collect();
         let table: Vec<f32> = table.iter().map(|&v| f32_up(v)).collect();
+        let extent: Vec<[f32; 2]> = prep
+            .extents()
+            .iter()
+            .flat_map(|axes| axes.map(|(lo, hi)| [f32_down(lo), f32_up(hi)]))
+            .collect();
         let storage = wgpu::BufferUsages::STORAGE;
         let params = ctx.buffer(
             "bound_params",
@@ -102,6 +107,7 @@ impl GpuFilter {
             ctx.buffer_init("faces", bytemuck::cast_slice(&faces), storage),
             ctx.buffer_init("cluster_of", bytemuck::cast_slice(&of), storage),
             ctx.buffer_init("cluster_v", bytemuck::cast_slice(&table), storage),
+            ctx.buffer_init("extent", bytemuck::cast_slice(&extent), storage),
         ];
         let pipeline = ctx.pipeline(bound_source(), "screen")?;
         let kernel = RankKernel::new(ctx, &pipeline, GpuConfig::default(), normals, friction, extra)?;

@@ -45,7 +45,7 @@ mod tests {
 
     /// The Rust twin of every constant the shaders declare, by its WGSL name.
     fn rust_twin(name: &str) -> Option<naga::Literal> {
-        use crate::core::tolerance::{FILTER_MARGIN, SCREEN_MARGIN, SCREEN_MIN_D2};
+        use crate::core::tolerance::{FILTER_MARGIN, PARALLEL_NORMALS, SCREEN_MARGIN, SCREEN_MIN_D2};
         use crate::screen::cpu::hull::{CLASS_FAIL, CLASS_PASS, CLASS_UNCERTAIN, HINT_INSIDE};
         use naga::Literal::{F32, U32};
         Some(match name {
@@ -56,6 +56,8 @@ mod tests {
             "SCREEN_MARGIN" => F32(SCREEN_MARGIN),
             "SCREEN_MIN_D2" => F32(SCREEN_MIN_D2),
             "FILTER_MARGIN" => F32(FILTER_MARGIN),
+            // 1 − PARALLEL_NORMALS, widened against rounding (see bounds.wgsl)
+            "FLAT_DOT" => F32((1.0 - PARALLEL_NORMALS - 1e-5) as f32),
             "WORKGROUP" => U32(WORKGROUP),
             "PER_THREAD" => U32(PER_THREAD),
             _ => return None,
