@@ -994,6 +994,25 @@ mod tests {
         }
     }
 
+    /// A set's faces, Q and q1–q3.
+    type Ranked = ([usize; 4], f64, f64, f64, f64);
+
+    /// The exhaustive screen's and ranking's top 10.
+    fn exhaustive_top(planner: &Planner<'_>) -> Vec<Ranked> {
+        let ranked = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), 10);
+        ranked.iter().map(|s| (s.faces, s.quality, s.q1, s.q2, s.q3)).collect()
+    }
+
+    /// A search's top sets.
+    fn found_top(found: &SearchOutcome) -> Vec<Ranked> {
+        let faces = |v: &ValidSet| v.faces.map(|f| f as usize);
+        found
+            .ranked
+            .iter()
+            .map(|(v, q)| (faces(v), q.q, q.q1, q.q2, q.q3))
+            .collect()
+    }
+
     /// Warm-up batches so small that the sweeps do the work.
     const TINY: WarmUp = WarmUp {
         distance: 1,
@@ -1012,19 +1031,9 @@ mod tests {
         ] {
             let obj = object(name);
             let planner = planner_at(&obj, mu);
-            let exhaustive = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), 10);
             let swept = best_sets_warmed(&planner, 10, &Control::default(), TINY).unwrap();
             assert!(swept.counts.grown_hulls > 0, "{name}: the sweep ran");
-            let got: Vec<_> = swept
-                .ranked
-                .iter()
-                .map(|(v, q)| (v.faces.map(|f| f as usize), q.q, q.q1, q.q2, q.q3))
-                .collect();
-            let want: Vec<_> = exhaustive
-                .iter()
-                .map(|s| (s.faces, s.quality, s.q1, s.q2, s.q3))
-                .collect();
-            assert_eq!(got, want, "{name} μ {mu}");
+            assert_eq!(found_top(&swept), exhaustive_top(&planner), "{name} μ {mu}");
         }
     }
 
@@ -1074,11 +1083,7 @@ mod tests {
         ] {
             let obj = object(name);
             let planner = planner_at(&obj, mu);
-            let exhaustive = planner.best_sets(&planner.screen(&mut CpuScreen::new()).unwrap(), 10);
-            let want: Vec<_> = exhaustive
-                .iter()
-                .map(|s| (s.faces, s.quality, s.q1, s.q2, s.q3))
-                .collect();
+            let want = exhaustive_top(&planner);
             for (warm_up, fail_every) in [(WARM_UP, usize::MAX), (TINY, 3)] {
                 let (mut prep, _) = prep_of(&planner, &Control::default());
                 prep.filter = Some(Box::new(ExactFilter {
@@ -1088,12 +1093,7 @@ mod tests {
                 }));
                 let found = best_sets_on(&planner, &prep, String::new(), 10, &Control::default(), warm_up).unwrap();
                 assert!(found.counts.pruned_by_gpu > 0, "{name}: the filter dropped sets");
-                let got: Vec<_> = found
-                    .ranked
-                    .iter()
-                    .map(|(v, q)| (v.faces.map(|f| f as usize), q.q, q.q1, q.q2, q.q3))
-                    .collect();
-                assert_eq!(got, want, "{name} μ {mu} fail_every {fail_every}");
+                assert_eq!(found_top(&found), want, "{name} μ {mu} fail_every {fail_every}");
             }
         }
     }
