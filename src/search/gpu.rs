@@ -198,15 +198,19 @@ mod tests {
             }
         };
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes");
-        for (name, mu) in [
-            ("tetrakis_hexahedron.obj", 0.36),
-            ("l_bracket.obj", 0.2),
-            ("plate_with_hole.obj", 0.8),
-            ("icosphere_1.obj", 0.36),
+        // (a centre of mass far off the object widens the kernel's absolute margins: they must still hold)
+        for (name, mu, off) in [
+            ("tetrakis_hexahedron.obj", 0.36, 0.0),
+            ("l_bracket.obj", 0.2, 0.0),
+            ("l_bracket.obj", 0.36, 0.4),
+            ("plate_with_hole.obj", 0.8, 0.0),
+            ("icosphere_1.obj", 0.36, 0.0),
         ] {
             let obj = Object::load(&dir.join(name)).unwrap();
+            let shift = Vec3::new(1.0, -0.5, 0.25) * off * obj.mass.bbox_diagonal;
             let options = PlanOptions {
                 friction: Friction::new(mu).unwrap(),
+                center_of_mass: Some(obj.mass.center_of_mass + shift),
                 ..PlanOptions::default()
             };
             let planner = Planner::new(&obj, options).unwrap();
