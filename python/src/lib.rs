@@ -65,6 +65,10 @@ impl OrientationScreen for Interruptible {
     fn set_progress(&mut self, progress: Progress) {
         self.inner.set_progress(progress)
     }
+    #[cfg(feature = "gpu")]
+    fn device(&self) -> Option<&Arc<quadgrasp::screen::gpu::GpuContext>> {
+        self.inner.device()
+    }
     fn screen(
         &mut self,
         normals: &[Vec3],

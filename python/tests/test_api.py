@@ -215,3 +215,15 @@ def test_ctrl_c_interrupts_a_long_plan():
         if p.poll() is None:
             p.kill()
     assert p.returncode != 0 and "KeyboardInterrupt" in err
+
+
+def test_a_best_first_search_runs_its_bound_pass_on_the_gpu_backend():
+    obj = quadgrasp.load(MESHES / "tetrakis_hexahedron.obj")
+    cpu = obj.plan(backend="cpu", search="best-first")
+    try:
+        gpu = obj.plan(backend="gpu", search="best-first")
+    except RuntimeError as e:
+        pytest.skip(f"no GPU adapter: {e}")
+    assert cpu.backend == "cpu" and gpu.backend.startswith("gpu (")
+    assert gpu.to_dict()["counts"]["search"]["pruned_by_gpu"] > 0
+    assert gpu.to_dict()["face_sets"] == cpu.to_dict()["face_sets"]
