@@ -306,6 +306,7 @@ impl RankKernel {
         friction: &Friction,
         extra: Vec<wgpu::Buffer>,
     ) -> Result<RankKernel, ScreenError> {
+        let config = ctx.clamped(config);
         let n = normals.len();
         if n < 4 {
             return Err(ScreenError::TooFewFaces(n));
@@ -523,7 +524,7 @@ impl GpuScreen {
         Ok(GpuScreen {
             ctx: ctx.clone(),
             pipeline: ctx.pipeline(orientation_source(), "screen")?,
-            config: ctx.clamped(config),
+            config,
             progress: None,
             retries: 0,
         })

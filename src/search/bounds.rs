@@ -108,6 +108,11 @@ impl Prep {
         }
     }
 
+    /// Where the set bounds run first, for reports: "cpu", or the filter's device.
+    pub fn backend(&self) -> String {
+        self.filter.as_ref().map_or_else(|| "cpu".to_string(), |f| f.name())
+    }
+
     /// The centre of mass the distances are taken from.
     pub fn center_of_mass(&self) -> Vec3 {
         self.com

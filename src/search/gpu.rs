@@ -67,6 +67,7 @@ pub(crate) struct GpuFilter {
     m: u32,
     scale: f32,
     failed: AtomicBool,
+    name: String,
 }
 
 impl GpuFilter {
@@ -117,6 +118,7 @@ impl GpuFilter {
             m: m as u32,
             scale: f32_up(scale * (1.0 + 1e-6)),
             failed: AtomicBool::new(false),
+            name: format!("gpu ({})", ctx.adapter_name()),
         })
     }
 
@@ -151,6 +153,10 @@ impl GpuFilter {
 }
 
 impl SetFilter for GpuFilter {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
     fn survivors(&self, mode: &FilterMode, floor: f64, ranks: Range<u64>) -> Option<Vec<FaceSet>> {
         if self.failed.load(Ordering::Relaxed) {
             return None;
@@ -218,7 +224,7 @@ mod tests {
             let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
             let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
             let norm = Normalizers::of_all(&shapes, &com, planner.length_tolerance());
-            let (prep, _) = super::super::prep_of(&planner, &Default::default());
+            let prep = super::super::prep_of(&planner, &Default::default());
             let filter = GpuFilter::new(&ctx, &prep, planner.normals(), &planner.friction).unwrap();
             let n = obj.faces.len();
             let total = crate::combin::set_count(n);

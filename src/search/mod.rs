@@ -412,9 +412,8 @@ const K_DISTANCE_MAX: usize = 1 << 13;
 const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 1024;
 
-/// Per-face bound data of `planner`'s object, with the GPU's bound pass when `ctl` has a device;
-/// and where the bound pass runs, for reports.
-fn prep_of(planner: &Planner<'_>, ctl: &Control<'_>) -> (Prep, String) {
+/// Per-face bound data of `planner`'s object, with the GPU's bound pass when `ctl` has a device.
+fn prep_of(planner: &Planner<'_>, ctl: &Control<'_>) -> Prep {
     let object = planner.object;
     #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
     let mut prep = Prep::new(
@@ -427,16 +426,13 @@ fn prep_of(planner: &Planner<'_>, ctl: &Control<'_>) -> (Prep, String) {
     #[cfg(feature = "gpu")]
     if let Some(ctx) = ctl.gpu {
         match gpu::GpuFilter::new(ctx, &prep, planner.normals(), &planner.friction) {
-            Ok(filter) => {
-                prep.filter = Some(Box::new(filter));
-                return (prep, format!("gpu ({})", ctx.adapter_name()));
-            }
+            Ok(filter) => prep.filter = Some(Box::new(filter)),
             Err(e) => eprintln!("warning: the GPU cannot take the bound pass ({e}); the CPU bounds every set"),
         }
     }
     #[cfg(not(feature = "gpu"))]
     let _ = ctl;
-    (prep, "cpu".to_string())
+    prep
 }
 
 /// The exact normalisers (searches 1–3), `None` when no set is valid; d_cmax's best-first batch
@@ -652,15 +648,13 @@ fn best_sets_warmed(
     ctl: &Control<'_>,
     warm_up: WarmUp,
 ) -> Result<SearchOutcome, Interrupted> {
-    let (prep, backend) = prep_of(planner, ctl);
-    best_sets_on(planner, &prep, backend, top, ctl, warm_up)
+    best_sets_on(planner, &prep_of(planner, ctl), top, ctl, warm_up)
 }
 
 /// [`best_sets_warmed`] with the bound data (and filter) `prep` of `planner`'s object.
 fn best_sets_on(
     planner: &Planner<'_>,
     prep: &Prep,
-    backend: String,
     top: usize,
     ctl: &Control<'_>,
     warm_up: WarmUp,
@@ -673,7 +667,7 @@ fn best_sets_on(
             ranked: Vec::new(),
             normalizers: None,
             counts,
-            backend,
+            backend: prep.backend(),
         });
     };
 
@@ -729,7 +723,7 @@ fn best_sets_on(
         ranked: best.into_inner().best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),
         counts,
-        backend,
+        backend: prep.backend(),
     })
 }
 
@@ -818,7 +812,7 @@ pub struct SetRank {
 /// valid: its Q exactly, then the valid sets ranking before it, counted by a search over the sets
 /// whose bound reaches its Q (never the full position phase on every set).
 pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
-    let (prep, _) = prep_of(planner, ctl);
+    let prep = prep_of(planner, ctl);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
     let Some(norm) = find_normalizers(&ev, &prep, ctl, WARM_UP.distance, &mut counts)? else {
@@ -894,7 +888,7 @@ mod tests {
         let valid = outcome.valid.unwrap();
         let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
         let norm = Normalizers::of_all(&shapes, &com, tol);
-        let (prep, _) = prep_of(&planner, &Control::default());
+        let prep = prep_of(&planner, &Control::default());
         let (vb, db, nb, qb) = (
             VolumeBound(&prep),
             DistanceBound(&prep),
@@ -1046,6 +1040,10 @@ mod tests {
     }
 
     impl stream::SetFilter for ExactFilter {
+        fn name(&self) -> String {
+            "cpu (exact filter)".to_string()
+        }
+
         fn survivors(
             &self,
             mode: &stream::FilterMode,
@@ -1085,13 +1083,13 @@ mod tests {
             let planner = planner_at(&obj, mu);
             let want = exhaustive_top(&planner);
             for (warm_up, fail_every) in [(WARM_UP, usize::MAX), (TINY, 3)] {
-                let (mut prep, _) = prep_of(&planner, &Control::default());
+                let mut prep = prep_of(&planner, &Control::default());
                 prep.filter = Some(Box::new(ExactFilter {
-                    prep: prep_of(&planner, &Control::default()).0,
+                    prep: prep_of(&planner, &Control::default()),
                     fail_every,
                     requests: Default::default(),
                 }));
-                let found = best_sets_on(&planner, &prep, String::new(), 10, &Control::default(), warm_up).unwrap();
+                let found = best_sets_on(&planner, &prep, 10, &Control::default(), warm_up).unwrap();
                 assert!(found.counts.pruned_by_gpu > 0, "{name}: the filter dropped sets");
                 assert_eq!(found_top(&found), want, "{name} μ {mu} fail_every {fail_every}");
             }

@@ -50,6 +50,8 @@ pub(crate) trait SetFilter: Sync + Send {
     /// f64 set level of `bounds`) may reach `floor` and that the f32 orientation certificate does not
     /// reject, perhaps with others. `None` when the pass could not run: the walk then bounds every set.
     fn survivors(&self, mode: &FilterMode, floor: f64, ranks: Range<u64>) -> Option<Vec<FaceSet>>;
+    /// Where the pass runs, for reports: "gpu (adapter)".
+    fn name(&self) -> String;
 }
 
 /// Sets per request to a [`SetFilter`]: consecutive face pairs of one first face are asked for
