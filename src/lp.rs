@@ -281,6 +281,109 @@ impl Simplex {
     }
 }
 
+/// The other small LP form: maximise c·x subject to A x ≤ b, x ≥ 0, with b ≥ 0, so that x = 0 is a
+/// vertex and no first phase is needed. A dictionary (Tucker) tableau of (rows + 1) × (cols + 1):
+/// the slacks stay implicit, so a pivot costs rows × cols, not rows × (rows + cols). The contact
+/// search's linearised steps (about 50 rows, 17 columns) solve in a few µs. Dantzig's rule, then
+/// Bland's.
+#[derive(Default, Clone, Debug)]
+pub struct Dictionary {
+    /// Row-major: row i < rows is basic variable `basic[i]` = t[i][cols] − Σ_j t[i][j] x_nonbasic[j];
+    /// row `rows` is the objective ζ + Σ_j t[rows][j] x_nonbasic[j], with −ζ in its last entry (so that
+    /// one update rule serves every row).
+    t: Vec<f64>,
+    /// Labels: 0..cols are the variables, cols.. the slacks of the rows.
+    basic: Vec<usize>,
+    nonbasic: Vec<usize>,
+    rows: usize,
+    cols: usize,
+}
+
+impl Dictionary {
+    /// Maximises `c`·x over A x ≤ `b`, x ≥ 0 (`a` row-major rows × cols, every b_i ≥ 0), writing the
+    /// optimal x into `x` (length cols) and returning the optimum.
+    pub fn maximise(&mut self, a: &[f64], b: &[f64], c: &[f64], x: &mut [f64]) -> Result<f64, LpStatus> {
+        let (rows, cols) = (b.len(), c.len());
+        debug_assert!(a.len() == rows * cols && x.len() == cols && b.iter().all(|&v| v >= 0.0));
+        (self.rows, self.cols) = (rows, cols);
+        let w = cols + 1;
+        self.t.clear();
+        for i in 0..rows {
+            self.t.extend_from_slice(&a[i * cols..(i + 1) * cols]);
+            self.t.push(b[i]);
+        }
+        self.t.extend_from_slice(c);
+        self.t.push(0.0);
+        self.basic.clear();
+        self.basic.extend(cols..cols + rows);
+        self.nonbasic.clear();
+        self.nonbasic.extend(0..cols);
+        let obj = rows * w;
+        let dantzig = 2 * (rows + cols);
+        for pivots in 0..50 * (rows + cols) + 100 {
+            // entering: the largest reduced cost (few pivots), after `dantzig` pivots the smallest label
+            // with a positive one (Bland: no cycling on degenerate vertices)
+            let positive = (0..cols).filter(|&j| self.t[obj + j] > LP_TOL);
+            let enter = if pivots < dantzig {
+                positive.max_by(|&i, &j| self.t[obj + i].total_cmp(&self.t[obj + j]))
+            } else {
+                positive.min_by_key(|&j| self.nonbasic[j])
+            };
+            let Some(j) = enter else {
+                x.iter_mut().for_each(|v| *v = 0.0);
+                for (i, &l) in self.basic.iter().enumerate() {
+                    if l < cols {
+                        x[l] = self.t[i * w + cols].max(0.0);
+                    }
+                }
+                return Ok(-self.t[obj + cols]);
+            };
+            let mut leave: Option<(usize, f64)> = None;
+            for i in 0..rows {
+                let aij = self.t[i * w + j];
+                if aij > LP_PIVOT {
+                    let ratio = self.t[i * w + cols] / aij;
+                    let better = leave.is_none_or(|(l, best)| {
+                        ratio < best - ROUNDOFF || (ratio <= best + ROUNDOFF && self.basic[i] < self.basic[l])
+                    });
+                    if better {
+                        leave = Some((i, ratio));
+                    }
+                }
+            }
+            let Some((r, _)) = leave else {
+                return Err(LpStatus::Unbounded);
+            };
+            self.pivot(r, j);
+        }
+        Err(LpStatus::Stalled)
+    }
+
+    /// Exchanges basic `r` and nonbasic `j`: x_j = (b_r − Σ_{k≠j} a_rk x_k − s_r)/a_rj substituted in
+    /// every other row and the objective.
+    fn pivot(&mut self, r: usize, j: usize) {
+        let w = self.cols + 1;
+        let p = self.t[r * w + j];
+        // the pivot row becomes that of x_j, its entry j the coefficient of the leaving variable
+        self.t[r * w + j] = 1.0;
+        let inv = 1.0 / p;
+        self.t[r * w..(r + 1) * w].iter_mut().for_each(|v| *v *= inv);
+        let (before, rest) = self.t.split_at_mut(r * w);
+        let (prow, after) = rest.split_at_mut(w);
+        for row in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+            let f = row[j];
+            if f != 0.0 {
+                // entry j starts at 0 so that the plain update leaves −f · (1/p) there
+                row[j] = 0.0;
+                for (v, q) in row.iter_mut().zip(prow.iter()) {
+                    *v -= f * q;
+                }
+            }
+        }
+        std::mem::swap(&mut self.basic[r], &mut self.nonbasic[j]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -322,5 +425,30 @@ mod tests {
         let mut x = [0.0; 2];
         s.solution(&mut x);
         assert!(x[0].abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn dictionary_maximises_over_inequalities() {
+        // max x + y s.t. x + 2y ≤ 4, 3x + y ≤ 6 → (1.6, 1.2), 2.8
+        let mut d = Dictionary::default();
+        let mut x = [0.0; 2];
+        let z = d
+            .maximise(&[1.0, 2.0, 3.0, 1.0], &[4.0, 6.0], &[1.0, 1.0], &mut x)
+            .unwrap();
+        assert!(
+            (z - 2.8).abs() < 1e-12 && (x[0] - 1.6).abs() < 1e-12 && (x[1] - 1.2).abs() < 1e-12,
+            "{z} {x:?}"
+        );
+        // degenerate start (a zero bound) and a redundant row: max y s.t. y − x ≤ 0, x ≤ 1, x + y ≤ 2, x + y ≤ 3
+        let a = [-1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0];
+        let z = d.maximise(&a, &[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0], &mut x).unwrap();
+        assert!(
+            (z - 1.0).abs() < 1e-12 && (x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
+            "{z} {x:?}"
+        );
+        assert_eq!(
+            d.maximise(&[1.0, -1.0], &[1.0], &[0.0, 1.0], &mut x),
+            Err(LpStatus::Unbounded)
+        );
     }
 }

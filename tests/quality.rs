@@ -85,9 +85,23 @@ fn optimised_grasps_beat_the_paper_rule_and_verify_on_every_shared_mesh() {
     }
 }
 
+/// Issue 9's bar for the placement search: at least the K = 12 lattice optimum on every object of the
+/// paper's Table 2 (today 104–149 %, `cargo run --release --example table2`).
 #[test]
-fn optimised_grasps_reach_the_k8_brute_force_optimum() {
-    for name in ["tetrahedron.obj", "cube.obj", "triangular_prism.obj", "l_bracket.obj"] {
+fn optimised_grasps_reach_the_k12_brute_force_optimum() {
+    for name in [
+        "tetrahedron.obj",
+        "cube.obj",
+        "octahedron.obj",
+        "triangular_prism.obj",
+        "hexagonal_prism.obj",
+        "cuboctahedron.obj",
+        "truncated_octahedron.obj",
+        "tetrakis_hexahedron.obj",
+        "truncated_icosahedron.obj",
+        "l_bracket.obj",
+        "plate_with_hole.obj",
+    ] {
         let object = load(name);
         let report = plan_object(
             &object,
@@ -101,8 +115,8 @@ fn optimised_grasps_reach_the_k8_brute_force_optimum() {
         let faces = g
             .faces
             .map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
-        let (k8, _) = brute_force_optimum(&faces, 8, report.mu, &planner.frame, None);
-        assert!(eps(g) >= k8, "{name}: optimised ε {} < K = 8 optimum {k8}", eps(g));
+        let (k12, _) = brute_force_optimum(&faces, 12, report.mu, &planner.frame, None);
+        assert!(eps(g) >= k12, "{name}: optimised ε {} < K = 12 optimum {k12}", eps(g));
     }
 }
 

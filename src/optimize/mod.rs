@@ -4,7 +4,9 @@
 //! ε_L1 depends only on the contact points and normals, so the force directions are left free inside
 //! their cones: any contacts with ε > 0 admit an equilibrium with every force strictly inside its cone.
 //! The search is a pattern search over the 2-D coordinates of the four contacts on their inset faces,
-//! started from the paper-rule contacts and from the best combinations of a coarse lattice. Most polls
+//! started from the paper-rule contacts and from the best combinations of a coarse lattice; each round
+//! first takes linearised steps (`ascent`: an LP on the planes of the nearest facets), which follow the
+//! ridges of ε where the polls alone zig-zag with many small gains. Most polls
 //! and lattice points are settled without a hull, by an upper bound of ε from the nearest facets of a
 //! point already evaluated (`metrics::epsilon_l1_at_most`); the decisions, and so the result, are the
 //! ones exact values would give. The forces
@@ -15,10 +17,13 @@ use crate::core::tolerance::REL_ZERO;
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use crate::metrics::{
-    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, ContactPoint, FacetVertices,
+    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, primitive_wrenches, ContactPoint,
+    FacetVertices,
 };
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
+
+mod ascent;
 
 /// One face as the search sees it: a convex polygon in a 2-D chart of its plane.
 struct Chart {
@@ -112,7 +117,8 @@ pub struct OptimizedContacts {
     pub hulls: usize,
 }
 
-/// Tuning of the search; the defaults reach the K = 8 brute-force optimum on the shared meshes.
+/// Tuning of the search; the defaults reach the K = 12 brute-force optimum on the bundled meshes
+/// (`tests/quality.rs`).
 #[derive(Clone, Copy, Debug)]
 pub struct SearchOptions {
     /// Points per face of the coarse lattice whose best combinations seed the search.
@@ -154,6 +160,9 @@ type Coords = [[f64; 2]; 4];
 struct Evaluator<'a> {
     exact: &'a (dyn Fn(&Coords) -> (f64, Vec<FacetVertices>) + Sync),
     at_most: &'a (dyn Fn(&Coords, &[FacetVertices], f64) -> bool + Sync),
+    /// The primitive wrenches at a point and the frame they are made in (for the linearised step).
+    wrenches: &'a (dyn Fn(&Coords) -> Vec<[f64; 6]> + Sync),
+    frame: &'a WrenchFrame,
 }
 
 /// Relative gain an improvement must exceed: keeps ties on symmetric objects from being resolved by
@@ -193,6 +202,8 @@ pub fn optimize_contacts(
             (finite(e), near)
         },
         at_most: &|x, near, threshold| epsilon_l1_at_most(&contacts(x), mu, 4, frame, near, threshold),
+        wrenches: &|x| primitive_wrenches(&contacts(x), mu, 4, frame),
+        frame,
     };
     let mut starts: Vec<[[f64; 2]; 4]> = seeds
         .iter()
@@ -305,17 +316,35 @@ fn index_combinations(n: &[usize]) -> Vec<[usize; 4]> {
 /// ε, the evaluations and the hulls built.
 fn pattern_search(
     charts: &[Chart; 4],
-    mut x: [[f64; 2]; 4],
+    x: [[f64; 2]; 4],
     eval: &Evaluator<'_>,
     opts: &SearchOptions,
 ) -> ([[f64; 2]; 4], f64, usize, usize) {
-    let (mut e, mut near) = (eval.exact)(&x);
-    let mut n = 1;
-    let mut hulls = 1;
+    let (e, near) = (eval.exact)(&x);
+    let mut walk = Walk {
+        x,
+        e,
+        near,
+        evaluations: 1,
+        hulls: 1,
+    };
     let mut step = opts.first_step;
     let mut rng = 0x9e37_79b9_7f4a_7c15u64;
     let mut dirs: Vec<[[f64; 2]; 4]> = Vec::new();
+    let mut ascent = ascent::Ascent::default();
     'rounds: while step >= opts.min_step {
+        let mut gained = false;
+        // linearised steps first, while they gain: they follow the ridges of ε that polls zig-zag across
+        while walk.e > 0.0 && walk.evaluations < opts.max_evaluations {
+            let w = (eval.wrenches)(&walk.x);
+            let Some(y) = ascent.step(charts, &walk.x, &w, eval.frame, &walk.near, step, walk.threshold()) else {
+                break;
+            };
+            if !walk.try_move(y, eval) {
+                break;
+            }
+            gained = true;
+        }
         dirs.clear();
         for i in 0..4 {
             for d in 0..2 {
@@ -324,7 +353,7 @@ fn pattern_search(
                 dirs.push(u);
             }
         }
-        dirs.push(x.map(|p| {
+        dirs.push(walk.x.map(|p| {
             let r = p[0].hypot(p[1]);
             if r > 0.0 {
                 [p[0] / r, p[1] / r]
@@ -341,10 +370,10 @@ fn pattern_search(
             let norm = u.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
             dirs.push(u.map(|p| [p[0] / norm, p[1] / norm]));
         }
-        let mut gained = false;
         for u in &dirs {
             for sign in [1.0, -1.0] {
                 loop {
+                    let x = walk.x;
                     let y: [[f64; 2]; 4] = std::array::from_fn(|i| {
                         let h = sign * step * charts[i].radius;
                         charts[i].project([x[i][0] + h * u[i][0], x[i][1] + h * u[i][1]])
@@ -355,21 +384,13 @@ fn pattern_search(
                     if !(moved >= MIN_MOVE * step) {
                         break;
                     }
-                    if n >= opts.max_evaluations {
+                    if walk.evaluations >= opts.max_evaluations {
                         break 'rounds;
                     }
-                    n += 1;
-                    let threshold = e + GAIN * e.abs().max(REL_ZERO);
-                    if (eval.at_most)(&y, &near, threshold) {
+                    if !walk.try_move(y, eval) {
                         break;
                     }
-                    let (ey, ny) = (eval.exact)(&y);
-                    hulls += 1;
-                    if ey > threshold {
-                        (x, e, near, gained) = (y, ey, ny, true);
-                    } else {
-                        break;
-                    }
+                    gained = true;
                 }
             }
         }
@@ -377,7 +398,40 @@ fn pattern_search(
             step *= 0.5;
         }
     }
-    (x, e, n, hulls)
+    (walk.x, walk.e, walk.evaluations, walk.hulls)
+}
+
+/// A local search's current point with its ε and nearest facets, and the evaluations and hulls spent.
+struct Walk {
+    x: Coords,
+    e: f64,
+    near: Vec<FacetVertices>,
+    evaluations: usize,
+    hulls: usize,
+}
+
+impl Walk {
+    /// The ε a move must exceed to count as a gain.
+    fn threshold(&self) -> f64 {
+        self.e + GAIN * self.e.abs().max(REL_ZERO)
+    }
+
+    /// Moves to `y` if its ε exceeds [`Self::threshold`]; a move that the current facets' bound already
+    /// rejects builds no hull (the decision exact values would make, so the same path).
+    fn try_move(&mut self, y: Coords, eval: &Evaluator<'_>) -> bool {
+        self.evaluations += 1;
+        let threshold = self.threshold();
+        if (eval.at_most)(&y, &self.near, threshold) {
+            return false;
+        }
+        let (ey, near) = (eval.exact)(&y);
+        self.hulls += 1;
+        let gains = ey > threshold;
+        if gains {
+            (self.x, self.e, self.near) = (y, ey, near);
+        }
+        gains
+    }
 }
 
 /// Unit force directions of an exact equilibrium strictly inside the cones: the exact-cone margin's
