@@ -100,15 +100,25 @@ fn hull_volume_centroid(p: &[Vec3]) -> (f64, Vec3) {
     let Some((first, inside)) = first_tetrahedron(p) else {
         return (0.0, mean);
     };
-    volume_centroid(p, &hull_from(p, first, &inside), &inside)
+    SCRATCH.with_borrow_mut(|(facets, edges)| {
+        hull_into(p, first, &inside, facets, edges);
+        volume_centroid(p, facets, &inside)
+    })
 }
 
-/// The facets of the hull of `p` grown from the tetrahedron `first`: fast where every point's
-/// horizon is a single loop, else again with exact predicates.
-fn hull_from(p: &[Vec3], first: [usize; 4], inside: &Vec3) -> Vec<Facet> {
-    incremental_hull(p, first, inside, Sight::Sure)
-        .or_else(|| incremental_hull(p, first, inside, Sight::Exact))
-        .expect("an exact hull's horizons are single loops")
+thread_local! {
+    /// The facets and edge lists of [`hull_volume_centroid`], reused: a screen builds millions of
+    /// small hulls, and growing fresh buffers for each cost ~5 % of the truncated icosahedron's screen.
+    static SCRATCH: std::cell::RefCell<(Vec<Facet>, Edges)> = std::cell::RefCell::default();
+}
+
+/// The facets of the hull of `p` grown from the tetrahedron `first`, into `facets`: fast where every
+/// point's horizon is a single loop, else again with exact predicates.
+fn hull_into(p: &[Vec3], first: [usize; 4], inside: &Vec3, facets: &mut Vec<Facet>, edges: &mut Edges) {
+    if !incremental_hull(p, first, inside, Sight::Sure, facets, edges) {
+        let exact = incremental_hull(p, first, inside, Sight::Exact, facets, edges);
+        assert!(exact, "an exact hull's horizons are single loops");
+    }
 }
 
 /// Four extreme points of `p` spanning a solid tetrahedron and its centroid, `None` when `p` is flat
@@ -196,9 +206,16 @@ impl Facet {
     }
 }
 
-/// The facets of the hull of `p` grown from the tetrahedron `first` (around `inside`), seeing as
-/// `sight` says; `None` when a point's horizon is no single loop (only with [`Sight::Sure`]).
-fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) -> Option<Vec<Facet>> {
+/// The facets of the hull of `p` grown from the tetrahedron `first` (around `inside`) into `facets`,
+/// seeing as `sight` says; `false` when a point's horizon is no single loop (only with [`Sight::Sure`]).
+fn incremental_hull(
+    p: &[Vec3],
+    first: [usize; 4],
+    inside: &Vec3,
+    sight: Sight,
+    facets: &mut Vec<Facet>,
+    edges: &mut Edges,
+) -> bool {
     let outward = |a: usize, b: usize, c: usize| -> Facet {
         let f = Facet::of(p, [a as u32, b as u32, c as u32]);
         if f.beyond_exactly(p, inside) {
@@ -208,7 +225,7 @@ fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) 
         }
     };
     let [i0, i1, i2, i3] = first;
-    let mut facets: Vec<Facet> = Vec::with_capacity(2 * p.len());
+    facets.clear();
     facets.extend([
         outward(i0, i1, i2),
         outward(i0, i1, i3),
@@ -217,7 +234,7 @@ fn incremental_hull(p: &[Vec3], first: [usize; 4], inside: &Vec3, sight: Sight) 
     ]);
     // the first tetrahedron's corners are on the hull already
     let rest = (0..p.len()).filter(|q| !first.contains(q));
-    insert_points(p, &mut facets, rest, sight, &mut Edges::default()).then_some(facets)
+    insert_points(p, facets, rest, sight, edges)
 }
 
 /// Scratch lists of directed edges, packed as (from << 32) | to: those of the facets a point sees,
@@ -298,7 +315,8 @@ impl GrowingHull {
     pub fn new(faces: &[&[Vec3]]) -> Option<GrowingHull> {
         let points: Vec<Vec3> = faces.iter().flat_map(|f| f.iter().copied()).collect();
         let (first, inside) = first_tetrahedron(&points)?;
-        let facets = hull_from(&points, first, &inside);
+        let mut facets = Vec::new();
+        hull_into(&points, first, &inside, &mut facets, &mut Edges::default());
         Some(GrowingHull { points, facets, inside })
     }
 
