@@ -7,7 +7,7 @@ use quadgrasp::geom::Vec3;
 use quadgrasp::orientation::{force_directions, ForceDirections};
 use quadgrasp::plan::Object;
 use quadgrasp::position::{PositionMode, PositionSolver, SetGeometry};
-use quadgrasp::quality::set_shape;
+use quadgrasp::quality::{faces_hull, set_shape, TripleHulls};
 use quadgrasp::screen::collect_survivors;
 use quadgrasp::screen::cpu::CpuScreen;
 use std::path::PathBuf;
@@ -71,7 +71,22 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             sets.iter()
                 .zip(&dirs)
-                .map(|(s, d)| set_shape(s.map(|i| &object.faces[i as usize].vertices[..]), &d.forces).hull_volume)
+                .map(|(s, d)| {
+                    set_shape(faces_hull(s.map(|i| &object.faces[i as usize].vertices[..])), &d.forces).hull_volume
+                })
+                .sum::<f64>()
+        })
+    });
+    // as the exhaustive screen computes it: sets in face order share their first three faces' hull
+    g.bench_function("set_shape (triple hulls)", |b| {
+        b.iter(|| {
+            let mut hulls = TripleHulls::default();
+            sets.iter()
+                .zip(&dirs)
+                .map(|(s, d)| {
+                    let faces = s.map(|i| &object.faces[i as usize].vertices[..]);
+                    set_shape(hulls.faces_hull(*s, faces), &d.forces).hull_volume
+                })
                 .sum::<f64>()
         })
     });

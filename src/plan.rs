@@ -12,7 +12,7 @@ use crate::metrics::{grasp_metrics, ContactPoint};
 use crate::optimize::{optimize_contacts, OptimizedContacts, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
-use crate::quality::{qualities, set_shape, Quality, SetShape};
+use crate::quality::{qualities, set_shape, Quality, SetShape, TripleHulls};
 use crate::report::{
     ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, OptimumReport, OptimumSet, PlanReport, Timings,
     OPTIMUM_CONVENTIONS, OPTIMUM_SCHEMA, PLAN_SCHEMA,
@@ -389,12 +389,12 @@ impl<'a> Planner<'a> {
     }
 
     /// A passing set with the quality ingredients that ranking needs.
-    fn valid_set(&self, set: &FaceSet, directions: ForceDirections) -> ValidSet {
+    fn valid_set(&self, hulls: &mut TripleHulls, set: &FaceSet, directions: ForceDirections) -> ValidSet {
         let faces = set.map(|i| &self.object.faces[i as usize].vertices[..]);
         ValidSet {
             faces: *set,
             directions,
-            shape: set_shape(faces, &directions.forces),
+            shape: set_shape(hulls.faces_hull(*set, faces), &directions.forces),
         }
     }
 
@@ -431,10 +431,13 @@ impl<'a> Planner<'a> {
                     let keeping = valid.is_some();
                     let results: Vec<Option<Option<ValidSet>>> = part
                         .par_iter()
-                        .map_init(PositionSolver::new, |solver, set| {
-                            self.position_of(solver, set)
-                                .map(|d| keeping.then(|| self.valid_set(set, d)))
-                        })
+                        .map_init(
+                            || (PositionSolver::new(), TripleHulls::default()),
+                            |(solver, hulls), set| {
+                                self.position_of(solver, set)
+                                    .map(|d| keeping.then(|| self.valid_set(hulls, set, d)))
+                            },
+                        )
                         .collect();
                     for (set, r) in part.iter().zip(results) {
                         tagged.push((*set, r.is_some()));

@@ -36,9 +36,8 @@ pub struct Quality {
     pub q3: f64,
 }
 
-/// Volume and volume centroid of the convex hull of the four faces' vertices, and r_e of the forces.
-pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
-    let (hull_volume, hull_centroid) = faces_hull(faces);
+/// The shape of a set from its faces' hull ([`faces_hull`]) and r_e of the forces.
+pub fn set_shape((hull_volume, hull_centroid): (f64, Vec3), forces: &[Vec3; 4]) -> SetShape {
     SetShape {
         hull_volume,
         hull_centroid,
@@ -46,8 +45,53 @@ pub fn set_shape(faces: [&[Vec3]; 4], forces: &[Vec3; 4]) -> SetShape {
     }
 }
 
-/// Volume and volume centroid of the convex hull C_D of four faces (what q1 and q2 need; no forces).
+/// Volume and volume centroid of the convex hull C_D of four faces (what q1 and q2 need; no forces):
+/// the hull of the first three faces' vertices grown by the fourth's ([`TripleHulls`] gives the same
+/// values and builds each triple's hull once for the sets that share it), or the hull of all the
+/// vertices at once where the first three are flat or the growth meets a horizon that is no single
+/// loop.
 pub fn faces_hull(faces: [&[Vec3]; 4]) -> (f64, Vec3) {
+    GROW.with_borrow_mut(|scratch| {
+        GrowingHull::new(&faces[..3])
+            .and_then(|h| h.with(faces[3], scratch))
+            .unwrap_or_else(|| all_points_hull(faces))
+    })
+}
+
+thread_local! {
+    /// [`faces_hull`]'s buffers for the growth.
+    static GROW: std::cell::RefCell<GrowScratch> = std::cell::RefCell::default();
+}
+
+/// [`faces_hull`] for sets met in face order: the hull of the current first three faces is kept for
+/// the sets that share them, so each set costs only the insertion of its fourth face.
+#[derive(Default)]
+pub struct TripleHulls {
+    /// The current triple and its faces' hull (`None`: flat).
+    triple: Option<([u32; 3], Option<GrowingHull>)>,
+    scratch: GrowScratch,
+}
+
+impl TripleHulls {
+    /// [`faces_hull`] of the faces `faces` of ids `ids` (the first three name the triple).
+    pub fn faces_hull(&mut self, ids: [u32; 4], faces: [&[Vec3]; 4]) -> (f64, Vec3) {
+        self.grown(ids, faces).unwrap_or_else(|| all_points_hull(faces))
+    }
+
+    /// The hull of the triple grown by the fourth face; `None` where [`faces_hull`] falls back to all
+    /// the points at once.
+    pub(crate) fn grown(&mut self, ids: [u32; 4], faces: [&[Vec3]; 4]) -> Option<(f64, Vec3)> {
+        let key = [ids[0], ids[1], ids[2]];
+        if self.triple.as_ref().is_none_or(|(t, _)| *t != key) {
+            self.triple = Some((key, GrowingHull::new(&faces[..3])));
+        }
+        let (_, hull) = self.triple.as_ref()?;
+        hull.as_ref()?.with(faces[3], &mut self.scratch)
+    }
+}
+
+/// The hull of all four faces' vertices at once.
+fn all_points_hull(faces: [&[Vec3]; 4]) -> (f64, Vec3) {
     let total: usize = faces.iter().map(|f| f.len()).sum();
     if total <= MAX_POINTS {
         let mut pts = [Vec3::zeros(); MAX_POINTS];
@@ -60,7 +104,7 @@ pub fn faces_hull(faces: [&[Vec3]; 4]) -> (f64, Vec3) {
     }
 }
 
-/// Points kept on the stack by [`set_shape`] (four faces of up to ten vertices).
+/// Points kept on the stack by [`all_points_hull`] (four faces of up to ten vertices).
 const MAX_POINTS: usize = 40;
 
 /// One hull facet: its vertices counter-clockwise seen from outside, and for the fast test its
@@ -293,9 +337,8 @@ fn insert_points(
 }
 
 /// The hull of some faces' vertices, kept so that its hulls with one more face each cost only that
-/// face's insertion: the search's filter for the many sets that share three faces. Its volumes and
-/// centroids are those of [`faces_hull`] up to rounding (the points go in in another order), so
-/// they serve as bounds with a margin, never as reported values.
+/// face's insertion: how [`faces_hull`] builds every set's hull, and [`TripleHulls`] the many sets
+/// that share three faces.
 pub(crate) struct GrowingHull {
     points: Vec<Vec3>,
     facets: Vec<Facet>,
@@ -633,10 +676,11 @@ mod tests {
         assert!((v - v_ref).abs() < 1e-12 && (c - c_ref).norm() < 1e-12, "{v_ref}");
     }
 
-    /// A hull grown from three faces' hull by a fourth face has the exact hull's volume and centroid
-    /// up to rounding, whatever the faces (real fixtures, float32 ones turned at random included).
+    /// A hull grown from three faces' hull by a fourth face (what [`faces_hull`] reports) has the
+    /// volume and centroid of the hull of all the points at once up to rounding, whatever the faces
+    /// (real fixtures, float32 ones turned at random included).
     #[test]
-    fn a_grown_hull_is_the_faces_hull_up_to_rounding() {
+    fn a_grown_hull_is_the_all_points_hull_up_to_rounding() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         for path in [
             "examples/meshes/icosphere_1.obj",
@@ -658,7 +702,7 @@ mod tests {
                     continue;
                 }
                 let faces = set.map(|f| &obj.faces[f].vertices[..]);
-                let (v, g) = faces_hull(faces);
+                let (v, g) = all_points_hull(faces);
                 let Some(hull) = GrowingHull::new(&faces[..3]) else {
                     continue;
                 };
@@ -673,6 +717,31 @@ mod tests {
                 compared += 1;
             }
             assert!(compared > 200, "{path}: {compared}");
+        }
+    }
+
+    /// The exhaustive screen's triple hulls report exactly what [`faces_hull`] does for each set (the
+    /// best-first search computes it set by set, and both must rank alike bit for bit).
+    #[test]
+    fn triple_hulls_report_the_faces_hull_bit_for_bit() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for path in [
+            "examples/meshes/truncated_octahedron.obj",
+            "examples/meshes/plate_with_hole.obj",
+        ] {
+            let obj = crate::plan::Object::load(&dir.join(path)).expect("fixture");
+            let n = obj.faces.len();
+            let mut hulls = TripleHulls::default();
+            let mut set = [0, 1, 2, 3];
+            loop {
+                let faces = set.map(|f| &obj.faces[f].vertices[..]);
+                let (v, g) = hulls.faces_hull(set.map(|f| f as u32), faces);
+                let (v2, g2) = faces_hull(faces);
+                assert!(v.to_bits() == v2.to_bits() && g == g2, "{path} {set:?}");
+                if !crate::combin::next_set(n, &mut set) {
+                    break;
+                }
+            }
         }
     }
 
@@ -882,7 +951,7 @@ mod tests {
         ];
         let top: Vec<Vec3> = bottom.iter().map(|v| v + Vec3::new(0., 0., 2.)).collect();
         let f = [Vec3::x(), -Vec3::x(), Vec3::y(), -Vec3::y()];
-        let s = set_shape([&bottom, &top, &bottom, &top], &f);
+        let s = set_shape(faces_hull([&bottom[..], &top[..], &bottom[..], &top[..]]), &f);
         assert!((s.hull_volume - 8.0).abs() < 1e-12);
         assert!((s.hull_centroid - Vec3::new(1., 1., 1.)).norm() < 1e-12);
     }

@@ -25,9 +25,7 @@ use crate::core::FaceSet;
 use crate::orientation::{passes_delta, ForceDirections};
 use crate::plan::{Planner, ValidSet};
 use crate::position::PositionSolver;
-use crate::quality::{
-    centroid_distance, faces_hull, inradius, GrowScratch, GrowingHull, Normalizers, Quality, SetShape, R_E_MAX,
-};
+use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape, TripleHulls, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -241,16 +239,9 @@ impl Evaluator<'_, '_> {
     /// third of an exact hull's cost. `None` where that hull is flat or the fast insertion failed.
     fn grown_hull(&self, w: &mut Sweeper, set: &FaceSet) -> Option<(f64, crate::geom::Vec3)> {
         let faces = &self.planner.object.faces;
-        let key = [set[0], set[1], set[2]];
-        if w.triple.as_ref().is_none_or(|(t, _)| *t != key) {
-            let hull = GrowingHull::new(&key.map(|i| &faces[i as usize].vertices[..]));
-            w.triple = Some((key, hull));
-        }
-        let Some((_, Some(hull))) = &w.triple else {
-            return None;
-        };
         self.grown.fetch_add(1, Ordering::Relaxed);
-        hull.with(&faces[set[3] as usize].vertices, &mut w.scratch)
+        w.hulls
+            .grown(*set, set.map(|i| &faces[i as usize].vertices[..]))
             .filter(|(v, _)| *v > 0.0)
     }
 
@@ -759,9 +750,8 @@ impl TopSets {
 #[derive(Default)]
 struct Sweeper {
     solver: PositionSolver,
-    /// The current triple and its faces' hull (`None`: flat).
-    triple: Option<([u32; 3], Option<GrowingHull>)>,
-    scratch: GrowScratch,
+    /// The current triple's hull.
+    hulls: TripleHulls,
 }
 
 /// Progress of a sweep (it reports between blocks of first faces).
