@@ -93,8 +93,8 @@ const COLS: usize = 17;
 
 impl Ascent {
     /// The point that maximises the linear model of ε from `facets` over the box |δ_c| ≤ `step` ×
-    /// (its face's radius) and the faces, with the model's value there; `None` when the model cannot
-    /// be built or promises nothing above `threshold`. `w` are the wrenches at `x` (contact-major, four
+    /// (its face's radius) and the faces; `None` when the model cannot be built or promises nothing
+    /// above `threshold`. `w` are the wrenches at `x` (contact-major, four
     /// each), `frame` the one they were made in.
     #[allow(clippy::too_many_arguments)]
     pub fn step(
