@@ -51,11 +51,8 @@ pub fn set_shape((hull_volume, hull_centroid): (f64, Vec3), forces: &[Vec3; 4]) 
 /// vertices at once where the first three are flat or the growth meets a horizon that is no single
 /// loop.
 pub fn faces_hull(faces: [&[Vec3]; 4]) -> (f64, Vec3) {
-    GROW.with_borrow_mut(|scratch| {
-        GrowingHull::new(&faces[..3])
-            .and_then(|h| h.with(faces[3], scratch))
-            .unwrap_or_else(|| all_points_hull(faces))
-    })
+    GROW.with_borrow_mut(|scratch| scratch.grown(faces))
+        .unwrap_or_else(|| all_points_hull(faces))
 }
 
 thread_local! {
@@ -345,12 +342,27 @@ pub(crate) struct GrowingHull {
     inside: Vec3,
 }
 
-/// Reused buffers of [`GrowingHull::with`].
+/// Reused buffers of [`GrowingHull::with`] and [`faces_hull`].
 #[derive(Default)]
 pub(crate) struct GrowScratch {
     points: Vec<Vec3>,
     facets: Vec<Facet>,
     edges: Edges,
+}
+
+impl GrowScratch {
+    /// [`GrowingHull::new`] of the first three faces, then [`GrowingHull::with`] the fourth, in these
+    /// buffers: the same arithmetic (so the same values), without the two copies.
+    fn grown(&mut self, faces: [&[Vec3]; 4]) -> Option<(f64, Vec3)> {
+        let GrowScratch { points, facets, edges } = self;
+        points.clear();
+        points.extend(faces[..3].iter().flat_map(|f| f.iter().copied()));
+        let (first, inside) = first_tetrahedron(points)?;
+        hull_into(points, first, &inside, facets, edges);
+        let added = points.len()..points.len() + faces[3].len();
+        points.extend_from_slice(faces[3]);
+        insert_points(points, facets, added, Sight::Sure, edges).then(|| volume_centroid(points, facets, &inside))
+    }
 }
 
 impl GrowingHull {

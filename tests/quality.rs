@@ -89,19 +89,8 @@ fn optimised_grasps_beat_the_paper_rule_and_verify_on_every_shared_mesh() {
 /// paper's Table 2 (today 104–149 %, `cargo run --release --example table2`).
 #[test]
 fn optimised_grasps_reach_the_k12_brute_force_optimum() {
-    for name in [
-        "tetrahedron.obj",
-        "cube.obj",
-        "octahedron.obj",
-        "triangular_prism.obj",
-        "hexagonal_prism.obj",
-        "cuboctahedron.obj",
-        "truncated_octahedron.obj",
-        "tetrakis_hexahedron.obj",
-        "truncated_icosahedron.obj",
-        "l_bracket.obj",
-        "plate_with_hole.obj",
-    ] {
+    // the 11 objects of Table 2 (the .stl and .off files repeat two of them)
+    for name in SMALL_MESHES.into_iter().filter(|n| n.ends_with(".obj")) {
         let object = load(name);
         let report = plan_object(
             &object,

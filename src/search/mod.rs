@@ -234,9 +234,10 @@ impl Evaluator<'_, '_> {
         }
     }
 
-    /// V_c and the hull centroid of `set` up to rounding, from the hull of its first three faces
-    /// (kept in `w` for the next sets of the same triple: a sweep meets them one after another), at a
-    /// third of an exact hull's cost. `None` where that hull is flat or the fast insertion failed.
+    /// V_c and the hull centroid of `set`, exactly as [`faces_hull`] gives them, from the hull of its
+    /// first three faces (kept in `w` for the next sets of the same triple: a sweep meets them one
+    /// after another), at a third of the cost of a fresh one. `None` where that hull is flat or the
+    /// fast insertion failed (then `faces_hull` takes all the points at once).
     fn grown_hull(&self, w: &mut Sweeper, set: &FaceSet) -> Option<(f64, crate::geom::Vec3)> {
         let faces = &self.planner.object.faces;
         self.grown.fetch_add(1, Ordering::Relaxed);
@@ -545,10 +546,12 @@ fn largest_valid<B: Bound>(
         ctl.stop,
         || (Sweeper::default(), Vec::new()),
         |(w, met), e, f| {
-            if ev.grown_hull(w, &e.set).is_some_and(|(v, g)| at_most(v, &g) < f) {
+            let grown = ev.grown_hull(w, &e.set);
+            if grown.is_some_and(|(v, g)| at_most(v, &g) < f) {
                 return f64::NEG_INFINITY;
             }
-            let (v, g) = ev.hull(&e.set);
+            // a grown hull is the set's exact hull (`faces_hull` grows it the same way)
+            let (v, g) = grown.unwrap_or_else(|| ev.hull(&e.set));
             let x = score(v, &g);
             if x >= f && ev.valid(&mut w.solver, &e.set).is_some() {
                 met.push((v, g));
