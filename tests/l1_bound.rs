@@ -1,5 +1,6 @@
 //! The ε_L1 bound that lets the contact search skip hulls (`metrics::bound`): the value it returns is
-//! ε_L1's own, it is tight at the contacts its facets came from, and it never claims ε ≤ t when ε > t.
+//! ε_L1's own (to rounding), it is tight at the contacts its facets came from, and it never claims
+//! ε ≤ t when ε > t.
 
 mod common;
 use common::Lcg;
@@ -31,7 +32,11 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
         let x = grasp(&mut rng);
         let (e, facets) = epsilon_l1_with_facets(&x, mu, 4, &frame, 24);
         let exact = epsilon_l1(&x, mu, 4, &frame);
-        assert!(e.to_bits() == exact.to_bits(), "{e} != {exact}");
+        // the same nearest facet, possibly reached by another path through a larger part of the hull
+        assert!(
+            (e.is_nan() && exact.is_nan()) || (e - exact).abs() <= 1e-12 * exact.abs(),
+            "{e} != {exact}"
+        );
         if e.is_nan() || e <= 0.0 {
             continue;
         }

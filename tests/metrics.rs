@@ -8,7 +8,7 @@
 use proptest::prelude::*;
 use quadgrasp::core::WrenchFrame;
 use quadgrasp::geom::Vec3;
-use quadgrasp::metrics::hull::{convex_hull, volume, HullError};
+use quadgrasp::metrics::hull::{convex_hull, nearest_facets, volume, HullError};
 use quadgrasp::metrics::*;
 
 const MU: f64 = 0.36;
@@ -440,6 +440,132 @@ proptest! {
             Err(e) => prop_assert!(false, "{}", e),
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The hull grown only near the origin finds the whole hull's nearest facet, or one with the origin
+    /// above it when it is outside (random or massively coplanar points), and every facet it returns is
+    /// one of the hull's.
+    #[test]
+    fn nearest_facets_agree_with_the_whole_hull(seed in any::<u64>(), n in 7usize..60, shift in 0.0f64..1.5, grid in any::<bool>(), keep in 1usize..30) {
+        let pts: Vec<[f64; 6]> = random_points(seed, n, 1.0)
+            .iter()
+            .map(|p: &[f64; 6]| {
+                let p = if grid { p.map(|x| (x * 2.0).round()) } else { *p };
+                std::array::from_fn(|k| p[k] - if k == 0 { shift } else { 0.0 })
+            })
+            .collect();
+        check_nearest(&pts, keep)?;
+    }
+
+    /// The same on the wrenches of random grasps on the cube's sides, the search's and the metrics' input,
+    /// down to friction so small that each contact's wrenches nearly coincide (rounding then puts hull
+    /// vertices above facets; the expansion must still end).
+    #[test]
+    fn nearest_facets_agree_on_grasp_wrenches(p in prop::array::uniform4(prop::array::uniform2(-0.9f64..0.9)), m in 3usize..9, keep in 1usize..30, mu in prop::sample::select(vec![1e-6, 1e-5, 1.7e-5, 1e-3, MU, 1.0])) {
+        let sides = [([1.0, 0.0, 0.0], 0, [1, 2]), ([-1.0, 0.0, 0.0], 0, [1, 2]), ([0.0, 1.0, 0.0], 1, [0, 2]), ([0.0, -1.0, 0.0], 1, [0, 2])];
+        let g: Vec<ContactPoint> = sides.iter().zip(&p).map(|((n, axis, free), uv)| {
+            let mut x = [0.0; 3];
+            x[*axis] = n[*axis];
+            x[free[0]] = uv[0];
+            x[free[1]] = uv[1];
+            ContactPoint { point: Vec3::from(x), normal: -Vec3::from(*n) }
+        }).collect();
+        check_nearest(&primitive_wrenches(&g, mu, m, &origin_frame()), keep)?;
+    }
+}
+
+/// A paper-rule grasp on the cube under friction so small that each contact's wrenches nearly coincide:
+/// rounding once put a hull vertex above a facet, and the nearest-facet expansion added it again forever.
+#[test]
+fn epsilon_l1_ends_when_friction_nearly_vanishes() {
+    let p = [
+        [0.0, 0.17658994526208857, -1.0],
+        [0.0, -1.0000000000000002, 0.1765899452620884],
+        [1.0000000000000002, 0.1450849872299137, 0.14508498722991364],
+        [-1.0000000000000002, 0.1450849872299137, 0.14508498722991356],
+    ];
+    let n = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+    let g: Vec<ContactPoint> = p
+        .iter()
+        .zip(&n)
+        .map(|(p, n)| ContactPoint {
+            point: Vec3::from(*p),
+            normal: Vec3::from(*n),
+        })
+        .collect();
+    for mu in [1e-6, 1e-5, 1.7e-5, 1e-4] {
+        for m in [4, 8] {
+            let w = primitive_wrenches(&g, mu, m, &origin_frame());
+            check_nearest(&w, 1).unwrap();
+            check_nearest(&w, 24).unwrap();
+        }
+    }
+}
+
+/// `nearest_facets(pts, keep)` against `convex_hull(pts)`: the same error, or the same nearest offset (to
+/// rounding) when the origin is inside and a non-positive one when it is not, offsets ascending, every facet a supporting plane of the points through its vertices.
+fn check_nearest(pts: &[[f64; 6]], keep: usize) -> Result<(), TestCaseError> {
+    let dot = |a: &[f64; 6], b: &[f64; 6]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    match (convex_hull(pts), nearest_facets(pts, keep)) {
+        (Err(a), Err(b)) => prop_assert_eq!(a, b),
+        (Ok(hull), Ok(near)) => {
+            prop_assert!(!near.is_empty() && near.len() <= keep);
+            // as tight as the whole hull's own facets (near-degenerate input is hulled at a coarser tolerance)
+            let worst = hull
+                .iter()
+                .flat_map(|h| pts.iter().map(move |q| dot(&h.normal, q) - h.offset))
+                .fold(0.0, f64::max);
+            let (slack, tol) = (f64::max(1e-12, 2.0 * worst), f64::max(1e-9, 2.0 * worst));
+            let min = hull.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
+            if min > slack {
+                prop_assert!(
+                    (near[0].offset - min).abs() <= slack,
+                    "nearest {} vs the hull's {}",
+                    near[0].offset,
+                    min
+                );
+            } else {
+                // the origin outside: some facet has it above, not necessarily the farthest such
+                prop_assert!(
+                    near[0].offset <= 2.0 * slack,
+                    "nearest {} with the origin outside ({})",
+                    near[0].offset,
+                    min
+                );
+            }
+            prop_assert!(near.windows(2).all(|w| w[0].offset <= w[1].offset));
+            for f in &near {
+                for q in pts {
+                    let above = dot(&f.normal, q) - f.offset;
+                    prop_assert!(
+                        above <= tol,
+                        "a point above a returned facet by {} (whole hull: {})",
+                        above,
+                        worst
+                    );
+                }
+                for &v in &f.vertices {
+                    prop_assert!((dot(&f.normal, &pts[v]) - f.offset).abs() <= tol);
+                }
+            }
+        }
+        // the nearest facets can be built where the whole hull fails to rounding (never the reverse)
+        (Err(HullError::Inconsistent), Ok(near)) => {
+            for f in &near {
+                prop_assert!(pts.iter().all(|q| dot(&f.normal, q) <= f.offset + 1e-5));
+            }
+        }
+        (a, b) => prop_assert!(
+            false,
+            "hull {:?} vs nearest {:?}",
+            a.map(|f| f.len()),
+            b.map(|f| f.len())
+        ),
+    }
+    Ok(())
 }
 
 /// Deterministic pseudo-random points in [-s, s]^D (splitmix64).

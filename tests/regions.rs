@@ -473,10 +473,21 @@ fn plan_regions_and_evaluate_on_the_command_line() {
     let g = &with["grasps"][0];
     let face = g["contacts"][0]["face"].as_u64().unwrap() as usize;
     let verts = with["faces"][face]["vertices"].as_array().unwrap();
+    let xyz = |v: &serde_json::Value| -> Vec<f64> { (0..3).map(|d| v[d].as_f64().unwrap()).collect() };
+    let at = xyz(&g["contacts"][0]["point"]);
+    // the face corner farthest from the contact, 90 % of the way from the face's centre
+    let far = verts
+        .iter()
+        .map(xyz)
+        .max_by(|a, b| {
+            let d = |v: &[f64]| (0..3).map(|k| (v[k] - at[k]).powi(2)).sum::<f64>();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
     let corner: Vec<f64> = (0..3)
         .map(|d| {
             let c: f64 = verts.iter().map(|v| v[d].as_f64().unwrap()).sum::<f64>() / verts.len() as f64;
-            c + 0.9 * (verts[0][d].as_f64().unwrap() - c)
+            c + 0.9 * (far[d] - c)
         })
         .collect();
     let mut contacts: Vec<serde_json::Value> = g["contacts"]

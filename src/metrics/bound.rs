@@ -17,8 +17,9 @@ fn dot(a: &[f64; 6], b: &[f64; 6]) -> f64 {
 /// Six wrenches (indices into `primitive_wrenches`) that spanned a facet of the hull.
 pub type FacetVertices = [usize; 6];
 
-/// [`super::epsilon_l1`] (the same value, from the same hull) with the vertices of the `keep` facets
-/// nearest the origin, nearest first (none when the hull cannot be built).
+/// [`super::epsilon_l1`] (the same value, to rounding) with the vertices of up to `keep` facets near the origin,
+/// nearest first, each a facet of the whole hull ([`hull::nearest_facets`]; none when the hull cannot be
+/// built).
 pub fn epsilon_l1_with_facets(
     contacts: &[ContactPoint],
     mu: f64,
@@ -26,14 +27,9 @@ pub fn epsilon_l1_with_facets(
     frame: &WrenchFrame,
     keep: usize,
 ) -> (f64, Vec<FacetVertices>) {
-    let hull = hull::convex_hull(&primitive_wrenches(contacts, mu, m, frame));
-    let mut near: Vec<(f64, FacetVertices)> = match &hull {
-        Ok(facets) => facets.iter().map(|f| (f.offset, f.vertices)).collect(),
-        Err(_) => Vec::new(),
-    };
-    near.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let near = near.into_iter().take(keep).map(|(_, v)| v).collect();
-    (depth_of(&hull), near)
+    let near = hull::nearest_facets(&primitive_wrenches(contacts, mu, m, frame), keep);
+    let vertices = near.iter().flatten().map(|f| f.vertices).collect();
+    (depth_of(&near), vertices)
 }
 
 /// Whether, for these contacts, the plane through the wrenches of one of `facets` has a unit normal u

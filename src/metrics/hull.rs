@@ -1,4 +1,5 @@
-//! Quickhull in D dimensions (D ≤ 6 in practice), pure Rust, for the wrench-space metrics.
+//! Quickhull in D dimensions (D ≤ 6 in practice), pure Rust, for the wrench-space metrics, and the same
+//! construction grown only near the origin for the metrics that need just the nearest facets.
 //!
 //! The hull is simplicial: coplanar input yields several facets in one hyperplane, which is harmless for
 //! the metrics (the minimum facet offset and the volume do not depend on how a flat facet is triangulated).
@@ -392,6 +393,28 @@ pub fn convex_hull_with_support<const D: usize>(
     Err(HullError::Inconsistent)
 }
 
+/// Up to `keep` facets of conv(`pts`) near the origin, offsets ascending, without building the rest of
+/// the hull; each has every point within tolerance below it (checked). When the origin is inside, the
+/// first is the facet of [`convex_hull`] nearest it (its offset is the origin's depth, to rounding);
+/// when it is not, the first has the origin above it (a non-positive offset, not necessarily the
+/// hull's least). The others are the nearest of the part of the hull built, which usually but not
+/// always are the nearest of all. A 6-D hull of 16 wrenches has ~180 facets; the nearest one of a
+/// typical grasp takes ~40 to find, of an optimised one (many facets nearly as near) most of them.
+pub fn nearest_facets<const D: usize>(pts: &[[f64; D]], keep: usize) -> Result<Vec<Facet<D>>, HullError> {
+    assert!((2..=6).contains(&D), "nearest_facets supports 2 to 6 dimensions");
+    assert!(
+        pts.len() < u32::MAX as usize,
+        "nearest_facets indexes points with 32 bits"
+    );
+    let (simplex, spread) = start(pts)?;
+    for rel in HULL_REL_TOLS {
+        if let Ok(facets) = nearest(pts, &simplex, rel * spread, keep.max(1)) {
+            return Ok(facets);
+        }
+    }
+    Err(HullError::Inconsistent)
+}
+
 /// `Ok` when `pts` span D dimensions by the rule [`convex_hull`] applies, else the rank it found.
 pub fn spans_full_dimension<const D: usize>(pts: &[[f64; D]]) -> Result<(), HullError> {
     start(pts).map(|_| ())
@@ -412,101 +435,122 @@ fn start<const D: usize>(pts: &[[f64; D]]) -> Result<(Vec<usize>, f64), HullErro
     Ok((initial_simplex(pts, HULL_REL_TOLS[0] * spread)?, spread))
 }
 
-fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> Result<Vec<Facet<D>>, HullError> {
-    let mut inside = [0.0; D];
-    for &i in simplex {
-        for k in 0..D {
-            inside[k] += pts[i][k] / (D + 1) as f64;
-        }
-    }
-    let min_width = tol * HULL_PIVOT;
-    let mut facets: Vec<Work<D>> = Vec::with_capacity(8 * D * D);
-    for skip in 0..=D {
-        let mut v = [0usize; D];
-        let mut nb = [0usize; D];
-        let mut k = 0;
-        for (j, &s) in simplex.iter().enumerate() {
-            if j != skip {
-                v[k] = s;
-                // The facet opposite simplex vertex j is facet j; it shares all but v[k] with this one.
-                nb[k] = j;
-                k += 1;
+/// A hull under construction: its facets so far (dead ones stay, so that indices hold) and the scratch
+/// of adding a point. Quickhull and the nearest-facet expansion differ only in which point they add next.
+struct Builder<'a, const D: usize> {
+    pts: &'a [[f64; D]],
+    tol: f64,
+    min_width: f64,
+    /// The starting simplex's centroid, inside every hull grown from it.
+    inside: [f64; D],
+    facets: Vec<Work<D>>,
+    round: u32,
+    /// The facets the last added point saw (now dead).
+    visible: Vec<usize>,
+    horizon: Vec<(usize, usize)>,
+    stack: Vec<usize>,
+    ridges: Vec<(u128, usize, usize)>,
+    table: Vec<u32>,
+}
+
+impl<'a, const D: usize> Builder<'a, D> {
+    /// The D + 1 facets of the starting simplex.
+    fn new(pts: &'a [[f64; D]], simplex: &[usize], tol: f64) -> Result<Self, HullError> {
+        let mut inside = [0.0; D];
+        for &i in simplex {
+            for k in 0..D {
+                inside[k] += pts[i][k] / (D + 1) as f64;
             }
         }
-        let (normal, offset) =
-            plane(pts, &v, &[pts[simplex[skip]], inside], min_width).ok_or(HullError::Degenerate { rank: D - 1 })?;
-        facets.push(Work {
-            vertices: v,
-            neighbors: nb,
-            normal,
-            offset,
-            outside: Vec::new(),
-            alive: true,
-            mark: 0,
-            visible: false,
-        });
-    }
-    let mut in_simplex = vec![false; pts.len()];
-    for &i in simplex {
-        in_simplex[i] = true;
-    }
-    for (i, p) in pts.iter().enumerate() {
-        if in_simplex[i] {
-            continue;
-        }
-        if let Some(f) = facets.iter_mut().find(|f| f.dist(p) > tol) {
-            f.outside.push(i);
-        }
-    }
-    let mut pending: Vec<usize> = (0..facets.len()).filter(|&f| !facets[f].outside.is_empty()).collect();
-    let mut round = 0u32;
-    let mut visible: Vec<usize> = Vec::new();
-    let mut horizon: Vec<(usize, usize)> = Vec::new();
-    let mut stack: Vec<usize> = Vec::new();
-    let mut ridges: Vec<(u128, usize, usize)> = Vec::new();
-    let mut table: Vec<u32> = Vec::new();
-    while let Some(start) = pending.pop() {
-        if !facets[start].alive || facets[start].outside.is_empty() {
-            continue;
-        }
-        round += 1;
-        // the farthest outside point (the last of equals, as `max_by` would choose), one distance each
-        let apex = {
-            let f = &facets[start];
-            let (mut apex, mut far) = (f.outside[0], f.dist(&pts[f.outside[0]]));
-            for &i in &f.outside[1..] {
-                let d = f.dist(&pts[i]);
-                if d.total_cmp(&far).is_ge() {
-                    (apex, far) = (i, d);
+        let min_width = tol * HULL_PIVOT;
+        let mut facets: Vec<Work<D>> = Vec::with_capacity(8 * D * D);
+        for skip in 0..=D {
+            let mut v = [0usize; D];
+            let mut nb = [0usize; D];
+            let mut k = 0;
+            for (j, &s) in simplex.iter().enumerate() {
+                if j != skip {
+                    v[k] = s;
+                    // The facet opposite simplex vertex j is facet j; it shares all but v[k] with this one.
+                    nb[k] = j;
+                    k += 1;
                 }
             }
-            apex
-        };
+            let (normal, offset) = plane(pts, &v, &[pts[simplex[skip]], inside], min_width)
+                .ok_or(HullError::Degenerate { rank: D - 1 })?;
+            facets.push(Work {
+                vertices: v,
+                neighbors: nb,
+                normal,
+                offset,
+                outside: Vec::new(),
+                alive: true,
+                mark: 0,
+                visible: false,
+            });
+        }
+        Ok(Builder {
+            pts,
+            tol,
+            min_width,
+            inside,
+            facets,
+            round: 0,
+            visible: Vec::new(),
+            horizon: Vec::new(),
+            stack: Vec::new(),
+            ridges: Vec::new(),
+            table: Vec::new(),
+        })
+    }
+
+    /// The point farther than the tolerance above facet `f` that is farthest from it (the last of
+    /// equals), among `candidates`; `None` when there is none.
+    fn farthest_above(&self, f: usize, candidates: impl Iterator<Item = usize>) -> Option<usize> {
+        let f = &self.facets[f];
+        let (mut apex, mut far) = (None, self.tol);
+        for i in candidates {
+            let d = f.dist(&self.pts[i]);
+            if d > far || (apex.is_some() && d == far) {
+                (apex, far) = (Some(i), d);
+            }
+        }
+        apex
+    }
+
+    /// Adds `apex`, which lies above facet `start`: the facets it sees die (listed in `visible`) and new
+    /// facets join it to their horizon; returns the index of the first new facet.
+    fn add(&mut self, start: usize, apex: usize) -> Result<usize, HullError> {
+        let pts = self.pts;
+        let tol = self.tol;
+        let facets = &mut self.facets;
+        self.round += 1;
+        let round = self.round;
         let ap = &pts[apex];
-        visible.clear();
-        horizon.clear();
-        stack.clear();
+        self.visible.clear();
+        self.horizon.clear();
+        self.stack.clear();
         facets[start].mark = round;
         facets[start].visible = true;
-        stack.push(start);
-        while let Some(f) = stack.pop() {
-            visible.push(f);
+        self.stack.push(start);
+        while let Some(f) = self.stack.pop() {
+            self.visible.push(f);
             for j in 0..D {
                 let nb = facets[f].neighbors[j];
                 if facets[nb].mark != round {
                     facets[nb].mark = round;
                     facets[nb].visible = facets[nb].dist(ap) > tol;
                     if facets[nb].visible {
-                        stack.push(nb);
+                        self.stack.push(nb);
                     }
                 }
                 if !facets[nb].visible {
-                    horizon.push((f, j));
+                    self.horizon.push((f, j));
                 }
             }
         }
         let first_new = facets.len();
-        for &(f, j) in &horizon {
+        for &(f, j) in &self.horizon {
             let mut v = facets[f].vertices;
             v[j] = apex;
             let nb = facets[f].neighbors[j];
@@ -517,11 +561,11 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
                 .iter()
                 .position(|&x| x == f)
                 .ok_or(HullError::Inconsistent)?];
-            let inner = [pts[facets[f].vertices[j]], pts[far], inside];
+            let inner = [pts[facets[f].vertices[j]], pts[far], self.inside];
             let (normal, offset) = match hinge_plane(pts, &v, apex, &facets[f].normal, &facets[nb].normal, &inner, tol)
             {
                 Some(p) => p,
-                None => plane(pts, &v, &inner, min_width).ok_or(HullError::Inconsistent)?,
+                None => plane(pts, &v, &inner, self.min_width).ok_or(HullError::Inconsistent)?,
             };
             let mut neighbors = [usize::MAX; D];
             neighbors[j] = nb;
@@ -544,16 +588,60 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
             });
         }
         // New facets meet each other across ridges through the apex; pair them by the D−2 horizon vertices.
-        ridges.clear();
-        for (new, &(_, j)) in (first_new..).zip(horizon.iter()) {
-            ridges.extend(ridge_keys(&facets[new].vertices, j).map(|(k, key)| (key, new, k)));
+        self.ridges.clear();
+        for (new, &(_, j)) in (first_new..).zip(self.horizon.iter()) {
+            self.ridges
+                .extend(ridge_keys(&facets[new].vertices, j).map(|(k, key)| (key, new, k)));
         }
-        for (fa, sa, fb, sb) in pair_ridges(&ridges, &mut table)? {
+        for (fa, sa, fb, sb) in pair_ridges(&self.ridges, &mut self.table)? {
             facets[fa].neighbors[sa] = fb;
             facets[fb].neighbors[sb] = fa;
         }
-        for &f in &visible {
+        for &f in &self.visible {
             facets[f].alive = false;
+        }
+        Ok(first_new)
+    }
+
+    fn facet(&self, f: usize) -> Facet<D> {
+        let w = &self.facets[f];
+        Facet {
+            normal: w.normal,
+            offset: w.offset,
+            vertices: w.vertices,
+        }
+    }
+}
+
+fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> Result<Vec<Facet<D>>, HullError> {
+    let mut hull = Builder::new(pts, simplex, tol)?;
+    let mut in_simplex = vec![false; pts.len()];
+    for &i in simplex {
+        in_simplex[i] = true;
+    }
+    for (i, p) in pts.iter().enumerate() {
+        if in_simplex[i] {
+            continue;
+        }
+        if let Some(f) = hull.facets.iter_mut().find(|f| f.dist(p) > tol) {
+            f.outside.push(i);
+        }
+    }
+    let mut pending: Vec<usize> = (0..hull.facets.len())
+        .filter(|&f| !hull.facets[f].outside.is_empty())
+        .collect();
+    while let Some(start) = pending.pop() {
+        let f = &hull.facets[start];
+        if !f.alive || f.outside.is_empty() {
+            continue;
+        }
+        // every point of an outside set is above its facet: the farthest one is the apex
+        let apex = hull
+            .farthest_above(start, f.outside.iter().copied())
+            .ok_or(HullError::Inconsistent)?;
+        let first_new = hull.add(start, apex)?;
+        let facets = &mut hull.facets;
+        for &f in &hull.visible {
             let outside = std::mem::take(&mut facets[f].outside);
             for p in outside {
                 if p == apex {
@@ -566,15 +654,71 @@ fn quickhull<const D: usize>(pts: &[[f64; D]], simplex: &[usize], tol: f64) -> R
         }
         pending.extend((first_new..facets.len()).filter(|&f| !facets[f].outside.is_empty()));
     }
-    Ok(facets
-        .into_iter()
-        .filter(|f| f.alive)
-        .map(|f| Facet {
-            normal: f.normal,
-            offset: f.offset,
-            vertices: f.vertices,
-        })
+    Ok((0..hull.facets.len())
+        .filter(|&f| hull.facets[f].alive)
+        .map(|f| hull.facet(f))
         .collect())
+}
+
+/// The `keep` facets nearest the origin of a hull grown from the simplex only where they are: the
+/// nearest facet that some point lies above (farther than the tolerance) takes the farthest such point,
+/// until the `keep` nearest facets have no point above them, so they are facets of conv(pts). With the
+/// origin inside, the first is the nearest of all: the hull grown so far lies inside conv(pts), so
+/// conv(pts)'s boundary is no nearer than its nearest facet (the expanding-polytope idea of collision
+/// detection). Far from the origin the hull is never built.
+fn nearest<const D: usize>(
+    pts: &[[f64; D]],
+    simplex: &[usize],
+    tol: f64,
+    keep: usize,
+) -> Result<Vec<Facet<D>>, HullError> {
+    let mut hull = Builder::new(pts, simplex, tol)?;
+    // facets checked against every point not yet in the hull (facets only grow in number: a dead one is
+    // never asked again); each point joins at most once, so at most n − D − 1 points are added
+    let mut checked: Vec<bool> = Vec::new();
+    let mut added = vec![false; pts.len()];
+    for &i in simplex {
+        added[i] = true;
+    }
+    let mut order: Vec<(f64, usize)> = Vec::new();
+    loop {
+        checked.resize(hull.facets.len(), false);
+        order.clear();
+        order.extend(
+            (0..hull.facets.len())
+                .filter(|&f| hull.facets[f].alive)
+                .map(|f| (hull.facets[f].offset, f)),
+        );
+        let k = keep.min(order.len());
+        if k < order.len() {
+            order.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            order.truncate(k);
+        }
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut grew = false;
+        for &(_, f) in &order {
+            if checked[f] {
+                continue;
+            }
+            match hull.farthest_above(f, (0..pts.len()).filter(|&i| !added[i])) {
+                None => checked[f] = true,
+                Some(apex) => {
+                    added[apex] = true;
+                    hull.add(f, apex)?;
+                    grew = true;
+                    break;
+                }
+            }
+        }
+        if !grew {
+            // the hull's own vertices below its facets too, as the whole hull's final check asks
+            let below = |f: &Work<D>| pts.iter().all(|p| f.dist(p) <= 10.0 * tol);
+            if !order.iter().all(|&(_, f)| below(&hull.facets[f])) {
+                return Err(HullError::Inconsistent);
+            }
+            return Ok(order.iter().map(|&(_, f)| hull.facet(f)).collect());
+        }
+    }
 }
 
 /// D-volume enclosed by `facets` (a hull of `pts`): the sum of the simplices from one hull vertex

@@ -99,17 +99,17 @@ struct Wrenches<'a> {
     coords: Vec<[f64; 4]>,
 }
 
-/// Smallest h(u) over the candidate normals: one piece per finger from `fingers[i..]`, adding
-/// `5 − basis.len()` dimensions to the orthonormal `basis`, u the unit vector orthogonal to all five.
-fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &mut Wrenches) -> f64 {
+/// Lowers `best` to the smallest h(u) over the candidate normals: one piece per finger from
+/// `fingers[i..]`, adding `5 − basis.len()` dimensions to the orthonormal `basis`, u the unit vector
+/// orthogonal to all five.
+fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &mut Wrenches, best: &mut f64) {
     let need = 5 - basis.len();
     if 3 * (fingers.len() - i) < need {
-        return f64::INFINITY;
+        return;
     }
     if i + 1 == fingers.len() {
-        return last_finger(&fingers[i][need], basis, w);
+        return last_finger(&fingers[i][need], basis, w, best);
     }
-    let mut best = f64::INFINITY;
     let depth = basis.len();
     for by_dim in fingers[i].iter().take(need + 1) {
         'pieces: for piece in by_dim {
@@ -120,17 +120,17 @@ fn search(fingers: &[[Vec<Piece>; 4]], i: usize, basis: &mut Vec<[f64; 6]>, w: &
                     None => continue 'pieces,
                 }
             }
-            best = best.min(search(fingers, i + 1, basis, w));
+            search(fingers, i + 1, basis, w, best);
         }
     }
     basis.truncate(depth);
-    best
 }
 
 /// The last finger's candidates, in coordinates of the orthogonal complement C of `basis` (dimension
 /// d = 6 − basis.len() ≤ 4): the normal orthogonal to a piece of dimension d − 1 is Cᵀv with v the null
 /// vector of the piece's coordinates, and h(Cᵀv) comes from the wrenches' coordinates, computed once.
-fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &mut Wrenches) -> f64 {
+/// Lowers `best` to the smallest of them.
+fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &mut Wrenches, best: &mut f64) {
     let k = basis.len();
     let d = 6 - k;
     let mut all = [[0.0; 6]; 6];
@@ -143,7 +143,7 @@ fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &mut Wrenches) -> f64 {
         let mut e = [0.0; 6];
         e[j] = 1.0;
         let Some(c) = orthonormal_residual(e, &all[..t]) else {
-            return f64::INFINITY;
+            return;
         };
         for (x, y) in cover.iter_mut().zip(&c) {
             *x += y * y;
@@ -161,17 +161,15 @@ fn last_finger(pieces: &[Piece], basis: &[[f64; 6]], w: &mut Wrenches) -> f64 {
     let b = &mut w.coords;
     b.clear();
     b.extend(w.w.iter().map(coords));
-    let mut best = f64::INFINITY;
     for piece in pieces {
         let mut a = [[0.0; 4]; 3];
         for (r, q) in a.iter_mut().zip(piece) {
             *r = coords(q);
         }
         if let Some(v) = null_vector(&a, d) {
-            best = best.min(support_both_ways(b, w.m, &v));
+            *best = best.min(support_both_ways(b, w.m, &v, *best));
         }
     }
-    best
 }
 
 /// The unit vector of R^d orthogonal to the d − 1 rows of `a` (d ≤ 4), by cofactors; `None` when the
@@ -198,8 +196,9 @@ fn null_vector(a: &[[f64; 4]], d: usize) -> Option<[f64; 4]> {
 }
 
 /// min(h(u), h(−u)) for the unit u whose coordinates are `v`, from the wrenches' coordinates `b`
-/// (contact-major, `m` per contact).
-fn support_both_ways(b: &[[f64; 4]], m: usize, v: &[f64; 4]) -> f64 {
+/// (contact-major, `m` per contact); or, as soon as both partial sums exceed `above` (every term is ≥ 0,
+/// so the sums only grow), some value above it.
+fn support_both_ways(b: &[[f64; 4]], m: usize, v: &[f64; 4], above: f64) -> f64 {
     let (mut up, mut down) = (0.0, 0.0);
     for contact in b.chunks(m) {
         let (mut hi, mut lo) = (0.0f64, 0.0f64);
@@ -212,6 +211,9 @@ fn support_both_ways(b: &[[f64; 4]], m: usize, v: &[f64; 4]) -> f64 {
         }
         up += hi;
         down -= lo;
+        if up > above && down > above {
+            return f64::INFINITY;
+        }
     }
     f64::min(up, down)
 }
@@ -225,5 +227,7 @@ pub(super) fn minkowski_depth(w: &[[f64; 6]], m: usize) -> f64 {
         m,
         coords: Vec::with_capacity(w.len()),
     };
-    search(&fingers, 0, &mut Vec::with_capacity(5), &mut wrenches).max(0.0)
+    let mut best = f64::INFINITY;
+    search(&fingers, 0, &mut Vec::with_capacity(5), &mut wrenches, &mut best);
+    best.max(0.0)
 }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 pub use bound::{epsilon_l1_at_most, epsilon_l1_with_facets, FacetVertices};
 pub use registry::{
-    grasp_metrics, GraspMetric, GraspMetrics, JsonMetric, MetricInput, MetricValue, MetricsJson, PrimitiveHull, METRICS,
+    grasp_metrics, GraspMetric, GraspMetrics, JsonMetric, MetricInput, MetricValue, MetricsJson, METRICS,
 };
 pub use socp::{exact_cone_margin, max_margin_forces, min_mu, ExactConeMargin, MinMu, MIN_MU_CAP};
 
@@ -52,8 +52,10 @@ pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &
 /// Distance from the origin to the boundary of conv(points), 0 when the origin is not strictly inside
 /// or the points do not span 6-D, NaN when the hull cannot be built reliably (`HullError::Inconsistent`,
 /// which happens on some inputs that are near-degenerate at 1e-7: a wrong 0 would read "not closure").
+/// Only the facet nearest the origin is needed, so only the hull near the origin is built
+/// ([`hull::nearest_facets`]).
 fn origin_depth(points: &[[f64; 6]]) -> f64 {
-    depth_of(&hull::convex_hull(points))
+    depth_of(&hull::nearest_facets(points, 1))
 }
 
 fn depth_of(hull: &Result<Vec<hull::Facet<6>>, hull::HullError>) -> f64 {
@@ -70,7 +72,7 @@ pub fn epsilon_l1(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFr
     origin_depth(&primitive_wrenches(contacts, mu, m, frame))
 }
 
-/// ε_L1 ([`epsilon_l1`]) with m-sided pyramids, from the hull it shares with [`GwsVolume`].
+/// ε_L1 ([`epsilon_l1`]) with m-sided pyramids.
 pub struct EpsilonL1 {
     /// Sides of each contact's pyramid.
     pub m: usize,
@@ -79,7 +81,7 @@ pub struct EpsilonL1 {
 impl GraspMetric for EpsilonL1 {
     type Value = f64;
     fn compute(&self, g: &MetricInput) -> f64 {
-        g.with_primitive_hull(self.m, |h| depth_of(&h.hull))
+        epsilon_l1(g.contacts, g.mu, self.m, g.frame)
     }
 }
 
@@ -159,7 +161,7 @@ fn volume_of(w: &[[f64; 6]], hull: &Result<Vec<hull::Facet<6>>, hull::HullError>
     }
 }
 
-/// The GWS volume ([`gws_volume`]) with m-sided pyramids, from the hull it shares with [`EpsilonL1`].
+/// The GWS volume ([`gws_volume`]) with m-sided pyramids: the one metric that needs the whole hull.
 pub struct GwsVolume {
     /// Sides of each contact's pyramid.
     pub m: usize,
@@ -168,7 +170,7 @@ pub struct GwsVolume {
 impl GraspMetric for GwsVolume {
     type Value = f64;
     fn compute(&self, g: &MetricInput) -> f64 {
-        g.with_primitive_hull(self.m, |h| volume_of(&h.wrenches, &h.hull))
+        gws_volume(g.contacts, g.mu, self.m, g.frame)
     }
 }
 

@@ -3,14 +3,11 @@
 //! the metric's value type) in [`GraspMetrics`] and in the JSON's [`MetricsJson`]. A new metric is its own
 //! file plus that line.
 
-use super::hull::{self, Facet, HullError};
-use super::{primitive_wrenches, ContactPoint};
+use super::ContactPoint;
 use crate::core::WrenchFrame;
 use serde::{Deserialize, Serialize};
-use std::sync::{Arc, Mutex, OnceLock};
 
-/// One grasp as every metric reads it, with the hulls they share (ε_L1 and the GWS volume are the depth
-/// and the volume of the same hull: it is built once per pyramid size however many metrics ask).
+/// One grasp as every metric reads it.
 pub struct MetricInput<'a> {
     /// The contacts, with inward unit normals.
     pub contacts: &'a [ContactPoint],
@@ -18,47 +15,12 @@ pub struct MetricInput<'a> {
     pub mu: f64,
     /// Reference point and torque scale of the wrenches.
     pub frame: &'a WrenchFrame,
-    hulls: Mutex<Vec<(usize, Arc<OnceLock<PrimitiveHull>>)>>,
-}
-
-/// The primitive wrenches of an m-sided pyramid per contact and their convex hull.
-pub struct PrimitiveHull {
-    /// The m wrenches of each contact, contact-major (see [`primitive_wrenches`]).
-    pub wrenches: Vec<[f64; 6]>,
-    /// Their 6-D hull, or why it could not be built.
-    pub hull: Result<Vec<Facet<6>>, HullError>,
 }
 
 impl<'a> MetricInput<'a> {
     /// The grasp `contacts` under friction `mu` in `frame`.
     pub fn new(contacts: &'a [ContactPoint], mu: f64, frame: &'a WrenchFrame) -> Self {
-        MetricInput {
-            contacts,
-            mu,
-            frame,
-            hulls: Mutex::new(Vec::new()),
-        }
-    }
-
-    /// `f` of the hull of the m-sided pyramids, built by the first metric that asks (the others wait
-    /// for it; the hull never calls into rayon, so waiting cannot deadlock the pool).
-    pub fn with_primitive_hull<R>(&self, m: usize, f: impl FnOnce(&PrimitiveHull) -> R) -> R {
-        let cell = {
-            let mut hulls = self.hulls.lock().unwrap_or_else(|e| e.into_inner());
-            match hulls.iter().find(|(k, _)| *k == m) {
-                Some((_, cell)) => cell.clone(),
-                None => {
-                    let cell = Arc::new(OnceLock::new());
-                    hulls.push((m, cell.clone()));
-                    cell
-                }
-            }
-        };
-        f(cell.get_or_init(|| {
-            let wrenches = primitive_wrenches(self.contacts, self.mu, m, self.frame);
-            let hull = hull::convex_hull(&wrenches);
-            PrimitiveHull { wrenches, hull }
-        }))
+        MetricInput { contacts, mu, frame }
     }
 }
 
