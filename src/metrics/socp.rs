@@ -185,32 +185,68 @@ fn margin_solution(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> O
 }
 
 /// Smallest μ giving exact-cone force closure. `Some(0.0)` when the grasp is force-closure for every μ > 0
-/// (`closure_for_every_mu`: 0 is then the infimum, not attained). Otherwise bisection on the margin's
-/// sign (the margin grows with μ) in (0, MIN_MU_CAP], to 1e-9 relative or down to the absolute floor
-/// `MIN_MU_FLOOR`: at most ~35 cone programs. `None` when the contacts are collinear or the grasp is not
-/// force-closure even at `MIN_MU_CAP`. Resolution: near a balance that leaves contacts unloaded the margin
-/// grows like μ², so it reaches the solver's accuracy (~1e-8) at μ ≈ 1e-4; a bisected value below that
-/// (e.g. a float32 cube whose opposite faces are 1e-7 off parallel) is an upper bound of solver size.
+/// (`closure_for_every_mu`: 0 is then the infimum, not attained). Otherwise the margin's sign change
+/// (the margin grows with μ) is bracketed in (0, MIN_MU_CAP] until the bracket is 1e-9 relative or its
+/// top is below the absolute floor `MIN_MU_FLOOR`, and its top is returned (a μ with positive margin).
+/// `None` when the contacts are collinear or the grasp is not force-closure even at `MIN_MU_CAP`.
+/// Resolution: near a balance that leaves contacts unloaded the margin grows like μ², so it reaches the
+/// solver's accuracy (~1e-8) at μ ≈ 1e-4; a value below that (e.g. a float32 cube whose opposite faces
+/// are 1e-7 off parallel) is an upper bound of solver size.
 pub fn min_mu(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<f64> {
+    min_mu_counted(contacts, frame).map(|(mu, _)| mu)
+}
+
+/// [`min_mu`] with the cone programs it solved.
+fn min_mu_counted(contacts: &[ContactPoint], frame: &WrenchFrame) -> Option<(f64, usize)> {
     if wrench_map_rank(contacts, frame) < 6 {
         return None;
     }
     if closure_for_every_mu(contacts, frame) {
-        return Some(0.0);
+        return Some((0.0, 0));
     }
-    if margin_socp(contacts, MIN_MU_CAP, frame) <= 0.0 {
+    let margin = |mu: f64| margin_socp(contacts, mu, frame);
+    let top = margin(MIN_MU_CAP);
+    if top <= 0.0 {
         return None;
     }
-    let (mut lo, mut hi) = (0.0, MIN_MU_CAP);
+    let (hi, programs) = sign_change(margin, 0.0, (MIN_MU_CAP, top));
+    Some((hi, programs + 1))
+}
+
+/// The top of a bracket (lo, hi] of the sign change of the increasing `f` (f(lo) ≤ 0 < f(hi) = `f_hi`),
+/// narrowed until it is `MIN_MU_REL_TOL` relative or hi ≤ `MIN_MU_FLOOR`, and the evaluations spent.
+/// Below min μ the margin is ~0 (a balance that unloads a contact has s = 0), so only the values above it
+/// carry information: the line through the last two points above the sign change aims at it (secant
+/// steps, superlinear where the margin is smooth above min μ), a step that would land on the top's side
+/// within the tolerance probes just below the top to close the bracket, a line aiming below the bracket
+/// moves its bottom up by a quarter, and three steps that have not halved the bracket give way to a
+/// halving: ~10 cone programs where halving alone takes ~35.
+fn sign_change(f: impl Fn(f64) -> f64, mut lo: f64, (mut hi, mut f_hi): (f64, f64)) -> (f64, usize) {
+    let mut above: Option<(f64, f64)> = None;
+    let (mut evaluations, mut width, mut stalled) = (0, hi - lo, 0);
     while hi - lo > MIN_MU_REL_TOL * hi && hi > MIN_MU_FLOOR {
-        let mid = 0.5 * (lo + hi);
-        if margin_socp(contacts, mid, frame) > 0.0 {
-            hi = mid;
+        let close = hi - 0.5 * MIN_MU_REL_TOL * hi;
+        let x = match above.map(|(u, f_u)| hi - f_hi * (u - hi) / (f_u - f_hi)) {
+            _ if stalled >= 3 => 0.5 * (lo + hi),
+            Some(r) if r > lo && r < hi => r.min(close).max(lo + 0.5 * MIN_MU_REL_TOL * hi),
+            Some(r) if r <= lo => lo + 0.25 * (hi - lo),
+            _ => 0.5 * (lo + hi),
+        };
+        let fx = f(x);
+        evaluations += 1;
+        if fx > 0.0 {
+            above = Some((hi, f_hi));
+            (hi, f_hi) = (x, fx);
         } else {
-            lo = mid;
+            lo = x;
+        }
+        if hi - lo <= 0.5 * width {
+            (width, stalled) = (hi - lo, 0);
+        } else {
+            stalled += 1;
         }
     }
-    Some(hi)
+    (hi, evaluations)
 }
 
 /// Whether a rank-6 grasp is force-closure for every μ > 0, decided by linear algebra alone. Let P be
@@ -379,6 +415,52 @@ mod tests {
         assert!((mm - want).abs() <= 1e-4 * want, "{mm} vs {want}");
         assert!(exact_cone_margin(&g, mm * 1.01, &frame()) > 0.0);
         assert!(exact_cone_margin(&g, mm * 0.99, &frame()) <= 0.0);
+    }
+
+    /// The bracket the sign-change search returns is the one halving alone would narrow to, to its
+    /// width, in a fraction of the cone programs.
+    #[test]
+    fn min_mu_agrees_with_halving_in_fewer_cone_programs() {
+        let beta = std::f64::consts::FRAC_PI_3;
+        let grasps = [
+            sphere_cap(std::f64::consts::FRAC_PI_6),
+            sphere_cap(0.3),
+            vec![
+                contact([0., 0., 1.], [0., 0., -1.]),
+                contact([0., 0., -1.], [0., 0., 1.]),
+                contact([1., 0., 0.], [0., 1., 0.]),
+                contact([-1., 0., 0.], [beta.sin(), -beta.cos(), 0.]),
+            ],
+        ];
+        let (mut ours, mut theirs) = (0, 0);
+        for g in &grasps {
+            let (mm, programs) = min_mu_counted(g, &frame()).expect("closure below the cap");
+            let (mut lo, mut hi, mut halving) = (0.0, MIN_MU_CAP, 1);
+            while hi - lo > MIN_MU_REL_TOL * hi && hi > MIN_MU_FLOOR {
+                let mid = 0.5 * (lo + hi);
+                halving += 1;
+                if margin_socp(g, mid, &frame()) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            assert!((mm - hi).abs() <= 2.0 * MIN_MU_REL_TOL * hi, "{mm} vs halving's {hi}");
+            assert!(programs <= halving, "{programs} cone programs, halving {halving}");
+            (ours, theirs) = (ours + programs, theirs + halving);
+        }
+        // (the last grasp's margin grows slowly from min μ, so its sign is decided near the solver's
+        // accuracy and its last steps are slow)
+        assert!(3 * ours <= theirs, "{ours} cone programs, halving {theirs}");
+    }
+
+    #[test]
+    fn sign_change_of_a_kinked_function_still_narrows_to_the_tolerance() {
+        // steep above the root, flat below: false position alone would crawl from one side
+        let f = |x: f64| if x > 0.7 { 1e3 * (x - 0.7) } else { 1e-6 * (x - 0.7) };
+        let (hi, evaluations) = sign_change(f, 0.0, (10.0, f(10.0)));
+        assert!(hi >= 0.7 && hi - 0.7 <= MIN_MU_REL_TOL * hi, "{hi}");
+        assert!(evaluations <= 70, "{evaluations}");
     }
 
     #[test]
