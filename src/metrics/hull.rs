@@ -233,7 +233,10 @@ fn spread<const D: usize>(pts: &[[f64; D]]) -> f64 {
 }
 
 /// D+1 affinely independent points chosen greedily (each the farthest from the span of those before),
-/// which makes the starting simplex as fat as the data allows.
+/// which makes the starting simplex as fat as the data allows. Every point's residual off that span is
+/// kept and reduced by each new basis vector (one projection per point and rank, instead of projecting
+/// every point on the whole basis again at every rank); the chosen point's residual is orthogonalised
+/// twice more, so that the basis stays orthonormal in floating point.
 fn initial_simplex<const D: usize>(pts: &[[f64; D]], tol: f64) -> Result<Vec<usize>, HullError> {
     let mut g = [0.0; D];
     for p in pts {
@@ -244,46 +247,42 @@ fn initial_simplex<const D: usize>(pts: &[[f64; D]], tol: f64) -> Result<Vec<usi
     for x in g.iter_mut() {
         *x /= pts.len() as f64;
     }
-    let far = |f: &dyn Fn(&[f64; D]) -> f64| {
+    let farthest = |d: &mut dyn FnMut(usize) -> f64| {
         let mut best = (0usize, f64::NEG_INFINITY);
-        for (i, p) in pts.iter().enumerate() {
-            let d = f(p);
-            if d > best.1 {
-                best = (i, d);
+        for i in 0..pts.len() {
+            let v = d(i);
+            if v > best.1 {
+                best = (i, v);
             }
         }
         best
     };
-    let first = far(&|p| dot(&sub(p, &g), &sub(p, &g))).0;
+    let first = farthest(&mut |i| dot(&sub(&pts[i], &g), &sub(&pts[i], &g))).0;
     let origin = pts[first];
+    let mut residual: Vec<[f64; D]> = pts.iter().map(|p| sub(p, &origin)).collect();
     let mut chosen = vec![first];
     let mut basis: Vec<[f64; D]> = Vec::with_capacity(D);
-    let residual = |p: &[f64; D], basis: &[[f64; D]]| {
-        let mut r = sub(p, &origin);
-        // Two passes of Gram–Schmidt keep the residual orthogonal to the basis in floating point.
-        for _ in 0..2 {
-            for b in basis {
-                let s = dot(&r, b);
-                for i in 0..D {
-                    r[i] -= s * b[i];
-                }
-            }
-        }
-        r
-    };
     for rank in 0..D {
-        let (i, d2) = far(&|p| {
-            let r = residual(p, &basis);
-            dot(&r, &r)
-        });
+        let (i, d2) = farthest(&mut |i| dot(&residual[i], &residual[i]));
         if d2.sqrt() <= tol {
             return Err(HullError::Degenerate { rank });
         }
-        let r = residual(&pts[i], &basis);
+        let mut r = residual[i];
+        for _ in 0..2 {
+            for q in &basis {
+                let s = dot(&r, q);
+                for k in 0..D {
+                    r[k] -= s * q[k];
+                }
+            }
+        }
         let n = dot(&r, &r).sqrt();
-        let mut b = [0.0; D];
-        for k in 0..D {
-            b[k] = r[k] / n;
+        let b: [f64; D] = std::array::from_fn(|k| r[k] / n);
+        for x in residual.iter_mut() {
+            let s = dot(x, &b);
+            for k in 0..D {
+                x[k] -= s * b[k];
+            }
         }
         basis.push(b);
         chosen.push(i);
