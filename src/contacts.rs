@@ -16,24 +16,23 @@ use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGe
 
 /// The contacts of one grasp of every class the set admits, in the order concurrent, flat-pencil,
 /// regulus, in the scaled coordinates of the position phase (the class is read back from the lines by
-/// [`classify_lines`]).
+/// [`classify_lines`]). The three classes are independent programs and are solved in parallel (the
+/// solver is a workspace only, so each gets its own and the answers are the same).
 pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: PositionMode) -> Vec<[Vec3; 4]> {
     let sweep = match mode {
         PositionMode::Exact => Sweep::Line,
         PositionMode::Paper => Sweep::Inward,
     };
-    let mut out = Vec::new();
-    if let Some(c) = solver.concurrent(g, sweep, Objective::NearCom) {
-        out.push(c.points);
-    }
+    let concurrent = |solver: &mut PositionSolver| solver.concurrent(g, sweep, Objective::NearCom).map(|c| c.points);
     // Separations are fixed at half their largest feasible value: zero would collapse the class into
     // the one below it, the maximum would pin contacts to the edges of their insets.
-    if let Some((p, s)) = solver.widest_flat_pencil(g, sweep) {
-        if let Some(c) = solver.flat_pencil_with(g, sweep, p, Objective::NearCom, Separation::Fixed(s / 2.0)) {
-            out.push(c.points);
-        }
-    }
-    let regulus = match mode {
+    let flat_pencil = |solver: &mut PositionSolver| {
+        let (p, s) = solver.widest_flat_pencil(g, sweep)?;
+        solver
+            .flat_pencil_with(g, sweep, p, Objective::NearCom, Separation::Fixed(s / 2.0))
+            .map(|c| c.points)
+    };
+    let regulus = |solver: &mut PositionSolver| match mode {
         PositionMode::Paper => solver.widest_paper_regulus(g).and_then(|(p, o, sigma)| {
             solver
                 .regulus_paper_with(g, p, o, Objective::NearCom, Separation::Fixed(sigma / 2.0))
@@ -41,10 +40,16 @@ pub fn grasps_for_set(solver: &mut PositionSolver, g: &SetGeometry, mode: Positi
         }),
         PositionMode::Exact => exact_regulus(solver, g),
     };
-    if let Some(points) = regulus {
-        out.push(points);
-    }
-    out
+    let (c, (f, r)) = rayon::join(
+        || concurrent(solver),
+        || {
+            rayon::join(
+                || flat_pencil(&mut PositionSolver::new()),
+                || regulus(&mut PositionSolver::new()),
+            )
+        },
+    );
+    [c, f, r].into_iter().flatten().collect()
 }
 
 fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 4]> {
