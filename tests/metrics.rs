@@ -481,21 +481,15 @@ proptest! {
 /// rounding once put a hull vertex above a facet, and the nearest-facet expansion added it again forever.
 #[test]
 fn epsilon_l1_ends_when_friction_nearly_vanishes() {
-    let p = [
-        [0.0, 0.17658994526208857, -1.0],
-        [0.0, -1.0000000000000002, 0.1765899452620884],
-        [1.0000000000000002, 0.1450849872299137, 0.14508498722991364],
-        [-1.0000000000000002, 0.1450849872299137, 0.14508498722991356],
-    ];
-    let n = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
-    let g: Vec<ContactPoint> = p
-        .iter()
-        .zip(&n)
-        .map(|(p, n)| ContactPoint {
-            point: Vec3::from(*p),
-            normal: Vec3::from(*n),
-        })
-        .collect();
+    let g = contacts(
+        [
+            [0.0, 0.17658994526208857, -1.0],
+            [0.0, -1.0000000000000002, 0.1765899452620884],
+            [1.0000000000000002, 0.1450849872299137, 0.14508498722991364],
+            [-1.0000000000000002, 0.1450849872299137, 0.14508498722991356],
+        ],
+        [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+    );
     for mu in [1e-6, 1e-5, 1.7e-5, 1e-4] {
         for m in [4, 8] {
             let w = primitive_wrenches(&g, mu, m, &origin_frame());
