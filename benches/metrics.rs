@@ -61,6 +61,18 @@ fn bench(c: &mut Criterion) {
     c.bench_function("epsilon_l1 m=8", |b| {
         b.iter(|| epsilon_l1(black_box(&g), mu, 8, &frame))
     });
+    // what ε_L1 builds instead: the whole hull (the reference), and the 24 nearest facets the search asks for
+    for m in [4, 8] {
+        let w = primitive_wrenches(&g, mu, m, &frame);
+        c.bench_function(&format!("epsilon_l1 m={m} (whole hull, the reference)"), |b| {
+            b.iter(|| {
+                hull::convex_hull(black_box(&w)).map(|f| f.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min))
+            })
+        });
+    }
+    c.bench_function("epsilon_l1_with_facets m=4 (24 nearest, the search's)", |b| {
+        b.iter(|| epsilon_l1_with_facets(black_box(&g), mu, 4, &frame, 24))
+    });
     // the search's cheap question: is ε at most the current value, by the facets of nearby contacts
     let (e, near) = epsilon_l1_with_facets(&g, mu, 4, &frame, 24);
     let moved: Vec<ContactPoint> = g
