@@ -465,14 +465,11 @@ proptest! {
     /// vertices above facets; the expansion must still end).
     #[test]
     fn nearest_facets_agree_on_grasp_wrenches(p in prop::array::uniform4(prop::array::uniform2(-0.9f64..0.9)), m in 3usize..9, keep in 1usize..30, mu in prop::sample::select(vec![1e-6, 1e-5, 1.7e-5, 1e-3, MU, 1.0])) {
-        let sides = [([1.0, 0.0, 0.0], 0, [1, 2]), ([-1.0, 0.0, 0.0], 0, [1, 2]), ([0.0, 1.0, 0.0], 1, [0, 2]), ([0.0, -1.0, 0.0], 1, [0, 2])];
-        let g: Vec<ContactPoint> = sides.iter().zip(&p).map(|((n, axis, free), uv)| {
-            let mut x = [0.0; 3];
-            x[*axis] = n[*axis];
-            x[free[0]] = uv[0];
-            x[free[1]] = uv[1];
-            ContactPoint { point: Vec3::from(x), normal: -Vec3::from(*n) }
-        }).collect();
+        // one contact on each of the sides x = ±1, y = ±1 of the cube [-1, 1]³, inward normals
+        let g = contacts(
+            [[1.0, p[0][0], p[0][1]], [-1.0, p[1][0], p[1][1]], [p[2][0], 1.0, p[2][1]], [p[3][0], -1.0, p[3][1]]],
+            [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]],
+        );
         check_nearest(&primitive_wrenches(&g, mu, m, &origin_frame()), keep)?;
     }
 }
@@ -500,7 +497,8 @@ fn epsilon_l1_ends_when_friction_nearly_vanishes() {
 }
 
 /// `nearest_facets(pts, keep)` against `convex_hull(pts)`: the same error, or the same nearest offset (to
-/// rounding) when the origin is inside and a non-positive one when it is not, offsets ascending, every facet a supporting plane of the points through its vertices.
+/// rounding) when the origin is inside and a non-positive one when it is not, offsets ascending, every
+/// facet a supporting plane of the points through its vertices.
 fn check_nearest(pts: &[[f64; 6]], keep: usize) -> Result<(), TestCaseError> {
     let dot = |a: &[f64; 6], b: &[f64; 6]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     match (convex_hull(pts), nearest_facets(pts, keep)) {

@@ -377,19 +377,13 @@ pub fn convex_hull_with_support<const D: usize>(
     pts: &[[f64; D]],
     support: impl Fn(&[f64; D]) -> f64,
 ) -> Result<Vec<Facet<D>>, HullError> {
-    assert!((2..=6).contains(&D), "convex_hull supports 2 to 6 dimensions");
-    assert!(pts.len() < u32::MAX as usize, "convex_hull indexes points with 32 bits");
-    let (simplex, spread) = start(pts)?;
-    for rel in HULL_REL_TOLS {
-        let tol = rel * spread;
-        if let Ok(facets) = quickhull(pts, &simplex, tol) {
-            let contains_all = facets.iter().all(|f| support(&f.normal) <= f.offset + 10.0 * tol);
-            if contains_all {
-                return Ok(facets);
-            }
-        }
-    }
-    Err(HullError::Inconsistent)
+    at_each_tolerance(pts, |simplex, tol| {
+        let facets = quickhull(pts, simplex, tol).ok()?;
+        facets
+            .iter()
+            .all(|f| support(&f.normal) <= f.offset + 10.0 * tol)
+            .then_some(facets)
+    })
 }
 
 /// Up to `keep` facets of conv(`pts`) near the origin, offsets ascending, without building the rest of
@@ -400,18 +394,23 @@ pub fn convex_hull_with_support<const D: usize>(
 /// always are the nearest of all. A 6-D hull of 16 wrenches has ~180 facets; the nearest one of a
 /// typical grasp takes ~40 to find, of an optimised one (many facets nearly as near) most of them.
 pub fn nearest_facets<const D: usize>(pts: &[[f64; D]], keep: usize) -> Result<Vec<Facet<D>>, HullError> {
-    assert!((2..=6).contains(&D), "nearest_facets supports 2 to 6 dimensions");
-    assert!(
-        pts.len() < u32::MAX as usize,
-        "nearest_facets indexes points with 32 bits"
-    );
+    at_each_tolerance(pts, |simplex, tol| nearest(pts, simplex, tol, keep.max(1)).ok())
+}
+
+/// `build(simplex, tol)` at each of the hull's tolerances in turn (2 ≤ D ≤ 6, fewer than 2³² points),
+/// the first answer it gives; `Degenerate` when the points do not span D dimensions (decided once, at
+/// the finest tolerance), `Inconsistent` when no tolerance gives an answer.
+fn at_each_tolerance<const D: usize, T>(
+    pts: &[[f64; D]],
+    mut build: impl FnMut(&[usize], f64) -> Option<T>,
+) -> Result<T, HullError> {
+    assert!((2..=6).contains(&D), "the hull supports 2 to 6 dimensions");
+    assert!(pts.len() < u32::MAX as usize, "the hull indexes points with 32 bits");
     let (simplex, spread) = start(pts)?;
-    for rel in HULL_REL_TOLS {
-        if let Ok(facets) = nearest(pts, &simplex, rel * spread, keep.max(1)) {
-            return Ok(facets);
-        }
-    }
-    Err(HullError::Inconsistent)
+    HULL_REL_TOLS
+        .iter()
+        .find_map(|rel| build(&simplex, rel * spread))
+        .ok_or(HullError::Inconsistent)
 }
 
 /// `Ok` when `pts` span D dimensions by the rule [`convex_hull`] applies, else the rank it found.

@@ -150,12 +150,8 @@ fn minkowski_points(w: &[[f64; 6]], m: usize) -> Vec<[f64; 6]> {
 /// 6-D volume of conv(all primitive wrenches); 0 when they do not span 6-D, NaN when the hull fails.
 pub fn gws_volume(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> f64 {
     let w = primitive_wrenches(contacts, mu, m, frame);
-    volume_of(&w, &hull::convex_hull(&w))
-}
-
-fn volume_of(w: &[[f64; 6]], hull: &Result<Vec<hull::Facet<6>>, hull::HullError>) -> f64 {
-    match hull {
-        Ok(facets) => hull::volume(w, facets),
+    match hull::convex_hull(&w) {
+        Ok(facets) => hull::volume(&w, &facets),
         Err(hull::HullError::Degenerate { .. }) => 0.0,
         Err(hull::HullError::Inconsistent) => f64::NAN,
     }
