@@ -279,11 +279,40 @@ fn incremental_hull(
 }
 
 /// Scratch lists of directed edges, packed as (from << 32) | to: those of the facets a point sees,
-/// and the horizon among them.
+/// and the horizon among them; and, for hulls of at most [`SMALL`] points, the seen edges as a bit
+/// matrix (row `from`, bit `to`), so that finding an edge's reverse is one lookup, not a scan.
 #[derive(Default)]
 struct Edges {
     seen: Vec<u64>,
     horizon: Vec<u64>,
+    bits: Vec<u64>,
+}
+
+/// Points a hull may have for [`Edges::bits`] and [`is_one_cycle`]'s table (four faces of up to 16
+/// vertices).
+const SMALL: usize = 64;
+
+impl Edges {
+    /// The horizon of the facets seen, into `horizon`: the seen edges whose reverse was not seen.
+    fn find_horizon(&mut self, points: usize) {
+        let Edges { seen, horizon, bits } = self;
+        horizon.clear();
+        if points > SMALL {
+            horizon.extend(seen.iter().filter(|e| !seen.contains(&e.rotate_left(32))));
+            return;
+        }
+        bits.resize(SMALL, 0);
+        for e in seen.iter() {
+            bits[(e >> 32) as usize] |= 1 << (e & 63);
+        }
+        horizon.extend(
+            seen.iter()
+                .filter(|&&e| bits[(e & 63) as usize] & (1 << (e >> 32)) == 0),
+        );
+        for e in seen.iter() {
+            bits[(e >> 32) as usize] = 0;
+        }
+    }
 }
 
 /// Adds `points` of `p` to the hull `facets`; `false` when a point's horizon is no single loop
@@ -295,7 +324,6 @@ fn insert_points(
     sight: Sight,
     edges: &mut Edges,
 ) -> bool {
-    let Edges { seen, horizon } = edges;
     for q in points {
         let pq = &p[q];
         let q1 = l1(pq);
@@ -303,6 +331,7 @@ fn insert_points(
             continue;
         };
         // the seen facets move to the end (those before `start` are unseen), keeping their edges
+        let seen = &mut edges.seen;
         seen.clear();
         let mut kept = start;
         for r in start..facets.len() {
@@ -317,15 +346,15 @@ fn insert_points(
             }
         }
         // the horizon: edges of seen facets whose reverse belongs to no seen facet, fanned to q
-        horizon.clear();
-        horizon.extend(seen.iter().filter(|e| !seen.contains(&e.rotate_left(32))));
-        if !is_one_cycle(horizon) {
+        edges.find_horizon(p.len());
+        if !is_one_cycle(&edges.horizon, p.len()) {
             debug_assert!(sight == Sight::Sure, "the seen facets of an exact hull form a disk");
             return false;
         }
         facets.truncate(kept);
         facets.extend(
-            horizon
+            edges
+                .horizon
                 .iter()
                 .map(|&e| Facet::of(p, [(e >> 32) as u32, e as u32, q as u32])),
         );
@@ -389,22 +418,46 @@ impl GrowingHull {
     }
 }
 
-/// Whether directed edges (packed as `from << 32 | to`) form one simple closed cycle: each vertex
-/// starts one edge, and following them from the first edge visits all before it closes.
-fn is_one_cycle(edges: &[u64]) -> bool {
+/// Whether directed edges (packed as `from << 32 | to`) between `points` points form one simple
+/// closed cycle: each vertex starts one edge, and following them from the first edge visits all
+/// before it closes.
+fn is_one_cycle(edges: &[u64], points: usize) -> bool {
     let Some(&start) = edges.first() else {
         return false;
     };
     let from = |e: u64| e >> 32;
-    let mut at = start & 0xFFFF_FFFF;
+    let to = |e: u64| e & 0xFFFF_FFFF;
+    // each vertex's one outgoing edge, by table for small hulls, else by scanning
+    let mut table = [u8::MAX; SMALL];
+    if points <= SMALL {
+        for &e in edges {
+            let slot = &mut table[from(e) as usize];
+            if *slot != u8::MAX {
+                return false;
+            }
+            *slot = to(e) as u8;
+        }
+    }
+    let next = |at: u64| -> Option<u64> {
+        if points <= SMALL {
+            let t = table[at as usize];
+            (t != u8::MAX).then_some(u64::from(t))
+        } else {
+            let mut out = edges.iter().filter(|&&e| from(e) == at);
+            match (out.next(), out.next()) {
+                (Some(&e), None) => Some(to(e)),
+                _ => None,
+            }
+        }
+    };
+    let mut at = to(start);
     for steps in 1..=edges.len() {
         if at == from(start) {
             return steps == edges.len();
         }
-        let mut next = edges.iter().filter(|&&e| from(e) == at);
-        match (next.next(), next.next()) {
-            (Some(&e), None) => at = e & 0xFFFF_FFFF,
-            _ => return false,
+        match next(at) {
+            Some(n) => at = n,
+            None => return false,
         }
     }
     false
@@ -624,13 +677,13 @@ mod tests {
         assert!((c - c_ref).norm() <= 1e-9 * scale, "centroid {c:?} vs {c_ref:?}");
     }
 
-    /// Four convex polygons (3 to 8 vertices on a circle) in random planes: what set_shape is given.
-    fn polygon_sets() -> impl Strategy<Value = Vec<Vec3>> {
+    /// Four convex polygons (`sides` vertices on a circle) in random planes: what set_shape is given.
+    fn polygon_sets(sides: std::ops::Range<usize>) -> impl Strategy<Value = Vec<Vec3>> {
         let polygon = (
             proptest::array::uniform3(-1.0f64..1.0),
             proptest::array::uniform3(-1.0f64..1.0),
             0.05f64..1.0,
-            3usize..9,
+            sides,
             0.0..std::f64::consts::TAU,
         )
             .prop_map(|(c, axis, r, k, phase)| {
@@ -650,7 +703,14 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
         #[test]
-        fn the_hull_matches_parry_on_random_polygons(p in polygon_sets()) {
+        fn the_hull_matches_parry_on_random_polygons(p in polygon_sets(3..9)) {
+            assert_same_hull(&p);
+        }
+
+        /// More than [`SMALL`] points: the horizon and the cycle are found by scanning.
+        #[test]
+        fn the_hull_matches_parry_on_many_sided_polygons(p in polygon_sets(17..40)) {
+            prop_assume!(p.len() > SMALL);
             assert_same_hull(&p);
         }
 
@@ -811,18 +871,23 @@ mod tests {
         assert!((v / 3.3333334258031874e-09 - 1.0).abs() < 1e-12, "{v}");
     }
 
+    /// Both ways of following the edges (the table of small hulls, the scan of large ones).
     #[test]
     fn one_cycle_means_one_simple_loop() {
         let e = |a: u64, b: u64| a << 32 | b;
-        assert!(is_one_cycle(&[e(1, 2), e(2, 3), e(3, 1)]));
-        assert!(is_one_cycle(&[e(2, 3), e(3, 1), e(1, 2)]));
-        assert!(!is_one_cycle(&[]));
-        assert!(!is_one_cycle(&[e(1, 2), e(2, 1), e(3, 4), e(4, 3)]), "two loops");
-        assert!(
-            !is_one_cycle(&[e(1, 2), e(2, 3), e(3, 1), e(1, 4), e(4, 5), e(5, 1)]),
-            "pinched"
-        );
-        assert!(!is_one_cycle(&[e(1, 2), e(2, 3)]), "open");
+        for points in [6, SMALL + 1] {
+            let cycle = |edges: &[u64]| is_one_cycle(edges, points);
+            assert!(cycle(&[e(1, 2), e(2, 3), e(3, 1)]));
+            assert!(cycle(&[e(2, 3), e(3, 1), e(1, 2)]));
+            assert!(!cycle(&[]));
+            assert!(!cycle(&[e(1, 2), e(2, 1), e(3, 4), e(4, 3)]), "two loops");
+            assert!(
+                !cycle(&[e(1, 2), e(2, 3), e(3, 1), e(1, 4), e(4, 5), e(5, 1)]),
+                "pinched"
+            );
+            assert!(!cycle(&[e(1, 2), e(2, 3)]), "open");
+            assert!(!cycle(&[e(1, 2), e(2, 3), e(3, 1), e(4, 5)]), "a stray edge");
+        }
     }
 
     /// Sides and caps of a prism with many sides, turned at random: every hull of four faces lies in
