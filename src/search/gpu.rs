@@ -89,9 +89,8 @@ impl GpuFilter {
             .zip(&prep.r)
             .map(|(c, r)| (c - com).norm() + r)
             .fold(0.0, f64::max);
-        let (m, of, table) = prep.clusters().table();
+        let (m, of, table) = prep.clusters().table_f32(f32_up);
         let of: Vec<u32> = of.iter().map(|&c| c as u32).collect();
-        let table: Vec<f32> = table.iter().map(|&v| f32_up(v)).collect();
         let extent: Vec<[f32; 2]> = prep
             .extents()
             .iter()
