@@ -160,6 +160,8 @@ pub(crate) struct TripleGeo {
     extent3: [(f64, f64); AXES.len()],
     /// Whether the three normals are parallel (see [`PARALLEL_NORMALS`]).
     parallel3: bool,
+    /// The triple's row of cluster hull bounds ([`ClusterVolumes::row`]).
+    cluster_row: usize,
 }
 
 /// The exact geometry of a set's centroid tetrahedron: volume, surface area, edge length, radius.
@@ -190,6 +192,7 @@ impl Prep {
                 (x.0.min(y.0).min(z.0), x.1.max(y.1).max(z.1))
             }),
             parallel3: self.parallel(i, j) && self.parallel(i, k),
+            cluster_row: self.clusters.row(i, j, k),
         }
     }
 
@@ -251,7 +254,7 @@ impl Prep {
             s,
             l: l_sum,
             r: t.r3.max(self.r[l]),
-            cluster: self.clusters.set(i, j, k, l),
+            cluster: self.clusters.in_row(t.cluster_row, l),
         }
     }
 
@@ -285,7 +288,7 @@ impl Prep {
             + (ejk.cross(&oj).norm() + ejk.norm() * rho) / 2.0;
         let l = t.len3 + self.reach[i] + self.reach[j] + self.reach[k];
         let r = t.r3.max(self.r_from[k + 1]);
-        self.up_vol(v + shell(s, l, r)).min(self.clusters.triple(i, j, k))
+        self.up_vol(v + shell(s, l, r)).min(self.clusters.triple(t.cluster_row))
     }
 
     fn volume_set(&self, g: &TetraGeo) -> f64 {

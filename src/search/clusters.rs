@@ -25,13 +25,16 @@ pub(crate) struct ClusterVolumes {
     m: usize,
     /// Cluster of each face.
     of: Vec<u16>,
-    /// Bound over sets with one face in each of clusters a ≤ b ≤ c ≤ d, at the multiset's rank
-    /// ([`Ranks::quad`]): C(m + 3, 4) values (2 MB at 48 clusters, where the table of every order
-    /// took 42 MB and longer to fill than the hulls to build).
-    set: Vec<f64>,
-    ranks: Ranks,
-    /// The largest of `set` over d, and over c and d, for every order of the clusters named:
-    /// `triple[(a·m + b)·m + c]`, `pair[a·m + b]`.
+    /// Rank of each triple of clusters among the sorted ones (a ≤ b ≤ c, in lexicographic order),
+    /// for every order: `rank[(a·m + b)·m + c]`.
+    rank: Vec<u32>,
+    /// Per sorted triple, the bound over sets with one face in each of its clusters and one in
+    /// cluster d: `rows[rank·m + d]` (C(m + 2, 3)·m values, 7.5 MB at 48 clusters; the table of
+    /// every order of four took 42 MB and longer to fill than the hulls to build). A set's triple
+    /// finds its row once, and its fourth faces read along it.
+    rows: Vec<f64>,
+    /// The largest of each row, by rank, and the largest over every third and fourth cluster of
+    /// each pair, `pair[a·m + b]`.
     triple: Vec<f64>,
     pair: Vec<f64>,
 }
@@ -53,67 +56,56 @@ impl ClusterVolumes {
         // the cost of a hull from scratch; the table's widening covers the rounding in which a grown
         // hull differs from the exact one).
         let mut triples = Vec::new();
+        let mut rank = vec![0u32; m * m * m];
         for a in 0..m {
             for b in a..m {
                 for c in b..m {
+                    for [x, y, z] in [[a, b, c], [a, c, b], [b, a, c], [b, c, a], [c, a, b], [c, b, a]] {
+                        rank[(x * m + y) * m + z] = triples.len() as u32;
+                    }
                     triples.push([a, b, c]);
                 }
             }
         }
         let slack = REL_MARGIN * diagonal.powi(3);
         let widen = |v: f64| v.max(0.0) * (1.0 + HULL_BOUND_WIDENING) + slack;
-        let per_triple: Vec<Vec<([usize; 4], f64)>> = triples
+        let per_triple: Vec<Vec<f64>> = triples
             .par_iter()
             .map(|&[a, b, c]| {
                 let grown = GrowingHull::new(&[&points[a][..], &points[b][..], &points[c][..]]);
                 let mut scratch = GrowScratch::default();
                 (c..m)
                     .map(|d| {
-                        let quad = [a, b, c, d];
-                        let pts = quad.map(|c| &points[c][..]);
-                        let v = if pts.iter().any(|p| p.is_empty()) {
-                            0.0
-                        } else {
-                            let fast = grown.as_ref().and_then(|g| g.with(pts[3], &mut scratch));
-                            widen(fast.map_or_else(|| faces_hull(pts).0, |(v, _)| v))
-                        };
-                        (quad, v)
+                        let pts = [a, b, c, d].map(|c| &points[c][..]);
+                        if pts.iter().any(|p| p.is_empty()) {
+                            return 0.0;
+                        }
+                        let fast = grown.as_ref().and_then(|g| g.with(pts[3], &mut scratch));
+                        widen(fast.map_or_else(|| faces_hull(pts).0, |(v, _)| v))
                     })
                     .collect()
             })
             .collect();
-        let ranks = Ranks::new(m);
-        let mut set = vec![0.0f64; ranks.quads()];
-        let mut triple = vec![0.0f64; m * m * m];
-        for &(q, v) in per_triple.iter().flatten() {
-            set[ranks.quad(q)] = v;
-            // the four sub-triples, each still sorted
-            for skip in 0..4 {
-                let [a, b, c] = sub_triple(q, skip);
-                let t = &mut triple[(a * m + b) * m + c];
-                *t = t.max(v);
+        // each multiset a ≤ b ≤ c ≤ d in the rows of its four sub-triples
+        let row = |x: usize, y: usize, z: usize| rank[(x * m + y) * m + z] as usize * m;
+        let mut rows = vec![0.0f64; triples.len() * m];
+        for (&[a, b, c], values) in triples.iter().zip(&per_triple) {
+            for (d, &v) in (c..m).zip(values) {
+                rows[row(a, b, c) + d] = v;
+                rows[row(a, b, d) + c] = v;
+                rows[row(a, c, d) + b] = v;
+                rows[row(b, c, d) + a] = v;
             }
         }
-        // every order of each triple, then the pairs from the triples
-        for a in 0..m {
-            for b in a..m {
-                for c in b..m {
-                    let v = triple[(a * m + b) * m + c];
-                    for [x, y, z] in [[a, c, b], [b, a, c], [b, c, a], [c, a, b], [c, b, a]] {
-                        triple[(x * m + y) * m + z] = v;
-                    }
-                }
-            }
-        }
-        let pair: Vec<f64> = triple
-            .chunks(m)
-            .map(|r| r.iter().cloned().fold(0.0, f64::max))
+        let triple: Vec<f64> = rows.chunks(m).map(|r| r.iter().cloned().fold(0.0, f64::max)).collect();
+        let pair: Vec<f64> = (0..m * m)
+            .map(|ab| (0..m).map(|c| triple[rank[ab * m + c] as usize]).fold(0.0, f64::max))
             .collect();
         ClusterVolumes {
             m,
             of,
-            set,
-            ranks,
+            rank,
+            rows,
             triple,
             pair,
         }
@@ -126,7 +118,7 @@ impl ClusterVolumes {
         let m = self.m;
         let table = (0..m * m * m * m)
             .into_par_iter()
-            .map(|x| up(self.quad([x / (m * m * m), x / (m * m) % m, x / m % m, x % m])))
+            .map(|x| up(self.rows[self.rank[x / m] as usize * m + x % m]))
             .collect();
         (m, &self.of, table)
     }
@@ -141,59 +133,20 @@ impl ClusterVolumes {
         self.pair[self.c(i) * self.m + self.c(j)]
     }
 
-    /// Bound on V_c over every set holding faces i, j and k.
-    pub fn triple(&self, i: usize, j: usize, k: usize) -> f64 {
-        self.triple[(self.c(i) * self.m + self.c(j)) * self.m + self.c(k)]
+    /// Where the bounds of the sets holding faces i, j and k start ([`Self::in_row`] reads them).
+    pub fn row(&self, i: usize, j: usize, k: usize) -> usize {
+        self.rank[(self.c(i) * self.m + self.c(j)) * self.m + self.c(k)] as usize * self.m
     }
 
-    /// Bound on V_c of the set {i, j, k, l}.
-    pub fn set(&self, i: usize, j: usize, k: usize, l: usize) -> f64 {
-        self.quad([self.c(i), self.c(j), self.c(k), self.c(l)])
+    /// Bound on V_c over every set holding the faces of `row`.
+    pub fn triple(&self, row: usize) -> f64 {
+        self.triple[row / self.m]
     }
 
-    /// The bound of clusters `q`, in any order.
+    /// Bound on V_c of the set of the faces of `row` and face l.
     #[inline]
-    fn quad(&self, mut q: [usize; 4]) -> f64 {
-        // a sorting network of five compare-exchanges
-        for (x, y) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
-            if q[x] > q[y] {
-                q.swap(x, y);
-            }
-        }
-        self.set[self.ranks.quad(q)]
-    }
-}
-
-/// The sorted triple left when slot `skip` of the sorted quadruple `q` is dropped.
-fn sub_triple(q: [usize; 4], skip: usize) -> [usize; 3] {
-    std::array::from_fn(|k| q[if k < skip { k } else { k + 1 }])
-}
-
-/// Ranks of multisets of four clusters: a ≤ b ≤ c ≤ d ↦ C(a, 1) + C(b + 1, 2) + C(c + 2, 3) +
-/// C(d + 3, 4), the colex rank of the strictly increasing (a, b + 1, c + 2, d + 3), which numbers
-/// them 0 .. C(m + 3, 4) without gaps.
-struct Ranks {
-    /// `binom[k][x]` = C(x, k + 1) for x < m + 3.
-    binom: [Vec<usize>; 4],
-}
-
-impl Ranks {
-    fn new(m: usize) -> Ranks {
-        let choose = |x: usize, k: usize| -> usize { (0..k).fold(1, |c, i| c * (x - i) / (i + 1)) };
-        Ranks {
-            binom: std::array::from_fn(|k| (0..m + 3).map(|x| if x > k { choose(x, k + 1) } else { 0 }).collect()),
-        }
-    }
-
-    /// How many multisets there are: C(m + 3, 4).
-    fn quads(&self) -> usize {
-        let m3 = self.binom[0].len();
-        m3 * (m3 - 1) * (m3 - 2) * (m3 - 3) / 24
-    }
-
-    #[inline]
-    fn quad(&self, [a, b, c, d]: [usize; 4]) -> usize {
-        self.binom[0][a] + self.binom[1][b + 1] + self.binom[2][c + 2] + self.binom[3][d + 3]
+    pub fn in_row(&self, row: usize, l: usize) -> f64 {
+        self.rows[row + self.c(l)]
     }
 }
 
@@ -242,27 +195,6 @@ mod tests {
     use super::*;
     use crate::plan::Object;
 
-    /// Every rank of a multiset of four clusters is used once.
-    #[test]
-    fn quadruple_ranks_number_the_multisets_without_gaps() {
-        for m in [1, 2, 5, 13] {
-            let ranks = Ranks::new(m);
-            let mut seen = vec![false; ranks.quads()];
-            for a in 0..m {
-                for b in a..m {
-                    for c in b..m {
-                        for d in c..m {
-                            let r = ranks.quad([a, b, c, d]);
-                            assert!(!seen[r], "rank {r} twice");
-                            seen[r] = true;
-                        }
-                    }
-                }
-            }
-            assert!(seen.iter().all(|&s| s), "m = {m}: a rank unused");
-        }
-    }
-
     /// On a 32-face object (16 clusters): each set's bound is at least its exact hull volume, does not
     /// depend on the order of the faces, and the triple and pair bounds are at least the set bounds.
     #[test]
@@ -275,14 +207,17 @@ mod tests {
         for rank in (0..crate::combin::set_count(n)).step_by(7) {
             let set = crate::combin::unrank_set(n, rank);
             let [i, j, k, l] = set;
-            let bound = table.set(i, j, k, l);
+            let set_bound = |[a, b, c, d]: [usize; 4]| table.in_row(table.row(a, b, c), d);
+            let bound = set_bound(set);
             let exact = faces_hull(set.map(|f| &faces[f].vertices[..])).0;
             assert!(bound >= exact, "{set:?}: {bound} < {exact}");
-            assert_eq!(bound, table.set(l, j, i, k));
-            assert_eq!(bound, table.set(k, l, j, i));
-            assert!(table.triple(i, j, k) >= bound && table.triple(k, i, j) >= bound);
-            assert!(table.triple(j, k, l) >= bound && table.triple(l, j, k) >= bound);
-            assert!(table.pair(i, j) >= table.triple(i, j, k) && table.pair(l, i) >= table.triple(i, j, l));
+            for order in [[l, j, i, k], [k, l, j, i], [j, i, l, k], [l, k, j, i]] {
+                assert_eq!(bound, set_bound(order), "{order:?}");
+            }
+            let triple = |a, b, c| table.triple(table.row(a, b, c));
+            assert!(triple(i, j, k) >= bound && triple(k, i, j) >= bound);
+            assert!(triple(j, k, l) >= bound && triple(l, j, k) >= bound);
+            assert!(table.pair(i, j) >= triple(i, j, k) && table.pair(l, i) >= triple(i, j, l));
         }
     }
 }
