@@ -486,8 +486,8 @@ impl<'a> Planner<'a> {
     /// The `top` best valid sets of a screen, as the report lists them (empty if they were not kept).
     pub fn best_sets(&self, outcome: &ScreenOutcome, top: usize) -> Vec<FaceSetJson> {
         let Some(valid) = &outcome.valid else { return Vec::new() };
-        let order = rank(valid, &self.frame.center_of_mass, self.length_tolerance());
-        let ranked: Vec<(&ValidSet, &Quality)> = order.iter().take(top).map(|(idx, q)| (&valid[*idx], q)).collect();
+        let order = rank(valid, &self.frame.center_of_mass, self.length_tolerance(), top);
+        let ranked: Vec<(&ValidSet, &Quality)> = order.iter().map(|(idx, q)| (&valid[*idx], q)).collect();
         self.face_set_jsons(&ranked)
     }
 
@@ -565,12 +565,9 @@ impl<'a> Planner<'a> {
                 let outcome = self.screen(screen)?;
                 let valid = outcome.valid.unwrap_or_default();
                 let t = Instant::now();
-                let order = rank(&valid, &self.frame.center_of_mass, self.length_tolerance());
-                let ranked: Vec<(ValidSet, Quality)> = order
-                    .into_iter()
-                    .take(top)
-                    .map(|(idx, q)| (valid[idx].clone(), q))
-                    .collect();
+                let order = rank(&valid, &self.frame.center_of_mass, self.length_tolerance(), top);
+                let ranked: Vec<(ValidSet, Quality)> =
+                    order.into_iter().map(|(idx, q)| (valid[idx].clone(), q)).collect();
                 let timings = Timings {
                     orientation: outcome.orientation_ms,
                     position: outcome.position_ms,
@@ -804,19 +801,27 @@ pub fn quality_key(q: f64) -> i64 {
     (q * crate::core::tolerance::QUALITY_SCALE).round() as i64
 }
 
-/// Valid sets ordered best first: by Q descending, ties by face ids ascending (deterministic). Q is
-/// compared on a 1e-9 grid so that rounding noise (which differs between a mesh and its moved copy)
-/// cannot reorder sets whose quality is equal.
-pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64) -> Vec<(usize, Quality)> {
+/// The `top` best valid sets, best first: by Q descending, ties by face ids ascending (deterministic).
+/// Q is compared on a 1e-9 grid so that rounding noise (which differs between a mesh and its moved
+/// copy) cannot reorder sets whose quality is equal. The order is total, so the `top` are the first
+/// `top` of the whole order; they are selected in linear time and only they are sorted.
+pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64, top: usize) -> Vec<(usize, Quality)> {
     let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
     let q = qualities(&shapes, com, length_tol);
-    let mut order: Vec<(usize, Quality)> = q.into_iter().enumerate().collect();
-    order.sort_by(|a, b| {
-        quality_key(b.1.q)
-            .cmp(&quality_key(a.1.q))
-            .then_with(|| valid[a.0].faces.cmp(&valid[b.0].faces))
-    });
-    order
+    let mut order: Vec<(i64, usize, Quality)> = q
+        .into_iter()
+        .enumerate()
+        .map(|(i, q)| (quality_key(q.q), i, q))
+        .collect();
+    let best_first = |a: &(i64, usize, Quality), b: &(i64, usize, Quality)| {
+        b.0.cmp(&a.0).then_with(|| valid[a.1].faces.cmp(&valid[b.1].faces))
+    };
+    if top < order.len() {
+        order.select_nth_unstable_by(top, best_first);
+        order.truncate(top);
+    }
+    order.sort_unstable_by(best_first);
+    order.into_iter().map(|(_, i, q)| (i, q)).collect()
 }
 
 /// A convex polygon (counter-clockwise seen from outside, `normal` pointing inwards) shrunk inwards by

@@ -16,7 +16,12 @@ fn evaluations(path: PathBuf) -> usize {
     let planner = Planner::new(&object, PlanOptions::default()).unwrap();
     let outcome = planner.screen(&mut CpuScreen::default()).unwrap();
     let valid = outcome.valid.unwrap();
-    let ranked = quadgrasp::plan::rank(&valid, &planner.frame.center_of_mass, 1e-9 * object.mass.bbox_diagonal);
+    let ranked = quadgrasp::plan::rank(
+        &valid,
+        &planner.frame.center_of_mass,
+        1e-9 * object.mass.bbox_diagonal,
+        1,
+    );
     let best = &valid[ranked[0].0];
     let mut solver = quadgrasp::position::PositionSolver::new();
     let paper = planner.grasps_on(&mut solver, best, 1);

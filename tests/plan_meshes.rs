@@ -7,8 +7,9 @@ use quadgrasp::core::Friction;
 use quadgrasp::core::GraspType;
 use quadgrasp::geom::{angle_between, from_array};
 use quadgrasp::orientation::passes_proposition1;
-use quadgrasp::plan::{PlanOptions, SearchMode};
+use quadgrasp::plan::{PlanOptions, Planner, SearchMode};
 use quadgrasp::position::PositionMode;
+use quadgrasp::screen::cpu::CpuScreen;
 
 /// Orientation survivors counted by `../shared/oracle/verify.py --orientation` (independent Python,
 /// brute force over all sets with its own hull-distance code), μ = 0.36.
@@ -210,5 +211,25 @@ fn more_friction_never_loses_a_set() {
         let now = (r.counts.orientation.unwrap(), r.counts.position.unwrap());
         assert!(now.0 >= last.0 && now.1 >= last.1, "mu {mu}: {:?}", r.counts);
         last = now;
+    }
+}
+
+/// The selected best sets are the first of the whole order, in that order, for every count asked,
+/// on objects with many equal qualities (the cube's ties, the truncated icosahedron's symmetry).
+#[test]
+fn the_top_sets_are_the_head_of_the_full_ranking() {
+    for name in ["cube.obj", "truncated_icosahedron.obj", "l_bracket.obj"] {
+        let object = load(name);
+        let planner = Planner::new(&object, PlanOptions::default()).unwrap();
+        let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
+        let (com, tol) = (planner.frame.center_of_mass, 1e-9 * object.mass.bbox_diagonal);
+        let all = quadgrasp::plan::rank(&valid, &com, tol, usize::MAX);
+        assert_eq!(all.len(), valid.len());
+        for top in [0, 1, 2, 10, valid.len() / 2, valid.len(), valid.len() + 3] {
+            let head = quadgrasp::plan::rank(&valid, &com, tol, top);
+            let want: Vec<(usize, f64)> = all.iter().take(top).map(|(i, q)| (*i, q.q)).collect();
+            let got: Vec<(usize, f64)> = head.iter().map(|(i, q)| (*i, q.q)).collect();
+            assert_eq!(got, want, "{name}, top {top}");
+        }
     }
 }
