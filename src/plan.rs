@@ -420,6 +420,8 @@ impl<'a> Planner<'a> {
         let mut position_ms = 0.0;
         let mut interrupted = false;
         let mut tagged: Vec<(FaceSet, bool)> = Vec::new();
+        // reused: a fresh buffer of a few MB per sub-chunk costs its page faults every time
+        let mut results: Vec<Option<Option<ValidSet>>> = Vec::new();
         // The sink sees sub-chunks, so a stop request (Ctrl-C) takes effect within a fraction of a second.
         const SUB_CHUNK: usize = 8192;
         let stats = screen.screen(&self.normals, &self.friction, &mut |chunk: &[FaceSet]| {
@@ -429,8 +431,7 @@ impl<'a> Planner<'a> {
                 if position_phase {
                     // quality ingredients only while the sets are still being kept for ranking
                     let keeping = valid.is_some();
-                    let results: Vec<Option<Option<ValidSet>>> = part
-                        .par_iter()
+                    part.par_iter()
                         .map_init(
                             || (PositionSolver::new(), TripleHulls::default()),
                             |(solver, hulls), set| {
@@ -438,8 +439,8 @@ impl<'a> Planner<'a> {
                                     .map(|d| keeping.then(|| self.valid_set(hulls, set, d)))
                             },
                         )
-                        .collect();
-                    for (set, r) in part.iter().zip(results) {
+                        .collect_into_vec(&mut results);
+                    for (set, r) in part.iter().zip(results.drain(..)) {
                         tagged.push((*set, r.is_some()));
                         if let Some(v) = r {
                             position_count += 1;
