@@ -162,8 +162,8 @@ pub struct PlanOptions {
 /// How `plan` finds its best face sets; all give the same sets and values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum SearchMode {
-    /// Exhaustive up to 200 000 sets (`AUTO_EXHAUSTIVE_SETS`; it keeps Table 1's counts there, and its
-    /// memory is bounded by the set count), best-first beyond.
+    /// Exhaustive up to 55 000 sets (`AUTO_EXHAUSTIVE_SETS`, 35 faces; it keeps Table 1's counts there,
+    /// and its memory is bounded by the set count), best-first beyond.
     #[default]
     Auto,
     /// Exact best-first search with admissible bounds (the `search` module): memory bounded whatever
@@ -193,11 +193,12 @@ impl SearchMode {
     }
 }
 
-/// `--search auto` screens exhaustively up to this many sets (48 faces): up to there the exhaustive
-/// screen is as fast (truncated_icosahedron, pybullet objects of 45–47 faces); from ~50 faces on the
-/// best-first search is faster (pybullet objects of 50–84 faces: 1.1–2.6×; icosphere_1 1.1×, with
-/// 2.6× less memory).
-pub const AUTO_EXHAUSTIVE_SETS: u64 = 200_000;
+/// `--search auto` screens exhaustively up to this many sets (35 faces, so Table 1's objects keep
+/// their counts): there the two are about as fast (pybullet objects of 33–35 faces: best-first
+/// 0.76–1.12× the exhaustive time; truncated_icosahedron 1.1×), and from 36 faces on the best-first
+/// search is faster (23 pybullet objects of 36–59 faces: 0.41–1.03×, one at 1.84×; median 0.72×
+/// over the 18 of 36–44 faces; `plan --contacts paper`, best of two runs, 2 cores).
+pub const AUTO_EXHAUSTIVE_SETS: u64 = 55_000;
 
 impl SearchMode {}
 

@@ -185,8 +185,8 @@ pub(crate) struct PlanArgs {
     #[arg(long, default_value = "optimized")]
     pub(crate) contacts: ContactRule,
     /// How the best sets are found: best-first (exact bounds, bounded memory), exhaustive (screens and
-    /// ranks every set: the reference, with Table 1's counts), or auto (exhaustive up to 200 000 sets,
-    /// best-first beyond). All give the same face sets.
+    /// ranks every set: the reference, with Table 1's counts), or auto (exhaustive up to 55 000 sets,
+    /// 35 faces; best-first beyond). All give the same face sets.
     #[arg(long, default_value = "auto")]
     pub(crate) search: SearchMode,
     /// Fingertip radius in object units: faces narrower than the finger take no part, and contacts
