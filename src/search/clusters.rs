@@ -16,7 +16,7 @@ use crate::geom::Vec3;
 use crate::quality::{faces_hull, GrowScratch, GrowingHull};
 use rayon::prelude::*;
 
-/// Clusters at most: the table has `MAX_CLUSTERS⁴` entries (42 MB) and C(m + 3, 4) hulls (249 900).
+/// Clusters at most: C(m + 3, 4) hulls (249 900) and C(m + 2, 3)·m table entries (7.5 MB).
 const MAX_CLUSTERS: usize = 48;
 /// Lloyd iterations after the farthest-point seeding.
 const LLOYD_ROUNDS: usize = 6;
