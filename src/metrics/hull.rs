@@ -294,22 +294,25 @@ fn initial_simplex<const D: usize>(pts: &[[f64; D]], tol: f64) -> Result<Vec<usi
 /// vertices other than slots `j` and `k` as one sortable number, the order-independent name of the ridge
 /// (ascending vertex indices, padded with `u32::MAX`). Each vertex index takes 32 bits, hence D ≤ 6.
 fn ridge_keys<const D: usize>(v: &[usize; D], j: usize) -> impl Iterator<Item = (usize, u128)> + '_ {
-    // the D−1 vertices other than the apex, sorted once for all D−1 ridges
-    let mut rest = [u32::MAX; 5];
+    // the D−1 vertices other than the apex, sorted once for all D−1 ridges, each with its slot
+    let mut rest = [u64::MAX; 5];
     let mut n = 0;
     for (q, &x) in v.iter().enumerate() {
         if q != j {
-            rest[n] = x as u32;
+            rest[n] = (x as u64) << 32 | q as u64;
             n += 1;
         }
     }
     rest[..n].sort_unstable();
+    let mut at = [0usize; D];
+    for (p, r) in rest[..n].iter().enumerate() {
+        at[(r & 0xFFFF_FFFF) as usize] = p;
+    }
+    let vertex = rest.map(|r| (r >> 32) as u32);
+    // the sorted vertices without the one at position p: those before it, then those after it
     (0..D).filter(move |&k| k != j).map(move |k| {
-        let (mut key, mut m) = ([u32::MAX; 4], 0);
-        for &x in rest[..n].iter().filter(|&&x| x != v[k] as u32) {
-            key[m] = x;
-            m += 1;
-        }
+        let p = at[k];
+        let key: [u32; 4] = std::array::from_fn(|i| if i < p { vertex[i] } else { vertex[i + 1] });
         (k, key.iter().fold(0u128, |acc, &x| (acc << 32) | x as u128))
     })
 }
