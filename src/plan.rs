@@ -818,11 +818,7 @@ pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64, top: usize) -> Vec<
     let best_first = |a: &(i64, usize, Quality), b: &(i64, usize, Quality)| {
         b.0.cmp(&a.0).then_with(|| valid[a.1].faces.cmp(&valid[b.1].faces))
     };
-    if top < order.len() {
-        order.select_nth_unstable_by(top, best_first);
-        order.truncate(top);
-    }
-    order.sort_unstable_by(best_first);
+    crate::core::select::keep_first(&mut order, top, best_first);
     order.into_iter().map(|(_, i, q)| (i, q)).collect()
 }
 

@@ -6,6 +6,7 @@
 mod frame;
 mod friction;
 mod grasp;
+pub(crate) mod select;
 pub mod tolerance;
 
 pub use frame::WrenchFrame;

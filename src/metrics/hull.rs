@@ -690,17 +690,7 @@ fn nearest<const D: usize>(
                 .filter(|&f| hull.facets[f].alive)
                 .map(|f| (hull.facets[f].offset, f)),
         );
-        let by_offset = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-        if keep == 1 {
-            // (ε_L1's case: the nearest alone, without a partial sort)
-            let nearest = order.iter().copied().min_by(by_offset);
-            order.clear();
-            order.extend(nearest);
-        } else if keep < order.len() {
-            order.select_nth_unstable_by(keep, by_offset);
-            order.truncate(keep);
-        }
-        order.sort_unstable_by(by_offset);
+        crate::core::select::keep_first(&mut order, keep, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut grew = false;
         for &(_, f) in &order {
             if checked[f] {
