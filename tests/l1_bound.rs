@@ -1,6 +1,6 @@
 //! The ε_L1 bound that lets the contact search skip hulls (`metrics::bound`): the value it returns is
-//! ε_L1's own (to rounding), it is tight at the contacts its facets came from, and it never claims
-//! ε ≤ t when ε > t.
+//! ε_L1's own (to rounding), it is tight at the contacts its facets came from, it never claims
+//! ε ≤ t when ε > t, and its least value is where that answer turns.
 
 mod common;
 use common::Lcg;
@@ -52,6 +52,11 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
                 })
                 .collect();
             let ey = epsilon_l1(&y, mu, 4, &frame);
+            // the least bound is the threshold where the answer turns, and never below ε
+            let bound = epsilon_l1_bound(&y, mu, 4, &frame, &facets);
+            assert!(ey.is_nan() || ey <= bound + 1e-12, "bound {bound}, exact {ey}");
+            assert!(epsilon_l1_at_most(&y, mu, 4, &frame, &facets, bound));
+            assert!(bound == 0.0 || !epsilon_l1_at_most(&y, mu, 4, &frame, &facets, bound * (1.0 - 1e-12)));
             for t in [0.9 * e, e, 1.1 * e] {
                 if epsilon_l1_at_most(&y, mu, 4, &frame, &facets, t) {
                     rejected += 1;

@@ -43,18 +43,35 @@ pub fn epsilon_l1_at_most(
     facets: &[FacetVertices],
     threshold: f64,
 ) -> bool {
-    if facets.is_empty() {
-        return false;
-    }
     let w = primitive_wrenches(contacts, mu, m, frame);
-    facets.iter().any(|v| {
-        // any unit vector bounds ε, so a plane too thin for the hull's tolerance still does
-        hull::unit_normal(&w, v, 0.0).is_some_and(|u| {
-            let (hi, lo) = w
-                .iter()
-                .map(|wk| dot(&u, wk))
-                .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), d| (a.max(d), b.min(d)));
-            hi.min(-lo) <= threshold
-        })
+    let below = plane_bounds(&w, facets).any(|b| b <= threshold);
+    below
+}
+
+/// The least of the bounds that [`epsilon_l1_at_most`] compares with its threshold: [`super::epsilon_l1`]
+/// is at most this, to rounding (∞ when no plane could be formed). For ranking many contacts by what
+/// they could reach, where one threshold does not fit.
+pub fn epsilon_l1_bound(
+    contacts: &[ContactPoint],
+    mu: f64,
+    m: usize,
+    frame: &WrenchFrame,
+    facets: &[FacetVertices],
+) -> f64 {
+    let w = primitive_wrenches(contacts, mu, m, frame);
+    // a plane with the origin above it bounds the signed depth below 0, and ε is never negative
+    plane_bounds(&w, facets).fold(f64::INFINITY, f64::min).max(0.0)
+}
+
+/// min(h(u), h(−u)) over the wrenches `w` for the unit normal u of each plane through the wrenches of one
+/// of `facets`, in their order; none for a plane that cannot be formed.
+fn plane_bounds<'a>(w: &'a [[f64; 6]], facets: &'a [FacetVertices]) -> impl Iterator<Item = f64> + 'a {
+    // any unit vector bounds ε, so a plane too thin for the hull's tolerance still does
+    facets.iter().filter_map(|v| hull::unit_normal(w, v, 0.0)).map(|u| {
+        let (hi, lo) = w
+            .iter()
+            .map(|wk| dot(&u, wk))
+            .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), d| (a.max(d), b.min(d)));
+        hi.min(-lo)
     })
 }

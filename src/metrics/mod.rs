@@ -11,7 +11,7 @@ mod socp;
 use crate::geom::{tangent_basis, Vec3};
 use rayon::prelude::*;
 
-pub use bound::{epsilon_l1_at_most, epsilon_l1_with_facets, FacetVertices};
+pub use bound::{epsilon_l1_at_most, epsilon_l1_bound, epsilon_l1_with_facets, FacetVertices};
 pub use registry::{
     grasp_metrics, GraspMetric, GraspMetrics, JsonMetric, MetricInput, MetricValue, MetricsJson, METRICS,
 };

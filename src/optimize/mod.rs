@@ -17,8 +17,8 @@ use crate::core::tolerance::REL_ZERO;
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use crate::metrics::{
-    epsilon_l1_at_most, epsilon_l1_with_facets, lattice_points, max_margin_forces, primitive_wrenches, ContactPoint,
-    FacetVertices,
+    epsilon_l1_at_most, epsilon_l1_bound, epsilon_l1_with_facets, lattice_points, max_margin_forces,
+    primitive_wrenches, ContactPoint, FacetVertices,
 };
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
@@ -160,6 +160,8 @@ type Coords = [[f64; 2]; 4];
 struct Evaluator<'a> {
     exact: &'a (dyn Fn(&Coords) -> (f64, Vec<FacetVertices>) + Sync),
     at_most: &'a (dyn Fn(&Coords, &[FacetVertices], f64) -> bool + Sync),
+    /// The least ε bound those facets give (for ranking points, where no one threshold fits).
+    bound: &'a (dyn Fn(&Coords, &[FacetVertices]) -> f64 + Sync),
     /// The primitive wrenches at a point and the frame they are made in (for the linearised step).
     wrenches: &'a (dyn Fn(&Coords) -> Vec<[f64; 6]> + Sync),
     frame: &'a WrenchFrame,
@@ -202,6 +204,7 @@ pub fn optimize_contacts(
             (finite(e), near)
         },
         at_most: &|x, near, threshold| epsilon_l1_at_most(&contacts(x), mu, 4, frame, near, threshold),
+        bound: &|x, near| epsilon_l1_bound(&contacts(x), mu, 4, frame, near),
         wrenches: &|x| primitive_wrenches(&contacts(x), mu, 4, frame),
         frame,
     };
@@ -255,34 +258,52 @@ pub fn optimize_contacts(
 const LATTICE_SAMPLE: usize = 10;
 
 /// The `keep` best of `points` as (ε, index), best first, ties to the first index, and the hulls built.
-/// A sample is scored exactly first; any other point whose bound from the sample's nearest facets is
-/// below the sample's `keep`-th best cannot be among the best and builds no hull.
+/// A sample is scored exactly first; its nearest facets bound every other point, which are then scored
+/// most promising first, each round as many as the pool runs at once, until the next bound is below
+/// the `keep`-th best so far: no point left can then be among the best, and none of them builds a
+/// hull. The answer is the one scoring every point would give.
 fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>) -> (Vec<(f64, usize)>, usize) {
     let sampled: Vec<usize> = (0..points.len()).step_by(LATTICE_SAMPLE).collect();
     let exact: Vec<(f64, Vec<FacetVertices>)> = sampled.par_iter().map(|&k| (eval.exact)(&points[k])).collect();
     let mut scored: Vec<(f64, usize)> = exact.iter().zip(&sampled).map(|(s, &k)| (s.0, k)).collect();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let bar = match keep {
-        0 => f64::INFINITY,
-        _ => scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0),
-    };
+    let mut hulls = sampled.len();
+    if keep == 0 {
+        return (Vec::new(), hulls);
+    }
     let near: Vec<FacetVertices> = exact
         .iter()
         .flat_map(|s| s.1.iter().take(LATTICE_BOUND_FACETS))
         .copied()
         .collect();
-    // strictly below the bar, so that no tie with a kept point is decided by the bound
-    let below = bar - REL_ZERO * bar.abs();
-    let rest: Vec<Option<(f64, usize)>> = (0..points.len())
+    let below = |bar: f64| bar - REL_ZERO * bar.abs();
+    let pruned = |bar: f64, bound: f64| bar > 0.0 && bound < below(bar);
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let bar = scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0);
+    // the sample's bar settles most points with the first facet that bounds them; the least bound, which
+    // orders the rest, only for those it does not
+    let mut open: Vec<(f64, usize)> = (0..points.len())
         .into_par_iter()
-        .filter(|k| k % LATTICE_SAMPLE != 0)
-        .map(|k| {
-            let pruned = bar > 0.0 && (bar.is_infinite() || (eval.at_most)(&points[k], &near, below));
-            (!pruned).then(|| ((eval.exact)(&points[k]).0, k))
-        })
+        .filter(|k| k % LATTICE_SAMPLE != 0 && !(bar > 0.0 && (eval.at_most)(&points[*k], &near, below(bar))))
+        .map(|k| ((eval.bound)(&points[k], &near), k))
         .collect();
-    let hulls = sampled.len() + rest.iter().flatten().count();
-    scored.extend(rest.into_iter().flatten());
+    open.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let mut open = &open[..];
+    while !open.is_empty() {
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let bar = scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0);
+        let round = open
+            .iter()
+            .take(rayon::current_num_threads())
+            .take_while(|b| !pruned(bar, b.0))
+            .count();
+        if round == 0 {
+            break;
+        }
+        let (now, later) = open.split_at(round);
+        scored.par_extend(now.par_iter().map(|&(_, k)| ((eval.exact)(&points[k]).0, k)));
+        hulls += round;
+        open = later;
+    }
     scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     scored.truncate(keep);
     (scored, hulls)
