@@ -13,6 +13,7 @@ use crate::core::tolerance::{LINES_MEET, REL_MARGIN, REL_ZERO, ROUNDOFF};
 use crate::core::GraspType;
 use crate::geom::Vec3;
 use crate::position::{Objective, PositionMode, PositionSolver, Separation, SetGeometry, Sweep, PAIRINGS};
+use rayon::prelude::*;
 
 /// The contacts of one grasp of every class the set admits, in the order concurrent, flat-pencil,
 /// regulus, in the scaled coordinates of the position phase (the class is read back from the lines by
@@ -60,13 +61,20 @@ fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 
     // Move towards the feasible solutions whose lines 0,1 (and 2,3) are farthest apart along their
     // common normal: a convex combination of feasible points is feasible (the constraints are linear),
     // these points are defined by the geometry alone (so the grasp moves with the object), and lines
-    // that no longer meet rule out the degenerate classes.
+    // that no longer meet rule out the degenerate classes. The six programs (three pairs, two signs)
+    // are independent and run in parallel, each with its own workspace: this is the longest of the
+    // classes, on every plan's path.
+    let tilted: Vec<Option<[Vec3; 4]>> = (0..2 * FAR_PAIRS.len())
+        .into_par_iter()
+        .map_init(PositionSolver::new, |solver, t| {
+            let (a, b) = FAR_PAIRS[t / 2];
+            tilted_apart(solver, g, a, b, if t % 2 == 0 { 1.0 } else { -1.0 })
+        })
+        .collect();
+    let far: [Option<[Vec3; 4]>; 3] =
+        std::array::from_fn(|p| farthest_apart(g, FAR_PAIRS[p], &tilted[2 * p..2 * p + 2]));
+    let far = [far[0]?, far[1]?, far[2]?];
     // Symmetric objects give symmetric ingredients, so the blends use uneven weights.
-    let far = [
-        farthest_apart(solver, g, 0, 1)?,
-        farthest_apart(solver, g, 2, 3)?,
-        farthest_apart(solver, g, 0, 2)?,
-    ];
     const BLENDS: [[f64; 4]; 4] = [
         [0.5, 0.25, 0.25, 0.0],
         [0.5, 0.3, 0.0, 0.2],
@@ -84,21 +92,33 @@ fn exact_regulus(solver: &mut PositionSolver, g: &SetGeometry) -> Option<[Vec3; 
     )
 }
 
-/// The equilibrium solution with contacts near c_m pushed to separate lines a and b along their
-/// common normal u (unique: a strictly convex objective), for the sign that separates them most.
-fn farthest_apart(solver: &mut PositionSolver, g: &SetGeometry, a: usize, b: usize) -> Option<[Vec3; 4]> {
-    let u = g.forces[a].cross(&g.forces[b]).try_normalize(REL_ZERO)?;
+/// The pairs of lines the regulus moves apart.
+const FAR_PAIRS: [(usize, usize); 3] = [(0, 1), (2, 3), (0, 2)];
+
+/// The unit common normal u of force lines a and b (`None` when they are parallel).
+fn common_normal(g: &SetGeometry, a: usize, b: usize) -> Option<Vec3> {
+    g.forces[a].cross(&g.forces[b]).try_normalize(REL_ZERO)
+}
+
+/// The equilibrium solution with contacts near c_m pushed to separate lines a and b along ±u (the sign
+/// `sgn`), u their common normal (unique: a strictly convex objective).
+fn tilted_apart(solver: &mut PositionSolver, g: &SetGeometry, a: usize, b: usize, sgn: f64) -> Option<[Vec3; 4]> {
+    let u = common_normal(g, a, b)?;
+    let mut f = [Vec3::zeros(); 4];
+    f[a] = u * sgn;
+    f[b] = -u * sgn;
+    solver.equilibrium(g, Objective::NearComTilted(f)).map(|c| c.points)
+}
+
+/// Of the two signs' solutions (`tilted`, + first) for lines a and b, the one that separates them most.
+fn farthest_apart(g: &SetGeometry, (a, b): (usize, usize), tilted: &[Option<[Vec3; 4]>]) -> Option<[Vec3; 4]> {
+    let u = common_normal(g, a, b)?;
     let gap = |p: &[Vec3; 4]| (p[b] - p[a]).dot(&u).abs();
     let mut best: Option<[Vec3; 4]> = None;
-    for sgn in [1.0, -1.0] {
-        let mut f = [Vec3::zeros(); 4];
-        f[a] = u * sgn;
-        f[b] = -u * sgn;
-        if let Some(c) = solver.equilibrium(g, Objective::NearComTilted(f)) {
-            // the first of equal gaps wins (see `clearly_greater` in position)
-            if best.is_none_or(|p| gap(&c.points) > gap(&p) * (1.0 + REL_MARGIN) + REL_ZERO) {
-                best = Some(c.points);
-            }
+    for c in tilted.iter().flatten() {
+        // the first of equal gaps wins (see `clearly_greater` in position)
+        if best.is_none_or(|p| gap(c) > gap(&p) * (1.0 + REL_MARGIN) + REL_ZERO) {
+            best = Some(*c);
         }
     }
     best
