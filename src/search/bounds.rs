@@ -218,6 +218,7 @@ impl Prep {
             );
             ((3.0 * lo + hi) / 4.0, (lo + 3.0 * hi) / 4.0)
         });
+        // squares compared, one root of each answer (the same values: sqrt is monotone)
         let (mut down, mut up) = (0.0f64, f64::INFINITY);
         for f in FRAMES {
             let (mut d2, mut u2) = (0.0, 0.0);
@@ -233,10 +234,10 @@ impl Prep {
                 };
                 d2 += near * near;
             }
-            down = down.max(d2.sqrt());
-            up = up.min(u2.sqrt());
+            down = down.max(d2);
+            up = up.min(u2);
         }
-        Some((down, up))
+        Some((down.sqrt(), up.sqrt()))
     }
 
     fn tetra(&self, t: &TripleGeo, l: usize) -> TetraGeo {
@@ -300,7 +301,9 @@ impl Prep {
         let [i, j, k] = t.idx;
         let pts = [self.c[i], self.c[j], self.c[k], self.c[l]];
         let g_t = (pts[0] + pts[1] + pts[2] + pts[3]) / 4.0;
-        let far = pts.iter().map(|p| (p - g_t).norm()).fold(0.0, f64::max) + g.r;
+        // one square root of the largest square: the same value as the largest root (sqrt is monotone
+        // and correctly rounded), and square roots are most of a set's bound
+        let far = pts.iter().map(|p| (p - g_t).norm_squared()).fold(0.0, f64::max).sqrt() + g.r;
         // |g − g_T| = (1 − V_T/V_c)·|g_rest − g_T| grows with V_c, so any bound on V_c serves.
         let dv = shell(g.s, g.l, g.r).min((g.cluster - g.v).max(0.0));
         let e = if g.v + dv > 0.0 { dv * far / (g.v + dv) } else { far };
@@ -308,8 +311,9 @@ impl Prep {
         // The centroid lies at depth ≥ width/4 in C_D (Minkowski–Radon): a second upper bound.
         let radon = pts
             .iter()
-            .map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm())
+            .map(|p| ((p - self.com) * 0.75 + (g_t - self.com) * 0.25).norm_squared())
             .fold(0.0, f64::max)
+            .sqrt()
             + g.r;
         (pbar - e, (pbar + e).min(radon))
     }
