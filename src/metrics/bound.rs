@@ -44,6 +44,7 @@ pub fn epsilon_l1_at_most(
     threshold: f64,
 ) -> bool {
     let w = primitive_wrenches(contacts, mu, m, frame);
+    // a local, not the tail expression: the iterator borrows `w`
     let below = plane_bounds(&w, facets).any(|b| b <= threshold);
     below
 }
