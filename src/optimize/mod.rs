@@ -13,6 +13,7 @@
 //! reported are the exact-cone margin's most robust equilibrium, projected onto the exact equilibrium
 //! subspace so that the residual is at rounding level.
 
+use crate::core::select::keep_first;
 use crate::core::tolerance::REL_ZERO;
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
@@ -277,8 +278,13 @@ fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>
         .collect();
     let below = |bar: f64| bar - REL_ZERO * bar.abs();
     let pruned = |bar: f64, bound: f64| bar > 0.0 && bound < below(bar);
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let bar = scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0);
+    let best_first = |a: &(f64, usize), b: &(f64, usize)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
+    // keeps the `keep` best so far, best first; the ε a point must reach to join them
+    let bar_of = |scored: &mut Vec<(f64, usize)>| {
+        keep_first(scored, keep, best_first);
+        scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0)
+    };
+    let bar = bar_of(&mut scored);
     // the sample's bar settles most points with the first facet that bounds them; the least bound, which
     // orders the rest, only for those it does not
     let mut open: Vec<(f64, usize)> = (0..points.len())
@@ -289,8 +295,7 @@ fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>
     open.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut open = &open[..];
     while !open.is_empty() {
-        scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let bar = scored.get(keep - 1).map_or(f64::NEG_INFINITY, |s| s.0);
+        let bar = bar_of(&mut scored);
         let round = open
             .iter()
             .take(rayon::current_num_threads())
@@ -304,8 +309,7 @@ fn best_combinations(points: &[[[f64; 2]; 4]], keep: usize, eval: &Evaluator<'_>
         hulls += round;
         open = later;
     }
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    scored.truncate(keep);
+    keep_first(&mut scored, keep, best_first);
     (scored, hulls)
 }
 
