@@ -10,10 +10,7 @@ fn cube_grasp(p: [[f64; 3]; 4], n: [[f64; 3]; 4]) -> (Vec<ContactPoint>, WrenchF
     let g = p
         .iter()
         .zip(&n)
-        .map(|(p, n)| ContactPoint {
-            point: Vec3::from(*p),
-            normal: Vec3::from(*n),
-        })
+        .map(|(p, n)| ContactPoint::world(Vec3::from(*p), Vec3::from(*n)))
         .collect();
     (
         g,
@@ -37,7 +34,8 @@ fn cube_opposite_pairs() -> (Vec<ContactPoint>, WrenchFrame) {
     cube_grasp(p, n)
 }
 
-fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
+/// The regular tetrahedron's faces with world-axis cone tangents (the oracle's).
+fn tetrahedron() -> [(Vec<Vec3>, Vec3, Vec3); 4] {
     let v = [
         Vec3::new(1.0, 1.0, 1.0),
         Vec3::new(1.0, -1.0, -1.0),
@@ -47,7 +45,7 @@ fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
     let face = |a: usize, b: usize, c: usize| {
         let p = vec![v[a], v[b], v[c]];
         let n = -(p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
-        (p, n)
+        (p, n, quadgrasp::geom::tangent_basis(&n).0)
     };
     [face(1, 2, 0), face(3, 0, 2), face(3, 2, 1), face(3, 1, 0)]
 }
@@ -79,7 +77,7 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|c| ContactPoint {
             point: c.point + Vec3::new(0.01, -0.02, 0.015),
-            normal: c.normal,
+            ..*c
         })
         .collect();
     c.bench_function("epsilon_l1_at_most m=4 (24 facets of nearby contacts)", |b| {

@@ -70,7 +70,7 @@ fn main() {
         let (opt, t_opt) = plan(&object, ContactRule::Optimized, 3);
         let planner = Planner::new(&object, PlanOptions::default()).unwrap();
         let set = opt.face_sets[0].faces;
-        let faces: [(Vec<Vec3>, Vec3); 4] = set.map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
+        let faces = planner.lattice_faces(set);
         let brute = |k: usize| {
             let t = Instant::now();
             let (e, _) = brute_force_optimum(&faces, k, planner.options.friction.mu, &planner.frame, None);
@@ -103,6 +103,7 @@ fn main() {
         let search = optimize_contacts(
             std::array::from_fn(|k| &scaled[k][..]),
             &faces.clone().map(|f| f.1),
+            &faces.clone().map(|f| f.2),
             planner.options.friction.mu,
             &unit,
             &seeds,

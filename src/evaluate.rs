@@ -4,6 +4,7 @@
 //! is an error naming the contact.
 
 use crate::core::tolerance::{CLOSURE_TOLERANCE, NORMAL_ANGLE, ON_FACE, REL_MARGIN};
+use crate::core::ConeFrame;
 use crate::geom::{from_array, to_array, Vec3};
 use crate::metrics::{grasp_metrics, ContactPoint, GraspMetrics};
 use crate::plan::{Object, PlanError, Planner, SearchMode};
@@ -170,9 +171,11 @@ pub struct PlanSettings {
     pub center_of_mass: Option<Vec3>,
     /// Position test (`position_mode`).
     pub position: Option<PositionMode>,
+    /// How the metrics' cones are turned (`cone_frame`).
+    pub cone_frame: Option<ConeFrame>,
 }
 
-/// Reads `mu`, `center_of_mass` and `position_mode` of a plan (or contacts file) `text`; a field that is
+/// Reads `mu`, `center_of_mass`, `position_mode` and `cone_frame` of a plan (or contacts file) `text`; a field that is
 /// present but malformed is an error, never silently replaced by the default. Text that is not JSON
 /// records none (`parse_contacts` reports it).
 pub fn plan_settings(text: &str) -> Result<PlanSettings, EvaluateError> {
@@ -204,10 +207,19 @@ pub fn plan_settings(text: &str) -> Result<PlanSettings, EvaluateError> {
                 .ok_or_else(|| bad("position_mode", "\"exact\" or \"paper\"", p))?,
         ),
     };
+    let cone_frame = match v.get("cone_frame") {
+        None | Some(Value::Null) => None,
+        Some(p) => Some(
+            p.as_str()
+                .and_then(|s| s.parse::<ConeFrame>().ok())
+                .ok_or_else(|| bad("cone_frame", "\"face\" or \"world\"", p))?,
+        ),
+    };
     Ok(PlanSettings {
         mu,
         center_of_mass,
         position,
+        cone_frame,
     })
 }
 
@@ -290,12 +302,7 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Evaluate
         .collect::<Result<_, _>>()?;
     let points: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].point));
     let normals: [Vec3; 4] = std::array::from_fn(|k| object.faces[faces[k]].normal);
-    let cps: Vec<ContactPoint> = (0..4)
-        .map(|k| ContactPoint {
-            point: points[k],
-            normal: normals[k],
-        })
-        .collect();
+    let cps: Vec<ContactPoint> = (0..4).map(|k| planner.contact(faces[k], points[k])).collect();
     let metrics = grasp_metrics(&cps, planner.options.friction.mu, &planner.frame);
     let mut out = EvaluateReport {
         center_of_mass: to_array(&planner.frame.center_of_mass),

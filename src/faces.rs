@@ -17,8 +17,8 @@ pub struct Face {
     pub normal: Vec3,
     /// `normal · x = offset` on the face plane.
     pub offset: f64,
-    /// Convex polygon, counter-clockwise seen from outside, starting at the lexicographically
-    /// smallest vertex, with no repeated or collinear vertices.
+    /// Convex polygon, counter-clockwise seen from outside, starting at its vertex of lowest index in
+    /// the welded mesh (so the order moves with the object), with no repeated or collinear vertices.
     pub vertices: Vec<Vec3>,
     /// Area centroid.
     pub centroid: Vec3,
@@ -75,6 +75,12 @@ impl Default for FaceOptions {
 }
 
 impl Face {
+    /// t₁ of the linearised cones of contacts on this face (docs/method.md §3): the direction of the
+    /// polygon's first edge, so the pyramids turn with the object instead of staying in world axes.
+    pub fn cone_tangent(&self) -> Vec3 {
+        crate::geom::edge_tangent(&self.vertices[0], &self.vertices[1], &self.normal)
+    }
+
     /// Whether `p` lies within `tol` (absolute length) of the face plane and inside the polygon
     /// or within `tol` of its boundary.
     pub fn contains(&self, p: &Vec3, tol: f64) -> bool {
@@ -189,20 +195,18 @@ pub fn extract_faces(mesh: &TriMesh, options: &FaceOptions) -> Result<Vec<Face>,
         let tris: Vec<[usize; 3]> = members.iter().map(|&t| mesh.triangles[t]).collect();
         let points = |ids: &[usize]| ids.iter().map(|&i| v[i]).collect::<Vec<_>>();
         for polygon in convex_pieces(&tris, v, &outward, options.angle_tolerance) {
-            let mut verts = points(&polygon);
+            // start at the file's lowest-numbered vertex: a start chosen by coordinates would move
+            // with the pose, and the first edge orients the face's linearised cones (`cone_tangent`)
+            let start = (0..polygon.len()).min_by_key(|&k| polygon[k]).unwrap_or(0);
+            let mut polygon = polygon;
+            polygon.rotate_left(start);
+            let verts = points(&polygon);
             if verts.len() < 3 {
                 return Err(FaceError::DegenerateFace {
                     region: r,
                     detail: format!("a piece has {} vertices after removing straight corners", verts.len()),
                 });
             }
-            let start = (0..verts.len())
-                .min_by(|&a, &b| {
-                    let (p, q) = (verts[a], verts[b]);
-                    p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(p.z.total_cmp(&q.z))
-                })
-                .unwrap_or(0);
-            verts.rotate_left(start);
             let (area, centroid) = polygon_area_centroid(&verts, &outward);
             if area.is_nan() || area <= 0.0 {
                 return Err(FaceError::DegenerateFace {

@@ -16,12 +16,20 @@ pub fn from_array(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
 
-/// An orthonormal pair (t1, t2) completing the unit vector `n` to a right-handed frame.
-/// Same rule as the oracle so that linearised cones agree primitive by primitive.
+/// An orthonormal pair (t1, t2) completing the unit vector `n` to a right-handed frame, fixed in world
+/// axes: for 2-D coordinates on a plane, and the independent oracle's cone orientation
+/// (`ConeFrame::World`), never for a metric of a plan's default grasps (it would move with the pose).
 pub fn tangent_basis(n: &Vec3) -> (Vec3, Vec3) {
     let a = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
     let t1 = n.cross(&a).normalize();
     (t1, n.cross(&t1))
+}
+
+/// The unit direction of the edge a → b in the plane of unit normal `n` (its component along `n`, a
+/// rounding residue for an edge of a planar face, removed): the object-fixed t₁ of a face's cones.
+pub fn edge_tangent(a: &Vec3, b: &Vec3, n: &Vec3) -> Vec3 {
+    let e = b - a;
+    (e - n * n.dot(&e)).normalize()
 }
 
 /// Angle between two vectors in radians, robust near 0 and pi (atan2 form).

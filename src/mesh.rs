@@ -762,15 +762,19 @@ impl TriMesh {
             return Err(MeshError::TooFewTriangles { count: triangles.len() });
         }
 
-        // Keep only used vertices, in first-use order, so the result does not depend on unused data.
+        // Keep only used vertices, in file order, so the result depends neither on unused data nor on the
+        // triangles' order and winding (a face's polygon starts at its lowest-numbered vertex).
         let mut remap = vec![usize::MAX; vertices.len()];
-        let mut used = Vec::new();
         for tri in triangles {
             for &i in tri {
-                if remap[i] == usize::MAX {
-                    remap[i] = used.len();
-                    used.push(vertices[i]);
-                }
+                remap[i] = 0;
+            }
+        }
+        let mut used = Vec::new();
+        for (i, r) in remap.iter_mut().enumerate() {
+            if *r == 0 {
+                *r = used.len();
+                used.push(vertices[i]);
             }
         }
         let (lo, hi) = bbox(used.iter().copied());

@@ -4,7 +4,7 @@
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
 use crate::core::tolerance::{CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, UNDERFLOW};
-use crate::core::{BadFriction, ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
+use crate::core::{BadFriction, ConeFrame, ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
@@ -157,6 +157,9 @@ pub struct PlanOptions {
     /// non-empty, and contacts lie in that shrunk polygon (then `inset` applies inside it). 0 = the
     /// paper's point fingers.
     pub finger_radius: f64,
+    /// How the linearised cones of the metrics are turned about the normals (fixed to the faces, so the
+    /// plan moves with the object; or world axes, to compare with tools that use them).
+    pub cone_frame: ConeFrame,
 }
 
 /// How `plan` finds its best face sets; all give the same sets and values.
@@ -213,6 +216,7 @@ impl Default for PlanOptions {
             contacts: ContactRule::Optimized,
             search: SearchMode::Auto,
             finger_radius: 0.0,
+            cone_frame: ConeFrame::Face,
         }
     }
 }
@@ -267,6 +271,8 @@ pub struct Planner<'a> {
     /// Inset face polygons in scaled coordinates (x − c_m)/r_max.
     scaled: Vec<Vec<Vec3>>,
     normals: Vec<Vec3>,
+    /// t₁ of each face's linearised cones (`options.cone_frame`).
+    tangents: Vec<Vec3>,
     /// Stop flag and progress display of a best-first search.
     control: crate::search::Control<'a>,
 }
@@ -321,6 +327,14 @@ impl<'a> Planner<'a> {
             })
             .collect();
         let normals = object.faces.iter().map(|f| f.normal).collect();
+        let tangents = object
+            .faces
+            .iter()
+            .map(|f| match options.cone_frame {
+                ConeFrame::Face => f.cone_tangent(),
+                ConeFrame::World => crate::geom::tangent_basis(&f.normal).0,
+            })
+            .collect();
         Ok(Planner {
             object,
             options,
@@ -328,6 +342,7 @@ impl<'a> Planner<'a> {
             frame,
             scaled,
             normals,
+            tangents,
             control: Default::default(),
         })
     }
@@ -525,11 +540,10 @@ impl<'a> Planner<'a> {
         points: usize,
         progress: Option<&indicatif::ProgressBar>,
     ) -> OptimumReport {
-        let faces = &self.object.faces;
         let sets = sets
             .iter()
             .map(|ids| {
-                let polygons = ids.map(|i| (faces[i].vertices.clone(), faces[i].normal));
+                let polygons = self.lattice_faces(*ids);
                 let t = Instant::now();
                 let (eps, best) = crate::metrics::brute_force_optimum(
                     &polygons,
@@ -646,6 +660,7 @@ impl<'a> Planner<'a> {
             torque_scale: self.frame.torque_scale,
             backend,
             position_mode: self.options.position.name().to_string(),
+            cone_frame: self.options.cone_frame.name().to_string(),
             faces: self.object.face_json(),
             search: search.name().to_string(),
             finger_radius: self.options.finger_radius,
@@ -695,9 +710,8 @@ impl<'a> Planner<'a> {
     /// Fills in the metrics of `grasps` (from their contacts), all grasps in parallel.
     fn score(&self, grasps: &mut [GraspJson]) {
         grasps.par_iter_mut().for_each(|g| {
-            let points: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].point));
-            let normals: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].normal));
-            g.metrics = Some(self.metrics_of(&points, &normals));
+            let contacts = g.contacts.iter().map(|c| self.contact(c.face, from_array(c.point)));
+            g.metrics = Some(self.metrics_of(&contacts.collect::<Vec<_>>()));
         });
     }
 
@@ -725,16 +739,14 @@ impl<'a> Planner<'a> {
             .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
             .collect();
         let normals = v.faces.map(|i| self.normals[i as usize]);
-        let unit = WrenchFrame {
-            center_of_mass: Vec3::zeros(),
-            torque_scale: 1.0,
-        };
+        let tangents = v.faces.map(|i| self.tangents[i as usize]);
         let polygons = v.faces.map(|i| &self.scaled[i as usize][..]);
         optimize_contacts(
             polygons,
             &normals,
+            &tangents,
             self.options.friction.mu,
-            &unit,
+            &WrenchFrame::unit(),
             &seeds,
             &SearchOptions::default(),
         )
@@ -787,14 +799,18 @@ impl<'a> Planner<'a> {
 
 impl Planner<'_> {
     /// The standard metrics of a grasp (docs/method.md §3 conventions), as the report records them.
-    pub fn metrics_of(&self, points: &[Vec3; 4], normals: &[Vec3; 4]) -> MetricsJson {
-        let contacts: Vec<ContactPoint> = (0..4)
-            .map(|k| ContactPoint {
-                point: points[k],
-                normal: normals[k],
-            })
-            .collect();
-        MetricsJson::from(&grasp_metrics(&contacts, self.options.friction.mu, &self.frame))
+    pub fn metrics_of(&self, contacts: &[ContactPoint]) -> MetricsJson {
+        MetricsJson::from(&grasp_metrics(contacts, self.options.friction.mu, &self.frame))
+    }
+
+    /// Faces `ids` as the brute-force optimum reads them: polygon, inward normal, cone tangent.
+    pub fn lattice_faces(&self, ids: [usize; 4]) -> [(Vec<Vec3>, Vec3, Vec3); 4] {
+        ids.map(|i| (self.object.faces[i].vertices.clone(), self.normals[i], self.tangents[i]))
+    }
+
+    /// The contact at `point` (object coordinates) on face `face`, its cone turned as the options say.
+    pub fn contact(&self, face: usize, point: Vec3) -> ContactPoint {
+        ContactPoint::new(point, self.normals[face], self.tangents[face])
     }
 }
 

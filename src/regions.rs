@@ -254,10 +254,8 @@ pub fn grasp_regions(
         }
         polygons.push(inset_face(planner, c.face));
     }
-    let contacts: [ContactPoint; 4] = std::array::from_fn(|k| ContactPoint {
-        point: from_array(grasp.contacts[k].point),
-        normal: planner.object.faces[grasp.contacts[k].face].normal,
-    });
+    let contacts: [ContactPoint; 4] =
+        std::array::from_fn(|k| planner.contact(grasp.contacts[k].face, from_array(grasp.contacts[k].point)));
     contact_regions(
         &contacts,
         std::array::from_fn(|k| &polygons[k][..]),

@@ -1,90 +1,233 @@
-//! Counts, ranking and (transformed) contacts do not depend on where the object is, how large it is
-//! (mm vs m), or how its triangles are numbered.
+//! The plan does not depend on where the object is, how it is turned, how large it is (mm vs m), or how
+//! its triangles are numbered: every grasp (the optimised one included), its contacts, forces and every
+//! metric move with the object (docs/method.md §3, the cones' frame).
 
 mod common;
 use common::*;
 use proptest::prelude::*;
-use quadgrasp::core::ContactRule;
+use quadgrasp::core::ConeFrame;
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::mesh::TriMesh;
 use quadgrasp::plan::{Object, PlanOptions, SearchMode};
 use quadgrasp::report::PlanReport;
+use serde_json::Value;
 
 fn rotation(axis: Vec3, angle: f64) -> nalgebra::Rotation3<f64> {
     nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
 }
 
-fn plan_of(mesh: TriMesh) -> (Object, PlanReport) {
-    plan_with(mesh, SearchMode::BestFirst)
+/// The default plan (optimised grasp first) with five sets listed.
+fn plan_of(mesh: TriMesh, search: SearchMode) -> PlanReport {
+    plan_in(mesh, search, ConeFrame::Face)
 }
 
-fn plan_with(mesh: TriMesh, search: SearchMode) -> (Object, PlanReport) {
+fn plan_in(mesh: TriMesh, search: SearchMode, cone_frame: ConeFrame) -> PlanReport {
     let object = Object::from_mesh("m".into(), mesh).unwrap();
-    // The paper-rule grasps only: the optimised grasp maximises ε on a pyramid turned in world axes
-    // (docs/method.md §3), so a rotated object has a different optimum (tests/quality.rs checks it under
-    // translation and scaling).
-    let report = plan_object(
-        &object,
-        PlanOptions {
-            top: 5,
-            contacts: ContactRule::Paper,
-            search,
-            ..PlanOptions::default()
-        },
-    );
-    (object, report)
+    let options = PlanOptions {
+        top: 5,
+        search,
+        cone_frame,
+        ..PlanOptions::default()
+    };
+    plan_object(&object, options)
 }
 
-fn assert_same_up_to(a: &PlanReport, b: &PlanReport, map: impl Fn(&Vec3) -> Vec3, scale: f64) {
+/// `|a − b| ≤ rel · max(|a|, |b|)`, with an absolute floor for values that are zero up to rounding.
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()) + 1e-13
+}
+
+/// Meshes whose position count still moves with the pose (a ratchet: `known_pose_dependent_counts`
+/// fails once one of them no longer does). The plate's caps give sets of four parallel normals, whose
+/// auxiliary directions *n_i are raised along a null space the SVD picks from rounding noise
+/// (`orientation::star`), so a few marginal sets change verdict; the listed sets and every grasp do not.
+const POSE_DEPENDENT_COUNTS: [&str; 1] = ["plate_with_hole.obj"];
+
+/// The metrics solved by an interior-point cone program, not computed in closed form or by a hull.
+const SOLVED: [&str; 2] = ["exact_cone_margin", "min_mu"];
+
+/// Every metric of the two reports, by its JSON key (so a metric added to the registry is covered).
+fn metric_pairs(a: &PlanReport, b: &PlanReport) -> Vec<(String, Option<f64>, Option<f64>)> {
+    let mut out = Vec::new();
+    for (g, h) in a.grasps.iter().zip(&b.grasps) {
+        let as_map = |m| match serde_json::to_value(m).unwrap() {
+            Value::Object(o) => o,
+            v => panic!("metrics are not an object: {v}"),
+        };
+        let (mg, mh) = (as_map(g.metrics.as_ref().unwrap()), as_map(h.metrics.as_ref().unwrap()));
+        assert_eq!(mg.keys().collect::<Vec<_>>(), mh.keys().collect::<Vec<_>>());
+        for (k, x) in &mg {
+            out.push((k.clone(), x.as_f64(), mh[k].as_f64()));
+        }
+    }
+    out
+}
+
+/// `b` is `a` moved by `map` (lengths times `scale`): the same sets, grasps, contacts (within 1e-6 of
+/// `diagonal`, the moved object's), force directions (turned by `turn`) and metrics (1e-9 relative).
+fn assert_same_up_to(
+    what: &str,
+    a: &PlanReport,
+    b: &PlanReport,
+    map: impl Fn(&Vec3) -> Vec3,
+    turn: impl Fn(&Vec3) -> Vec3,
+    diagonal: f64,
+) {
     // what a best-first search evaluated depends on rounding that a motion changes; what it finds does not
     let verdicts = |r: &PlanReport| (r.counts.faces, r.counts.sets, r.counts.orientation, r.counts.position);
-    assert_eq!(verdicts(a), verdicts(b));
-    assert_eq!(a.face_sets.len(), b.face_sets.len());
-    for (x, y) in a.face_sets.iter().zip(&b.face_sets) {
-        assert!((x.quality - y.quality).abs() < 1e-8, "Q {} vs {}", x.quality, y.quality);
-        assert_eq!(x.types, y.types);
+    if POSE_DEPENDENT_COUNTS.iter().any(|m| what.starts_with(m)) {
+        assert_eq!(verdicts(a).0, verdicts(b).0, "{what}");
+    } else {
+        assert_eq!(verdicts(a), verdicts(b), "{what}");
     }
-    assert_eq!(a.grasps.len(), b.grasps.len());
+    assert_eq!(a.face_sets.len(), b.face_sets.len(), "{what}");
+    for (x, y) in a.face_sets.iter().zip(&b.face_sets) {
+        assert_eq!(x.faces, y.faces, "{what}: face sets");
+        assert!(
+            close(x.quality, y.quality, 1e-9),
+            "{what}: Q {} vs {}",
+            x.quality,
+            y.quality
+        );
+        assert_eq!(x.types, y.types, "{what}");
+    }
+    assert_eq!(a.grasps.len(), b.grasps.len(), "{what}: grasp count");
     for (g, h) in a.grasps.iter().zip(&b.grasps) {
-        assert_eq!(g.grasp_type, h.grasp_type);
-        assert_eq!(g.force_closure, h.force_closure);
+        let name = format!("{what}, {:?} {:?} grasp", g.rule, g.grasp_type);
+        assert_eq!(
+            (g.rule, g.grasp_type, g.faces),
+            (h.rule, h.grasp_type, h.faces),
+            "{name}"
+        );
+        assert_eq!(g.force_closure, h.force_closure, "{name}");
         for (c, d) in g.contacts.iter().zip(&h.contacts) {
             let moved = map(&from_array(c.point));
+            let off = (moved - from_array(d.point)).norm() / diagonal;
             assert!(
-                (moved - from_array(d.point)).norm() < 1e-6 * scale,
-                "{:?}: {moved:?} vs {:?}",
-                g.grasp_type,
+                off < 1e-6,
+                "{name}: contact {moved:?} vs {:?} ({off:e} of the diagonal)",
                 d.point
             );
+            let turned = turn(&from_array(c.force));
+            assert!(
+                (turned - from_array(d.force)).norm() < 1e-6,
+                "{name}: force {turned:?} vs {:?}",
+                d.force
+            );
         }
-        let (mg, mh) = (g.metrics.as_ref().unwrap(), h.metrics.as_ref().unwrap());
-        // ε with a linearised cone depends on how the pyramid is turned about the normal (docs/method.md §3
-        // fixes its tangent basis in world axes), so compare the exact-cone margin instead
-        let e = |m: &quadgrasp::report::MetricsJson| m.exact_cone_margin.unwrap();
-        assert!((e(mg) - e(mh)).abs() < 1e-6, "margin {} vs {}", e(mg), e(mh));
+        for (x, y) in g.magnitudes.iter().zip(&h.magnitudes) {
+            assert!(
+                close(*x, *y, 1e-6),
+                "{name}: magnitudes {:?} vs {:?}",
+                g.magnitudes,
+                h.magnitudes
+            );
+        }
+    }
+    for (key, x, y) in metric_pairs(a, b) {
+        // the cone programs' values are good to the solver's accuracy (~1e-8, docs/method.md §3)
+        let rel = if SOLVED.contains(&key.as_str()) { 1e-7 } else { 1e-9 };
+        match (x, y) {
+            (Some(x), Some(y)) => assert!(close(x, y, rel), "{what}: {key} {x} vs {y}"),
+            (x, y) => assert_eq!(x, y, "{what}: {key}"),
+        }
+    }
+}
+
+/// Plans `name` as it is and moved by (axis, angle, shift, scale), and compares them.
+fn check_pose(name: &str, axis: Vec3, angle: f64, shift: Vec3, scale: f64, search: SearchMode) {
+    let base = load(name);
+    let a = plan_of(base.mesh.clone(), search);
+    let r = rotation(axis, angle);
+    let map = move |p: &Vec3| r * p * scale + shift;
+    let b = plan_of(base.mesh.transformed(map), search);
+    let what = format!("{name} turned {angle} about {axis:?}, ×{scale}, moved {shift:?}");
+    assert_same_up_to(&what, &a, &b, map, |f| r * f, scale * base.mass.bbox_diagonal);
+}
+
+/// The case of the report: the L bracket turned by 0.7 and 2.1 rad about (0.3, 0.5, 0.8) moved its
+/// optimised grasp by up to 1.03 units and its ε_L1 from 0.066 to 0.076 when the cones were turned by
+/// world axes.
+#[test]
+fn the_l_bracket_keeps_its_grasps_when_turned() {
+    for angle in [0.7, 2.1] {
+        check_pose(
+            "l_bracket.obj",
+            Vec3::new(0.3, 0.5, 0.8),
+            angle,
+            Vec3::zeros(),
+            1.0,
+            SearchMode::Auto,
+        );
+    }
+}
+
+/// Every bundled mesh, in three poses each (one of them also in millimetres): every grasp and metric
+/// moves with it.
+#[test]
+fn every_bundled_mesh_keeps_its_plan_under_motion_and_scaling() {
+    let poses = [
+        (Vec3::new(1.0, -2.0, 0.5), 1.1, Vec3::new(3.0, -7.0, 2.0), 1.0),
+        (Vec3::new(-0.2, 0.9, 0.4), 4.0, Vec3::new(-40.0, 15.0, 90.0), 1000.0),
+        (
+            Vec3::new(0.0, 0.0, 1.0),
+            std::f64::consts::FRAC_PI_2,
+            Vec3::new(0.5, 0.25, -1.0),
+            0.01,
+        ),
+    ];
+    for name in SMALL_MESHES {
+        for (axis, angle, shift, scale) in poses {
+            check_pose(name, axis, angle, shift, scale, SearchMode::Auto);
+        }
+    }
+}
+
+/// The world-axis cones (`ConeFrame::World`, the oracle's) do move with a rotation: the face frame is
+/// what makes the plan invariant, and this test would notice a face frame that fell back to world axes.
+#[test]
+fn world_axis_cones_move_with_a_rotation() {
+    let base = load("l_bracket.obj");
+    let r = rotation(Vec3::new(0.3, 0.5, 0.8), 0.7);
+    let eps = |mesh: TriMesh| {
+        plan_in(mesh, SearchMode::Auto, ConeFrame::World).grasps[0]
+            .metrics
+            .unwrap()
+            .epsilon_l1_m4
+            .unwrap()
+    };
+    let (e0, e1) = (eps(base.mesh.clone()), eps(base.mesh.transformed(|p| r * p)));
+    assert!(!close(e0, e1, 1e-3), "ε_L1 {e0} vs {e1}");
+}
+
+#[test]
+fn known_pose_dependent_counts() {
+    for name in POSE_DEPENDENT_COUNTS {
+        let base = load(name);
+        let r = rotation(Vec3::new(1.0, -2.0, 0.5), 1.1);
+        let a = plan_of(base.mesh.clone(), SearchMode::Exhaustive);
+        let b = plan_of(base.mesh.transformed(|p| r * p), SearchMode::Exhaustive);
+        assert_ne!(
+            a.counts, b.counts,
+            "{name} keeps its counts now: take it off POSE_DEPENDENT_COUNTS"
+        );
     }
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(6))]
+    #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
     fn rigid_motion_and_uniform_scaling(
-        mesh_idx in 0usize..4,
+        mesh_idx in 0usize..SMALL_MESHES.len(),
         axis in proptest::array::uniform3(-1.0f64..1.0),
         angle in 0.0f64..std::f64::consts::TAU,
         shift in proptest::array::uniform3(-100.0f64..100.0),
-        mm in proptest::bool::ANY,
+        log_scale in -3.0f64..3.0,
+        best_first in proptest::bool::ANY,
     ) {
         prop_assume!(Vec3::from(axis).norm() > 0.1);
-        let name = ["cube.obj", "cuboctahedron.obj", "l_bracket.obj", "hexagonal_prism.obj"][mesh_idx];
-        let base = load(name);
-        let (_, a) = plan_of(base.mesh.clone());
-        let r = rotation(Vec3::from(axis), angle);
-        let s = if mm { 1000.0 } else { 1.0 };
-        let t = Vec3::from(shift);
-        let map = move |p: &Vec3| r * p * s + t;
-        let (_, b) = plan_of(base.mesh.transformed(map));
-        assert_same_up_to(&a, &b, map, s * base.mass.bbox_diagonal);
+        let search = if best_first { SearchMode::BestFirst } else { SearchMode::Exhaustive };
+        check_pose(SMALL_MESHES[mesh_idx], Vec3::from(axis), angle, Vec3::from(shift), 10f64.powf(log_scale), search);
     }
 }
 
@@ -105,11 +248,11 @@ fn triangle_relabelling_keeps_counts_and_qualities() {
 fn relabelled_plan_matches(name: &str) {
     let base = load(name);
     // exhaustive: its counts are every set's verdict, which must not depend on the labelling
-    let (_, a) = plan_with(base.mesh.clone(), SearchMode::Exhaustive);
+    let a = plan_of(base.mesh.clone(), SearchMode::Exhaustive);
     let mut tris = base.mesh.triangles.clone();
     tris.reverse();
     let tris: Vec<[usize; 3]> = tris.into_iter().map(|[x, y, z]| [y, z, x]).collect();
-    let (_, b) = plan_with(
+    let b = plan_of(
         TriMesh::from_raw(base.mesh.vertices.clone(), tris).unwrap(),
         SearchMode::Exhaustive,
     );

@@ -14,7 +14,7 @@ fn grasp(rng: &mut Lcg) -> Vec<ContactPoint> {
     (0..4)
         .map(|_| {
             let p = rng.unit();
-            ContactPoint { point: p, normal: -p }
+            ContactPoint::world(p, -p)
         })
         .collect()
 }
@@ -48,7 +48,7 @@ fn the_bound_is_epsilon_l1s_value_tight_at_home_and_never_below_the_exact_value(
                 .iter()
                 .map(|c| ContactPoint {
                     point: c.point + Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5) * (2.0 * scale),
-                    normal: c.normal,
+                    ..*c
                 })
                 .collect();
             let ey = epsilon_l1(&y, mu, 4, &frame);

@@ -57,10 +57,7 @@ fn random_grasps_on_a_sphere_match_the_hull() {
         let g: Vec<ContactPoint> = (0..4)
             .map(|_| {
                 let p = rng.vec(1.0).normalize();
-                ContactPoint {
-                    point: p,
-                    normal: (-p + rng.vec(0.4)).normalize(),
-                }
+                ContactPoint::world(p, (-p + rng.vec(0.4)).normalize())
             })
             .collect();
         let mu = 0.2 + 0.4 * (rng.next() + 1.0);
@@ -85,10 +82,7 @@ fn three_and_six_sided_pyramids_match_the_hull() {
             let g: Vec<ContactPoint> = (0..4)
                 .map(|_| {
                     let p = rng.vec(1.0).normalize();
-                    ContactPoint {
-                        point: p,
-                        normal: (-p + rng.vec(0.3)).normalize(),
-                    }
+                    ContactPoint::world(p, (-p + rng.vec(0.3)).normalize())
                 })
                 .collect();
             let frame = unit_frame();
@@ -129,10 +123,7 @@ fn lattice_grasps_on_the_bundled_meshes_match_the_hull() {
                     let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
                     let (a, b) = if k % 5 == 0 { (a.round(), 0.0) } else { (a, b) };
                     let v = &f.vertices;
-                    ContactPoint {
-                        point: v[0] + (v[1] - v[0]) * a + (v[2] - v[0]) * b,
-                        normal: f.normal,
-                    }
+                    ContactPoint::world(v[0] + (v[1] - v[0]) * a + (v[2] - v[0]) * b, f.normal)
                 })
                 .collect();
             assert_same(&format!("{name} {k}"), &g, 0.36, &frame);
@@ -143,10 +134,7 @@ fn lattice_grasps_on_the_bundled_meshes_match_the_hull() {
 /// Symmetric and repeated contacts: many facets of the sum lie in one hyperplane and have several bases.
 #[test]
 fn symmetric_and_repeated_contacts_match_the_hull() {
-    let c = |p: [f64; 3], n: [f64; 3]| ContactPoint {
-        point: Vec3::from(p),
-        normal: Vec3::from(n),
-    };
+    let c = |p: [f64; 3], n: [f64; 3]| ContactPoint::world(Vec3::from(p), Vec3::from(n));
     let cases = [
         vec![
             c([1., 0., 0.], [-1., 0., 0.]),
@@ -282,9 +270,11 @@ fn near_degenerate_grasps_match_qhull() {
         let noise = if k % 2 == 0 { 1e-7 } else { 1e-12 };
         let g: Vec<ContactPoint> = base
             .iter()
-            .map(|(p, n)| ContactPoint {
-                point: Vec3::from(*p) + rng.vec(noise),
-                normal: (Vec3::from(*n) + rng.vec(noise)).normalize(),
+            .map(|(p, n)| {
+                ContactPoint::world(
+                    Vec3::from(*p) + rng.vec(noise),
+                    (Vec3::from(*n) + rng.vec(noise)).normalize(),
+                )
             })
             .collect();
         let got = epsilon_linf(&g, 0.36, 4, &unit_frame());

@@ -18,6 +18,19 @@ fn faces_of(mesh: &TriMesh) -> Vec<Face> {
     extract_faces(mesh, &FaceOptions::default()).expect("faces")
 }
 
+/// The faces with each polygon started at its lexicographically smallest vertex: files that number the
+/// same vertices differently start their polygons elsewhere (at the lowest index), and nothing else moves.
+fn up_to_start(mut faces: Vec<Face>) -> Vec<Face> {
+    for f in &mut faces {
+        let lex = |v: &Vec3| [v.x, v.y, v.z];
+        let start = (0..f.vertices.len())
+            .min_by(|&a, &b| lex(&f.vertices[a]).partial_cmp(&lex(&f.vertices[b])).unwrap())
+            .unwrap();
+        f.vertices.rotate_left(start);
+    }
+    faces
+}
+
 fn region_count(faces: &[Face]) -> usize {
     faces.iter().map(|f| f.region).max().map_or(0, |r| r + 1)
 }
@@ -198,7 +211,7 @@ fn mass_properties_of_known_solids() {
 fn obj_and_off_of_the_l_bracket_give_the_same_faces() {
     let obj = faces_of(&load("l_bracket.obj"));
     let off = faces_of(&load("l_bracket.off"));
-    assert_eq!(obj, off);
+    assert_eq!(up_to_start(obj), up_to_start(off));
 }
 
 #[test]
@@ -318,7 +331,11 @@ fn an_inverted_mesh_gives_the_same_faces() {
         .collect();
     assert_ne!(inverted, text);
     let from_file = parse_mesh(inverted.as_bytes(), "inverted.obj").unwrap();
-    assert_eq!(faces_of(&from_file), faces_of(&load("l_bracket.obj")));
+    // (the OBJ reader numbers vertices by first use, which the winding changes)
+    assert_eq!(
+        up_to_start(faces_of(&from_file)),
+        up_to_start(faces_of(&load("l_bracket.obj")))
+    );
 }
 
 #[test]
@@ -417,12 +434,12 @@ fn extraction_is_deterministic() {
         assert_eq!(a, b);
         // Regions in order of their first triangle: region ids never decrease along the list.
         assert!(a.windows(2).all(|w| w[0].region <= w[1].region));
+        // Each polygon starts at its vertex of lowest index in the mesh, so its order moves with the object.
+        let mesh = load(name);
+        let index = |p: &Vec3| mesh.vertices.iter().position(|v| v == p).unwrap();
         for f in &a {
-            let first = f.vertices[0];
-            assert!(f
-                .vertices
-                .iter()
-                .all(|v| (v.x, v.y, v.z) >= (first.x, first.y, first.z)));
+            let first = index(&f.vertices[0]);
+            assert!(f.vertices.iter().all(|v| index(v) >= first));
         }
     }
 }

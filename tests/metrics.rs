@@ -22,7 +22,8 @@ fn assert_close(what: &str, got: f64, want: f64, rel: f64) {
 }
 
 /// The regular tetrahedron of `tetrahedron.obj`: faces as (outward-CCW polygon, inward unit normal).
-fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
+/// The regular tetrahedron's faces with world-axis cone tangents (the oracle's).
+fn tetrahedron() -> [(Vec<Vec3>, Vec3, Vec3); 4] {
     let v = [
         Vec3::new(1.0, 1.0, 1.0),
         Vec3::new(1.0, -1.0, -1.0),
@@ -32,7 +33,7 @@ fn tetrahedron() -> [(Vec<Vec3>, Vec3); 4] {
     let face = |a: usize, b: usize, c: usize| {
         let p = vec![v[a], v[b], v[c]];
         let n = -(p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
-        (p, n)
+        (p, n, quadgrasp::geom::tangent_basis(&n).0)
     };
     [face(1, 2, 0), face(3, 0, 2), face(3, 2, 1), face(3, 1, 0)]
 }
@@ -51,22 +52,16 @@ fn origin_frame() -> WrenchFrame {
 fn tet_centroid_grasp() -> Vec<ContactPoint> {
     tetrahedron()
         .iter()
-        .map(|(p, n)| ContactPoint {
-            point: centroid(p),
-            normal: *n,
-        })
+        .map(|(p, n, _)| ContactPoint::world(centroid(p), *n))
         .collect()
 }
 
 fn tet_offset_grasp() -> Vec<ContactPoint> {
     tetrahedron()
         .iter()
-        .map(|(p, n)| {
+        .map(|(p, n, _)| {
             let c = centroid(p);
-            ContactPoint {
-                point: c + 0.3 * (p[0] - c) + 0.1 * (p[1] - c),
-                normal: *n,
-            }
+            ContactPoint::world(c + 0.3 * (p[0] - c) + 0.1 * (p[1] - c), *n)
         })
         .collect()
 }
@@ -75,10 +70,7 @@ fn contacts(points: [[f64; 3]; 4], normals: [[f64; 3]; 4]) -> Vec<ContactPoint> 
     points
         .iter()
         .zip(normals.iter())
-        .map(|(p, n)| ContactPoint {
-            point: Vec3::from(*p),
-            normal: Vec3::from(*n),
-        })
+        .map(|(p, n)| ContactPoint::world(Vec3::from(*p), Vec3::from(*n)))
         .collect()
 }
 
@@ -260,11 +252,16 @@ fn grasp_metrics_gathers_the_metrics_and_round_trips_through_json() {
     let g = cube_sides_grasp();
     let frame = origin_frame();
     let m = grasp_metrics(&g, MU, &frame);
-    assert_eq!(m.epsilon_l1_m4, epsilon_l1(&g, MU, 4, &frame));
-    assert_eq!(m.epsilon_l1_m8, epsilon_l1(&g, MU, 8, &frame));
-    assert_eq!(m.epsilon_linf_m4, epsilon_linf(&g, MU, 4, &frame));
-    assert_eq!(m.gws_volume_m8, gws_volume(&g, MU, 8, &frame));
-    assert_eq!(m.min_mu, min_mu(&g, &frame));
+    // computed in the grasp's own frame, where each metric alone gives the same bits
+    let (own, _) = in_own_frame(&g, &frame);
+    let unit = WrenchFrame::unit();
+    assert_eq!(m.epsilon_l1_m4, epsilon_l1(&own, MU, 4, &unit));
+    assert_eq!(m.epsilon_l1_m8, epsilon_l1(&own, MU, 8, &unit));
+    assert_eq!(m.epsilon_linf_m4, epsilon_linf(&own, MU, 4, &unit));
+    assert_eq!(m.gws_volume_m8, gws_volume(&own, MU, 8, &unit));
+    assert_eq!(m.min_mu, min_mu(&own, &unit));
+    // and the same values as in the given frame, to rounding
+    assert!((m.epsilon_l1_m4 - epsilon_l1(&g, MU, 4, &frame)).abs() < 1e-14);
     assert!(m.exact_cone_margin > 0.0);
     let back: GraspMetrics = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
     assert_eq!(back, m);
@@ -283,9 +280,10 @@ fn the_registry_is_the_json_schema_and_each_metric_alone_gives_its_field() {
     let json = serde_json::to_value(MetricsJson::from(&grasp_metrics(&g, MU, &frame))).unwrap();
     let json_keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
     assert_eq!(json_keys, keys);
+    let (own, _) = in_own_frame(&g, &frame);
     for (key, metric) in METRICS {
         // a fresh input: no hull shared with another metric
-        let alone = metric.json(&MetricInput::new(&g, MU, &frame));
+        let alone = metric.json(&MetricInput::new(&own, MU, &WrenchFrame::unit()));
         assert_eq!(all[key].as_f64(), alone, "{key}");
     }
 }
@@ -340,9 +338,9 @@ fn brute_force_optimum_matches_the_oracle_on_the_tetrahedron() {
         let g: Vec<ContactPoint> = pts
             .iter()
             .zip(tet.iter())
-            .map(|(p, (_, n))| ContactPoint { point: *p, normal: *n })
+            .map(|(p, (_, n, _))| ContactPoint::world(*p, *n))
             .collect();
-        for (p, (poly, _)) in pts.iter().zip(tet.iter()) {
+        for (p, (poly, ..)) in pts.iter().zip(tet.iter()) {
             assert!(lattice_points(poly, k, 0.05).contains(p));
         }
         assert_eq!(epsilon_l1(&g, MU, 4, &frame), best);
@@ -355,10 +353,7 @@ fn metrics_do_not_depend_on_units() {
     let s = 1000.0;
     let g: Vec<ContactPoint> = cube_sides_grasp()
         .iter()
-        .map(|c| ContactPoint {
-            point: c.point * s,
-            normal: c.normal,
-        })
+        .map(|c| ContactPoint::world(c.point * s, c.normal))
         .collect();
     let frame = WrenchFrame {
         center_of_mass: Vec3::zeros(),
@@ -387,7 +382,7 @@ proptest! {
         let t = Vec3::from(t);
         let g0 = tet_offset_grasp();
         let f0 = origin_frame();
-        let g: Vec<ContactPoint> = g0.iter().map(|c| ContactPoint { point: c.point + t, normal: c.normal }).collect();
+        let g: Vec<ContactPoint> = g0.iter().map(|c| ContactPoint::world(c.point + t, c.normal)).collect();
         let f = WrenchFrame { center_of_mass: t, torque_scale: f0.torque_scale };
         for m in [4, 8] {
             let (a, b) = (epsilon_l1(&g, MU, m, &f), epsilon_l1(&g0, MU, m, &f0));
@@ -408,7 +403,7 @@ proptest! {
         let t = Vec3::from(t);
         let g0 = cube_sides_grasp();
         let f0 = origin_frame();
-        let g: Vec<ContactPoint> = g0.iter().map(|q| ContactPoint { point: r * q.point + t, normal: r * q.normal }).collect();
+        let g: Vec<ContactPoint> = g0.iter().map(|q| ContactPoint::world(r * q.point + t, r * q.normal)).collect();
         let f = WrenchFrame { center_of_mass: t, torque_scale: f0.torque_scale };
         let m0 = exact_cone_margin(&g0, MU, &f0);
         prop_assert!((exact_cone_margin(&g, MU, &f) - m0).abs() <= 1e-6 * m0.abs().max(1e-2));

@@ -166,15 +166,19 @@ fn default_plans_of_every_bundled_mesh_pass_the_oracle() {
                 "{name}: orientation survivors"
             );
         }
+        // the oracle turns its pyramids by world axes: its ε is compared on a plan whose cones are too
+        let (file, world) = self::plan(dir.path(), &mesh, &["--search", "exhaustive", "--cone-frame", "world"]);
+        let v = python(&oracle.join("verify.py"), &[&mesh, &file], &[]);
+        assert_every_grasp_checks_out(name, &world, &v);
         assert_rel(
             name,
-            min_metric(&plan, "epsilon_l1_m4"),
+            min_metric(&world, "epsilon_l1_m4"),
             v["min_eps4"].as_f64().unwrap(),
             1e-6,
         );
         assert_rel(
             name,
-            min_metric(&plan, "epsilon_l1_m8"),
+            min_metric(&world, "epsilon_l1_m8"),
             v["min_eps8"].as_f64().unwrap(),
             1e-6,
         );
@@ -252,7 +256,8 @@ fn optimum_and_plan_quality_match_optimum_py() {
     let dir = tempfile::tempdir().unwrap();
     for name in ["tetrahedron.obj", "cube.obj"] {
         let mesh = mesh_path(name);
-        let (file, plan) = plan(dir.path(), &mesh, &[]);
+        // the oracle turns its pyramids by world axes
+        let (file, plan) = plan(dir.path(), &mesh, &["--cone-frame", "world"]);
         let v = python(&oracle.join("optimum.py"), &[&mesh, &file], &["--points", "8"]);
         eprintln!("{name}: {v}");
         let ours: Value = serde_json::from_slice(&quadgrasp(&[
@@ -260,6 +265,8 @@ fn optimum_and_plan_quality_match_optimum_py() {
             mesh.to_str().unwrap(),
             "--points",
             "8",
+            "--cone-frame",
+            "world",
             "--json",
             "-",
         ]))

@@ -101,10 +101,7 @@ fn optimised_grasps_reach_the_k12_brute_force_optimum() {
         );
         let planner = Planner::new(&object, PlanOptions::default()).unwrap();
         let g = optimized(&report);
-        let faces = g
-            .faces
-            .map(|i| (object.faces[i].vertices.clone(), object.faces[i].normal));
-        let (k12, _) = brute_force_optimum(&faces, 12, report.mu, &planner.frame, None);
+        let (k12, _) = brute_force_optimum(&planner.lattice_faces(g.faces), 12, report.mu, &planner.frame, None);
         assert!(eps(g) >= k12, "{name}: optimised ε {} < K = 12 optimum {k12}", eps(g));
     }
 }
@@ -131,7 +128,7 @@ fn the_paper_rule_alone_and_old_reports_without_a_rule() {
 
 #[test]
 fn optimised_contacts_move_with_translation_and_units() {
-    // ε's pyramid is turned in world axes (docs/method.md §3), so only rotation-free motions keep the optimum
+    // rotations too: tests/invariance.rs
     let object = load("cube.obj");
     let moved = quadgrasp::plan::Object::from_mesh(
         "m".into(),
@@ -297,7 +294,17 @@ fn optimum_reproduces_the_oracle_on_the_tetrahedron() {
     // tests/metrics.rs has 0.1874188 for the same solid with its faces' vertices in another order,
     // which moves the lattice)
     let mesh = mesh_path("tetrahedron.obj");
-    let out = run(&["optimum", mesh.to_str().unwrap(), "--points", "8", "--json", "-"]);
+    // the oracle turns its pyramids by world axes
+    let out = run(&[
+        "optimum",
+        mesh.to_str().unwrap(),
+        "--points",
+        "8",
+        "--cone-frame",
+        "world",
+        "--json",
+        "-",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["sets"].as_array().unwrap().len(), 1);

@@ -327,9 +327,8 @@ fn moved_regions(planner: &Planner, g: &GraspJson, rot: &Matrix3<f64>, s: f64, t
         .iter()
         .map(|c| inset_face(planner, c.face).iter().map(mv).collect())
         .collect();
-    let contacts: [quadgrasp::metrics::ContactPoint; 4] = std::array::from_fn(|k| quadgrasp::metrics::ContactPoint {
-        point: mv(&v3(g.contacts[k].point)),
-        normal: rot * v3(g.contacts[k].normal),
+    let contacts: [quadgrasp::metrics::ContactPoint; 4] = std::array::from_fn(|k| {
+        quadgrasp::metrics::ContactPoint::world(mv(&v3(g.contacts[k].point)), rot * v3(g.contacts[k].normal))
     });
     let frame = quadgrasp::core::WrenchFrame {
         center_of_mass: mv(&planner.frame.center_of_mass),

@@ -9,7 +9,7 @@ mod grasp;
 pub(crate) mod select;
 pub mod tolerance;
 
-pub use frame::WrenchFrame;
+pub use frame::{ConeFrame, WrenchFrame};
 pub use friction::{BadFriction, Friction, MAX_MU};
 pub use grasp::{ContactRule, GraspType};
 

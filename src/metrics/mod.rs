@@ -24,9 +24,51 @@ pub struct ContactPoint {
     pub point: Vec3,
     /// Inward unit normal of the surface at `point`.
     pub normal: Vec3,
+    /// t₁ of the linearised cone: a unit vector perpendicular to `normal` that moves with the object
+    /// (`Face::cone_tangent`), so no metric depends on the pose (docs/method.md §3).
+    pub tangent: Vec3,
+}
+
+impl ContactPoint {
+    /// The contact at `point` on a face of inward unit `normal` whose cones are turned by `tangent`.
+    pub fn new(point: Vec3, normal: Vec3, tangent: Vec3) -> ContactPoint {
+        ContactPoint { point, normal, tangent }
+    }
+
+    /// The contact with its cone turned by world axes (`ConeFrame::World`), as the oracle turns it.
+    pub fn world(point: Vec3, normal: Vec3) -> ContactPoint {
+        ContactPoint::new(point, normal, tangent_basis(&normal).0)
+    }
+
+    /// t₁ and t₂ = n × t₁ (a right-handed frame with the normal).
+    pub fn tangents(&self) -> (Vec3, Vec3) {
+        (self.tangent, self.normal.cross(&self.tangent))
+    }
 }
 
 use crate::core::WrenchFrame;
+
+/// The grasp in its own frame: positions (p − c_m)/r_max, every vector in the axes (t₁, t₂, n) of the first
+/// contact, and the rotation R (rows t₁, t₂, n) that took world vectors there. Every metric is invariant
+/// under this motion and scaling of the wrench space, so computed here they take the same numbers in
+/// every pose of the object up to this one transform's rounding: a hull's pivots and a solver's
+/// equilibration, which do depend on the axes, see the same input. Empty contacts are returned as given.
+pub fn in_own_frame(contacts: &[ContactPoint], frame: &WrenchFrame) -> (Vec<ContactPoint>, nalgebra::Matrix3<f64>) {
+    let Some(first) = contacts.first() else {
+        return (Vec::new(), nalgebra::Matrix3::identity());
+    };
+    let (t1, t2) = first.tangents();
+    let r = nalgebra::Matrix3::from_rows(&[t1.transpose(), t2.transpose(), first.normal.transpose()]);
+    let own = contacts
+        .iter()
+        .map(|c| ContactPoint {
+            point: r * ((c.point - frame.center_of_mass) / frame.torque_scale),
+            normal: r * c.normal,
+            tangent: r * c.tangent,
+        })
+        .collect();
+    (own, r)
+}
 
 /// The 6-D wrench (f, (p − c) × f / r_max) of force `f` applied at `p`.
 fn wrench(p: &Vec3, f: &Vec3, frame: &WrenchFrame) -> [f64; 6] {
@@ -34,12 +76,13 @@ fn wrench(p: &Vec3, f: &Vec3, frame: &WrenchFrame) -> [f64; 6] {
     [f.x, f.y, f.z, t.x, t.y, t.z]
 }
 
-/// m primitive forces f_k = n + μ(cos θ_k t1 + sin θ_k t2), θ_k = 2πk/m, per contact, contact-major,
+/// m primitive forces f_k = n + μ(cos θ_k t1 + sin θ_k t2), θ_k = 2πk/m, t1 the contact's `tangent`,
+/// per contact, contact-major,
 /// as wrenches (f, (p − c) × f / r_max) — docs/method.md §3. The pyramid is inscribed in the exact cone.
 pub fn primitive_wrenches(contacts: &[ContactPoint], mu: f64, m: usize, frame: &WrenchFrame) -> Vec<[f64; 6]> {
     let mut out = Vec::with_capacity(contacts.len() * m);
     for c in contacts {
-        let (t1, t2) = tangent_basis(&c.normal);
+        let (t1, t2) = c.tangents();
         for k in 0..m {
             let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
             let f = c.normal + mu * (th.cos() * t1 + th.sin() * t2);
@@ -214,27 +257,27 @@ pub fn lattice_points(polygon: &[Vec3], k: usize, inset: f64) -> Vec<Vec3> {
 }
 
 /// The paper's Table 2 reference: `k` lattice points per face (`lattice_points`, inset 0.05), every
-/// combination of one point per face scored by ε_L1 with the 4-sided pyramid, contact normals the faces'
-/// inward normals. Returns the best ε and its points; ties go to the first combination in the oracle's
+/// combination of one point per face scored by ε_L1 with the 4-sided pyramid; each face is given as its
+/// polygon, inward normal and cone tangent. Returns the best ε and its points; ties go to the first combination in the oracle's
 /// order (last face varying fastest), so the answer does not depend on the thread count. A combination
 /// whose hull fails (ε = NaN) is skipped.
 pub fn brute_force_optimum(
-    faces: &[(Vec<Vec3>, Vec3); 4],
+    faces: &[(Vec<Vec3>, Vec3, Vec3); 4],
     k: usize,
     mu: f64,
     frame: &WrenchFrame,
     progress: Option<&indicatif::ProgressBar>,
 ) -> (f64, [Vec3; 4]) {
     const M: usize = 4;
-    let cand: Vec<Vec<Vec3>> = faces.iter().map(|(poly, _)| lattice_points(poly, k, 0.05)).collect();
+    let cand: Vec<Vec<Vec3>> = faces.iter().map(|(poly, ..)| lattice_points(poly, k, 0.05)).collect();
     // Primitive wrenches of every candidate, computed once: each combination only gathers 16 of them.
     let wrenches: Vec<Vec<[[f64; 6]; M]>> = cand
         .iter()
         .zip(faces.iter())
-        .map(|(pts, (_, n))| {
+        .map(|(pts, (_, n, t))| {
             pts.iter()
                 .map(|p| {
-                    let w = primitive_wrenches(&[ContactPoint { point: *p, normal: *n }], mu, M, frame);
+                    let w = primitive_wrenches(&[ContactPoint::new(*p, *n, *t)], mu, M, frame);
                     [w[0], w[1], w[2], w[3]]
                 })
                 .collect()
@@ -242,7 +285,7 @@ pub fn brute_force_optimum(
         .collect();
     let n: Vec<usize> = cand.iter().map(Vec::len).collect();
     if n.contains(&0) {
-        let first = |f: &(Vec<Vec3>, Vec3)| f.0.first().copied().unwrap_or_else(Vec3::zeros);
+        let first = |f: &(Vec<Vec3>, Vec3, Vec3)| f.0.first().copied().unwrap_or_else(Vec3::zeros);
         return (
             0.0,
             [first(&faces[0]), first(&faces[1]), first(&faces[2]), first(&faces[3])],

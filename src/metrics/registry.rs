@@ -85,8 +85,12 @@ macro_rules! registry {
 
         /// Every registered metric of one grasp, each its own task on the rayon pool (min μ and ε_L∞, the
         /// costliest, beside the others).
+        /// They are computed in the grasp's own frame (`in_own_frame`), so that they are the same in
+        /// every pose.
         pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
-            let input = MetricInput::new(contacts, mu, frame);
+            let (own, _) = super::in_own_frame(contacts, frame);
+            let unit = WrenchFrame::unit();
+            let input = MetricInput::new(&own, mu, &unit);
             $(let mut $name: Option<$value> = None;)*
             rayon::scope(|s| {
                 $(s.spawn(|_| $name = Some($metric.compute(&input)));)*

@@ -3,7 +3,7 @@
 use super::{wrench, ContactPoint, GraspMetric, MetricInput};
 use crate::core::tolerance::{MIN_MU_FLOOR, MIN_MU_REL_TOL, NORMAL_BALANCE_TOL, REL_MARGIN};
 use crate::core::WrenchFrame;
-use crate::geom::{tangent_basis, Vec3};
+use crate::geom::Vec3;
 use crate::lp::{LpStatus, Simplex};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -153,7 +153,7 @@ fn margin_solution(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> O
     b.push(-MARGIN_FLOOR);
     // Per contact: (μ n·f − s, t1·f, t2·f) in the second-order cone.
     for (i, c) in contacts.iter().enumerate() {
-        let (t1, t2) = tangent_basis(&c.normal);
+        let (t1, t2) = c.tangents();
         let r0 = 8 + 3 * i;
         for k in 0..3 {
             put(r0, 3 * i + k, -mu * c.normal[k]);
@@ -340,10 +340,7 @@ mod tests {
     }
 
     fn contact(p: [f64; 3], n: [f64; 3]) -> ContactPoint {
-        ContactPoint {
-            point: Vec3::from(p),
-            normal: Vec3::from(n).normalize(),
-        }
+        ContactPoint::world(Vec3::from(p), Vec3::from(n).normalize())
     }
 
     /// Four contacts at the bottom of the unit sphere whose inward normals lean `tilt` from +z at

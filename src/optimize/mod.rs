@@ -21,7 +21,7 @@ use crate::metrics::{
     epsilon_l1_at_most, epsilon_l1_bound, epsilon_l1_with_facets, lattice_points, max_margin_forces,
     primitive_wrenches, ContactPoint, FacetVertices,
 };
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector};
 use rayon::prelude::*;
 
 mod ascent;
@@ -38,10 +38,10 @@ struct Chart {
 }
 
 impl Chart {
-    /// The chart of a polygon; axes from the polygon itself, so the chart moves with the object.
-    fn new(polygon: &[Vec3], normal: Vec3) -> Chart {
+    /// The chart of a polygon, its axes those of the face's cones, so the chart moves with the object.
+    fn new(polygon: &[Vec3], normal: Vec3, tangent: Vec3) -> Chart {
         let origin = polygon.iter().sum::<Vec3>() / polygon.len() as f64;
-        let u = (polygon[1] - polygon[0]).normalize();
+        let u = tangent;
         let v = normal.cross(&u);
         let mut poly: Vec<[f64; 2]> = polygon
             .iter()
@@ -184,18 +184,33 @@ const MIN_MOVE: f64 = 1e-2;
 pub fn optimize_contacts(
     polygons: [&[Vec3]; 4],
     normals: &[Vec3; 4],
+    tangents: &[Vec3; 4],
     mu: f64,
     frame: &WrenchFrame,
     seeds: &[[Vec3; 4]],
     opts: &SearchOptions,
 ) -> Option<OptimizedContacts> {
-    let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i]));
+    // The search runs in the axes of the first face's cone, about c_m: every choice it makes (hull
+    // pivots, lattice ties) then sees the same numbers in every pose of the object.
+    let r = Matrix3::from_rows(&[
+        tangents[0].transpose(),
+        normals[0].cross(&tangents[0]).transpose(),
+        normals[0].transpose(),
+    ]);
+    let c = frame.center_of_mass;
+    let own = |p: &Vec3| r * (p - c);
+    let own_polygons: [Vec<Vec3>; 4] = polygons.map(|poly| poly.iter().map(own).collect());
+    let seeds: Vec<[Vec3; 4]> = seeds.iter().map(|s| s.map(|p| own(&p))).collect();
+    let (normals, tangents) = (normals.map(|n| r * n), tangents.map(|t| r * t));
+    let frame = &WrenchFrame {
+        center_of_mass: Vec3::zeros(),
+        torque_scale: frame.torque_scale,
+    };
+    let polygons: [&[Vec3]; 4] = std::array::from_fn(|i| &own_polygons[i][..]);
+    let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i], tangents[i]));
     let contacts = |x: &[[f64; 2]; 4]| -> Vec<ContactPoint> {
         (0..4)
-            .map(|i| ContactPoint {
-                point: charts[i].point(x[i]),
-                normal: normals[i],
-            })
+            .map(|i| ContactPoint::new(charts[i].point(x[i]), normals[i], tangents[i]))
             .collect()
     };
     let finite = |e: f64| if e.is_nan() { f64::NEG_INFINITY } else { e };
@@ -244,10 +259,10 @@ pub fn optimize_contacts(
         return None;
     }
     let points: [Vec3; 4] = std::array::from_fn(|i| charts[i].point(x[i]));
-    let forces = exact_equilibrium(&points, normals, mu, frame)?;
+    let forces = exact_equilibrium(&points, &normals, &tangents, mu, frame)?;
     Some(OptimizedContacts {
-        points,
-        forces,
+        points: points.map(|p| c + r.transpose() * p),
+        forces: forces.map(|f| r.transpose() * f),
         epsilon,
         evaluations,
         hulls,
@@ -462,12 +477,15 @@ impl Walk {
 /// Unit force directions of an exact equilibrium strictly inside the cones: the exact-cone margin's
 /// solution, corrected by the least-norm change that zeroes the net wrench (the solver's own balance
 /// is only good to its tolerance). `None` if a corrected force leaves its cone.
-pub fn exact_equilibrium(points: &[Vec3; 4], normals: &[Vec3; 4], mu: f64, frame: &WrenchFrame) -> Option<[Vec3; 4]> {
+pub fn exact_equilibrium(
+    points: &[Vec3; 4],
+    normals: &[Vec3; 4],
+    tangents: &[Vec3; 4],
+    mu: f64,
+    frame: &WrenchFrame,
+) -> Option<[Vec3; 4]> {
     let contacts: Vec<ContactPoint> = (0..4)
-        .map(|i| ContactPoint {
-            point: points[i],
-            normal: normals[i],
-        })
+        .map(|i| ContactPoint::new(points[i], normals[i], tangents[i]))
         .collect();
     let (_, f) = max_margin_forces(&contacts, mu, frame)?;
     let mut w = SMatrix::<f64, 6, 12>::zeros();
@@ -511,7 +529,7 @@ mod tests {
             Vec3::new(1., 1., 0.),
             Vec3::new(0., 1., 0.),
         ];
-        let c = Chart::new(&square, Vec3::z());
+        let c = Chart::new(&square, Vec3::z(), Vec3::x());
         let inner = c.coords(&Vec3::new(0.3, 0.6, 0.));
         assert_eq!(c.project(inner), inner);
         let p = c.point(c.project(c.coords(&Vec3::new(2.0, 0.5, 0.))));

@@ -190,6 +190,10 @@ pub struct PlanReport {
     /// Fingertip radius the contact polygons were shrunk by (0: point fingers).
     #[serde(default)]
     pub finger_radius: f64,
+    /// How the metrics' linearised cones were turned: "face" (fixed to the object) or "world" (plans
+    /// written before the field existed turned them in world axes).
+    #[serde(default = "world")]
+    pub cone_frame: String,
     /// All planar faces of the object.
     pub faces: Vec<FaceJson>,
     /// Table 1 counts.
@@ -204,6 +208,10 @@ pub struct PlanReport {
 
 fn exhaustive() -> String {
     "exhaustive".to_string()
+}
+
+fn world() -> String {
+    crate::core::ConeFrame::World.name().to_string()
 }
 
 fn paper_rule() -> ContactRule {

@@ -4,7 +4,7 @@
 use crate::error::CliError;
 use clap::{Args, Parser, Subcommand};
 use quadgrasp::batch::Shard;
-use quadgrasp::core::ContactRule;
+use quadgrasp::core::{ConeFrame, ContactRule};
 use quadgrasp::geom::Vec3;
 use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
@@ -90,6 +90,10 @@ pub(crate) struct EvaluateArgs {
     /// regions (default: the grasp file itself, when it is such a plan).
     #[arg(long, value_name = "PLAN")]
     pub(crate) regions: Option<PathBuf>,
+    /// How the metrics' pyramids are turned about the normals: face (fixed to the object, default: the plan's, else face)
+    /// or world (world axes, as tools that fix them there do; the metrics then move with the pose).
+    #[arg(long)]
+    pub(crate) cone_frame: Option<ConeFrame>,
 }
 
 #[derive(Args)]
@@ -102,6 +106,10 @@ pub(crate) struct OptimumArgs {
     /// Lattice points per face (K): K⁴ combinations per set.
     #[arg(long, default_value_t = 8)]
     pub(crate) points: usize,
+    /// How the metrics' pyramids are turned about the normals: face (fixed to the object, the default)
+    /// or world (world axes, as tools that fix them there do; the metrics then move with the pose).
+    #[arg(long, default_value = "face")]
+    pub(crate) cone_frame: ConeFrame,
     /// How many of the plan's best sets.
     #[arg(long, default_value_t = 1)]
     pub(crate) sets: usize,
@@ -193,6 +201,10 @@ pub(crate) struct PlanArgs {
     /// keep this distance from every face edge (then --inset applies). 0 = point fingers.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub(crate) finger_radius: f64,
+    /// How the metrics' pyramids are turned about the normals: face (fixed to the object, the default)
+    /// or world (world axes, as tools that fix them there do; the metrics then move with the pose).
+    #[arg(long, default_value = "face")]
+    pub(crate) cone_frame: ConeFrame,
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     pub(crate) json: Option<String>,
@@ -293,6 +305,7 @@ impl PlanArgs {
             contacts: self.contacts,
             search: self.search,
             finger_radius: self.finger_radius,
+            cone_frame: self.cone_frame,
         })
     }
 }

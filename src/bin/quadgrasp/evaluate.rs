@@ -23,6 +23,7 @@ pub(crate) fn run_evaluate(a: EvaluateArgs) -> CliResult {
         friction: Friction::new(a.mu.or(fields.mu).unwrap_or(0.36))?,
         center_of_mass: a.com.or(fields.center_of_mass),
         position: fields.position.unwrap_or_default(),
+        cone_frame: a.cone_frame.or(fields.cone_frame).unwrap_or_default(),
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options)?;

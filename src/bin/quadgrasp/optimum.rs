@@ -16,6 +16,7 @@ pub(crate) fn run_optimum(a: OptimumArgs) -> CliResult {
     let object = load(&a.mesh)?;
     let options = PlanOptions {
         friction: Friction::new(a.mu)?,
+        cone_frame: a.cone_frame,
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options)?;

@@ -18,6 +18,7 @@ pub(crate) fn run_regions(a: RegionsArgs) -> CliResult {
         friction: Friction::new(report.mu)?,
         center_of_mass: Some(Vec3::from(report.center_of_mass)),
         inset: a.inset,
+        cone_frame: report.cone_frame.parse()?,
         ..PlanOptions::default()
     };
     let planner = Planner::new(&object, options)?;
