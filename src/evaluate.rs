@@ -11,7 +11,7 @@ use crate::plan::{Object, PlanError, Planner, SearchMode};
 use crate::position::PositionMode;
 use crate::report::{EvaluateReport, EvaluatedContact, MetricsJson, RegionCheckJson, SetQualityJson, EVALUATE_SCHEMA};
 use crate::screen::cpu::CpuScreen;
-use crate::verify::verify_grasp;
+use crate::verify::{verify_grasp, Verification};
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -303,7 +303,12 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Evaluate
     let points: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].point));
     let normals: [Vec3; 4] = std::array::from_fn(|k| object.faces[faces[k]].normal);
     let cps: Vec<ContactPoint> = (0..4).map(|k| planner.contact(faces[k], points[k])).collect();
-    let metrics = grasp_metrics(&cps, planner.options.friction.mu, &planner.frame);
+    let check = given_forces(planner, contacts, &points, &normals)?;
+    // the planned forces, where the grasp gives directions that balance
+    let planned: Option<Vec<Vec3>> = check
+        .as_ref()
+        .map(|(directions, v)| (0..4).map(|k| directions[k] * v.magnitudes[k]).collect());
+    let metrics = grasp_metrics(&cps, planned.as_deref(), planner.options.friction.mu, &planner.frame);
     let mut out = EvaluateReport {
         center_of_mass: to_array(&planner.frame.center_of_mass),
         contacts: (0..4)
@@ -325,8 +330,25 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Evaluate
         schema: EVALUATE_SCHEMA,
         torque_scale: planner.frame.torque_scale,
     };
+    if let Some((directions, v)) = check {
+        let fr = planner.friction;
+        out.magnitudes = Some(v.magnitudes);
+        out.equilibrium_residual = Some(v.equilibrium_residual);
+        out.forces_in_cones = Some((0..4).map(|k| directions[k].angle(&normals[k]) < fr.alpha).collect());
+    }
+    out.face_set = face_set_quality(planner, &faces)?;
+    Ok(out)
+}
+
+/// The contacts' force directions, when all four are given, with their verification.
+fn given_forces(
+    planner: &Planner,
+    contacts: &[ContactInput],
+    points: &[Vec3; 4],
+    normals: &[Vec3; 4],
+) -> Result<Option<([Vec3; 4], Verification)>, EvaluateError> {
     match contacts.iter().filter(|c| c.force.is_some()).count() {
-        0 => {}
+        0 => Ok(None),
         4 => {
             let forces: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].force.unwrap_or_default()));
             if let Some(k) = forces.iter().position(|f| !(f.norm() > 0.0)) {
@@ -340,17 +362,11 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Evaluate
                 });
             }
             let forces = forces.map(|f| f.normalize());
-            let fr = planner.friction;
-            let check = verify_grasp(&points, &normals, &forces, &fr, &planner.frame);
-            let in_cones: Vec<bool> = (0..4).map(|k| forces[k].angle(&normals[k]) < fr.alpha).collect();
-            out.magnitudes = Some(check.magnitudes);
-            out.equilibrium_residual = Some(check.equilibrium_residual);
-            out.forces_in_cones = Some(in_cones);
+            let check = verify_grasp(points, normals, &forces, &planner.friction, &planner.frame);
+            Ok(Some((forces, check)))
         }
-        n => return Err(EvaluateError::SomeForces(n)),
+        n => Err(EvaluateError::SomeForces(n)),
     }
-    out.face_set = face_set_quality(planner, &faces)?;
-    Ok(out)
 }
 
 /// One rule for the verdict: force closure when the inscribed 4-sided pyramid proves it (ε_L1 > tol;

@@ -710,8 +710,9 @@ impl<'a> Planner<'a> {
     /// Fills in the metrics of `grasps` (from their contacts), all grasps in parallel.
     fn score(&self, grasps: &mut [GraspJson]) {
         grasps.par_iter_mut().for_each(|g| {
-            let contacts = g.contacts.iter().map(|c| self.contact(c.face, from_array(c.point)));
-            g.metrics = Some(self.metrics_of(&contacts.collect::<Vec<_>>()));
+            let contacts: Vec<ContactPoint> = g.contacts.iter().map(|c| self.contact(c.face, from_array(c.point))).collect();
+            let forces: Vec<Vec3> = g.contacts.iter().zip(&g.magnitudes).map(|(c, l)| from_array(c.force) * *l).collect();
+            g.metrics = Some(self.metrics_of(&contacts, Some(&forces)));
         });
     }
 
@@ -799,8 +800,9 @@ impl<'a> Planner<'a> {
 
 impl Planner<'_> {
     /// The standard metrics of a grasp (docs/method.md §3 conventions), as the report records them.
-    pub fn metrics_of(&self, contacts: &[ContactPoint]) -> MetricsJson {
-        MetricsJson::from(&grasp_metrics(contacts, self.options.friction.mu, &self.frame))
+    /// `forces`: the planned contact forces (magnitude × direction), where the grasp has them.
+    pub fn metrics_of(&self, contacts: &[ContactPoint], forces: Option<&[Vec3]>) -> MetricsJson {
+        MetricsJson::from(&grasp_metrics(contacts, forces, self.options.friction.mu, &self.frame))
     }
 
     /// Faces `ids` as the brute-force optimum reads them: polygon, inward normal, cone tangent.

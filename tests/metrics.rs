@@ -241,7 +241,7 @@ fn collinear_contacts_are_rank_deficient_and_score_zero() {
     assert_eq!(gws_volume(&g, MU, 8, &frame), 0.0);
     assert!(exact_cone_margin(&g, MU, &frame) <= 0.0);
     assert_eq!(min_mu(&g, &frame), None);
-    let m = grasp_metrics(&g, MU, &frame);
+    let m = grasp_metrics(&g, None, MU, &frame);
     assert_eq!(m.min_mu, None, "no μ up to the cap (null in the JSON)");
     assert_eq!(MetricsJson::from(&m).min_mu, None);
     assert!(m.exact_cone_margin <= 0.0);
@@ -251,7 +251,7 @@ fn collinear_contacts_are_rank_deficient_and_score_zero() {
 fn grasp_metrics_gathers_the_metrics_and_round_trips_through_json() {
     let g = cube_sides_grasp();
     let frame = origin_frame();
-    let m = grasp_metrics(&g, MU, &frame);
+    let m = grasp_metrics(&g, None, MU, &frame);
     // computed in the grasp's own frame, where each metric alone gives the same bits
     let (own, _) = in_own_frame(&g, &frame);
     let unit = WrenchFrame::unit();
@@ -276,8 +276,8 @@ fn the_registry_is_the_json_schema_and_each_metric_alone_gives_its_field() {
     sorted.sort_unstable();
     sorted.dedup();
     assert_eq!(keys, sorted, "keys are unique and in the files' alphabetical order");
-    let all = serde_json::to_value(grasp_metrics(&g, MU, &frame)).unwrap();
-    let json = serde_json::to_value(MetricsJson::from(&grasp_metrics(&g, MU, &frame))).unwrap();
+    let all = serde_json::to_value(grasp_metrics(&g, None, MU, &frame)).unwrap();
+    let json = serde_json::to_value(MetricsJson::from(&grasp_metrics(&g, None, MU, &frame))).unwrap();
     let json_keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
     assert_eq!(json_keys, keys);
     let (own, _) = in_own_frame(&g, &frame);

@@ -213,6 +213,26 @@ impl GraspMetric for GwsVolume {
     }
 }
 
+/// The largest tangential / normal ratio of the planned forces over the contacts they load: the friction
+/// the plan relies on (≤ μ for forces inside their cones), where min μ is what the contacts could make do
+/// with. `None` without planned forces or with none loading a contact; infinite where a force pulls.
+pub struct FrictionRatio;
+
+impl GraspMetric for FrictionRatio {
+    type Value = Option<f64>;
+    fn compute(&self, g: &MetricInput) -> Option<f64> {
+        g.forces?
+            .iter()
+            .zip(g.contacts)
+            .filter(|(f, _)| f.norm() > 0.0)
+            .map(|(f, c)| match f.dot(&c.normal) {
+                normal if normal > 0.0 => (f - c.normal * normal).norm() / normal,
+                _ => f64::INFINITY,
+            })
+            .reduce(f64::max)
+    }
+}
+
 /// Candidate contact points on a convex polygon, exactly the oracle's `optimum.py` rule: shrink the polygon
 /// towards its vertex mean by `inset`, fan-triangulate it from the first vertex, put a barycentric lattice of
 /// step 1/(s+1) (offset 0.33) on every triangle with the smallest s giving at least `k` points (s ≤ 31), and

@@ -5,6 +5,7 @@
 
 use super::ContactPoint;
 use crate::core::WrenchFrame;
+use crate::geom::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// One grasp as every metric reads it.
@@ -15,12 +16,28 @@ pub struct MetricInput<'a> {
     pub mu: f64,
     /// Reference point and torque scale of the wrenches.
     pub frame: &'a WrenchFrame,
+    /// The planned contact forces (magnitude × unit direction), in the contacts' axes, when the grasp
+    /// has them: the metrics of a force-controlled hand read them, the others do not.
+    pub forces: Option<&'a [Vec3]>,
 }
 
 impl<'a> MetricInput<'a> {
-    /// The grasp `contacts` under friction `mu` in `frame`.
+    /// The grasp `contacts` under friction `mu` in `frame`, without planned forces.
     pub fn new(contacts: &'a [ContactPoint], mu: f64, frame: &'a WrenchFrame) -> Self {
-        MetricInput { contacts, mu, frame }
+        MetricInput {
+            contacts,
+            mu,
+            frame,
+            forces: None,
+        }
+    }
+
+    /// The same grasp with its planned contact forces.
+    pub fn with_forces(self, forces: &'a [Vec3]) -> Self {
+        MetricInput {
+            forces: Some(forces),
+            ..self
+        }
     }
 }
 
@@ -85,12 +102,22 @@ macro_rules! registry {
 
         /// Every registered metric of one grasp, each its own task on the rayon pool (min μ and ε_L∞, the
         /// costliest, beside the others).
+        /// `forces` are the planned contact forces (magnitude × direction), where the grasp has them.
         /// They are computed in the grasp's own frame (`in_own_frame`), so that they are the same in
         /// every pose.
-        pub fn grasp_metrics(contacts: &[ContactPoint], mu: f64, frame: &WrenchFrame) -> GraspMetrics {
-            let (own, _) = super::in_own_frame(contacts, frame);
+        pub fn grasp_metrics(
+            contacts: &[ContactPoint],
+            forces: Option<&[Vec3]>,
+            mu: f64,
+            frame: &WrenchFrame,
+        ) -> GraspMetrics {
+            let (own, r) = super::in_own_frame(contacts, frame);
             let unit = WrenchFrame::unit();
-            let input = MetricInput::new(&own, mu, &unit);
+            let own_forces: Option<Vec<Vec3>> = forces.map(|f| f.iter().map(|f| r * f).collect());
+            let mut input = MetricInput::new(&own, mu, &unit);
+            if let Some(f) = &own_forces {
+                input = input.with_forces(f);
+            }
             $(let mut $name: Option<$value> = None;)*
             rayon::scope(|s| {
                 $(s.spawn(|_| $name = Some($metric.compute(&input)));)*
@@ -116,6 +143,9 @@ registry! {
     epsilon_linf_m4: f64 = super::EpsilonLinf { m: 4 },
     /// The exact-cone margin at the grasp's μ; > 0 iff force closure.
     exact_cone_margin: f64 = super::ExactConeMargin,
+    /// The friction the planned forces use: the largest tangential / normal ratio over the loaded
+    /// contacts (`None` without planned forces, infinite, so null, where one pulls); compare with μ and with min μ.
+    friction_ratio: Option<f64> = super::FrictionRatio,
     /// 6-D volume of the grasp wrench space, 8-sided pyramids.
     gws_volume_m8: f64 = super::GwsVolume { m: 8 },
     /// Smallest μ with exact-cone force closure; `None` (null) when none up to `MIN_MU_CAP` gives it.
