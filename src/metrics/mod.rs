@@ -3,6 +3,7 @@
 //! programming. Also the paper's Table 2 brute-force optimum over lattice contact points.
 
 mod bound;
+pub mod capacity;
 pub mod hull;
 mod linf;
 mod registry;
