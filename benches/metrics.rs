@@ -103,7 +103,9 @@ fn bench(c: &mut Criterion) {
     c.bench_function("min_mu (normal forces balance: 0)", |b| {
         b.iter(|| min_mu(black_box(&gp), &framep))
     });
-    c.bench_function("grasp_metrics", |b| b.iter(|| grasp_metrics(black_box(&g), None, mu, &frame)));
+    c.bench_function("grasp_metrics", |b| {
+        b.iter(|| grasp_metrics(black_box(&g), None, mu, &frame))
+    });
     let tet = tetrahedron();
     let tframe = WrenchFrame {
         center_of_mass: Vec3::zeros(),

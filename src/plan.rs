@@ -4,11 +4,11 @@
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
 use crate::core::tolerance::{CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, UNDERFLOW};
-use crate::core::{BadFriction, ConeFrame, ContactRule, FaceSet, Friction, GraspType, WrenchFrame};
+use crate::core::{BadFriction, ConeFrame, ContactRule, FaceSet, Friction, GraspType, Optimize, WrenchFrame};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
 use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
-use crate::metrics::{grasp_metrics, ContactPoint};
+use crate::metrics::{grasp_metrics, ContactPoint, MetricKey};
 use crate::optimize::{optimize_contacts, OptimizedContacts, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
@@ -157,6 +157,11 @@ pub struct PlanOptions {
     /// non-empty, and contacts lie in that shrunk polygon (then `inset` applies inside it). 0 = the
     /// paper's point fingers.
     pub finger_radius: f64,
+    /// What the optimised grasp (`ContactRule::Optimized`) maximises.
+    pub optimize: Optimize,
+    /// Order the grasps by this metric, largest first (those without a value last); `None`: the
+    /// optimised grasp first, then the paper-rule grasps by class.
+    pub rank_by: Option<MetricKey>,
     /// How the linearised cones of the metrics are turned about the normals (fixed to the faces, so the
     /// plan moves with the object; or world axes, to compare with tools that use them).
     pub cone_frame: ConeFrame,
@@ -217,6 +222,8 @@ impl Default for PlanOptions {
             search: SearchMode::Auto,
             finger_radius: 0.0,
             cone_frame: ConeFrame::Face,
+            optimize: Optimize::Epsilon,
+            rank_by: None,
         }
     }
 }
@@ -627,6 +634,11 @@ impl<'a> Planner<'a> {
                         self.score(&mut paper);
                         paper
                     }
+                    ContactRule::Optimized if self.options.optimize == Optimize::Capacity => {
+                        self.score(&mut paper);
+                        let optimized = self.capacity_grasp(best, 1, &paper);
+                        optimized.into_iter().chain(paper).collect()
+                    }
                     // the paper grasps' metrics (they dominate the contact step) beside the search, which
                     // needs only their contacts
                     ContactRule::Optimized => {
@@ -649,6 +661,10 @@ impl<'a> Planner<'a> {
             }
             None => Vec::new(),
         };
+        let grasps = match self.options.rank_by {
+            Some(key) => rank_grasps_by(grasps, key),
+            None => grasps,
+        };
         let contacts_ms = ms(t);
 
         let com = self.frame.center_of_mass;
@@ -661,6 +677,7 @@ impl<'a> Planner<'a> {
             backend,
             position_mode: self.options.position.name().to_string(),
             cone_frame: self.options.cone_frame.name().to_string(),
+            optimize: self.options.optimize.name().to_string(),
             faces: self.object.face_json(),
             search: search.name().to_string(),
             finger_radius: self.options.finger_radius,
@@ -710,8 +727,17 @@ impl<'a> Planner<'a> {
     /// Fills in the metrics of `grasps` (from their contacts), all grasps in parallel.
     fn score(&self, grasps: &mut [GraspJson]) {
         grasps.par_iter_mut().for_each(|g| {
-            let contacts: Vec<ContactPoint> = g.contacts.iter().map(|c| self.contact(c.face, from_array(c.point))).collect();
-            let forces: Vec<Vec3> = g.contacts.iter().zip(&g.magnitudes).map(|(c, l)| from_array(c.force) * *l).collect();
+            let contacts: Vec<ContactPoint> = g
+                .contacts
+                .iter()
+                .map(|c| self.contact(c.face, from_array(c.point)))
+                .collect();
+            let forces: Vec<Vec3> = g
+                .contacts
+                .iter()
+                .zip(&g.magnitudes)
+                .map(|(c, l)| from_array(c.force) * *l)
+                .collect();
             g.metrics = Some(self.metrics_of(&contacts, Some(&forces)));
         });
     }
@@ -725,6 +751,51 @@ impl<'a> Planner<'a> {
         self.score(&mut g);
         let [g] = g;
         Some(g)
+    }
+
+    /// The grasp on `v` that maximises the squeeze capacity min(capacity_force, capacity_torque)
+    /// (`optimize::capacity`), seeded with the scored paper-rule grasps `paper`. The reported capacity
+    /// decides: where the search's grasp, once placed on the surface and verified, holds less than a
+    /// paper-rule grasp, that grasp (its contacts and forces) is the answer, so the optimised grasp holds
+    /// at least as much as every paper-rule grasp of its set. `None` when none has positive capacity.
+    pub fn capacity_grasp(&self, v: &ValidSet, face_set_rank: usize, paper: &[GraspJson]) -> Option<GraspJson> {
+        let capacity = |g: &GraspJson| {
+            let m = g.metrics.as_ref()?;
+            Some(m.capacity_force?.min(m.capacity_torque?))
+        };
+        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
+        let seeds: Vec<[Vec3; 4]> = paper
+            .iter()
+            .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
+            .collect();
+        let searched = crate::optimize::capacity::optimize_capacity(
+            v.faces.map(|i| &self.scaled[i as usize][..]),
+            &v.faces.map(|i| self.normals[i as usize]),
+            &v.faces.map(|i| self.tangents[i as usize]),
+            self.options.friction.mu,
+            &WrenchFrame::unit(),
+            &seeds,
+        )
+        .map(|c| {
+            let mut g = [self.grasp_json(v, face_set_rank, &c.points, &c.forces, ContactRule::Optimized)];
+            self.score(&mut g);
+            let [g] = g;
+            g
+        });
+        let best_paper = paper
+            .iter()
+            .filter(|g| capacity(g).is_some_and(|c| c > 0.0))
+            .reduce(|a, b| if capacity(b) > capacity(a) { b } else { a })
+            .map(|g| GraspJson {
+                rule: ContactRule::Optimized,
+                face_set_rank,
+                ..g.clone()
+            });
+        match (searched, best_paper) {
+            (Some(s), Some(p)) if capacity(&p) > capacity(&s) => Some(p),
+            (Some(s), _) if capacity(&s).is_some_and(|c| c > 0.0) => Some(s),
+            (_, p) => p,
+        }
     }
 
     /// The verified grasp of a search result, without its metrics.
@@ -814,6 +885,14 @@ impl Planner<'_> {
     pub fn contact(&self, face: usize, point: Vec3) -> ContactPoint {
         ContactPoint::new(point, self.normals[face], self.tangents[face])
     }
+}
+
+/// `grasps` ordered by metric `key`, largest first; a grasp without a value goes last, ties keep their
+/// order.
+pub fn rank_grasps_by(mut grasps: Vec<GraspJson>, key: MetricKey) -> Vec<GraspJson> {
+    let value = |g: &GraspJson| g.metrics.as_ref().and_then(|m| m.get(key)).unwrap_or(f64::NEG_INFINITY);
+    grasps.sort_by(|a, b| value(b).total_cmp(&value(a)));
+    grasps
 }
 
 /// Q on the ranking's grid (`QUALITY_GRID`): sets whose keys are equal tie, and ties go to smaller face ids.

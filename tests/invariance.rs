@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use proptest::prelude::*;
-use quadgrasp::core::ConeFrame;
+use quadgrasp::core::{ConeFrame, Optimize};
 use quadgrasp::geom::{from_array, Vec3};
 use quadgrasp::mesh::TriMesh;
 use quadgrasp::plan::{Object, PlanOptions, SearchMode};
@@ -18,18 +18,19 @@ fn rotation(axis: Vec3, angle: f64) -> nalgebra::Rotation3<f64> {
 
 /// The default plan (optimised grasp first) with five sets listed.
 fn plan_of(mesh: TriMesh, search: SearchMode) -> PlanReport {
-    plan_in(mesh, search, ConeFrame::Face)
+    plan_in(mesh, options(search))
 }
 
-fn plan_in(mesh: TriMesh, search: SearchMode, cone_frame: ConeFrame) -> PlanReport {
-    let object = Object::from_mesh("m".into(), mesh).unwrap();
-    let options = PlanOptions {
+fn options(search: SearchMode) -> PlanOptions {
+    PlanOptions {
         top: 5,
         search,
-        cone_frame,
         ..PlanOptions::default()
-    };
-    plan_object(&object, options)
+    }
+}
+
+fn plan_in(mesh: TriMesh, options: PlanOptions) -> PlanReport {
+    plan_object(&Object::from_mesh("m".into(), mesh).unwrap(), options)
 }
 
 /// `|a − b| ≤ rel · max(|a|, |b|)`, with an absolute floor for values that are zero up to rounding.
@@ -127,8 +128,16 @@ fn assert_same_up_to(
     for (key, x, y) in metric_pairs(a, b) {
         // the cone programs' values are good to the solver's accuracy (~1e-8, docs/method.md §3)
         let rel = if SOLVED.contains(&key.as_str()) { 1e-7 } else { 1e-9 };
+        // the planned forces' directions come from the construction good to ~1e-13 in every pose, so a
+        // ratio that is zero (forces along the normals) is zero to that
+        // (and a min μ of 1e-5, below the solver's accuracy, docs/method.md §3, is good to it)
+        let floor = match key.as_str() {
+            "friction_ratio" => 1e-11,
+            k if SOLVED.contains(&k) => 1e-10,
+            _ => 0.0,
+        };
         match (x, y) {
-            (Some(x), Some(y)) => assert!(close(x, y, rel), "{what}: {key} {x} vs {y}"),
+            (Some(x), Some(y)) => assert!(close(x, y, rel) || (x - y).abs() < floor, "{what}: {key} {x} vs {y}"),
             (x, y) => assert_eq!(x, y, "{what}: {key}"),
         }
     }
@@ -136,11 +145,15 @@ fn assert_same_up_to(
 
 /// Plans `name` as it is and moved by (axis, angle, shift, scale), and compares them.
 fn check_pose(name: &str, axis: Vec3, angle: f64, shift: Vec3, scale: f64, search: SearchMode) {
+    check_pose_with(name, axis, angle, shift, scale, options(search));
+}
+
+fn check_pose_with(name: &str, axis: Vec3, angle: f64, shift: Vec3, scale: f64, options: PlanOptions) {
     let base = load(name);
-    let a = plan_of(base.mesh.clone(), search);
+    let a = plan_in(base.mesh.clone(), options.clone());
     let r = rotation(axis, angle);
     let map = move |p: &Vec3| r * p * scale + shift;
-    let b = plan_of(base.mesh.transformed(map), search);
+    let b = plan_in(base.mesh.transformed(map), options);
     let what = format!("{name} turned {angle} about {axis:?}, ×{scale}, moved {shift:?}");
     assert_same_up_to(&what, &a, &b, map, |f| r * f, scale * base.mass.bbox_diagonal);
 }
@@ -183,14 +196,36 @@ fn every_bundled_mesh_keeps_its_plan_under_motion_and_scaling() {
     }
 }
 
+/// The grasp that maximises the squeeze capacity moves with the object too.
+#[test]
+fn capacity_optimised_plans_move_with_the_object() {
+    let options = PlanOptions {
+        optimize: Optimize::Capacity,
+        ..options(SearchMode::Auto)
+    };
+    for name in [
+        "l_bracket.obj",
+        "tetrahedron.obj",
+        "cuboctahedron.obj",
+        "triangular_prism.obj",
+    ] {
+        let shift = Vec3::new(4.0, -1.0, 0.5);
+        check_pose_with(name, Vec3::new(0.3, 0.5, 0.8), 2.1, shift, 25.0, options.clone());
+    }
+}
+
 /// The world-axis cones (`ConeFrame::World`, the oracle's) do move with a rotation: the face frame is
 /// what makes the plan invariant, and this test would notice a face frame that fell back to world axes.
 #[test]
 fn world_axis_cones_move_with_a_rotation() {
     let base = load("l_bracket.obj");
     let r = rotation(Vec3::new(0.3, 0.5, 0.8), 0.7);
+    let world = PlanOptions {
+        cone_frame: ConeFrame::World,
+        ..options(SearchMode::Auto)
+    };
     let eps = |mesh: TriMesh| {
-        plan_in(mesh, SearchMode::Auto, ConeFrame::World).grasps[0]
+        plan_in(mesh, world.clone()).grasps[0]
             .metrics
             .unwrap()
             .epsilon_l1_m4

@@ -290,9 +290,9 @@ fn evaluate_names_the_bad_contact() {
 
 #[test]
 fn optimum_reproduces_the_oracle_on_the_tetrahedron() {
-    // `optimum.py` on the shared tetrahedron gives 0.18785763101490208 for K = 8 (docs/method.md F6: 0.187;
-    // tests/metrics.rs has 0.1874188 for the same solid with its faces' vertices in another order,
-    // which moves the lattice)
+    // `optimum.py` on a `plan --cone-frame world` of the shared tetrahedron gives 0.18741882668268614 for
+    // K = 8 (docs/method.md F6: 0.187; 0.18785763 when the faces started at their lexicographically
+    // smallest vertex, which moves the lattice; tests/metrics.rs has the same solid in this order)
     let mesh = mesh_path("tetrahedron.obj");
     // the oracle turns its pyramids by world axes
     let out = run(&[
@@ -309,8 +309,47 @@ fn optimum_reproduces_the_oracle_on_the_tetrahedron() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["sets"].as_array().unwrap().len(), 1);
     let e = v["sets"][0]["optimum_eps4"].as_f64().unwrap();
-    assert!((e - 0.18785763101490208).abs() < 1e-9, "{e}");
+    assert!((e - 0.18741882668268614).abs() < 1e-9, "{e}");
     let bad = run(&["optimum", mesh.to_str().unwrap(), "--faces", "0,1,2,2"]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("distinct"));
+}
+
+/// The grasp optimised for the squeeze capacity holds at least what every paper-rule grasp of its set
+/// holds, min(capacity_force, capacity_torque) as reported, on every bundled mesh; `--rank-by` orders the
+/// grasps by the metric it names.
+#[test]
+fn the_capacity_grasp_holds_at_least_every_paper_grasp() {
+    let capacity = |g: &GraspJson| {
+        let m = g.metrics.as_ref().unwrap();
+        m.capacity_force.unwrap_or(0.0).min(m.capacity_torque.unwrap_or(0.0))
+    };
+    let mut gained = 0;
+    for name in SMALL_MESHES {
+        let options = PlanOptions {
+            top: 1,
+            optimize: quadgrasp::core::Optimize::Capacity,
+            rank_by: Some("capacity_force".parse().unwrap()),
+            ..PlanOptions::default()
+        };
+        let report = plan_object(&load(name), options);
+        let g = report.grasps.iter().find(|g| g.rule == ContactRule::Optimized).unwrap();
+        let best_paper = report
+            .grasps
+            .iter()
+            .filter(|g| g.rule == ContactRule::Paper)
+            .map(capacity)
+            .fold(0.0, f64::max);
+        assert!(capacity(g) >= best_paper, "{name}: {} < {best_paper}", capacity(g));
+        assert!(capacity(g) > 0.0 && g.force_closure, "{name}");
+        gained += usize::from(capacity(g) > best_paper * (1.0 + 1e-6));
+        let by_force: Vec<f64> = report
+            .grasps
+            .iter()
+            .map(|g| g.metrics.as_ref().unwrap().capacity_force.unwrap())
+            .collect();
+        assert!(by_force.windows(2).all(|w| w[0] >= w[1]), "{name}: {by_force:?}");
+    }
+    // the search does move contacts: on most objects it beats the paper rule
+    assert!(gained >= SMALL_MESHES.len() / 2, "gained on {gained} meshes");
 }

@@ -60,3 +60,25 @@ impl std::str::FromStr for ContactRule {
         }
     }
 }
+
+/// What the optimised grasp maximises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Optimize {
+    /// Ferrari–Canny ε_L1 (4-sided pyramids): the ball of wrenches resisted with bounded total force.
+    #[default]
+    Epsilon,
+    /// The fixed-squeeze capacity, min(capacity_force, capacity_torque): what a force-controlled hand
+    /// holding the planned normal forces resists in its worst direction.
+    Capacity,
+}
+
+impl Optimize {
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Optimize::Epsilon => "epsilon",
+            Optimize::Capacity => "capacity",
+        }
+    }
+}

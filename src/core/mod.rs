@@ -11,7 +11,7 @@ pub mod tolerance;
 
 pub use frame::{ConeFrame, WrenchFrame};
 pub use friction::{BadFriction, Friction, MAX_MU};
-pub use grasp::{ContactRule, GraspType};
+pub use grasp::{ContactRule, GraspType, Optimize};
 
 /// A name that is not one of a choice's (`--backend`, `--position`, `--contacts`).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

@@ -10,7 +10,7 @@
 //! h(u)/|u_f|. Every unit u gives a valid constraint, so a normal computed inaccurately can only lose
 //! tightness, never cut into W.
 
-use super::wrench;
+use super::{wrench, GraspMetric, MetricInput};
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use nalgebra::{Dyn, OMatrix, U6};
@@ -282,6 +282,54 @@ fn norm(a: &[f64; 6]) -> f64 {
 
 fn add(a: &mut [f64; 6], b: &[f64; 6]) {
     a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+}
+
+/// Sides of the pyramids the reported capacity uses: inscribed in the Coulomb cone, so a load they
+/// resist the cone resists too, and within cos(π/8) ≈ 0.92 of its radius.
+pub const CAPACITY_SIDES: usize = 8;
+
+/// The capacity of a grasp with planned forces, each finger holding its planned normal force; `None`
+/// without planned forces, or where one pulls (no normal force to hold) or none pushes.
+pub fn planned_capacity(g: &MetricInput) -> Option<Capacity> {
+    let forces = g.forces?;
+    let contacts: Vec<SqueezedContact> = g
+        .contacts
+        .iter()
+        .zip(forces)
+        .map(|(c, f)| SqueezedContact {
+            point: c.point,
+            normal: c.normal,
+            tangent: c.tangent,
+            normal_force: f.dot(&c.normal),
+        })
+        .collect();
+    if contacts.is_empty()
+        || contacts.iter().any(|c| !(c.normal_force >= 0.0))
+        || contacts.iter().all(|c| c.normal_force == 0.0)
+    {
+        return None;
+    }
+    Some(fixed_squeeze_capacity(&contacts, g.mu, CAPACITY_SIDES, g.frame))
+}
+
+/// [`Capacity::force`] of the planned forces ([`planned_capacity`]).
+pub struct CapacityForce;
+
+impl GraspMetric for CapacityForce {
+    type Value = Option<f64>;
+    fn compute(&self, g: &MetricInput) -> Option<f64> {
+        planned_capacity(g).map(|c| c.force)
+    }
+}
+
+/// [`Capacity::torque`] of the planned forces ([`planned_capacity`]).
+pub struct CapacityTorque;
+
+impl GraspMetric for CapacityTorque {
+    type Value = Option<f64>;
+    fn compute(&self, g: &MetricInput) -> Option<f64> {
+        planned_capacity(g).map(|c| c.torque)
+    }
 }
 
 #[cfg(test)]

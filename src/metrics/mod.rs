@@ -14,7 +14,8 @@ use rayon::prelude::*;
 
 pub use bound::{epsilon_l1_at_most, epsilon_l1_bound, epsilon_l1_with_facets, FacetVertices};
 pub use registry::{
-    grasp_metrics, GraspMetric, GraspMetrics, JsonMetric, MetricInput, MetricValue, MetricsJson, METRICS,
+    grasp_metrics, GraspMetric, GraspMetrics, JsonMetric, MetricInput, MetricKey, MetricValue, MetricsJson,
+    UnknownMetric, METRICS,
 };
 pub use socp::{exact_cone_margin, max_margin_forces, min_mu, ExactConeMargin, MinMu, MIN_MU_CAP};
 

@@ -81,6 +81,33 @@ impl<M: GraspMetric> JsonMetric for M {
     }
 }
 
+/// The name of a registered metric (`METRICS`), checked when parsed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MetricKey(&'static str);
+
+impl MetricKey {
+    /// The JSON key.
+    pub fn name(self) -> &'static str {
+        self.0
+    }
+}
+
+/// A name that is no registered metric.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown metric '{0}' (expected one of {names})", names = METRICS.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", "))]
+pub struct UnknownMetric(pub String);
+
+impl std::str::FromStr for MetricKey {
+    type Err = UnknownMetric;
+    fn from_str(s: &str) -> Result<Self, UnknownMetric> {
+        METRICS
+            .iter()
+            .find(|(k, _)| *k == s)
+            .map(|(k, _)| MetricKey(k))
+            .ok_or_else(|| UnknownMetric(s.to_string()))
+    }
+}
+
 macro_rules! registry {
     ($($(#[$doc:meta])* $name:ident: $value:ty = $metric:expr,)*) => {
         /// Every reported metric under its JSON key, in the files' (alphabetical) order.
@@ -125,6 +152,16 @@ macro_rules! registry {
             GraspMetrics { $($name: $name.expect("every metric's task has run"),)* }
         }
 
+        impl MetricsJson {
+            /// The value of the metric `key` (null: `None`).
+            pub fn get(&self, key: MetricKey) -> Option<f64> {
+                match key.0 {
+                    $(stringify!($name) => self.$name,)*
+                    _ => unreachable!("a MetricKey names a registered metric"),
+                }
+            }
+        }
+
         impl From<&GraspMetrics> for MetricsJson {
             /// Undefined values become null, as JSON has no NaN.
             fn from(m: &GraspMetrics) -> Self {
@@ -135,6 +172,11 @@ macro_rules! registry {
 }
 
 registry! {
+    /// The largest pure force a force-controlled hand resists in every direction, each finger holding
+    /// its planned normal force (8-sided pyramids), / the total squeeze; `None` without planned forces.
+    capacity_force: Option<f64> = super::capacity::CapacityForce,
+    /// The same for pure torques (scaled by `torque_scale`).
+    capacity_torque: Option<f64> = super::capacity::CapacityTorque,
     /// Ferrari–Canny ε, Σ normal forces ≤ 1, 4-sided pyramids.
     epsilon_l1_m4: f64 = super::EpsilonL1 { m: 4 },
     /// Ferrari–Canny ε, Σ normal forces ≤ 1, 8-sided pyramids.

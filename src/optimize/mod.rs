@@ -25,6 +25,7 @@ use nalgebra::{Matrix3, SMatrix, SVector};
 use rayon::prelude::*;
 
 mod ascent;
+pub mod capacity;
 
 /// One face as the search sees it: a convex polygon in a 2-D chart of its plane.
 struct Chart {
@@ -178,6 +179,71 @@ const GAIN: f64 = 1e-9;
 /// amounts, and repeats millions of times.
 const MIN_MOVE: f64 = 1e-2;
 
+/// The four faces of a search in the axes of the first face's cone, about c_m: every choice a search
+/// makes (hull pivots, lattice ties, solver steps) then sees the same numbers in every pose of the object.
+struct SearchAxes {
+    /// World → search axes (rows t₁, t₂, n of the first face).
+    r: Matrix3<f64>,
+    center: Vec3,
+    polygons: [Vec<Vec3>; 4],
+    normals: [Vec3; 4],
+    tangents: [Vec3; 4],
+    charts: [Chart; 4],
+    seeds: Vec<[Vec3; 4]>,
+    frame: WrenchFrame,
+}
+
+impl SearchAxes {
+    fn new(
+        polygons: [&[Vec3]; 4],
+        normals: &[Vec3; 4],
+        tangents: &[Vec3; 4],
+        frame: &WrenchFrame,
+        seeds: &[[Vec3; 4]],
+    ) -> SearchAxes {
+        let r = Matrix3::from_rows(&[
+            tangents[0].transpose(),
+            normals[0].cross(&tangents[0]).transpose(),
+            normals[0].transpose(),
+        ]);
+        let center = frame.center_of_mass;
+        let own = |p: &Vec3| r * (p - center);
+        let polygons: [Vec<Vec3>; 4] = polygons.map(|poly| poly.iter().map(own).collect());
+        let (normals, tangents) = (normals.map(|n| r * n), tangents.map(|t| r * t));
+        let charts = std::array::from_fn(|i| Chart::new(&polygons[i], normals[i], tangents[i]));
+        SearchAxes {
+            r,
+            center,
+            charts,
+            seeds: seeds.iter().map(|s| s.map(|p| own(&p))).collect(),
+            polygons,
+            normals,
+            tangents,
+            frame: WrenchFrame {
+                center_of_mass: Vec3::zeros(),
+                torque_scale: frame.torque_scale,
+            },
+        }
+    }
+
+    /// The contacts at chart coordinates `x`, in the search axes.
+    fn contacts(&self, x: &Coords) -> Vec<ContactPoint> {
+        (0..4)
+            .map(|i| ContactPoint::new(self.charts[i].point(x[i]), self.normals[i], self.tangents[i]))
+            .collect()
+    }
+
+    /// A point of the search axes in the input coordinates.
+    fn back(&self, p: &Vec3) -> Vec3 {
+        self.center + self.r.transpose() * p
+    }
+
+    /// A vector of the search axes in the input axes.
+    fn turn_back(&self, v: &Vec3) -> Vec3 {
+        self.r.transpose() * v
+    }
+}
+
 /// Maximises ε_L1 (m = 4) over one contact per polygon (convex, any coordinates as long as `frame`
 /// matches them), from the `seeds` and the best coarse-lattice combinations. `None` when no
 /// force-closure contacts were found or no equilibrium could be made exact.
@@ -190,29 +256,11 @@ pub fn optimize_contacts(
     seeds: &[[Vec3; 4]],
     opts: &SearchOptions,
 ) -> Option<OptimizedContacts> {
-    // The search runs in the axes of the first face's cone, about c_m: every choice it makes (hull
-    // pivots, lattice ties) then sees the same numbers in every pose of the object.
-    let r = Matrix3::from_rows(&[
-        tangents[0].transpose(),
-        normals[0].cross(&tangents[0]).transpose(),
-        normals[0].transpose(),
-    ]);
-    let c = frame.center_of_mass;
-    let own = |p: &Vec3| r * (p - c);
-    let own_polygons: [Vec<Vec3>; 4] = polygons.map(|poly| poly.iter().map(own).collect());
-    let seeds: Vec<[Vec3; 4]> = seeds.iter().map(|s| s.map(|p| own(&p))).collect();
-    let (normals, tangents) = (normals.map(|n| r * n), tangents.map(|t| r * t));
-    let frame = &WrenchFrame {
-        center_of_mass: Vec3::zeros(),
-        torque_scale: frame.torque_scale,
-    };
-    let polygons: [&[Vec3]; 4] = std::array::from_fn(|i| &own_polygons[i][..]);
-    let charts: [Chart; 4] = std::array::from_fn(|i| Chart::new(polygons[i], normals[i], tangents[i]));
-    let contacts = |x: &[[f64; 2]; 4]| -> Vec<ContactPoint> {
-        (0..4)
-            .map(|i| ContactPoint::new(charts[i].point(x[i]), normals[i], tangents[i]))
-            .collect()
-    };
+    let axes = SearchAxes::new(polygons, normals, tangents, frame, seeds);
+    let (charts, normals, tangents, frame) = (&axes.charts, &axes.normals, &axes.tangents, &axes.frame);
+    let polygons: [&[Vec3]; 4] = std::array::from_fn(|i| &axes.polygons[i][..]);
+    let seeds = &axes.seeds;
+    let contacts = |x: &Coords| axes.contacts(x);
     let finite = |e: f64| if e.is_nan() { f64::NEG_INFINITY } else { e };
     let ops = Evaluator {
         exact: &|x| {
@@ -259,10 +307,10 @@ pub fn optimize_contacts(
         return None;
     }
     let points: [Vec3; 4] = std::array::from_fn(|i| charts[i].point(x[i]));
-    let forces = exact_equilibrium(&points, &normals, &tangents, mu, frame)?;
+    let forces = exact_equilibrium(&points, normals, tangents, mu, frame)?;
     Some(OptimizedContacts {
-        points: points.map(|p| c + r.transpose() * p),
-        forces: forces.map(|f| r.transpose() * f),
+        points: points.map(|p| axes.back(&p)),
+        forces: forces.map(|f| axes.turn_back(&f)),
         epsilon,
         evaluations,
         hulls,

@@ -190,6 +190,10 @@ pub struct PlanReport {
     /// Fingertip radius the contact polygons were shrunk by (0: point fingers).
     #[serde(default)]
     pub finger_radius: f64,
+    /// What the optimised grasp maximises: "epsilon" or "capacity" (plans written before the field
+    /// existed maximised ε).
+    #[serde(default = "epsilon")]
+    pub optimize: String,
     /// How the metrics' linearised cones were turned: "face" (fixed to the object) or "world" (plans
     /// written before the field existed turned them in world axes).
     #[serde(default = "world")]
@@ -208,6 +212,10 @@ pub struct PlanReport {
 
 fn exhaustive() -> String {
     "exhaustive".to_string()
+}
+
+fn epsilon() -> String {
+    crate::core::Optimize::Epsilon.name().to_string()
 }
 
 fn world() -> String {

@@ -4,8 +4,9 @@
 use crate::error::CliError;
 use clap::{Args, Parser, Subcommand};
 use quadgrasp::batch::Shard;
-use quadgrasp::core::{ConeFrame, ContactRule};
+use quadgrasp::core::{ConeFrame, ContactRule, Optimize};
 use quadgrasp::geom::Vec3;
+use quadgrasp::metrics::MetricKey;
 use quadgrasp::plan::{PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
 use quadgrasp::regions::RegionOptions;
@@ -205,6 +206,15 @@ pub(crate) struct PlanArgs {
     /// or world (world axes, as tools that fix them there do; the metrics then move with the pose).
     #[arg(long, default_value = "face")]
     pub(crate) cone_frame: ConeFrame,
+    /// What the optimised grasp maximises: epsilon (ε_L1) or capacity (what a force-controlled hand
+    /// holding the planned normal forces resists in its worst direction: min of capacity_force and
+    /// capacity_torque).
+    #[arg(long, default_value = "epsilon")]
+    pub(crate) optimize: Optimize,
+    /// Order the grasps by this metric, largest first (e.g. capacity_force, epsilon_l1_m4; a grasp
+    /// without it goes last); default: the optimised grasp first, then the paper-rule grasps.
+    #[arg(long, value_name = "METRIC")]
+    pub(crate) rank_by: Option<MetricKey>,
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     pub(crate) json: Option<String>,
@@ -306,6 +316,8 @@ impl PlanArgs {
             search: self.search,
             finger_radius: self.finger_radius,
             cone_frame: self.cone_frame,
+            optimize: self.optimize,
+            rank_by: self.rank_by,
         })
     }
 }

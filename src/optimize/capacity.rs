@@ -1,0 +1,129 @@
+//! Contact placement that maximises what a force-controlled hand holds: the fixed-squeeze capacity
+//! (`metrics::capacity`), the lesser of its force and torque parts, with each finger holding the
+//! normal force of the exact-cone margin's most robust equilibrium at those contacts. The capacity is a
+//! minimum over facets of a zonotope whose generators move with the contacts, so it has kinks
+//! everywhere; a compass search over the four contacts' chart coordinates (best poll of each round,
+//! halving the step when none gains) needs nothing but values.
+
+use super::{exact_equilibrium, Coords, SearchAxes, GAIN};
+use crate::core::WrenchFrame;
+use crate::geom::Vec3;
+use crate::metrics::capacity::{fixed_squeeze_capacity, SqueezedContact, CAPACITY_SIDES};
+use crate::orientation::positive_dependency;
+use rayon::prelude::*;
+
+/// The result of the capacity search, in the coordinates of the input polygons.
+#[derive(Clone, Copy, Debug)]
+pub struct CapacityContacts {
+    /// The contact points, one per polygon, in the order of the input.
+    pub points: [Vec3; 4],
+    /// Unit force directions of an exact equilibrium, strictly inside the cones.
+    pub forces: [Vec3; 4],
+    /// min(capacity_force, capacity_torque) of `points` with those forces, as the search evaluated it.
+    pub capacity: f64,
+    /// Capacity evaluations spent.
+    pub evaluations: usize,
+}
+
+/// First step and the step the search stops below, as fractions of each face's radius; and the
+/// evaluations one search may spend (each solves a cone program).
+const FIRST_STEP: f64 = 0.25;
+const MIN_STEP: f64 = 2e-3;
+const MAX_EVALUATIONS: usize = 600;
+
+/// min(force, torque) capacity of contacts `points` with unit force directions `forces` in equilibrium
+/// (`positive_dependency` gives their magnitudes); 0 where the directions do not balance.
+pub fn squeeze_capacity(
+    points: &[Vec3; 4],
+    normals: &[Vec3; 4],
+    tangents: &[Vec3; 4],
+    forces: &[Vec3; 4],
+    mu: f64,
+    frame: &WrenchFrame,
+) -> f64 {
+    let Some(lambda) = positive_dependency(forces) else {
+        return 0.0;
+    };
+    let contacts: [SqueezedContact; 4] = std::array::from_fn(|i| SqueezedContact {
+        point: points[i],
+        normal: normals[i],
+        tangent: tangents[i],
+        normal_force: lambda[i] * forces[i].dot(&normals[i]),
+    });
+    if contacts.iter().any(|c| !(c.normal_force >= 0.0)) {
+        return 0.0;
+    }
+    let c = fixed_squeeze_capacity(&contacts, mu, CAPACITY_SIDES, frame);
+    c.force.min(c.torque)
+}
+
+/// Maximises the squeeze capacity over one contact per polygon (as `optimize_contacts` takes them),
+/// from the best of `seeds` (contacts only: each gets the most robust equilibrium's forces). `None` when
+/// no seed has positive capacity.
+pub fn optimize_capacity(
+    polygons: [&[Vec3]; 4],
+    normals: &[Vec3; 4],
+    tangents: &[Vec3; 4],
+    mu: f64,
+    frame: &WrenchFrame,
+    seeds: &[[Vec3; 4]],
+) -> Option<CapacityContacts> {
+    let axes = SearchAxes::new(polygons, normals, tangents, frame, seeds);
+    let value = |x: &Coords| -> Option<(f64, [Vec3; 4])> {
+        let points: [Vec3; 4] = std::array::from_fn(|i| axes.charts[i].point(x[i]));
+        let forces = exact_equilibrium(&points, &axes.normals, &axes.tangents, mu, &axes.frame)?;
+        let c = squeeze_capacity(&points, &axes.normals, &axes.tangents, &forces, mu, &axes.frame);
+        Some((c, forces))
+    };
+    let starts: Vec<Coords> = axes
+        .seeds
+        .iter()
+        .map(|s| std::array::from_fn(|i| axes.charts[i].project(axes.charts[i].coords(&s[i]))))
+        .collect();
+    // the best seed, ties to the first
+    let (mut x, (mut best, mut forces)) = starts
+        .par_iter()
+        .map(|x| (*x, value(x).unwrap_or((0.0, [Vec3::zeros(); 4]))))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .reduce(|a, b| if b.1 .0 > a.1 .0 { b } else { a })?;
+    if !(best > 0.0) {
+        return None;
+    }
+    let mut evaluations = starts.len();
+    let mut step = FIRST_STEP;
+    while step >= MIN_STEP && evaluations < MAX_EVALUATIONS {
+        let polls: Vec<Coords> = (0..16)
+            .map(|k| {
+                let (i, axis, sign) = (k / 4, (k / 2) % 2, if k % 2 == 0 { 1.0 } else { -1.0 });
+                let mut y = x;
+                y[i][axis] += sign * step * axes.charts[i].radius;
+                y[i] = axes.charts[i].project(y[i]);
+                y
+            })
+            .filter(|y| y != &x)
+            .collect();
+        evaluations += polls.len();
+        let round: Vec<(usize, f64, [Vec3; 4])> = polls
+            .par_iter()
+            .enumerate()
+            .filter_map(|(k, y)| value(y).map(|(c, f)| (k, c, f)))
+            .collect();
+        // the best poll, ties to the first, so the answer does not depend on the thread count
+        let gain = round
+            .into_iter()
+            .filter(|p| p.1 > best + GAIN * best.abs())
+            .reduce(|a, b| if b.1 > a.1 { b } else { a });
+        match gain {
+            Some((k, c, f)) => (x, best, forces) = (polls[k], c, f),
+            None => step *= 0.5,
+        }
+    }
+    let points: [Vec3; 4] = std::array::from_fn(|i| axes.charts[i].point(x[i]));
+    Some(CapacityContacts {
+        points: points.map(|p| axes.back(&p)),
+        forces: forces.map(|f| axes.turn_back(&f)),
+        capacity: best,
+        evaluations,
+    })
+}
