@@ -295,7 +295,7 @@ pub fn optimize_contacts(
 
     let results: Vec<([[f64; 2]; 4], f64, usize, usize)> = starts
         .par_iter()
-        .map(|x0| pattern_search(&charts, *x0, &ops, opts))
+        .map(|x0| pattern_search(charts, *x0, &ops, opts))
         .collect();
     evaluations += results.iter().map(|r| r.2).sum::<usize>();
     hulls += results.iter().map(|r| r.3).sum::<usize>();
