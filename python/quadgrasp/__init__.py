@@ -97,7 +97,8 @@ class FaceSet:
 @dataclass(frozen=True)
 class Grasp:
     """A verified grasp: contacts ``points`` (4, 3) on ``faces``, the faces' inward ``normals``
-    (4, 3), unit ``forces`` (4, 3) and their ``magnitudes`` (4,) (Σ λ_i n_fi = 0, Σ λ_i = 4)."""
+    (4, 3), unit force directions ``forces`` (4, 3) and their ``magnitudes`` (4,) (Σ λ_i n_fi = 0,
+    Σ λ_i = 4); the planned forces are ``force_vectors``."""
 
     face_set_rank: int
     type: str
@@ -110,6 +111,11 @@ class Grasp:
     equilibrium_residual: float
     force_closure: bool
     metrics: Optional[Dict[str, Any]]
+
+    @property
+    def force_vectors(self) -> np.ndarray:
+        """The planned contact forces (4, 3): ``magnitudes[i] * forces[i]``."""
+        return self.forces * self.magnitudes[:, None]
 
     @classmethod
     def _from(cls, d: Dict[str, Any]) -> "Grasp":
@@ -302,10 +308,15 @@ class Object:
         inset: float = 0.05,
         search: str = "auto",
         finger_radius: float = 0.0,
+        optimize: str = "epsilon",
+        rank_by: Optional[str] = None,
+        cone_frame: str = "face",
     ) -> Plan:
         """Plans grasps like ``quadgrasp plan``: finds the best face sets (``search``: "auto", an
         exact "best-first" search with bounded memory, or "exhaustive" screening of every set), places
-        and verifies contacts on the best. Options and defaults are the CLI's."""
+        and verifies contacts on the best. ``optimize``: what the optimised grasp maximises ("epsilon"
+        or "capacity", what a force-controlled hand holds); ``rank_by``: a metric name to order the
+        grasps by, largest first. Options and defaults are the CLI's."""
         return Plan(
             self._native.plan_json(
                 float(mu),
@@ -317,6 +328,9 @@ class Object:
                 float(inset),
                 search,
                 float(finger_radius),
+                optimize,
+                rank_by,
+                cone_frame,
             )
         )
 

@@ -213,7 +213,7 @@ impl NativeObject {
     }
 
     /// The `plan --json` report.
-    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0))]
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face"))]
     #[allow(clippy::too_many_arguments)]
     fn plan_json(
         &self,
@@ -227,6 +227,9 @@ impl NativeObject {
         inset: f64,
         search: &str,
         finger_radius: f64,
+        optimize: &str,
+        rank_by: Option<&str>,
+        cone_frame: &str,
     ) -> PyResult<String> {
         let mut options = plan_options(mu, top, com, position, contacts, inset)?;
         options.search = match search {
@@ -240,6 +243,9 @@ impl NativeObject {
             }
         };
         options.finger_radius = finger_radius;
+        options.optimize = optimize.parse().map_err(value_error)?;
+        options.rank_by = rank_by.map(str::parse).transpose().map_err(value_error)?;
+        options.cone_frame = cone_frame.parse().map_err(value_error)?;
         let object = self.inner.clone();
         detached(py, || to_json(&plan_object(&object, options, backend)?))
     }

@@ -49,6 +49,22 @@ def test_typed_results():
     np.testing.assert_allclose(plan.center_of_mass, d["center_of_mass"])
 
 
+def test_capacity_options_reach_the_planner(cli):
+    expected = json.loads(
+        cli("plan", CUBE, "--backend", "cpu", "--json", "-", "--optimize", "capacity",
+            "--rank-by", "capacity_force", "--cone-frame", "world").stdout
+    )
+    plan = quadgrasp.load(CUBE).plan(backend="cpu", optimize="capacity", rank_by="capacity_force", cone_frame="world")
+    assert strip_timings(plan.to_dict()) == strip_timings(expected)
+    held = [g.metrics["capacity_force"] for g in plan.grasps]
+    assert held == sorted(held, reverse=True) and plan.to_dict()["optimize"] == "capacity"
+    g = plan.grasps[0]
+    np.testing.assert_allclose(g.force_vectors, g.forces * g.magnitudes[:, None])
+    assert 0 <= g.metrics["friction_ratio"] <= plan.mu
+    with pytest.raises(ValueError, match="unknown metric"):
+        quadgrasp.load(CUBE).plan(backend="cpu", rank_by="grip")
+
+
 def test_screen_equals_cli(cli):
     path = MESHES / "truncated_octahedron.obj"
     expected = json.loads(cli("screen", path, "--backend", "cpu", "--json", "-").stdout)

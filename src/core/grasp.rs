@@ -82,3 +82,14 @@ impl Optimize {
         }
     }
 }
+
+impl std::str::FromStr for Optimize {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
+        match s {
+            "epsilon" => Ok(Optimize::Epsilon),
+            "capacity" => Ok(Optimize::Capacity),
+            _ => Err(UnknownName::new("objective", s, "epsilon or capacity")),
+        }
+    }
+}
