@@ -106,6 +106,26 @@ fn bench(c: &mut Criterion) {
     c.bench_function("grasp_metrics", |b| {
         b.iter(|| grasp_metrics(black_box(&g), None, mu, &frame))
     });
+    // the squeeze capacity of the cube grasp held by the exact-cone margin's most robust equilibrium
+    let (_, forces) = max_margin_forces(&g, mu, &frame).unwrap();
+    c.bench_function("grasp_metrics (with planned forces)", |b| {
+        b.iter(|| grasp_metrics(black_box(&g), Some(&forces), mu, &frame))
+    });
+    let squeezed: Vec<capacity::SqueezedContact> = g
+        .iter()
+        .zip(&forces)
+        .map(|(c, f)| capacity::SqueezedContact {
+            point: c.point,
+            normal: c.normal,
+            tangent: c.tangent,
+            normal_force: f.dot(&c.normal),
+        })
+        .collect();
+    for m in [4, 8] {
+        c.bench_function(&format!("fixed_squeeze_capacity m={m}"), |b| {
+            b.iter(|| capacity::fixed_squeeze_capacity(black_box(&squeezed), mu, m, &frame))
+        });
+    }
     let tet = tetrahedron();
     let tframe = WrenchFrame {
         center_of_mass: Vec3::zeros(),

@@ -28,7 +28,7 @@ fn evaluations(path: PathBuf) -> usize {
     let found = planner
         .optimized_contacts(best, &paper)
         .expect("force-closure contacts");
-    assert!(found.epsilon > 0.0);
+    assert!(found.value > 0.0);
     found.evaluations
 }
 

@@ -328,7 +328,8 @@ fn moved_regions(planner: &Planner, g: &GraspJson, rot: &Matrix3<f64>, s: f64, t
         .map(|c| inset_face(planner, c.face).iter().map(mv).collect())
         .collect();
     let contacts: [quadgrasp::metrics::ContactPoint; 4] = std::array::from_fn(|k| {
-        quadgrasp::metrics::ContactPoint::world(mv(&v3(g.contacts[k].point)), rot * v3(g.contacts[k].normal))
+        let c = planner.contact(g.contacts[k].face, v3(g.contacts[k].point));
+        quadgrasp::metrics::ContactPoint::new(mv(&c.point), rot * c.normal, rot * c.tangent)
     });
     let frame = quadgrasp::core::WrenchFrame {
         center_of_mass: mv(&planner.frame.center_of_mass),
@@ -352,45 +353,39 @@ fn regions_move_and_scale_with_the_object() {
         let report = plan_object(&object, PlanOptions::default());
         let g = &report.grasps[0];
         let base = moved_regions(&planner, g, &Matrix3::identity(), 1.0, &V3::zeros());
-        // translation and scaling keep the friction pyramids: the regions map exactly
+        // a rigid motion and a scaling keep the friction pyramids on their faces: the regions map exactly
         let (s, t) = (37.5, V3::new(120.0, -4.0, 9.5));
-        let moved = moved_regions(&planner, g, &Matrix3::identity(), s, &t);
-        assert!(
-            (moved.margin - base.margin).abs() < 1e-9 * base.margin,
-            "{name}: margin is scale-free"
-        );
-        for (k, (a, b)) in base.regions.iter().zip(&moved.regions).enumerate() {
-            let normal = v3(g.contacts[k].normal);
+        for rot in [
+            Matrix3::identity(),
+            *Rotation3::from_euler_angles(0.3, -1.1, 2.0).matrix(),
+        ] {
+            let moved = moved_regions(&planner, g, &rot, s, &t);
             assert!(
-                (b.inradius - s * a.inradius).abs() < 1e-7 * s * a.inradius,
-                "{name}: inradius scales"
+                (moved.margin - base.margin).abs() < 1e-9 * base.margin,
+                "{name}: margin is scale-free"
             );
-            assert!(
-                (b.area - s * s * a.area).abs() < 1e-7 * s * s * a.area,
-                "{name}: area scales"
-            );
-            // the same polygon: each lies in the other (moved), within rounding
-            let mapped: Vec<V3> = a.polygon.iter().map(|p| p * s + t).collect();
-            let tol = 1e-7 * s * object.mass.bbox_diagonal;
-            assert!(
-                b.polygon.iter().all(|q| in_polygon(&mapped, &normal, q, tol)),
-                "{name}: moved region grew"
-            );
-            assert!(
-                mapped.iter().all(|p| in_polygon(&b.polygon, &normal, p, tol)),
-                "{name}: moved region shrank"
-            );
-        }
-        // a rotation turns the inscribed pyramids relative to the object (their tangent basis follows the
-        // world axes), so the regions change a little; they stay certified and of similar size
-        let rot = *Rotation3::from_euler_angles(0.3, -1.1, 2.0).matrix();
-        let turned = moved_regions(&planner, g, &rot, s, &t);
-        for (a, b) in base.regions.iter().zip(&turned.regions) {
-            let ratio = b.inradius / (s * a.inradius);
-            assert!(
-                (0.7..1.4).contains(&ratio),
-                "{name}: rotated region inradius ratio {ratio}"
-            );
+            for (k, (a, b)) in base.regions.iter().zip(&moved.regions).enumerate() {
+                let normal = rot * v3(g.contacts[k].normal);
+                assert!(
+                    (b.inradius - s * a.inradius).abs() < 1e-7 * s * a.inradius,
+                    "{name}: inradius scales"
+                );
+                assert!(
+                    (b.area - s * s * a.area).abs() < 1e-7 * s * s * a.area,
+                    "{name}: area scales"
+                );
+                // the same polygon: each lies in the other (moved), within rounding
+                let mapped: Vec<V3> = a.polygon.iter().map(|p| rot * p * s + t).collect();
+                let tol = 1e-7 * s * object.mass.bbox_diagonal;
+                assert!(
+                    b.polygon.iter().all(|q| in_polygon(&mapped, &normal, q, tol)),
+                    "{name}: moved region grew"
+                );
+                assert!(
+                    mapped.iter().all(|p| in_polygon(&b.polygon, &normal, p, tol)),
+                    "{name}: moved region shrank"
+                );
+            }
         }
     }
 }

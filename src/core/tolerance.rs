@@ -132,6 +132,17 @@ pub const HULL_HINGE_FIT: f64 = 1e-3;
 /// near-degenerate input (the facets a new point sees stop being connected), so every result is checked
 /// against all points and a failed check is retried with the next, coarser one (`metrics::hull`).
 pub const HULL_REL_TOLS: [f64; 3] = [1e-10, 1e-8, 1e-6];
+/// The capacity's rounding-level zero, relative (`metrics::capacity`): a generator whose part outside
+/// the span of those already chosen is below this fraction of its length adds no dimension, and a facet
+/// offset below −this × the wrenches' scale puts the origin outside W. Tight, as a normal kept in error
+/// still bounds, a skipped facet does not.
+pub const CAPACITY_ROUNDING_ZERO: f64 = 1e-12;
+/// The capacity's flatness zero, relative: a singular value of the generators below this fraction of
+/// the largest spans no direction of W, a part of c0 (× the wrenches' scale) or of a unit axis outside
+/// W's span below it is zero, and a unit facet normal whose force (torque) part is shorter bounds no
+/// pure force (torque).
+pub const CAPACITY_FLAT_ZERO: f64 = 1e-9;
+
 /// min μ's bisection stops when the bracket is this narrow relative to its top (`metrics::socp`).
 pub const MIN_MU_REL_TOL: f64 = 1e-9;
 /// Absolute floor of min μ's bisection: a min μ below it is reported as the bracket's top.

@@ -11,19 +11,10 @@
 //! tightness, never cut into W.
 
 use super::{wrench, GraspMetric, MetricInput};
+use crate::core::tolerance::{CAPACITY_FLAT_ZERO as FLAT_ZERO, CAPACITY_ROUNDING_ZERO as ROUNDING_ZERO};
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use nalgebra::{Dyn, OMatrix, U6};
-
-/// Rounding-level zero, relative: a generator whose part outside the span of those already chosen is
-/// below this fraction of its length adds no dimension, and a facet offset below −this × the wrenches'
-/// scale puts the origin outside W. Tight, as a normal kept in error still bounds, a skipped facet does
-/// not.
-const ROUNDING_ZERO: f64 = 1e-12;
-/// Flatness zero, relative: a singular value of the generators below this fraction of the largest spans
-/// no direction of W, a part of c0 (× the wrenches' scale) or of a unit axis outside W's span below it
-/// is zero, and a unit facet normal whose force (torque) part is shorter bounds no pure force (torque).
-const FLAT_ZERO: f64 = 1e-9;
 
 /// One finger of a force-controlled hand: where it pushes, how hard, and its cone's frame.
 #[derive(Clone, Copy, Debug, PartialEq)]

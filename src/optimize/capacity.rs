@@ -5,25 +5,12 @@
 //! everywhere; a compass search over the four contacts' chart coordinates (best poll of each round,
 //! halving the step when none gains) needs nothing but values.
 
-use super::{exact_equilibrium, Coords, SearchAxes, GAIN};
+use super::{exact_equilibrium, Coords, OptimizedContacts, SearchAxes, GAIN};
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
 use crate::metrics::capacity::{fixed_squeeze_capacity, SqueezedContact, CAPACITY_SIDES};
 use crate::orientation::positive_dependency;
 use rayon::prelude::*;
-
-/// The result of the capacity search, in the coordinates of the input polygons.
-#[derive(Clone, Copy, Debug)]
-pub struct CapacityContacts {
-    /// The contact points, one per polygon, in the order of the input.
-    pub points: [Vec3; 4],
-    /// Unit force directions of an exact equilibrium, strictly inside the cones.
-    pub forces: [Vec3; 4],
-    /// min(capacity_force, capacity_torque) of `points` with those forces, as the search evaluated it.
-    pub capacity: f64,
-    /// Capacity evaluations spent.
-    pub evaluations: usize,
-}
 
 /// First step and the step the search stops below, as fractions of each face's radius; and the
 /// evaluations one search may spend (each solves a cone program).
@@ -59,7 +46,7 @@ pub fn squeeze_capacity(
 
 /// Maximises the squeeze capacity over one contact per polygon (as `optimize_contacts` takes them),
 /// from the best of `seeds` (contacts only: each gets the most robust equilibrium's forces). `None` when
-/// no seed has positive capacity.
+/// no seed has positive capacity. `value` is min(capacity_force, capacity_torque) at the answer.
 pub fn optimize_capacity(
     polygons: [&[Vec3]; 4],
     normals: &[Vec3; 4],
@@ -67,7 +54,7 @@ pub fn optimize_capacity(
     mu: f64,
     frame: &WrenchFrame,
     seeds: &[[Vec3; 4]],
-) -> Option<CapacityContacts> {
+) -> Option<OptimizedContacts> {
     let axes = SearchAxes::new(polygons, normals, tangents, frame, seeds);
     let value = |x: &Coords| -> Option<(f64, [Vec3; 4])> {
         let points: [Vec3; 4] = std::array::from_fn(|i| axes.charts[i].point(x[i]));
@@ -75,11 +62,7 @@ pub fn optimize_capacity(
         let c = squeeze_capacity(&points, &axes.normals, &axes.tangents, &forces, mu, &axes.frame);
         Some((c, forces))
     };
-    let starts: Vec<Coords> = axes
-        .seeds
-        .iter()
-        .map(|s| std::array::from_fn(|i| axes.charts[i].project(axes.charts[i].coords(&s[i]))))
-        .collect();
+    let starts = axes.starts();
     // the best seed, ties to the first
     let (mut x, (mut best, mut forces)) = starts
         .par_iter()
@@ -120,10 +103,11 @@ pub fn optimize_capacity(
         }
     }
     let points: [Vec3; 4] = std::array::from_fn(|i| axes.charts[i].point(x[i]));
-    Some(CapacityContacts {
+    Some(OptimizedContacts {
         points: points.map(|p| axes.back(&p)),
         forces: forces.map(|f| axes.turn_back(&f)),
-        capacity: best,
+        value: best,
         evaluations,
+        hulls: 0,
     })
 }

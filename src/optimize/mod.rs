@@ -111,11 +111,13 @@ pub struct OptimizedContacts {
     pub points: [Vec3; 4],
     /// Unit force directions of an exact equilibrium, strictly inside the cones.
     pub forces: [Vec3; 4],
-    /// ε_L1 (m = 4) of `points` as the search evaluated it.
-    pub epsilon: f64,
-    /// ε evaluations spent (the decisions of the search: lattice scores and polls).
+    /// What the search maximised, at `points`, as it evaluated it: ε_L1 (m = 4), or the squeeze
+    /// capacity (`capacity`).
+    pub value: f64,
+    /// Evaluations spent (the decisions of the search: lattice scores and polls).
     pub evaluations: usize,
-    /// Those of them that built a hull; a bound from the current point's facets settled the others.
+    /// Those of them that built a hull; a bound from the current point's facets settled the others
+    /// (0 for the capacity search, which builds none).
     pub hulls: usize,
 }
 
@@ -233,6 +235,14 @@ impl SearchAxes {
             .collect()
     }
 
+    /// The seeds' chart coordinates, each projected onto its polygon.
+    fn starts(&self) -> Vec<Coords> {
+        self.seeds
+            .iter()
+            .map(|s| std::array::from_fn(|i| self.charts[i].project(self.charts[i].coords(&s[i]))))
+            .collect()
+    }
+
     /// A point of the search axes in the input coordinates.
     fn back(&self, p: &Vec3) -> Vec3 {
         self.center + self.r.transpose() * p
@@ -259,7 +269,6 @@ pub fn optimize_contacts(
     let axes = SearchAxes::new(polygons, normals, tangents, frame, seeds);
     let (charts, normals, tangents, frame) = (&axes.charts, &axes.normals, &axes.tangents, &axes.frame);
     let polygons: [&[Vec3]; 4] = std::array::from_fn(|i| &axes.polygons[i][..]);
-    let seeds = &axes.seeds;
     let contacts = |x: &Coords| axes.contacts(x);
     let finite = |e: f64| if e.is_nan() { f64::NEG_INFINITY } else { e };
     let ops = Evaluator {
@@ -272,10 +281,7 @@ pub fn optimize_contacts(
         wrenches: &|x| primitive_wrenches(&contacts(x), mu, 4, frame),
         frame,
     };
-    let mut starts: Vec<[[f64; 2]; 4]> = seeds
-        .iter()
-        .map(|s| std::array::from_fn(|i| charts[i].project(charts[i].coords(&s[i]))))
-        .collect();
+    let mut starts = axes.starts();
     // coarse lattice: every combination scored, the best few kept (ties: first in order)
     let lat: Vec<Vec<[f64; 2]>> = (0..4)
         .map(|i| {
@@ -311,7 +317,7 @@ pub fn optimize_contacts(
     Some(OptimizedContacts {
         points: points.map(|p| axes.back(&p)),
         forces: forces.map(|f| axes.turn_back(&f)),
-        epsilon,
+        value: epsilon,
         evaluations,
         hulls,
     })
