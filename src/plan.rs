@@ -3,7 +3,9 @@
 
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
-use crate::core::tolerance::{CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, UNDERFLOW};
+use crate::core::tolerance::{
+    CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, ROUNDOFF_SNAP, UNDERFLOW,
+};
 use crate::core::{BadFriction, ConeFrame, ContactRule, FaceSet, Friction, GraspType, Optimize, WrenchFrame};
 use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
 use crate::geom::{from_array, to_array, Vec3};
@@ -404,11 +406,28 @@ impl<'a> Planner<'a> {
         if set.iter().any(|&i| self.scaled[i as usize].is_empty()) {
             return None;
         }
-        let n = set.map(|i| self.normals[i as usize]);
-        let directions = force_directions(&n, &self.friction).filter(gate)?;
+        let directions = self.set_force_directions(set).filter(gate)?;
         solver
             .admits(&self.geometry(set, &directions), self.options.position)
             .then_some(directions)
+    }
+
+    /// The §4.1 construction for `set`, made in the axes of its first face's cones (t₁, t₂, n) with
+    /// rounding-level components zeroed: where the normals are parallel or coplanar, the directions the
+    /// auxiliary *n_i are raised along are picked by an SVD, which would pick them from the rounding of
+    /// the pose; here it sees the same numbers in every pose, so the directions move with the object.
+    fn set_force_directions(&self, set: &FaceSet) -> Option<ForceDirections> {
+        let first = &self.object.faces[set[0] as usize];
+        let (t1, n0) = (first.cone_tangent(), first.normal);
+        let r = nalgebra::Matrix3::from_rows(&[t1.transpose(), n0.cross(&t1).transpose(), n0.transpose()]);
+        let own = |i: &u32| (r * self.normals[*i as usize]).map(|x| if x.abs() < ROUNDOFF_SNAP { 0.0 } else { x });
+        let d = force_directions(&set.map(|i| own(&i)), &self.friction)?;
+        let back = |v: Vec3| r.transpose() * v;
+        Some(ForceDirections {
+            star: d.star.map(back),
+            forces: d.forces.map(back),
+            ..d
+        })
     }
 
     /// A passing set with the quality ingredients that ranking needs.

@@ -40,10 +40,10 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 
 /// Meshes whose position count still moves with the pose (a ratchet: `known_pose_dependent_counts`
 /// fails once one of them no longer does). The plate's caps and hole walls give many sets of parallel or
-/// coplanar normals, whose position LP is feasible by a hair: a rotation changes 4–33 of its 1 382
-/// orientation survivors' verdicts (and so the count, 840–858), never the listed sets or any grasp.
-/// Raising the auxiliary directions *n_i in the first face's own axes (so that the SVD's choice moves
-/// with the object) did not remove it: the LP's margin is at rounding level.
+/// coplanar normals whose position LP is feasible by a hair: six random poses change 4–33 of its 1 382
+/// orientation survivors' verdicts (counts 840–857), never the listed sets or any grasp. (Before the
+/// force directions were made in the first face's axes, where the SVD's choice of the directions that
+/// degenerate sets are raised along moves with the object, 37–74 changed.)
 const POSE_DEPENDENT_COUNTS: [&str; 1] = ["plate_with_hole.obj"];
 
 /// The metrics solved by an interior-point cone program, not computed in closed form or by a hull.

@@ -17,6 +17,10 @@ pub const ROUNDOFF: f64 = 1e-15;
 /// Relative zero: a length, signed volume or determinant below this fraction of its scale is zero,
 /// as is a unit-scale quantity (unit normals, unit forces and their products) below it.
 pub const REL_ZERO: f64 = 1e-12;
+/// A component of a unit vector below this, after a rotation into a face's own axes, is rounding of
+/// the rotation (~1e-16) and is zeroed, so that exactly parallel normals stay exactly parallel there
+/// in every pose (`Planner`'s force directions).
+pub const ROUNDOFF_SNAP: f64 = 1e-14;
 /// Relative margin of decisions that must not flip on rounding: a candidate must beat another by
 /// this fraction, a singular value must exceed this fraction of the largest, a point within this
 /// fraction of the object's size of a plane is on it.
