@@ -11,7 +11,7 @@ use crate::plan::{Object, PlanError, Planner, SearchMode};
 use crate::position::PositionMode;
 use crate::report::{EvaluateReport, EvaluatedContact, MetricsJson, RegionCheckJson, SetQualityJson, EVALUATE_SCHEMA};
 use crate::screen::cpu::CpuScreen;
-use crate::verify::{verify_grasp, Verification};
+use crate::verify::{planned_forces, verify_grasp, Verification};
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -303,12 +303,15 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Evaluate
     let points: [Vec3; 4] = std::array::from_fn(|k| from_array(contacts[k].point));
     let normals: [Vec3; 4] = std::array::from_fn(|k| object.faces[faces[k]].normal);
     let cps: Vec<ContactPoint> = (0..4).map(|k| planner.contact(faces[k], points[k])).collect();
-    let check = given_forces(planner, contacts, &points, &normals)?;
+    let check = given_forces(planner, contacts, &faces, &points, &normals)?;
     // the planned forces, where the grasp gives directions that balance
-    let planned: Option<Vec<Vec3>> = check
-        .as_ref()
-        .map(|(directions, v)| (0..4).map(|k| directions[k] * v.magnitudes[k]).collect());
-    let metrics = grasp_metrics(&cps, planned.as_deref(), planner.options.friction.mu, &planner.frame);
+    let planned = check.as_ref().and_then(|(directions, _)| planned_forces(directions));
+    let metrics = grasp_metrics(
+        &cps,
+        planned.as_ref().map(|f| &f[..]),
+        planner.options.friction.mu,
+        &planner.frame,
+    );
     let mut out = EvaluateReport {
         center_of_mass: to_array(&planner.frame.center_of_mass),
         contacts: (0..4)
@@ -344,6 +347,7 @@ pub fn evaluate(planner: &Planner, contacts: &[ContactInput]) -> Result<Evaluate
 fn given_forces(
     planner: &Planner,
     contacts: &[ContactInput],
+    faces: &[usize],
     points: &[Vec3; 4],
     normals: &[Vec3; 4],
 ) -> Result<Option<([Vec3; 4], Verification)>, EvaluateError> {
@@ -362,7 +366,8 @@ fn given_forces(
                 });
             }
             let forces = forces.map(|f| f.normalize());
-            let check = verify_grasp(points, normals, &forces, &planner.friction, &planner.frame);
+            let tangents: [Vec3; 4] = std::array::from_fn(|k| planner.contact(faces[k], points[k]).tangent);
+            let check = verify_grasp(points, normals, &tangents, &forces, &planner.friction, &planner.frame);
             Ok(Some((forces, check)))
         }
         n => Err(EvaluateError::SomeForces(n)),

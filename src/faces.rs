@@ -18,7 +18,8 @@ pub struct Face {
     /// `normal · x = offset` on the face plane.
     pub offset: f64,
     /// Convex polygon, counter-clockwise seen from outside, starting at its vertex of lowest index in
-    /// the welded mesh (so the order moves with the object), with no repeated or collinear vertices.
+    /// the welded mesh (numbered by first use, so the order moves with the object), with no repeated or
+    /// collinear vertices.
     pub vertices: Vec<Vec3>,
     /// Area centroid.
     pub centroid: Vec3,

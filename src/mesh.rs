@@ -762,19 +762,16 @@ impl TriMesh {
             return Err(MeshError::TooFewTriangles { count: triangles.len() });
         }
 
-        // Keep only used vertices, in file order, so the result depends neither on unused data nor on the
-        // triangles' order and winding (a face's polygon starts at its lowest-numbered vertex).
+        // Keep only used vertices, in first-use order, so the result depends neither on unused data nor
+        // on how a reader numbered the vertices (a face's polygon starts at its lowest-numbered one).
         let mut remap = vec![usize::MAX; vertices.len()];
+        let mut used = Vec::new();
         for tri in triangles {
             for &i in tri {
-                remap[i] = 0;
-            }
-        }
-        let mut used = Vec::new();
-        for (i, r) in remap.iter_mut().enumerate() {
-            if *r == 0 {
-                *r = used.len();
-                used.push(vertices[i]);
+                if remap[i] == usize::MAX {
+                    remap[i] = used.len();
+                    used.push(vertices[i]);
+                }
             }
         }
         let (lo, hi) = bbox(used.iter().copied());

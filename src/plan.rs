@@ -751,13 +751,9 @@ impl<'a> Planner<'a> {
                 .iter()
                 .map(|c| self.contact(c.face, from_array(c.point)))
                 .collect();
-            let forces: Vec<Vec3> = g
-                .contacts
-                .iter()
-                .zip(&g.magnitudes)
-                .map(|(c, l)| from_array(c.force) * *l)
-                .collect();
-            g.metrics = Some(self.metrics_of(&contacts, Some(&forces)));
+            let directions: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].force).normalize());
+            let forces = crate::verify::planned_forces(&directions);
+            g.metrics = Some(self.metrics_of(&contacts, forces.as_ref().map(|f| &f[..])));
         });
     }
 
@@ -862,7 +858,8 @@ impl<'a> Planner<'a> {
                 .mesh
                 .snap_to_surface(&(com + scaled[k] * r), &normals[k], &forces[k], keep)
         });
-        let check = verify_grasp(&points, &normals, forces, &self.friction, &self.frame);
+        let tangents = v.faces.map(|i| self.tangents[i as usize]);
+        let check = verify_grasp(&points, &normals, &tangents, forces, &self.friction, &self.frame);
         // the class is what the lines actually form, not what the construction aimed at
         let grasp_type = classify_lines(scaled, forces);
         GraspJson {

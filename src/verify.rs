@@ -15,7 +15,7 @@
 
 use crate::core::tolerance::{CLOSURE_MARGIN, LP_TOL, REL_MARGIN};
 use crate::core::{Friction, WrenchFrame};
-use crate::geom::{angle_between, tangent_basis, Vec3};
+use crate::geom::{angle_between, Vec3};
 use crate::lp::{LpStatus, Simplex};
 use crate::orientation::positive_dependency;
 use nalgebra::{DMatrix, SMatrix};
@@ -40,17 +40,19 @@ pub struct Verification {
 
 const PYRAMID_SIDES: usize = 16;
 
-/// Verifies one grasp: contact points, inward unit normals and unit force directions.
+/// Verifies one grasp: contact points, inward unit normals, the cones' t₁ (`ContactPoint::tangent`: the
+/// inscribed pyramid turns with the object) and unit force directions.
 pub fn verify_grasp(
     points: &[Vec3; 4],
     normals: &[Vec3; 4],
+    tangents: &[Vec3; 4],
     forces: &[Vec3; 4],
     fr: &Friction,
     frame: &WrenchFrame,
 ) -> Verification {
     let rel: [Vec3; 4] = std::array::from_fn(|i| (points[i] - frame.center_of_mass) / frame.torque_scale);
     let Some(magnitudes) = positive_dependency(forces) else {
-        let fc = pyramid_closure(&rel, normals, fr);
+        let fc = pyramid_closure(&rel, normals, tangents, fr);
         return Verification {
             magnitudes: [0.0; 4],
             equilibrium_residual: f64::INFINITY,
@@ -74,11 +76,19 @@ pub fn verify_grasp(
     if witness_closure(&rel, normals, forces, &magnitudes, &force, &moment, fr) {
         v.force_closure = true;
         v.certificate = Certificate::Witness;
-    } else if pyramid_closure(&rel, normals, fr) {
+    } else if pyramid_closure(&rel, normals, tangents, fr) {
         v.force_closure = true;
         v.certificate = Certificate::InscribedPyramid;
     }
     v
+}
+
+/// The planned contact forces of unit `directions`: each times its magnitude λ_i of Σ λ_i n_fi = 0,
+/// Σ λ_i = 4; `None` when they do not balance. The one rule for plans and `evaluate` (both normalise the
+/// JSON's directions once first), so a grasp scores the same in both, to the bit.
+pub fn planned_forces(directions: &[Vec3; 4]) -> Option<[Vec3; 4]> {
+    let lambda = positive_dependency(directions)?;
+    Some(std::array::from_fn(|i| directions[i] * lambda[i]))
 }
 
 /// The 6×12 map from the four contact forces to the total wrench (scaled torques).
@@ -124,11 +134,11 @@ fn witness_closure(
 
 /// LP: maximise t subject to β_k = t + s_k, s ≥ 0, Σ β_k w_k = 0, Σ β_k = 1, over the primitive
 /// wrenches of inscribed pyramids; closure iff t > 0 and the wrenches span R⁶.
-fn pyramid_closure(rel: &[Vec3; 4], normals: &[Vec3; 4], fr: &Friction) -> bool {
+fn pyramid_closure(rel: &[Vec3; 4], normals: &[Vec3; 4], tangents: &[Vec3; 4], fr: &Friction) -> bool {
     let k = 4 * PYRAMID_SIDES;
     let mut w = DMatrix::<f64>::zeros(6, k);
     for i in 0..4 {
-        let (t1, t2) = tangent_basis(&normals[i]);
+        let (t1, t2) = (tangents[i], normals[i].cross(&tangents[i]));
         for s in 0..PYRAMID_SIDES {
             let th = std::f64::consts::TAU * s as f64 / PYRAMID_SIDES as f64;
             let f = normals[i] + (t1 * th.cos() + t2 * th.sin()) * fr.mu;
@@ -173,6 +183,7 @@ fn pyramid_closure(rel: &[Vec3; 4], normals: &[Vec3; 4], fr: &Friction) -> bool 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::tangent_basis;
 
     fn frame() -> WrenchFrame {
         WrenchFrame {
@@ -199,7 +210,14 @@ mod tests {
             Vec3::new(0., -1., -t),
         ]
         .map(|v| v.normalize());
-        let v = verify_grasp(&points, &normals, &forces, &fr, &frame());
+        let v = verify_grasp(
+            &points,
+            &normals,
+            &normals.map(|n| tangent_basis(&n).0),
+            &forces,
+            &fr,
+            &frame(),
+        );
         assert!(v.equilibrium_residual < 1e-15);
         assert!(v.force_closure);
         assert_eq!(v.certificate, Certificate::Witness);
@@ -225,7 +243,14 @@ mod tests {
             Vec3::new(0., -1., -t),
         ]
         .map(|v| v.normalize());
-        let v = verify_grasp(&points, &normals, &forces, &fr, &frame());
+        let v = verify_grasp(
+            &points,
+            &normals,
+            &normals.map(|n| tangent_basis(&n).0),
+            &forces,
+            &fr,
+            &frame(),
+        );
         assert!(v.equilibrium_residual > 1e-3);
         assert!(v.force_closure);
         assert_eq!(v.certificate, Certificate::InscribedPyramid);
@@ -243,7 +268,14 @@ mod tests {
             Vec3::new(1., 0., 0.),
         ];
         let forces = normals;
-        let v = verify_grasp(&points, &normals, &forces, &fr, &frame());
+        let v = verify_grasp(
+            &points,
+            &normals,
+            &normals.map(|n| tangent_basis(&n).0),
+            &forces,
+            &fr,
+            &frame(),
+        );
         assert!(!v.force_closure);
         assert_eq!(v.certificate, Certificate::None);
     }

@@ -18,15 +18,19 @@ fn faces_of(mesh: &TriMesh) -> Vec<Face> {
     extract_faces(mesh, &FaceOptions::default()).expect("faces")
 }
 
-/// The faces with each polygon started at its lexicographically smallest vertex: files that number the
-/// same vertices differently start their polygons elsewhere (at the lowest index), and nothing else moves.
+/// The faces with each polygon started at its lexicographically smallest vertex, and the area and
+/// centroid (a fan from the first vertex) rounded to 1e-12: files that number the same vertices
+/// differently start their polygons elsewhere (at the lowest index), and nothing else moves.
 fn up_to_start(mut faces: Vec<Face>) -> Vec<Face> {
+    let round = |x: f64| (x * 1e12).round() / 1e12;
     for f in &mut faces {
         let lex = |v: &Vec3| [v.x, v.y, v.z];
         let start = (0..f.vertices.len())
             .min_by(|&a, &b| lex(&f.vertices[a]).partial_cmp(&lex(&f.vertices[b])).unwrap())
             .unwrap();
         f.vertices.rotate_left(start);
+        f.area = round(f.area);
+        f.centroid = f.centroid.map(|x| round(x) + 0.0);
     }
     faces
 }
@@ -318,7 +322,12 @@ fn an_inverted_mesh_gives_the_same_faces() {
         "truncated_icosahedron.obj",
     ] {
         let mesh = load(name);
-        assert_eq!(faces_of(&flipped(&mesh)), faces_of(&mesh), "{name}");
+        // (vertices are numbered by first use, which the winding changes)
+        assert_eq!(
+            up_to_start(faces_of(&flipped(&mesh))),
+            up_to_start(faces_of(&mesh)),
+            "{name}"
+        );
     }
     // And from a file written inside out.
     let text = std::fs::read_to_string(path("l_bracket.obj")).unwrap();
