@@ -12,7 +12,7 @@
 //! smaller than the exact value it bounds.
 
 use super::clusters::ClusterVolumes;
-use super::stream::{Bound, FilterMode, SetFilter};
+use super::filter::{Bound, FilterMode, SetFilter};
 use crate::core::tolerance::{BOUND_WIDENING, PARALLEL_NORMALS, REL_ZERO};
 use crate::geom::Vec3;
 use crate::quality::{Normalizers, R_E_MAX};

@@ -5,7 +5,7 @@
 //! spared the CPU's bounds (`counts.search.pruned_by_gpu`).
 
 use super::bounds::{Prep, Q3_MAX};
-use super::stream::{FilterMode, SetFilter};
+use super::filter::{FilterMode, SetFilter};
 use crate::core::{FaceSet, Friction};
 use crate::geom::Vec3;
 use crate::screen::gpu::{GpuConfig, GpuContext, RankKernel};

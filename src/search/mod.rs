@@ -15,6 +15,7 @@
 //! current batch of candidates, never the valid sets.
 
 pub(crate) mod bounds;
+mod filter;
 mod clusters;
 #[cfg(feature = "gpu")]
 mod gpu;
@@ -27,13 +28,14 @@ use crate::plan::{Planner, ValidSet};
 use crate::position::PositionSolver;
 use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape, TripleHulls, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
+use filter::Bound;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::RwLock;
-use stream::{Bound, Entry, Stopped, Stream, StreamStats};
+use stream::{Entry, Stopped, Stream, StreamStats};
 
 /// What the search did, for the report's `counts.search` (sums over the four searches).
 #[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
@@ -850,7 +852,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
 #[cfg(test)]
 mod tests {
     use super::bounds::{DistanceBound, NearBound, QualityBound, VolumeBound};
-    use super::stream::Bound;
+    use super::filter::Bound;
     use super::*;
     use crate::plan::{Object, PlanOptions};
     use crate::screen::cpu::CpuScreen;
@@ -1032,14 +1034,14 @@ mod tests {
         requests: std::sync::atomic::AtomicUsize,
     }
 
-    impl stream::SetFilter for ExactFilter {
+    impl filter::SetFilter for ExactFilter {
         fn name(&self) -> String {
             "cpu (exact filter)".to_string()
         }
 
         fn survivors(
             &self,
-            mode: &stream::FilterMode,
+            mode: &filter::FilterMode,
             floor: f64,
             ranks: std::ops::Range<u64>,
         ) -> Option<Vec<FaceSet>> {
