@@ -15,6 +15,7 @@ use crate::optimize::{optimize_contacts, OptimizedContacts, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections};
 use crate::position::{PositionMode, PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape, TripleHulls};
+pub use crate::quality::{quality_key, ValidSet};
 use crate::report::{
     ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, OptimumReport, OptimumSet, PlanReport, Timings,
     OPTIMUM_CONVENTIONS, OPTIMUM_SCHEMA, PLAN_SCHEMA,
@@ -230,17 +231,6 @@ impl Default for PlanOptions {
     }
 }
 
-/// A set that passed both phases, with what ranking and contacts need.
-#[derive(Clone, Debug)]
-pub struct ValidSet {
-    /// The four faces, ascending.
-    pub faces: FaceSet,
-    /// The force directions constructed for the set after it passed orientation.
-    pub directions: ForceDirections,
-    /// The ingredients of Q.
-    pub shape: SetShape,
-}
-
 /// The outcome of the screening phases.
 #[derive(Clone, Debug)]
 pub struct ScreenOutcome {
@@ -374,11 +364,6 @@ impl<'a> Planner<'a> {
             forces: d.forces,
             magnitudes: d.magnitudes,
         }
-    }
-
-    /// Inward unit normals of the faces, in face order.
-    pub(crate) fn normals(&self) -> &[Vec3] {
-        &self.normals
     }
 
     /// Lengths below this (relative to the object's size) are rounding: it sets the d_c grid of q1.
@@ -914,9 +899,33 @@ pub fn rank_grasps_by(mut grasps: Vec<GraspJson>, key: MetricKey) -> Vec<GraspJs
     grasps
 }
 
-/// Q on the ranking's grid (`QUALITY_GRID`): sets whose keys are equal tie, and ties go to smaller face ids.
-pub fn quality_key(q: f64) -> i64 {
-    (q * crate::core::tolerance::QUALITY_SCALE).round() as i64
+impl crate::search::SearchInput for Planner<'_> {
+    fn faces(&self) -> &[Face] {
+        &self.object.faces
+    }
+    fn normals(&self) -> &[Vec3] {
+        &self.normals
+    }
+    fn friction(&self) -> &Friction {
+        &self.friction
+    }
+    fn center_of_mass(&self) -> Vec3 {
+        self.frame.center_of_mass
+    }
+    fn bbox_diagonal(&self) -> f64 {
+        self.object.mass.bbox_diagonal
+    }
+    fn length_tolerance(&self) -> f64 {
+        Planner::length_tolerance(self)
+    }
+    fn position_gated(
+        &self,
+        solver: &mut PositionSolver,
+        set: &FaceSet,
+        gate: &mut dyn FnMut(&ForceDirections) -> bool,
+    ) -> Option<ForceDirections> {
+        Planner::position_gated(self, solver, set, gate)
+    }
 }
 
 /// The `top` best valid sets, best first: by Q descending, ties by face ids ascending (deterministic).

@@ -6,8 +6,10 @@
 //! As docs/method.md F4 notes, q1's normalisation is affine, so — unlike the paper's remark — the choice of
 //! d_cmax can change the ranking; the paper's definition is kept.
 
-use crate::core::tolerance::{REL_ZERO, UNDERFLOW};
+use crate::core::tolerance::{QUALITY_SCALE, REL_ZERO, UNDERFLOW};
+use crate::core::FaceSet;
 use crate::geom::Vec3;
+use crate::orientation::ForceDirections;
 
 /// r_e,max of the paper (four directions 109.47° apart give r_e = 1/3; the paper writes 0.333).
 pub const R_E_MAX: f64 = 0.333;
@@ -557,6 +559,22 @@ pub fn centroid_distance(s: &SetShape, center_of_mass: &Vec3, length_tol: f64) -
 pub fn qualities(shapes: &[SetShape], center_of_mass: &Vec3, length_tol: f64) -> Vec<Quality> {
     let norm = Normalizers::of_all(shapes, center_of_mass, length_tol);
     shapes.iter().map(|s| norm.quality(s, center_of_mass)).collect()
+}
+
+/// A set that passed both phases, with what ranking and contacts need.
+#[derive(Clone, Debug)]
+pub struct ValidSet {
+    /// The four faces, ascending.
+    pub faces: FaceSet,
+    /// The force directions constructed for the set after it passed orientation.
+    pub directions: ForceDirections,
+    /// The ingredients of Q.
+    pub shape: SetShape,
+}
+
+/// Q on the ranking's grid (`QUALITY_GRID`): sets whose keys are equal tie, and ties go to smaller face ids.
+pub fn quality_key(q: f64) -> i64 {
+    (q * QUALITY_SCALE).round() as i64
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! The wrench frame shared by verification, the metrics and the contact search.
 
-use crate::geom::Vec3;
+/// `crate::geom::Vec3`, named here from nalgebra itself: `core` sits below `geom` (which takes its
+/// tolerances from `core`), so it imports no module of the crate.
+type Vec3 = nalgebra::Vector3<f64>;
 
 /// Where torques are taken and how they are scaled (docs/method.md §3).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -3,12 +3,14 @@
 //! directions → position → quality → contacts → verify/metrics) depend on it and never on each other
 //! backwards.
 
+mod counts;
 mod frame;
 mod friction;
 mod grasp;
 pub(crate) mod select;
 pub mod tolerance;
 
+pub use counts::SearchCounts;
 pub use frame::{ConeFrame, WrenchFrame};
 pub use friction::{BadFriction, Friction, MAX_MU};
 pub use grasp::{ContactRule, GraspType, Optimize};

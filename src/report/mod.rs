@@ -45,7 +45,7 @@ pub struct Counts {
     pub position: Option<u64>,
     /// What the best-first search did (absent for the exhaustive screen).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub search: Option<crate::search::SearchCounts>,
+    pub search: Option<crate::core::SearchCounts>,
 }
 
 /// Wall times of the stages, in milliseconds.

@@ -184,6 +184,7 @@ impl SetFilter for GpuFilter {
 #[cfg(test)]
 mod tests {
     use super::super::bounds::set_bound;
+    use super::super::SearchInput;
     use super::*;
     use crate::orientation::passes_delta;
     use crate::plan::{Object, PlanOptions, Planner};

@@ -22,50 +22,22 @@ mod gpu;
 pub(crate) mod stream;
 
 use crate::core::tolerance::{HULL_BOUND_WIDENING, QUALITY_GRID, REL_MARGIN};
-use crate::core::FaceSet;
+pub use crate::core::SearchCounts;
+use crate::core::{FaceSet, Friction};
+use crate::faces::Face;
+use crate::geom::Vec3;
 use crate::orientation::{passes_delta, ForceDirections};
-use crate::plan::{Planner, ValidSet};
 use crate::position::PositionSolver;
+use crate::quality::ValidSet;
 use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape, TripleHulls, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
 use filter::Bound;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::RwLock;
 use stream::{Entry, Stopped, Stream, StreamStats};
-
-/// What the search did, for the report's `counts.search` (sums over the four searches).
-#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
-pub struct SearchCounts {
-    /// Sets left out with their face pair's bound, their triple's, or their own.
-    pub pruned_by_pair: u64,
-    /// Sets left out with their face triple's bound.
-    pub pruned_by_triple: u64,
-    /// Sets left out with their own bound.
-    pub pruned_by_set: u64,
-    /// Sets the f32 orientation certificate rejected (they fail the orientation test for sure).
-    pub pruned_by_orientation: u64,
-    /// Sets the GPU's bound pass left out (f32 bounds below the floor, or certain orientation
-    /// failures): the CPU never bounded them, so they are in no other count.
-    #[serde(default)]
-    pub pruned_by_gpu: u64,
-    /// Sets whose own bound was computed.
-    pub bounded: u64,
-    /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
-    pub hulls: u64,
-    /// Hulls grown from the hull of a set's first three faces (shared by the sets of that triple):
-    /// the last search's filter before the exact hull.
-    pub grown_hulls: u64,
-    /// Sets whose orientation test, force directions and position LP ran (each set at most once).
-    pub position_tests: u64,
-    /// Valid sets among the position tests.
-    pub valid_seen: u64,
-    /// Passes over the set tree.
-    pub passes: u64,
-}
 
 impl SearchCounts {
     fn add_stream(&mut self, s: &StreamStats) {
@@ -95,6 +67,32 @@ pub fn estimated_seconds(faces: usize, exhaustive: bool) -> f64 {
         BEST_FIRST_S_PER_SET
     };
     crate::combin::set_count(faces) as f64 * per_set
+}
+
+/// What the search reads of the stages before it, and the one stage it runs itself (a set's
+/// position phase): the planner (`crate::plan::Planner`) implements it and hands itself in, so the
+/// search never imports the planner that drives it.
+pub trait SearchInput: Sync {
+    /// The object's faces, in face order.
+    fn faces(&self) -> &[Face];
+    /// Inward unit normals of the faces, in face order.
+    fn normals(&self) -> &[Vec3];
+    /// The friction the sets are screened with.
+    fn friction(&self) -> &Friction;
+    /// The centre of mass c_m the qualities are measured from.
+    fn center_of_mass(&self) -> Vec3;
+    /// The diagonal of the object's bounding box.
+    fn bbox_diagonal(&self) -> f64;
+    /// Lengths below this are rounding: it sets the d_c grid of q1.
+    fn length_tolerance(&self) -> f64;
+    /// The position phase of one set that passed the orientation test: its force directions if it
+    /// passes; a set whose directions `gate` refuses goes no further (no LP).
+    fn position_gated(
+        &self,
+        solver: &mut PositionSolver,
+        set: &FaceSet,
+        gate: &mut dyn FnMut(&ForceDirections) -> bool,
+    ) -> Option<ForceDirections>;
 }
 
 /// The best sets with their exact qualities, best first.
@@ -132,7 +130,7 @@ const EVAL_CHUNK_MAX: usize = 4096;
 /// The exact per-set work, shared by the four searches: hulls, and the validity of each set decided
 /// once (orientation δ test, force directions, position LP — what the exhaustive screen decides).
 struct Evaluator<'p, 'a> {
-    planner: &'p Planner<'a>,
+    planner: &'p (dyn SearchInput + 'a),
     /// Verdicts and hulls of the first three searches, up to [`HULL_CACHE`] of each: the last search
     /// reuses them, and only reads, since nothing asks for its own again.
     validity: RwLock<HashMap<FaceSet, Option<ForceDirections>>>,
@@ -149,15 +147,15 @@ struct Evaluator<'p, 'a> {
 }
 
 impl Evaluator<'_, '_> {
-    fn new<'p, 'a>(planner: &'p Planner<'a>) -> Evaluator<'p, 'a> {
+    fn new<'p, 'a>(planner: &'p (dyn SearchInput + 'a)) -> Evaluator<'p, 'a> {
         Evaluator {
             planner,
             validity: RwLock::new(HashMap::new()),
             hull_cache: RwLock::new(HashMap::new()),
             keep: AtomicBool::new(true),
             length_tol: planner.length_tolerance(),
-            d3: planner.object.mass.bbox_diagonal.powi(3),
-            d4: planner.object.mass.bbox_diagonal.powi(4),
+            d3: planner.bbox_diagonal().powi(3),
+            d4: planner.bbox_diagonal().powi(4),
             hulls: AtomicU64::new(0),
             grown: AtomicU64::new(0),
             tests: AtomicU64::new(0),
@@ -172,7 +170,7 @@ impl Evaluator<'_, '_> {
             hull_centroid: *g,
             inradius: 0.0,
         };
-        centroid_distance(&shape, &self.planner.frame.center_of_mass, self.length_tol)
+        centroid_distance(&shape, &self.planner.center_of_mass(), self.length_tol)
     }
 
     fn hull(&self, set: &FaceSet) -> (f64, crate::geom::Vec3) {
@@ -180,7 +178,7 @@ impl Evaluator<'_, '_> {
         if let Some(h) = self.hull_cache.read().expect("hull cache").get(set) {
             return *h;
         }
-        let h = faces_hull(set.map(|i| &self.planner.object.faces[i as usize].vertices[..]));
+        let h = faces_hull(set.map(|i| &self.planner.faces()[i as usize].vertices[..]));
         if self.keep.load(Ordering::Relaxed) {
             let mut cache = self.hull_cache.write().expect("hull cache");
             if cache.len() < HULL_CACHE {
@@ -206,14 +204,15 @@ impl Evaluator<'_, '_> {
             return v.filter(gate);
         }
         let n = set.map(|i| self.planner.normals()[i as usize]);
-        if !passes_delta(&n, &self.planner.friction) {
+        if !passes_delta(&n, self.planner.friction()) {
             self.tests.fetch_add(1, Ordering::Relaxed);
             self.remember(set, None);
             return None;
         }
         let mut refused = false;
-        let v = self.planner.position_gated(solver, set, |d| {
-            refused = !gate(d);
+        let mut gate = Some(gate);
+        let v = self.planner.position_gated(solver, set, &mut |d| {
+            refused = !gate.take().expect("the position phase asks its gate once")(d);
             !refused
         });
         if refused {
@@ -241,7 +240,7 @@ impl Evaluator<'_, '_> {
     /// after another), at a third of the cost of a fresh one. `None` where that hull is flat or the
     /// fast insertion failed (then `faces_hull` takes all the points at once).
     fn grown_hull(&self, w: &mut Sweeper, set: &FaceSet) -> Option<(f64, crate::geom::Vec3)> {
-        let faces = &self.planner.object.faces;
+        let faces = self.planner.faces();
         self.grown.fetch_add(1, Ordering::Relaxed);
         w.hulls
             .grown(*set, set.map(|i| &faces[i as usize].vertices[..]))
@@ -257,12 +256,12 @@ impl Evaluator<'_, '_> {
     /// At most the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`: rounding
     /// moves the centroid by far less than [`REL_MARGIN`]·diagonal⁴/V.
     fn distance_at_least(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
-        ((g - self.planner.frame.center_of_mass).norm() - REL_MARGIN * self.d4 / v).max(0.0)
+        ((g - self.planner.center_of_mass()).norm() - REL_MARGIN * self.d4 / v).max(0.0)
     }
 
     /// At least the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`.
     fn distance_at_most(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
-        (g - self.planner.frame.center_of_mass).norm() + REL_MARGIN * self.d4 / v
+        (g - self.planner.center_of_mass()).norm() + REL_MARGIN * self.d4 / v
     }
 
     fn counts(&self, counts: &mut SearchCounts) {
@@ -407,19 +406,18 @@ const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 1024;
 
 /// Per-face bound data of `planner`'s object, with the GPU's bound pass when `ctl` has a device.
-fn prep_of(planner: &Planner<'_>, ctl: &Control<'_>) -> Prep {
-    let object = planner.object;
+fn prep_of(planner: &dyn SearchInput, ctl: &Control<'_>) -> Prep {
     #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
     let mut prep = Prep::new(
-        &object.faces,
+        planner.faces(),
         planner.normals(),
-        planner.friction.sin_alpha,
-        planner.frame.center_of_mass,
-        object.mass.bbox_diagonal,
+        planner.friction().sin_alpha,
+        planner.center_of_mass(),
+        planner.bbox_diagonal(),
     );
     #[cfg(feature = "gpu")]
     if let Some(ctx) = ctl.gpu {
-        match gpu::GpuFilter::new(ctx, &prep, planner.normals(), &planner.friction) {
+        match gpu::GpuFilter::new(ctx, &prep, planner.normals(), planner.friction()) {
             Ok(filter) => prep.filter = Some(Box::new(filter)),
             Err(e) => eprintln!("warning: the GPU cannot take the bound pass ({e}); the CPU bounds every set"),
         }
@@ -605,7 +603,7 @@ fn exact_quality(
         hull_centroid: g,
         inradius: inradius(&d.forces),
     };
-    let q = norm.quality(&shape, &ev.planner.frame.center_of_mass);
+    let q = norm.quality(&shape, &ev.planner.center_of_mass());
     Some((
         ValidSet {
             faces: *set,
@@ -617,7 +615,7 @@ fn exact_quality(
 }
 
 /// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
-pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
+pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
     best_sets_warmed(planner, top, ctl, WARM_UP)
 }
 
@@ -639,7 +637,7 @@ const WARM_UP: WarmUp = WarmUp {
 
 /// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweeps do the work).
 fn best_sets_warmed(
-    planner: &Planner<'_>,
+    planner: &dyn SearchInput,
     top: usize,
     ctl: &Control<'_>,
     warm_up: WarmUp,
@@ -649,7 +647,7 @@ fn best_sets_warmed(
 
 /// [`best_sets_warmed`] with the bound data (and filter) `prep` of `planner`'s object.
 fn best_sets_on(
-    planner: &Planner<'_>,
+    planner: &dyn SearchInput,
     prep: &Prep,
     top: usize,
     ctl: &Control<'_>,
@@ -739,7 +737,7 @@ impl TopSets {
 
     /// Adds a valid set; once `top` are known, the floor below which a bound cannot reach the N-th key.
     fn insert(&mut self, v: ValidSet, q: Quality) -> Option<f64> {
-        let key = crate::plan::quality_key(q.q);
+        let key = crate::quality::quality_key(q.q);
         let pos = self
             .best
             .partition_point(|(k, b, _)| ranks_before((*k, &b.faces), (key, &v.faces)));
@@ -806,7 +804,7 @@ pub struct SetRank {
 /// The rank and quality of `set` (face ids ascending) among all valid sets, `None` when it is not
 /// valid: its Q exactly, then the valid sets ranking before it, counted by a search over the sets
 /// whose bound reaches its Q (never the full position phase on every set).
-pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
+pub fn rank_of(planner: &dyn SearchInput, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
     let prep = prep_of(planner, ctl);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
@@ -818,7 +816,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
     let Some((_, q)) = exact_quality(&ev, &quality, &mut PositionSolver::new(), set, f64::NEG_INFINITY, None) else {
         return Ok(None);
     };
-    let key = crate::plan::quality_key(q.q);
+    let key = crate::quality::quality_key(q.q);
     // a set below this floor has a lower key; the floor is known, so one sweep does it all
     let floor = q.q - QUALITY_GRID;
     let mut before = 0u64;
@@ -829,7 +827,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
         || (Sweeper::default(), 0u64),
         |(w, n), e, f| {
             let found = swept_quality(&ev, &quality, w, &e.set, f);
-            if found.is_some_and(|(_, q)| ranks_before((crate::plan::quality_key(q.q), &e.set), (key, set))) {
+            if found.is_some_and(|(_, q)| ranks_before((crate::quality::quality_key(q.q), &e.set), (key, set))) {
                 *n += 1;
             }
             f64::NEG_INFINITY
@@ -854,7 +852,7 @@ mod tests {
     use super::bounds::{DistanceBound, NearBound, QualityBound, VolumeBound};
     use super::filter::Bound;
     use super::*;
-    use crate::plan::{Object, PlanOptions};
+    use crate::plan::{Object, PlanOptions, Planner};
     use crate::screen::cpu::CpuScreen;
     use std::path::Path;
 
