@@ -4,7 +4,7 @@
 //! Only `vertex` (x, y, z) and `face` (`vertex_indices` or `vertex_index`) are used; other elements are
 //! read past.
 
-use super::{shown, Fmt, Raw};
+use super::read::{shown, Fmt, Raw};
 use crate::geom::Vec3;
 use crate::mesh::MeshError;
 
