@@ -15,29 +15,30 @@
 //! current batch of candidates, never the valid sets.
 
 pub(crate) mod bounds;
-mod filter;
 mod clusters;
+mod control;
+mod evaluator;
+mod filter;
+mod input;
 #[cfg(feature = "gpu")]
 mod gpu;
 pub(crate) mod stream;
 
-use crate::core::tolerance::{HULL_BOUND_WIDENING, QUALITY_GRID, REL_MARGIN};
+use crate::core::tolerance::QUALITY_GRID;
+use crate::core::FaceSet;
 pub use crate::core::SearchCounts;
-use crate::core::{FaceSet, Friction};
-use crate::faces::Face;
-use crate::geom::Vec3;
-use crate::orientation::{passes_delta, ForceDirections};
 use crate::position::PositionSolver;
 use crate::quality::ValidSet;
-use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape, TripleHulls, R_E_MAX};
+use crate::quality::{inradius, Normalizers, Quality, SetShape, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
 use filter::Bound;
-use rayon::prelude::*;
 use std::cell::Cell;
-use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::RwLock;
-use stream::{Entry, Stopped, Stream, StreamStats};
+use std::sync::atomic::Ordering;
+use stream::{Stopped, Stream, StreamStats};
+
+pub use control::{Control, Interrupted, Stage, Status};
+use evaluator::{scan, scan_batches, Evaluator, Sweeper};
+pub use input::SearchInput;
 
 impl SearchCounts {
     fn add_stream(&mut self, s: &StreamStats) {
@@ -69,32 +70,6 @@ pub fn estimated_seconds(faces: usize, exhaustive: bool) -> f64 {
     crate::combin::set_count(faces) as f64 * per_set
 }
 
-/// What the search reads of the stages before it, and the one stage it runs itself (a set's
-/// position phase): the planner (`crate::plan::Planner`) implements it and hands itself in, so the
-/// search never imports the planner that drives it.
-pub trait SearchInput: Sync {
-    /// The object's faces, in face order.
-    fn faces(&self) -> &[Face];
-    /// Inward unit normals of the faces, in face order.
-    fn normals(&self) -> &[Vec3];
-    /// The friction the sets are screened with.
-    fn friction(&self) -> &Friction;
-    /// The centre of mass c_m the qualities are measured from.
-    fn center_of_mass(&self) -> Vec3;
-    /// The diagonal of the object's bounding box.
-    fn bbox_diagonal(&self) -> f64;
-    /// Lengths below this are rounding: it sets the d_c grid of q1.
-    fn length_tolerance(&self) -> f64;
-    /// The position phase of one set that passed the orientation test: its force directions if it
-    /// passes; a set whose directions `gate` refuses goes no further (no LP).
-    fn position_gated(
-        &self,
-        solver: &mut PositionSolver,
-        set: &FaceSet,
-        gate: &mut dyn FnMut(&ForceDirections) -> bool,
-    ) -> Option<ForceDirections>;
-}
-
 /// The best sets with their exact qualities, best first.
 pub struct SearchOutcome {
     /// The top sets and their Q, best first.
@@ -105,294 +80,6 @@ pub struct SearchOutcome {
     pub counts: SearchCounts,
     /// Where the bound pass ran: "cpu", or "gpu (adapter)" when the GPU's filtered the sets first.
     pub backend: String,
-}
-
-/// The search was stopped (Ctrl-C or a time limit) before it finished.
-#[derive(Debug, thiserror::Error)]
-#[error("the search was interrupted")]
-pub struct Interrupted;
-
-impl From<Stopped> for Interrupted {
-    fn from(_: Stopped) -> Self {
-        Interrupted
-    }
-}
-
-/// Hulls (and verdicts) kept for the later searches, each about 80 bytes (200 for a verdict) with the
-/// map's overhead: a bound on the memory that trades it for recomputation on large objects.
-const HULL_CACHE: usize = 1 << 20;
-
-/// Candidates evaluated in parallel at a time: few at first, so a rising threshold skips work soon,
-/// then more while the floor stays put (each parallel step has a fixed cost).
-const EVAL_CHUNK: usize = 32;
-const EVAL_CHUNK_MAX: usize = 4096;
-
-/// The exact per-set work, shared by the four searches: hulls, and the validity of each set decided
-/// once (orientation δ test, force directions, position LP — what the exhaustive screen decides).
-struct Evaluator<'p, 'a> {
-    planner: &'p (dyn SearchInput + 'a),
-    /// Verdicts and hulls of the first three searches, up to [`HULL_CACHE`] of each: the last search
-    /// reuses them, and only reads, since nothing asks for its own again.
-    validity: RwLock<HashMap<FaceSet, Option<ForceDirections>>>,
-    hull_cache: RwLock<HashMap<FaceSet, (f64, crate::geom::Vec3)>>,
-    keep: AtomicBool,
-    length_tol: f64,
-    /// diagonal³ and diagonal⁴ of the object's bounding box, for the grown hulls' margins.
-    d3: f64,
-    d4: f64,
-    hulls: AtomicU64,
-    grown: AtomicU64,
-    tests: AtomicU64,
-    valid: AtomicU64,
-}
-
-impl Evaluator<'_, '_> {
-    fn new<'p, 'a>(planner: &'p (dyn SearchInput + 'a)) -> Evaluator<'p, 'a> {
-        Evaluator {
-            planner,
-            validity: RwLock::new(HashMap::new()),
-            hull_cache: RwLock::new(HashMap::new()),
-            keep: AtomicBool::new(true),
-            length_tol: planner.length_tolerance(),
-            d3: planner.bbox_diagonal().powi(3),
-            d4: planner.bbox_diagonal().powi(4),
-            hulls: AtomicU64::new(0),
-            grown: AtomicU64::new(0),
-            tests: AtomicU64::new(0),
-            valid: AtomicU64::new(0),
-        }
-    }
-
-    /// d_c of a hull centroid `g`, rounded as q1 rounds it.
-    fn dc(&self, g: &crate::geom::Vec3) -> f64 {
-        let shape = SetShape {
-            hull_volume: 0.0,
-            hull_centroid: *g,
-            inradius: 0.0,
-        };
-        centroid_distance(&shape, &self.planner.center_of_mass(), self.length_tol)
-    }
-
-    fn hull(&self, set: &FaceSet) -> (f64, crate::geom::Vec3) {
-        self.hulls.fetch_add(1, Ordering::Relaxed);
-        if let Some(h) = self.hull_cache.read().expect("hull cache").get(set) {
-            return *h;
-        }
-        let h = faces_hull(set.map(|i| &self.planner.faces()[i as usize].vertices[..]));
-        if self.keep.load(Ordering::Relaxed) {
-            let mut cache = self.hull_cache.write().expect("hull cache");
-            if cache.len() < HULL_CACHE {
-                cache.insert(*set, h);
-            }
-        }
-        h
-    }
-
-    fn valid(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
-        self.valid_gated(solver, set, |_| true)
-    }
-
-    /// [`Self::valid`], except that a set whose force directions `gate` refuses is not valid for the
-    /// caller and goes no further (no LP; not counted as a position test, never cached).
-    fn valid_gated(
-        &self,
-        solver: &mut PositionSolver,
-        set: &FaceSet,
-        gate: impl FnOnce(&ForceDirections) -> bool,
-    ) -> Option<ForceDirections> {
-        if let Some(v) = self.validity.read().expect("validity cache").get(set) {
-            return v.filter(gate);
-        }
-        let n = set.map(|i| self.planner.normals()[i as usize]);
-        if !passes_delta(&n, self.planner.friction()) {
-            self.tests.fetch_add(1, Ordering::Relaxed);
-            self.remember(set, None);
-            return None;
-        }
-        let mut refused = false;
-        let mut gate = Some(gate);
-        let v = self.planner.position_gated(solver, set, &mut |d| {
-            refused = !gate.take().expect("the position phase asks its gate once")(d);
-            !refused
-        });
-        if refused {
-            return None;
-        }
-        self.tests.fetch_add(1, Ordering::Relaxed);
-        if v.is_some() {
-            self.valid.fetch_add(1, Ordering::Relaxed);
-        }
-        self.remember(set, v);
-        v
-    }
-
-    fn remember(&self, set: &FaceSet, v: Option<ForceDirections>) {
-        if self.keep.load(Ordering::Relaxed) {
-            let mut cache = self.validity.write().expect("validity cache");
-            if cache.len() < HULL_CACHE {
-                cache.insert(*set, v);
-            }
-        }
-    }
-
-    /// V_c and the hull centroid of `set`, exactly as [`faces_hull`] gives them, from the hull of its
-    /// first three faces (kept in `w` for the next sets of the same triple: a sweep meets them one
-    /// after another), at a third of the cost of a fresh one. `None` where that hull is flat or the
-    /// fast insertion failed (then `faces_hull` takes all the points at once).
-    fn grown_hull(&self, w: &mut Sweeper, set: &FaceSet) -> Option<(f64, crate::geom::Vec3)> {
-        let faces = self.planner.faces();
-        self.grown.fetch_add(1, Ordering::Relaxed);
-        w.hulls
-            .grown(*set, set.map(|i| &faces[i as usize].vertices[..]))
-            .filter(|(v, _)| *v > 0.0)
-    }
-
-    /// At least the exact V_c of a set whose grown hull has volume `v`: rounding moves a volume by far
-    /// less than [`HULL_BOUND_WIDENING`] of it plus [`REL_MARGIN`]·diagonal³.
-    fn volume_at_most(&self, v: f64) -> f64 {
-        v * (1.0 + HULL_BOUND_WIDENING) + REL_MARGIN * self.d3
-    }
-
-    /// At most the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`: rounding
-    /// moves the centroid by far less than [`REL_MARGIN`]·diagonal⁴/V.
-    fn distance_at_least(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
-        ((g - self.planner.center_of_mass()).norm() - REL_MARGIN * self.d4 / v).max(0.0)
-    }
-
-    /// At least the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`.
-    fn distance_at_most(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
-        (g - self.planner.center_of_mass()).norm() + REL_MARGIN * self.d4 / v
-    }
-
-    fn counts(&self, counts: &mut SearchCounts) {
-        counts.hulls = self.hulls.load(Ordering::Relaxed);
-        counts.grown_hulls = self.grown.load(Ordering::Relaxed);
-        counts.position_tests = self.tests.load(Ordering::Relaxed);
-        counts.valid_seen = self.valid.load(Ordering::Relaxed);
-    }
-}
-
-/// Walks `stream` best first, evaluating candidates in parallel with `eval` (given the floor at the
-/// time) and handing results in order to `apply`, until the next bound is below `floor` (which
-/// `apply` may raise) or the stream is exhausted.
-fn scan<B: Bound, T: Send>(
-    stream: &mut Stream<'_, B>,
-    ctl: &Control<'_>,
-    stage: Stage,
-    floor: &Cell<f64>,
-    eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
-    apply: impl FnMut(&Entry, T),
-) -> Result<(), Stopped> {
-    scan_batches(stream, ctl, stage, floor, usize::MAX, eval, apply)
-}
-
-/// [`scan`] over at most `batches` of the stream's batches.
-fn scan_batches<B: Bound, T: Send>(
-    stream: &mut Stream<'_, B>,
-    ctl: &Control<'_>,
-    stage: Stage,
-    floor: &Cell<f64>,
-    batches: usize,
-    eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
-    mut apply: impl FnMut(&Entry, T),
-) -> Result<(), Stopped> {
-    let stop = ctl.stop;
-    let mut evaluated = 0u64;
-    for _ in 0..batches {
-        let batch = stream.next_batch(floor.get(), stop)?;
-        if batch.is_empty() {
-            return Ok(());
-        }
-        let mut size = EVAL_CHUNK;
-        let mut rest = &batch[..];
-        while !rest.is_empty() {
-            let (chunk, tail) = rest.split_at(size.min(rest.len()));
-            rest = tail;
-            if chunk[0].ub < floor.get() {
-                return Ok(());
-            }
-            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                return Err(Stopped);
-            }
-            if let Some(report) = ctl.progress {
-                report(&Status {
-                    stage,
-                    passes: stream.stats.passes,
-                    bounded: stream.stats.bounded,
-                    evaluated,
-                });
-            }
-            evaluated += chunk.len() as u64;
-            let f = floor.get();
-            let results: Vec<T> = chunk
-                .par_iter()
-                .map_init(PositionSolver::new, |s, e| eval(s, e, f))
-                .collect();
-            for (e, r) in chunk.iter().zip(results) {
-                if e.ub < floor.get() {
-                    return Ok(());
-                }
-                apply(e, r);
-            }
-            size = if floor.get() > f {
-                EVAL_CHUNK
-            } else {
-                (size * 2).min(EVAL_CHUNK_MAX)
-            };
-        }
-    }
-    Ok(())
-}
-
-/// Which of the four searches is running.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    /// 1: V_cmax, the largest hull volume of a valid set.
-    VolumeMax,
-    /// 2: d_cmax, the largest hull-centroid distance of a valid set.
-    DistanceMax,
-    /// 3: whether some valid set has d_c below d_cmax by more than the length tolerance.
-    DistanceSpread,
-    /// 4: the top N by Q.
-    TopSets,
-}
-
-impl Stage {
-    /// Label for a progress display.
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::VolumeMax => "V_cmax",
-            Stage::DistanceMax => "d_cmax",
-            Stage::DistanceSpread => "d_c spread",
-            Stage::TopSets => "top sets",
-        }
-    }
-}
-
-/// Where a search stands, for a progress display.
-#[derive(Clone, Copy, Debug)]
-pub struct Status {
-    /// The search running.
-    pub stage: Stage,
-    /// Passes over the set tree and sets bounded so far in this stage.
-    pub passes: u64,
-    /// Sets bounded so far in this stage.
-    pub bounded: u64,
-    /// Candidates evaluated (exact hull, then validity where it matters) so far in this stage.
-    pub evaluated: u64,
-}
-
-/// Outside control of a search: a stop flag, a progress callback and a device.
-#[derive(Clone, Copy, Default)]
-pub struct Control<'a> {
-    /// Set to `true` to stop the search (it then ends with `Interrupted`); `None`: never stopped.
-    pub stop: Option<&'a AtomicBool>,
-    /// Called with the search's status as it goes; `None`: no progress display.
-    pub progress: Option<&'a (dyn Fn(&Status) + Sync)>,
-    /// A device for the bound pass (`None`: the CPU bounds every set). If it cannot take the
-    /// object, stderr says so once and the CPU does.
-    #[cfg(feature = "gpu")]
-    pub gpu: Option<&'a std::sync::Arc<crate::screen::gpu::GpuContext>>,
 }
 
 /// First batch sizes: the volume and quality searches usually end within their first few dozen
@@ -749,14 +436,6 @@ impl TopSets {
     }
 }
 
-/// What the sets of one triple share in a walk of a sweep: its faces' hull, and the scratch space.
-#[derive(Default)]
-struct Sweeper {
-    solver: PositionSolver,
-    /// The current triple's hull.
-    hulls: TripleHulls,
-}
-
 /// Progress of a sweep (it reports between blocks of first faces).
 fn report_sweep(ctl: &Control<'_>, stage: Stage, stats: &StreamStats, ev: &Evaluator<'_, '_>) {
     if let Some(report) = ctl.progress {
@@ -853,7 +532,9 @@ mod tests {
     use super::filter::Bound;
     use super::*;
     use crate::plan::{Object, PlanOptions, Planner};
+    use crate::quality::faces_hull;
     use crate::screen::cpu::CpuScreen;
+    use std::collections::HashMap;
     use std::path::Path;
 
     fn object(name: &str) -> Object {
