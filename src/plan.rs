@@ -3,28 +3,34 @@
 
 use crate::combin::set_count;
 use crate::contacts::{classify_lines, grasps_for_set};
-use crate::core::tolerance::{
-    CONTACT_SURFACE_TOLERANCE, POLYGON_AREA_ZERO, REL_MARGIN, REL_ZERO, ROUNDOFF_SNAP, UNDERFLOW,
-};
+use crate::core::tolerance::{CONTACT_SURFACE_TOLERANCE, REL_MARGIN, ROUNDOFF_SNAP};
 use crate::core::{BadFriction, ConeFrame, ContactRule, FaceSet, Friction, GraspType, Optimize, WrenchFrame};
-use crate::faces::{extract_faces, Face, FaceError, FaceOptions};
+use crate::faces::{Face, FaceError};
 use crate::geom::{from_array, to_array, Vec3};
-use crate::mesh::{load_mesh, MassProperties, MeshError, TriMesh};
+use crate::mesh::MeshError;
 use crate::metrics::{grasp_metrics, ContactPoint, MetricKey};
 use crate::optimize::{optimize_contacts, OptimizedContacts, SearchOptions};
 use crate::orientation::{force_directions, ForceDirections};
-use crate::position::{PositionMode, PositionSolver, SetGeometry};
+use crate::position::{PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape, TripleHulls};
 pub use crate::quality::{quality_key, ValidSet};
+
+mod object;
+mod options;
+mod polygon;
+
 use crate::report::{
-    ContactJson, Counts, FaceJson, FaceSetJson, GraspJson, MetricsJson, OptimumReport, OptimumSet, PlanReport, Timings,
+    ContactJson, Counts, FaceSetJson, GraspJson, MetricsJson, OptimumReport, OptimumSet, PlanReport, Timings,
     OPTIMUM_CONVENTIONS, OPTIMUM_SCHEMA, PLAN_SCHEMA,
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
+pub use object::Object;
+pub use options::{PlanOptions, SearchMode, AUTO_EXHAUSTIVE_SETS};
+use polygon::polygon_centroid;
+pub use polygon::shrink_polygon;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
-use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -61,174 +67,6 @@ pub enum PlanError {
     /// `finger_radius` is negative or not finite.
     #[error("--finger-radius must be a finite number >= 0, got {0}")]
     BadFingerRadius(f64),
-}
-
-/// A loaded object: its mesh, planar convex faces and mass properties.
-#[derive(Clone, Debug)]
-pub struct Object {
-    /// Display name: the mesh file's name, or what the caller passed to `from_mesh`.
-    pub name: String,
-    /// The validated triangle mesh.
-    pub mesh: TriMesh,
-    /// The planar convex faces, `id` equal to their index (of a union of convex pieces, only those on
-    /// its convex hull).
-    pub faces: Vec<Face>,
-    /// Volume, centre of mass and size of the mesh.
-    pub mass: MassProperties,
-    /// Faces of a union of convex pieces that are not on the object's convex hull (inside another piece
-    /// or in a concavity): left out of `faces`, since only hull faces are known to be on the surface.
-    pub inner_faces: usize,
-    /// Wall time of reading and validating the mesh file, in milliseconds (0 for `from_mesh`).
-    pub load_ms: f64,
-    /// Wall time of splitting the mesh into faces, in milliseconds.
-    pub faces_ms: f64,
-}
-
-impl Object {
-    /// Loads, validates and splits a mesh file into faces.
-    pub fn load(path: &Path) -> Result<Object, PlanError> {
-        let t = Instant::now();
-        let mesh = load_mesh(path)?;
-        let load_ms = ms(t);
-        let name = path
-            .file_name()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let mut obj = Object::from_mesh(name, mesh)?;
-        obj.load_ms = load_ms;
-        Ok(obj)
-    }
-
-    /// Splits an already validated mesh into faces.
-    pub fn from_mesh(name: String, mesh: TriMesh) -> Result<Object, PlanError> {
-        let t = Instant::now();
-        let options = FaceOptions::default();
-        let mut faces = extract_faces(&mesh, &options)?;
-        let mass = mesh.mass_properties();
-        let all = faces.len();
-        if mesh.pieces() > 1 {
-            let tol = options.distance_tolerance * mass.bbox_diagonal;
-            faces.retain(|f| mesh.supported_by(&f.normal, f.offset, tol));
-            for (id, f) in faces.iter_mut().enumerate() {
-                f.id = id;
-            }
-        }
-        let faces_ms = ms(t);
-        Ok(Object {
-            name,
-            mesh,
-            inner_faces: all - faces.len(),
-            faces,
-            mass,
-            load_ms: 0.0,
-            faces_ms,
-        })
-    }
-
-    /// The faces as they are written in the report.
-    pub fn face_json(&self) -> Vec<FaceJson> {
-        self.faces
-            .iter()
-            .map(|f| FaceJson {
-                id: f.id,
-                normal: to_array(&f.normal),
-                vertices: f.vertices.iter().map(to_array).collect(),
-            })
-            .collect()
-    }
-}
-
-/// Options of `plan` and `screen` (docs/method.md §4 flags).
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlanOptions {
-    /// Coulomb friction at every contact.
-    pub friction: Friction,
-    /// User-given centre of mass; the volume centroid otherwise.
-    pub center_of_mass: Option<Vec3>,
-    /// Each face is shrunk about its centroid by this fraction before contacts are placed on it, so
-    /// contacts stay strictly inside their faces (scale-free, never empties a face).
-    pub inset: f64,
-    /// Face sets listed in the report, best first.
-    pub top: usize,
-    /// How the position phase tests a set (exact LP or the paper's test).
-    pub position: PositionMode,
-    /// How contacts are placed on the best set.
-    pub contacts: ContactRule,
-    /// How the best sets are found.
-    pub search: SearchMode,
-    /// Fingertip radius (object units): a face takes part only if its polygon shrunk inwards by it is
-    /// non-empty, and contacts lie in that shrunk polygon (then `inset` applies inside it). 0 = the
-    /// paper's point fingers.
-    pub finger_radius: f64,
-    /// What the optimised grasp (`ContactRule::Optimized`) maximises.
-    pub optimize: Optimize,
-    /// Order the grasps by this metric, largest first (those without a value last); `None`: the
-    /// optimised grasp first, then the paper-rule grasps by class.
-    pub rank_by: Option<MetricKey>,
-    /// How the linearised cones of the metrics are turned about the normals (fixed to the faces, so the
-    /// plan moves with the object; or world axes, to compare with tools that use them).
-    pub cone_frame: ConeFrame,
-}
-
-/// How `plan` finds its best face sets; all give the same sets and values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum SearchMode {
-    /// Exhaustive up to 55 000 sets (`AUTO_EXHAUSTIVE_SETS`, 35 faces; it keeps Table 1's counts there,
-    /// and its memory is bounded by the set count), best-first beyond.
-    #[default]
-    Auto,
-    /// Exact best-first search with admissible bounds (the `search` module): memory bounded whatever
-    /// the object.
-    BestFirst,
-    /// Screens and keeps every valid set, then ranks them (the reference; Table 1's counts).
-    Exhaustive,
-}
-
-impl SearchMode {
-    /// The name used on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            SearchMode::Auto => "auto",
-            SearchMode::BestFirst => "best-first",
-            SearchMode::Exhaustive => "exhaustive",
-        }
-    }
-
-    /// The mode that runs on an object of `faces` faces (`Auto` resolved).
-    pub fn resolve(self, faces: usize) -> SearchMode {
-        match self {
-            SearchMode::Auto if set_count(faces) <= AUTO_EXHAUSTIVE_SETS => SearchMode::Exhaustive,
-            SearchMode::Auto => SearchMode::BestFirst,
-            m => m,
-        }
-    }
-}
-
-/// `--search auto` screens exhaustively up to this many sets (35 faces, so Table 1's objects keep
-/// their counts): there the two are about as fast (pybullet objects of 33–35 faces: best-first
-/// 0.76–1.12× the exhaustive time; truncated_icosahedron 1.1×), and from 36 faces on the best-first
-/// search is faster (23 pybullet objects of 36–59 faces: 0.41–1.03×, one at 1.84×; median 0.72×
-/// over the 18 of 36–44 faces; `plan --contacts paper`, best of two runs, 2 cores).
-pub const AUTO_EXHAUSTIVE_SETS: u64 = 55_000;
-
-impl SearchMode {}
-
-impl Default for PlanOptions {
-    fn default() -> Self {
-        PlanOptions {
-            friction: Friction::new(0.36).expect("a valid μ"),
-            center_of_mass: None,
-            inset: 0.05,
-            top: 10,
-            position: PositionMode::Exact,
-            contacts: ContactRule::Optimized,
-            search: SearchMode::Auto,
-            finger_radius: 0.0,
-            cone_frame: ConeFrame::Face,
-            optimize: Optimize::Epsilon,
-            rank_by: None,
-        }
-    }
 }
 
 /// The outcome of the screening phases.
@@ -945,77 +783,6 @@ pub fn rank(valid: &[ValidSet], com: &Vec3, length_tol: f64, top: usize) -> Vec<
     };
     crate::core::select::keep_first(&mut order, top, best_first);
     order.into_iter().map(|(_, i, q)| (i, q)).collect()
-}
-
-/// A convex polygon (counter-clockwise seen from outside, `normal` pointing inwards) shrunk inwards by
-/// `r`: the intersection of its edges' half-planes moved in by `r` (empty when it vanishes). The
-/// result keeps the orientation; near-duplicate vertices are merged.
-pub fn shrink_polygon(polygon: &[Vec3], normal: &Vec3, r: f64) -> Vec<Vec3> {
-    let n = polygon.len();
-    let centre = polygon.iter().sum::<Vec3>() / n as f64;
-    let scale = polygon.iter().map(|v| (v - centre).norm()).fold(0.0, f64::max);
-    let mut out: Vec<Vec3> = polygon.to_vec();
-    for e in 0..n {
-        let (a, b) = (polygon[e], polygon[(e + 1) % n]);
-        let Some(mut m) = normal.cross(&(b - a)).try_normalize(UNDERFLOW) else {
-            continue;
-        };
-        if m.dot(&(centre - a)) < 0.0 {
-            m = -m;
-        }
-        // keep m·(x − a) ≥ r (Sutherland–Hodgman against one line)
-        let side = |x: &Vec3| m.dot(&(x - a)) - r;
-        let mut next = Vec::with_capacity(out.len() + 1);
-        for k in 0..out.len() {
-            let (p, q) = (out[k], out[(k + 1) % out.len()]);
-            let (sp, sq) = (side(&p), side(&q));
-            if sp >= 0.0 {
-                next.push(p);
-            }
-            if (sp >= 0.0) != (sq >= 0.0) {
-                next.push(p + (q - p) * (sp / (sp - sq)));
-            }
-        }
-        next.dedup_by(|x, y| (*x - *y).norm() <= REL_ZERO * scale);
-        if next.len() > 1 && (next[0] - next[next.len() - 1]).norm() <= REL_ZERO * scale {
-            next.pop();
-        }
-        out = next;
-        if out.len() < 3 {
-            return Vec::new();
-        }
-    }
-    if polygon_area(&out, normal) <= POLYGON_AREA_ZERO * scale * scale {
-        return Vec::new();
-    }
-    out
-}
-
-/// Area of a planar polygon with normal `normal`.
-fn polygon_area(p: &[Vec3], normal: &Vec3) -> f64 {
-    let mut twice = Vec3::zeros();
-    for k in 0..p.len() {
-        twice += p[k].cross(&p[(k + 1) % p.len()]);
-    }
-    (twice.dot(normal) / 2.0).abs()
-}
-
-/// Area centroid of a convex planar polygon (the vertex mean if it has no area).
-fn polygon_centroid(p: &[Vec3]) -> Vec3 {
-    if p.is_empty() {
-        return Vec3::zeros();
-    }
-    let (mut area, mut moment) = (0.0, Vec3::zeros());
-    for k in 1..p.len().saturating_sub(1) {
-        let a = (p[k] - p[0]).cross(&(p[k + 1] - p[0])).norm() / 2.0;
-        area += a;
-        moment += (p[0] + p[k] + p[k + 1]) / 3.0 * a;
-    }
-    if area > 0.0 {
-        moment / area
-    } else {
-        p.iter().sum::<Vec3>() / p.len() as f64
-    }
 }
 
 fn ms(t: Instant) -> f64 {
