@@ -5,7 +5,7 @@
 //! spared the CPU's bounds (`counts.search.pruned_by_gpu`).
 
 use super::bounds::{Prep, Q3_MAX};
-use super::stream::{FilterMode, SetFilter};
+use super::filter::{FilterMode, SetFilter};
 use crate::core::{FaceSet, Friction};
 use crate::geom::Vec3;
 use crate::screen::gpu::{GpuConfig, GpuContext, RankKernel};
@@ -184,6 +184,7 @@ impl SetFilter for GpuFilter {
 #[cfg(test)]
 mod tests {
     use super::super::bounds::set_bound;
+    use super::super::SearchInput;
     use super::*;
     use crate::orientation::passes_delta;
     use crate::plan::{Object, PlanOptions, Planner};

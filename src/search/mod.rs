@@ -16,54 +16,29 @@
 
 pub(crate) mod bounds;
 mod clusters;
+mod control;
+mod evaluator;
+mod filter;
+mod input;
 #[cfg(feature = "gpu")]
 mod gpu;
 pub(crate) mod stream;
 
-use crate::core::tolerance::{HULL_BOUND_WIDENING, QUALITY_GRID, REL_MARGIN};
+use crate::core::tolerance::QUALITY_GRID;
 use crate::core::FaceSet;
-use crate::orientation::{passes_delta, ForceDirections};
-use crate::plan::{Planner, ValidSet};
+pub use crate::core::SearchCounts;
 use crate::position::PositionSolver;
-use crate::quality::{centroid_distance, faces_hull, inradius, Normalizers, Quality, SetShape, TripleHulls, R_E_MAX};
+use crate::quality::ValidSet;
+use crate::quality::{inradius, Normalizers, Quality, SetShape, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use filter::Bound;
 use std::cell::Cell;
-use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::RwLock;
-use stream::{Bound, Entry, Stopped, Stream, StreamStats};
+use std::sync::atomic::Ordering;
+use stream::{Stopped, Stream, StreamStats};
 
-/// What the search did, for the report's `counts.search` (sums over the four searches).
-#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
-pub struct SearchCounts {
-    /// Sets left out with their face pair's bound, their triple's, or their own.
-    pub pruned_by_pair: u64,
-    /// Sets left out with their face triple's bound.
-    pub pruned_by_triple: u64,
-    /// Sets left out with their own bound.
-    pub pruned_by_set: u64,
-    /// Sets the f32 orientation certificate rejected (they fail the orientation test for sure).
-    pub pruned_by_orientation: u64,
-    /// Sets the GPU's bound pass left out (f32 bounds below the floor, or certain orientation
-    /// failures): the CPU never bounded them, so they are in no other count.
-    #[serde(default)]
-    pub pruned_by_gpu: u64,
-    /// Sets whose own bound was computed.
-    pub bounded: u64,
-    /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
-    pub hulls: u64,
-    /// Hulls grown from the hull of a set's first three faces (shared by the sets of that triple):
-    /// the last search's filter before the exact hull.
-    pub grown_hulls: u64,
-    /// Sets whose orientation test, force directions and position LP ran (each set at most once).
-    pub position_tests: u64,
-    /// Valid sets among the position tests.
-    pub valid_seen: u64,
-    /// Passes over the set tree.
-    pub passes: u64,
-}
+pub use control::{Control, Interrupted, Stage, Status};
+use evaluator::{scan, scan_batches, Evaluator, Sweeper};
+pub use input::SearchInput;
 
 impl SearchCounts {
     fn add_stream(&mut self, s: &StreamStats) {
@@ -107,293 +82,6 @@ pub struct SearchOutcome {
     pub backend: String,
 }
 
-/// The search was stopped (Ctrl-C or a time limit) before it finished.
-#[derive(Debug, thiserror::Error)]
-#[error("the search was interrupted")]
-pub struct Interrupted;
-
-impl From<Stopped> for Interrupted {
-    fn from(_: Stopped) -> Self {
-        Interrupted
-    }
-}
-
-/// Hulls (and verdicts) kept for the later searches, each about 80 bytes (200 for a verdict) with the
-/// map's overhead: a bound on the memory that trades it for recomputation on large objects.
-const HULL_CACHE: usize = 1 << 20;
-
-/// Candidates evaluated in parallel at a time: few at first, so a rising threshold skips work soon,
-/// then more while the floor stays put (each parallel step has a fixed cost).
-const EVAL_CHUNK: usize = 32;
-const EVAL_CHUNK_MAX: usize = 4096;
-
-/// The exact per-set work, shared by the four searches: hulls, and the validity of each set decided
-/// once (orientation δ test, force directions, position LP — what the exhaustive screen decides).
-struct Evaluator<'p, 'a> {
-    planner: &'p Planner<'a>,
-    /// Verdicts and hulls of the first three searches, up to [`HULL_CACHE`] of each: the last search
-    /// reuses them, and only reads, since nothing asks for its own again.
-    validity: RwLock<HashMap<FaceSet, Option<ForceDirections>>>,
-    hull_cache: RwLock<HashMap<FaceSet, (f64, crate::geom::Vec3)>>,
-    keep: AtomicBool,
-    length_tol: f64,
-    /// diagonal³ and diagonal⁴ of the object's bounding box, for the grown hulls' margins.
-    d3: f64,
-    d4: f64,
-    hulls: AtomicU64,
-    grown: AtomicU64,
-    tests: AtomicU64,
-    valid: AtomicU64,
-}
-
-impl Evaluator<'_, '_> {
-    fn new<'p, 'a>(planner: &'p Planner<'a>) -> Evaluator<'p, 'a> {
-        Evaluator {
-            planner,
-            validity: RwLock::new(HashMap::new()),
-            hull_cache: RwLock::new(HashMap::new()),
-            keep: AtomicBool::new(true),
-            length_tol: planner.length_tolerance(),
-            d3: planner.object.mass.bbox_diagonal.powi(3),
-            d4: planner.object.mass.bbox_diagonal.powi(4),
-            hulls: AtomicU64::new(0),
-            grown: AtomicU64::new(0),
-            tests: AtomicU64::new(0),
-            valid: AtomicU64::new(0),
-        }
-    }
-
-    /// d_c of a hull centroid `g`, rounded as q1 rounds it.
-    fn dc(&self, g: &crate::geom::Vec3) -> f64 {
-        let shape = SetShape {
-            hull_volume: 0.0,
-            hull_centroid: *g,
-            inradius: 0.0,
-        };
-        centroid_distance(&shape, &self.planner.frame.center_of_mass, self.length_tol)
-    }
-
-    fn hull(&self, set: &FaceSet) -> (f64, crate::geom::Vec3) {
-        self.hulls.fetch_add(1, Ordering::Relaxed);
-        if let Some(h) = self.hull_cache.read().expect("hull cache").get(set) {
-            return *h;
-        }
-        let h = faces_hull(set.map(|i| &self.planner.object.faces[i as usize].vertices[..]));
-        if self.keep.load(Ordering::Relaxed) {
-            let mut cache = self.hull_cache.write().expect("hull cache");
-            if cache.len() < HULL_CACHE {
-                cache.insert(*set, h);
-            }
-        }
-        h
-    }
-
-    fn valid(&self, solver: &mut PositionSolver, set: &FaceSet) -> Option<ForceDirections> {
-        self.valid_gated(solver, set, |_| true)
-    }
-
-    /// [`Self::valid`], except that a set whose force directions `gate` refuses is not valid for the
-    /// caller and goes no further (no LP; not counted as a position test, never cached).
-    fn valid_gated(
-        &self,
-        solver: &mut PositionSolver,
-        set: &FaceSet,
-        gate: impl FnOnce(&ForceDirections) -> bool,
-    ) -> Option<ForceDirections> {
-        if let Some(v) = self.validity.read().expect("validity cache").get(set) {
-            return v.filter(gate);
-        }
-        let n = set.map(|i| self.planner.normals()[i as usize]);
-        if !passes_delta(&n, &self.planner.friction) {
-            self.tests.fetch_add(1, Ordering::Relaxed);
-            self.remember(set, None);
-            return None;
-        }
-        let mut refused = false;
-        let v = self.planner.position_gated(solver, set, |d| {
-            refused = !gate(d);
-            !refused
-        });
-        if refused {
-            return None;
-        }
-        self.tests.fetch_add(1, Ordering::Relaxed);
-        if v.is_some() {
-            self.valid.fetch_add(1, Ordering::Relaxed);
-        }
-        self.remember(set, v);
-        v
-    }
-
-    fn remember(&self, set: &FaceSet, v: Option<ForceDirections>) {
-        if self.keep.load(Ordering::Relaxed) {
-            let mut cache = self.validity.write().expect("validity cache");
-            if cache.len() < HULL_CACHE {
-                cache.insert(*set, v);
-            }
-        }
-    }
-
-    /// V_c and the hull centroid of `set`, exactly as [`faces_hull`] gives them, from the hull of its
-    /// first three faces (kept in `w` for the next sets of the same triple: a sweep meets them one
-    /// after another), at a third of the cost of a fresh one. `None` where that hull is flat or the
-    /// fast insertion failed (then `faces_hull` takes all the points at once).
-    fn grown_hull(&self, w: &mut Sweeper, set: &FaceSet) -> Option<(f64, crate::geom::Vec3)> {
-        let faces = &self.planner.object.faces;
-        self.grown.fetch_add(1, Ordering::Relaxed);
-        w.hulls
-            .grown(*set, set.map(|i| &faces[i as usize].vertices[..]))
-            .filter(|(v, _)| *v > 0.0)
-    }
-
-    /// At least the exact V_c of a set whose grown hull has volume `v`: rounding moves a volume by far
-    /// less than [`HULL_BOUND_WIDENING`] of it plus [`REL_MARGIN`]·diagonal³.
-    fn volume_at_most(&self, v: f64) -> f64 {
-        v * (1.0 + HULL_BOUND_WIDENING) + REL_MARGIN * self.d3
-    }
-
-    /// At most the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`: rounding
-    /// moves the centroid by far less than [`REL_MARGIN`]·diagonal⁴/V.
-    fn distance_at_least(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
-        ((g - self.planner.frame.center_of_mass).norm() - REL_MARGIN * self.d4 / v).max(0.0)
-    }
-
-    /// At least the exact d_c of a set whose grown hull has volume `v` > 0 and centroid `g`.
-    fn distance_at_most(&self, v: f64, g: &crate::geom::Vec3) -> f64 {
-        (g - self.planner.frame.center_of_mass).norm() + REL_MARGIN * self.d4 / v
-    }
-
-    fn counts(&self, counts: &mut SearchCounts) {
-        counts.hulls = self.hulls.load(Ordering::Relaxed);
-        counts.grown_hulls = self.grown.load(Ordering::Relaxed);
-        counts.position_tests = self.tests.load(Ordering::Relaxed);
-        counts.valid_seen = self.valid.load(Ordering::Relaxed);
-    }
-}
-
-/// Walks `stream` best first, evaluating candidates in parallel with `eval` (given the floor at the
-/// time) and handing results in order to `apply`, until the next bound is below `floor` (which
-/// `apply` may raise) or the stream is exhausted.
-fn scan<B: Bound, T: Send>(
-    stream: &mut Stream<'_, B>,
-    ctl: &Control<'_>,
-    stage: Stage,
-    floor: &Cell<f64>,
-    eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
-    apply: impl FnMut(&Entry, T),
-) -> Result<(), Stopped> {
-    scan_batches(stream, ctl, stage, floor, usize::MAX, eval, apply)
-}
-
-/// [`scan`] over at most `batches` of the stream's batches.
-fn scan_batches<B: Bound, T: Send>(
-    stream: &mut Stream<'_, B>,
-    ctl: &Control<'_>,
-    stage: Stage,
-    floor: &Cell<f64>,
-    batches: usize,
-    eval: impl Fn(&mut PositionSolver, &Entry, f64) -> T + Sync,
-    mut apply: impl FnMut(&Entry, T),
-) -> Result<(), Stopped> {
-    let stop = ctl.stop;
-    let mut evaluated = 0u64;
-    for _ in 0..batches {
-        let batch = stream.next_batch(floor.get(), stop)?;
-        if batch.is_empty() {
-            return Ok(());
-        }
-        let mut size = EVAL_CHUNK;
-        let mut rest = &batch[..];
-        while !rest.is_empty() {
-            let (chunk, tail) = rest.split_at(size.min(rest.len()));
-            rest = tail;
-            if chunk[0].ub < floor.get() {
-                return Ok(());
-            }
-            if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                return Err(Stopped);
-            }
-            if let Some(report) = ctl.progress {
-                report(&Status {
-                    stage,
-                    passes: stream.stats.passes,
-                    bounded: stream.stats.bounded,
-                    evaluated,
-                });
-            }
-            evaluated += chunk.len() as u64;
-            let f = floor.get();
-            let results: Vec<T> = chunk
-                .par_iter()
-                .map_init(PositionSolver::new, |s, e| eval(s, e, f))
-                .collect();
-            for (e, r) in chunk.iter().zip(results) {
-                if e.ub < floor.get() {
-                    return Ok(());
-                }
-                apply(e, r);
-            }
-            size = if floor.get() > f {
-                EVAL_CHUNK
-            } else {
-                (size * 2).min(EVAL_CHUNK_MAX)
-            };
-        }
-    }
-    Ok(())
-}
-
-/// Which of the four searches is running.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    /// 1: V_cmax, the largest hull volume of a valid set.
-    VolumeMax,
-    /// 2: d_cmax, the largest hull-centroid distance of a valid set.
-    DistanceMax,
-    /// 3: whether some valid set has d_c below d_cmax by more than the length tolerance.
-    DistanceSpread,
-    /// 4: the top N by Q.
-    TopSets,
-}
-
-impl Stage {
-    /// Label for a progress display.
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::VolumeMax => "V_cmax",
-            Stage::DistanceMax => "d_cmax",
-            Stage::DistanceSpread => "d_c spread",
-            Stage::TopSets => "top sets",
-        }
-    }
-}
-
-/// Where a search stands, for a progress display.
-#[derive(Clone, Copy, Debug)]
-pub struct Status {
-    /// The search running.
-    pub stage: Stage,
-    /// Passes over the set tree and sets bounded so far in this stage.
-    pub passes: u64,
-    /// Sets bounded so far in this stage.
-    pub bounded: u64,
-    /// Candidates evaluated (exact hull, then validity where it matters) so far in this stage.
-    pub evaluated: u64,
-}
-
-/// Outside control of a search: a stop flag, a progress callback and a device.
-#[derive(Clone, Copy, Default)]
-pub struct Control<'a> {
-    /// Set to `true` to stop the search (it then ends with `Interrupted`); `None`: never stopped.
-    pub stop: Option<&'a AtomicBool>,
-    /// Called with the search's status as it goes; `None`: no progress display.
-    pub progress: Option<&'a (dyn Fn(&Status) + Sync)>,
-    /// A device for the bound pass (`None`: the CPU bounds every set). If it cannot take the
-    /// object, stderr says so once and the CPU does.
-    #[cfg(feature = "gpu")]
-    pub gpu: Option<&'a std::sync::Arc<crate::screen::gpu::GpuContext>>,
-}
-
 /// First batch sizes: the volume and quality searches usually end within their first few dozen
 /// candidates. The distance searches have no pruning above the set level, so each pass walks every
 /// set: d_cmax takes one batch, whose sets are the likeliest to raise its floor (a sweep from the
@@ -405,19 +93,18 @@ const K_DISTANCE: usize = 1 << 16;
 const K_QUALITY: usize = 1024;
 
 /// Per-face bound data of `planner`'s object, with the GPU's bound pass when `ctl` has a device.
-fn prep_of(planner: &Planner<'_>, ctl: &Control<'_>) -> Prep {
-    let object = planner.object;
+fn prep_of(planner: &dyn SearchInput, ctl: &Control<'_>) -> Prep {
     #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
     let mut prep = Prep::new(
-        &object.faces,
+        planner.faces(),
         planner.normals(),
-        planner.friction.sin_alpha,
-        planner.frame.center_of_mass,
-        object.mass.bbox_diagonal,
+        planner.friction().sin_alpha,
+        planner.center_of_mass(),
+        planner.bbox_diagonal(),
     );
     #[cfg(feature = "gpu")]
     if let Some(ctx) = ctl.gpu {
-        match gpu::GpuFilter::new(ctx, &prep, planner.normals(), &planner.friction) {
+        match gpu::GpuFilter::new(ctx, &prep, planner.normals(), planner.friction()) {
             Ok(filter) => prep.filter = Some(Box::new(filter)),
             Err(e) => eprintln!("warning: the GPU cannot take the bound pass ({e}); the CPU bounds every set"),
         }
@@ -603,7 +290,7 @@ fn exact_quality(
         hull_centroid: g,
         inradius: inradius(&d.forces),
     };
-    let q = norm.quality(&shape, &ev.planner.frame.center_of_mass);
+    let q = norm.quality(&shape, &ev.planner.center_of_mass());
     Some((
         ValidSet {
             faces: *set,
@@ -615,7 +302,7 @@ fn exact_quality(
 }
 
 /// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
-pub fn best_sets(planner: &Planner<'_>, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
+pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
     best_sets_warmed(planner, top, ctl, WARM_UP)
 }
 
@@ -637,7 +324,7 @@ const WARM_UP: WarmUp = WarmUp {
 
 /// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweeps do the work).
 fn best_sets_warmed(
-    planner: &Planner<'_>,
+    planner: &dyn SearchInput,
     top: usize,
     ctl: &Control<'_>,
     warm_up: WarmUp,
@@ -647,7 +334,7 @@ fn best_sets_warmed(
 
 /// [`best_sets_warmed`] with the bound data (and filter) `prep` of `planner`'s object.
 fn best_sets_on(
-    planner: &Planner<'_>,
+    planner: &dyn SearchInput,
     prep: &Prep,
     top: usize,
     ctl: &Control<'_>,
@@ -737,7 +424,7 @@ impl TopSets {
 
     /// Adds a valid set; once `top` are known, the floor below which a bound cannot reach the N-th key.
     fn insert(&mut self, v: ValidSet, q: Quality) -> Option<f64> {
-        let key = crate::plan::quality_key(q.q);
+        let key = crate::quality::quality_key(q.q);
         let pos = self
             .best
             .partition_point(|(k, b, _)| ranks_before((*k, &b.faces), (key, &v.faces)));
@@ -747,14 +434,6 @@ impl TopSets {
         }
         (self.top > 0 && self.best.len() == self.top).then(|| self.best[self.top - 1].2.q - QUALITY_GRID)
     }
-}
-
-/// What the sets of one triple share in a walk of a sweep: its faces' hull, and the scratch space.
-#[derive(Default)]
-struct Sweeper {
-    solver: PositionSolver,
-    /// The current triple's hull.
-    hulls: TripleHulls,
 }
 
 /// Progress of a sweep (it reports between blocks of first faces).
@@ -804,7 +483,7 @@ pub struct SetRank {
 /// The rank and quality of `set` (face ids ascending) among all valid sets, `None` when it is not
 /// valid: its Q exactly, then the valid sets ranking before it, counted by a search over the sets
 /// whose bound reaches its Q (never the full position phase on every set).
-pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
+pub fn rank_of(planner: &dyn SearchInput, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
     let prep = prep_of(planner, ctl);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
@@ -816,7 +495,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
     let Some((_, q)) = exact_quality(&ev, &quality, &mut PositionSolver::new(), set, f64::NEG_INFINITY, None) else {
         return Ok(None);
     };
-    let key = crate::plan::quality_key(q.q);
+    let key = crate::quality::quality_key(q.q);
     // a set below this floor has a lower key; the floor is known, so one sweep does it all
     let floor = q.q - QUALITY_GRID;
     let mut before = 0u64;
@@ -827,7 +506,7 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
         || (Sweeper::default(), 0u64),
         |(w, n), e, f| {
             let found = swept_quality(&ev, &quality, w, &e.set, f);
-            if found.is_some_and(|(_, q)| ranks_before((crate::plan::quality_key(q.q), &e.set), (key, set))) {
+            if found.is_some_and(|(_, q)| ranks_before((crate::quality::quality_key(q.q), &e.set), (key, set))) {
                 *n += 1;
             }
             f64::NEG_INFINITY
@@ -850,10 +529,12 @@ pub fn rank_of(planner: &Planner<'_>, set: &FaceSet, ctl: &Control<'_>) -> Resul
 #[cfg(test)]
 mod tests {
     use super::bounds::{DistanceBound, NearBound, QualityBound, VolumeBound};
-    use super::stream::Bound;
+    use super::filter::Bound;
     use super::*;
-    use crate::plan::{Object, PlanOptions};
+    use crate::plan::{Object, PlanOptions, Planner};
+    use crate::quality::faces_hull;
     use crate::screen::cpu::CpuScreen;
+    use std::collections::HashMap;
     use std::path::Path;
 
     fn object(name: &str) -> Object {
@@ -1032,14 +713,14 @@ mod tests {
         requests: std::sync::atomic::AtomicUsize,
     }
 
-    impl stream::SetFilter for ExactFilter {
+    impl filter::SetFilter for ExactFilter {
         fn name(&self) -> String {
             "cpu (exact filter)".to_string()
         }
 
         fn survivors(
             &self,
-            mode: &stream::FilterMode,
+            mode: &filter::FilterMode,
             floor: f64,
             ranks: std::ops::Range<u64>,
         ) -> Option<Vec<FaceSet>> {
