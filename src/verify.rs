@@ -185,6 +185,18 @@ mod tests {
     use super::*;
     use crate::geom::tangent_basis;
 
+    /// `verify_grasp` with the cones turned by world axes, about the origin.
+    fn verify(points: &[Vec3; 4], normals: &[Vec3; 4], forces: &[Vec3; 4], fr: &Friction) -> Verification {
+        verify_grasp(
+            points,
+            normals,
+            &normals.map(|n| tangent_basis(&n).0),
+            forces,
+            fr,
+            &frame(),
+        )
+    }
+
     fn frame() -> WrenchFrame {
         WrenchFrame {
             center_of_mass: Vec3::zeros(),
@@ -210,14 +222,7 @@ mod tests {
             Vec3::new(0., -1., -t),
         ]
         .map(|v| v.normalize());
-        let v = verify_grasp(
-            &points,
-            &normals,
-            &normals.map(|n| tangent_basis(&n).0),
-            &forces,
-            &fr,
-            &frame(),
-        );
+        let v = verify(&points, &normals, &forces, &fr);
         assert!(v.equilibrium_residual < 1e-15);
         assert!(v.force_closure);
         assert_eq!(v.certificate, Certificate::Witness);
@@ -243,14 +248,7 @@ mod tests {
             Vec3::new(0., -1., -t),
         ]
         .map(|v| v.normalize());
-        let v = verify_grasp(
-            &points,
-            &normals,
-            &normals.map(|n| tangent_basis(&n).0),
-            &forces,
-            &fr,
-            &frame(),
-        );
+        let v = verify(&points, &normals, &forces, &fr);
         assert!(v.equilibrium_residual > 1e-3);
         assert!(v.force_closure);
         assert_eq!(v.certificate, Certificate::InscribedPyramid);
@@ -268,14 +266,7 @@ mod tests {
             Vec3::new(1., 0., 0.),
         ];
         let forces = normals;
-        let v = verify_grasp(
-            &points,
-            &normals,
-            &normals.map(|n| tangent_basis(&n).0),
-            &forces,
-            &fr,
-            &frame(),
-        );
+        let v = verify(&points, &normals, &forces, &fr);
         assert!(!v.force_closure);
         assert_eq!(v.certificate, Certificate::None);
     }
