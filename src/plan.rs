@@ -585,10 +585,24 @@ impl<'a> Planner<'a> {
     /// `None` when the search finds no force-closure contacts.
     pub fn optimized_grasp(&self, v: &ValidSet, face_set_rank: usize, paper: &[GraspJson]) -> Option<GraspJson> {
         let best = self.optimized_contacts(v, paper)?;
-        let mut g = [self.optimized_json(v, face_set_rank, &best)];
+        Some(self.scored(self.optimized_json(v, face_set_rank, &best)))
+    }
+
+    /// `g` with its metrics.
+    fn scored(&self, g: GraspJson) -> GraspJson {
+        let mut g = [g];
         self.score(&mut g);
         let [g] = g;
-        Some(g)
+        g
+    }
+
+    /// The contacts of `grasps` in scaled coordinates: the seeds of the contact searches.
+    fn scaled_seeds(&self, grasps: &[GraspJson]) -> Vec<[Vec3; 4]> {
+        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
+        grasps
+            .iter()
+            .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
+            .collect()
     }
 
     /// The grasp on `v` that maximises the squeeze capacity min(capacity_force, capacity_torque)
@@ -601,11 +615,7 @@ impl<'a> Planner<'a> {
             let m = g.metrics.as_ref()?;
             Some(m.capacity_force?.min(m.capacity_torque?))
         };
-        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
-        let seeds: Vec<[Vec3; 4]> = paper
-            .iter()
-            .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
-            .collect();
+        let seeds = self.scaled_seeds(paper);
         let searched = crate::optimize::capacity::optimize_capacity(
             v.faces.map(|i| &self.scaled[i as usize][..]),
             &v.faces.map(|i| self.normals[i as usize]),
@@ -614,12 +624,7 @@ impl<'a> Planner<'a> {
             &WrenchFrame::unit(),
             &seeds,
         )
-        .map(|c| {
-            let mut g = [self.grasp_json(v, face_set_rank, &c.points, &c.forces, ContactRule::Optimized)];
-            self.score(&mut g);
-            let [g] = g;
-            g
-        });
+        .map(|c| self.scored(self.grasp_json(v, face_set_rank, &c.points, &c.forces, ContactRule::Optimized)));
         let best_paper = paper
             .iter()
             .filter(|g| capacity(g).is_some_and(|c| c > 0.0))
@@ -643,11 +648,7 @@ impl<'a> Planner<'a> {
 
     /// The ε_L1-optimising search behind [`Self::optimized_grasp`] (contacts in scaled coordinates).
     pub fn optimized_contacts(&self, v: &ValidSet, paper: &[GraspJson]) -> Option<OptimizedContacts> {
-        let (com, r) = (self.frame.center_of_mass, self.frame.torque_scale);
-        let seeds: Vec<[Vec3; 4]> = paper
-            .iter()
-            .map(|g| std::array::from_fn(|k| (from_array(g.contacts[k].point) - com) / r))
-            .collect();
+        let seeds = self.scaled_seeds(paper);
         let normals = v.faces.map(|i| self.normals[i as usize]);
         let tangents = v.faces.map(|i| self.tangents[i as usize]);
         let polygons = v.faces.map(|i| &self.scaled[i as usize][..]);

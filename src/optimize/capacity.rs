@@ -8,8 +8,9 @@
 use super::{exact_equilibrium, Coords, OptimizedContacts, SearchAxes, GAIN};
 use crate::core::WrenchFrame;
 use crate::geom::Vec3;
-use crate::metrics::capacity::{fixed_squeeze_capacity, SqueezedContact, CAPACITY_SIDES};
-use crate::orientation::positive_dependency;
+use crate::metrics::capacity::planned_capacity;
+use crate::metrics::{ContactPoint, MetricInput};
+use crate::verify::planned_forces;
 use rayon::prelude::*;
 
 /// First step and the step the search stops below, as fractions of each face's radius; and the
@@ -18,8 +19,8 @@ const FIRST_STEP: f64 = 0.25;
 const MIN_STEP: f64 = 2e-3;
 const MAX_EVALUATIONS: usize = 600;
 
-/// min(force, torque) capacity of contacts `points` with unit force directions `forces` in equilibrium
-/// (`positive_dependency` gives their magnitudes); 0 where the directions do not balance.
+/// min(force, torque) capacity of contacts `points` with unit force directions `forces` in equilibrium,
+/// the planned forces by the plans' own rule (`verify::planned_forces`); 0 where they do not balance.
 pub fn squeeze_capacity(
     points: &[Vec3; 4],
     normals: &[Vec3; 4],
@@ -28,20 +29,12 @@ pub fn squeeze_capacity(
     mu: f64,
     frame: &WrenchFrame,
 ) -> f64 {
-    let Some(lambda) = positive_dependency(forces) else {
+    let Some(planned) = planned_forces(forces) else {
         return 0.0;
     };
-    let contacts: [SqueezedContact; 4] = std::array::from_fn(|i| SqueezedContact {
-        point: points[i],
-        normal: normals[i],
-        tangent: tangents[i],
-        normal_force: lambda[i] * forces[i].dot(&normals[i]),
-    });
-    if contacts.iter().any(|c| !(c.normal_force >= 0.0)) {
-        return 0.0;
-    }
-    let c = fixed_squeeze_capacity(&contacts, mu, CAPACITY_SIDES, frame);
-    c.force.min(c.torque)
+    let contacts: [ContactPoint; 4] = std::array::from_fn(|i| ContactPoint::new(points[i], normals[i], tangents[i]));
+    planned_capacity(&MetricInput::new(&contacts, mu, frame).with_forces(&planned))
+        .map_or(0.0, |c| c.force.min(c.torque))
 }
 
 /// Maximises the squeeze capacity over one contact per polygon (as `optimize_contacts` takes them),
