@@ -153,8 +153,8 @@ pub fn key_of(path: &Path) -> String {
 }
 
 /// Loads a mesh file; the message names the file (what the CLI prints after "error: ").
-pub fn load(path: &Path) -> Result<Object, BatchError> {
-    Object::load(path).map_err(|source| BatchError::Load {
+pub fn load(path: &Path, options: &crate::plan::ObjectOptions) -> Result<Object, BatchError> {
+    Object::load_with(path, options).map_err(|source| BatchError::Load {
         path: path.to_path_buf(),
         source,
     })
@@ -184,7 +184,7 @@ pub fn screened_sets(object: &Object, options: &PlanOptions) -> u64 {
 
 /// The plan of one mesh file, as `plan` computes it.
 pub fn plan_file(path: &Path, options: &PlanOptions, backend: &str) -> Result<PlanReport, BatchError> {
-    let object = load(path)?;
+    let object = load(path, &options.object)?;
     let planner = Planner::new(&object, options.clone())?;
     let mut screen = make_screen(backend, screened_sets(&object, options))?;
     Ok(planner.plan(screen.as_mut())?)

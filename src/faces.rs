@@ -3,6 +3,9 @@
 //! with Hertel–Mehlhorn over the region's own triangles. Each convex piece is one face.
 
 use crate::core::tolerance::{FACE_ANGLE, FACE_DISTANCE, TURNING_ANGLE};
+
+pub mod approximate;
+pub use approximate::{approximate_faces, Approximation, ApproximationOptions};
 use std::collections::{HashMap, HashSet};
 
 use crate::geom::{angle_between, Vec3};

@@ -11,6 +11,7 @@ use std::collections::HashMap;
 
 use crate::geom::Vec3;
 
+mod closest;
 mod compound;
 mod ply;
 mod read;
@@ -19,6 +20,7 @@ mod solid;
 
 use repair::Degeneracy;
 
+pub use closest::{Nearest, SurfaceIndex};
 pub use compound::MAX_PIECE_INTERSECTIONS;
 pub use read::{load_mesh, one_line, parse_mesh};
 
@@ -406,34 +408,77 @@ impl TriMesh {
             .iter()
             .enumerate()
             .find_map(|(t, tri)| repair::degeneracy(&welded, tri, area_tol).map(|d| (t, d)));
-        if let Some((t, kind)) = first_degenerate {
-            let error = MeshError::DegenerateTriangle {
-                triangle: t,
-                vertices: file_triangles[t],
-                reason: match kind {
-                    Degeneracy::Collapsed => "two corners are the same vertex after welding".to_string(),
-                    Degeneracy::Flat(area) => format!("area {area:e} is below the tolerance {area_tol:e}"),
-                },
-            };
-            // Removed only if the rest is closed on the same vertices (else refused as before); what is
-            // wrong with that closed rest is reported as such.
-            let mut repaired = tris;
-            match repair::remove_degenerate(&welded, &mut repaired, area_tol) {
-                Some(n) if uses_every_vertex(welded.len(), &repaired) => {
-                    // an open or non-manifold rest: the degenerate triangle was needed, so it is the error
-                    let mut mesh = TriMesh::validated(welded, repaired, lo, hi, diag).map_err(|e| match e {
-                        MeshError::OpenMesh { .. }
-                        | MeshError::NonManifold { .. }
-                        | MeshError::InconsistentOrientation { .. } => error,
-                        other => other,
-                    })?;
-                    mesh.removed_triangles = n;
-                    return Ok(mesh);
-                }
-                _ => return Err(error),
+        let mut repaired = tris.clone();
+        let removed = match first_degenerate {
+            None => 0,
+            Some(_) => match repair::remove_degenerate(&welded, &mut repaired, area_tol) {
+                Some(n) => n,
+                None => usize::MAX,
+            },
+        };
+        // a collapsed sliver often leaves a fold behind: two triangles on the same corners, wound
+        // against each other, which enclose nothing
+        let folded = if removed == usize::MAX {
+            0
+        } else {
+            repair::remove_folds(&mut repaired)
+        };
+        let Some((t, kind)) = first_degenerate else {
+            if folded == 0 {
+                return TriMesh::validated(welded, tris, lo, hi, diag);
             }
+            // without its folds the surface must be closed, else it is refused as it stands
+            return match TriMesh::validated_compact(&welded, repaired, lo, hi, diag) {
+                Ok(mut mesh) => {
+                    mesh.removed_triangles = folded;
+                    Ok(mesh)
+                }
+                Err(_) => TriMesh::validated(welded, tris, lo, hi, diag),
+            };
+        };
+        let error = MeshError::DegenerateTriangle {
+            triangle: t,
+            vertices: file_triangles[t],
+            reason: match kind {
+                Degeneracy::Collapsed => "two corners are the same vertex after welding".to_string(),
+                Degeneracy::Flat(area) => format!("area {area:e} is below the tolerance {area_tol:e}"),
+            },
+        };
+        if removed == usize::MAX {
+            return Err(error);
         }
-        TriMesh::validated(welded, tris, lo, hi, diag)
+        // Removed only if the rest is closed (else refused as before); what is wrong with that closed
+        // rest is reported as such.
+        let mut mesh = TriMesh::validated_compact(&welded, repaired, lo, hi, diag).map_err(|e| match e {
+            // an open or non-manifold rest: the degenerate triangle was needed, so it is the error
+            MeshError::OpenMesh { .. } | MeshError::NonManifold { .. } | MeshError::InconsistentOrientation { .. } => {
+                error
+            }
+            other => other,
+        })?;
+        mesh.removed_triangles = removed + folded;
+        Ok(mesh)
+    }
+
+    /// [`Self::validated`] after dropping the vertices no triangle uses any more (the others keep
+    /// their order).
+    fn validated_compact(
+        welded: &[Vec3],
+        mut tris: Vec<[usize; 3]>,
+        lo: Vec3,
+        hi: Vec3,
+        diag: f64,
+    ) -> Result<TriMesh, MeshError> {
+        let mut used = vec![false; welded.len()];
+        tris.iter().flatten().for_each(|&v| used[v] = true);
+        let mut remap = vec![usize::MAX; welded.len()];
+        let mut kept = Vec::with_capacity(welded.len());
+        for (i, _) in used.iter().enumerate().filter(|(_, &u)| u) {
+            remap[i] = kept.len();
+            kept.push(welded[i]);
+        }
+        tris.iter_mut().flatten().for_each(|v| *v = remap[*v]);
+        TriMesh::validated(kept, tris, lo, hi, diag)
     }
 
     /// The checks on a welded surface without degenerate triangles: closed, manifold, one solid, volume,
@@ -653,13 +698,6 @@ fn closest_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {
     }
     let denom = 1.0 / (va + vb + vc);
     a + ab * (vb * denom) + ac * (vc * denom)
-}
-
-/// Whether every vertex index below `count` occurs in `tris`.
-fn uses_every_vertex(count: usize, tris: &[[usize; 3]]) -> bool {
-    let mut used = vec![false; count];
-    tris.iter().flatten().for_each(|&v| used[v] = true);
-    used.into_iter().all(|u| u)
 }
 
 /// Every undirected edge must have exactly two triangles that traverse it in opposite directions.

@@ -15,6 +15,7 @@ use crate::position::{PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape, TripleHulls};
 pub use crate::quality::{quality_key, ValidSet};
 
+mod certify;
 mod object;
 mod options;
 mod polygon;
@@ -25,7 +26,7 @@ use crate::report::{
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
-pub use object::Object;
+pub use object::{Approximate, Object, ObjectApproximation, ObjectOptions, APPROXIMATE_ABOVE};
 pub use options::{PlanOptions, SearchMode, AUTO_EXHAUSTIVE_SETS};
 use polygon::polygon_centroid;
 pub use polygon::shrink_polygon;
@@ -443,8 +444,8 @@ impl<'a> Planner<'a> {
             }
             SearchMode::BestFirst | SearchMode::Auto => {
                 let t = Instant::now();
-                #[cfg_attr(not(feature = "gpu"), allow(unused_mut))]
                 let mut ctl = self.control;
+                ctl.deadline = self.options.budget.map(|b| t_total + std::time::Duration::from_secs_f64(b));
                 #[cfg(feature = "gpu")]
                 {
                     ctl.gpu = screen.device();
@@ -468,40 +469,19 @@ impl<'a> Planner<'a> {
 
         let t = Instant::now();
         let face_sets = self.face_set_jsons(&ranked.iter().map(|(v, q)| (v, q)).collect::<Vec<_>>());
-        let grasps = match ranked.first() {
-            Some((best, _)) => {
-                let mut paper = self.unscored_grasps_on(&mut PositionSolver::new(), best, 1);
-                match self.options.contacts {
-                    ContactRule::Paper => {
-                        self.score(&mut paper);
-                        paper
-                    }
-                    ContactRule::Optimized if self.options.optimize == Optimize::Capacity => {
-                        self.score(&mut paper);
-                        let optimized = self.capacity_grasp(best, 1, &paper);
-                        optimized.into_iter().chain(paper).collect()
-                    }
-                    // the paper grasps' metrics (they dominate the contact step) beside the search, which
-                    // needs only their contacts
-                    ContactRule::Optimized => {
-                        let seeds = paper.clone();
-                        let (optimized, ()) = rayon::join(
-                            || {
-                                let mut g: Vec<GraspJson> = self
-                                    .optimized_contacts(best, &seeds)
-                                    .map(|opt| self.optimized_json(best, 1, &opt))
-                                    .into_iter()
-                                    .collect();
-                                self.score(&mut g);
-                                g
-                            },
-                            || self.score(&mut paper),
-                        );
-                        optimized.into_iter().chain(paper).collect()
-                    }
-                }
+        let (grasps, approximation) = match &self.object.approximation {
+            None => (
+                ranked
+                    .first()
+                    .map(|(best, _)| self.set_grasps(best, 1))
+                    .unwrap_or_default(),
+                None,
+            ),
+            Some(a) => {
+                let grasps = self.certified_grasps(&ranked, &a.surface);
+                let json = a.json(self.object.faces.len(), self.object.mass.bbox_diagonal, &grasps);
+                (grasps.into_iter().flat_map(|(_, c)| c).collect(), Some(json))
             }
-            None => Vec::new(),
         };
         let grasps = match self.options.rank_by {
             Some(key) => rank_grasps_by(grasps, key),
@@ -520,6 +500,7 @@ impl<'a> Planner<'a> {
             position_mode: self.options.position.name().to_string(),
             cone_frame: self.options.cone_frame.name().to_string(),
             optimize: self.options.optimize.name().to_string(),
+            approximation,
             faces: self.object.face_json(),
             search: search.name().to_string(),
             finger_radius: self.options.finger_radius,
@@ -535,6 +516,62 @@ impl<'a> Planner<'a> {
             face_sets,
             grasps,
         })
+    }
+
+    /// The grasps of the listed set `v` (rank `rank`): one per class it admits by the paper's rule, and
+    /// the optimised one as the options say; verified and scored.
+    fn set_grasps(&self, v: &ValidSet, rank: usize) -> Vec<GraspJson> {
+        let mut paper = self.unscored_grasps_on(&mut PositionSolver::new(), v, rank);
+        match self.options.contacts {
+            ContactRule::Paper => {
+                self.score(&mut paper);
+                paper
+            }
+            ContactRule::Optimized if self.options.optimize == Optimize::Capacity => {
+                self.score(&mut paper);
+                let optimized = self.capacity_grasp(v, rank, &paper);
+                optimized.into_iter().chain(paper).collect()
+            }
+            // the paper grasps' metrics (they dominate the contact step) beside the search, which
+            // needs only their contacts
+            ContactRule::Optimized => {
+                let seeds = paper.clone();
+                let (optimized, ()) = rayon::join(
+                    || {
+                        let mut g: Vec<GraspJson> = self
+                            .optimized_contacts(v, &seeds)
+                            .map(|opt| self.optimized_json(v, rank, &opt))
+                            .into_iter()
+                            .collect();
+                        self.score(&mut g);
+                        g
+                    },
+                    || self.score(&mut paper),
+                );
+                optimized.into_iter().chain(paper).collect()
+            }
+        }
+    }
+
+    /// On approximate faces: the grasps of the listed sets, best first, each set's grasps certified
+    /// on `surface` (`certify`), until a set has a certified grasp; per set tried, the grasps built
+    /// and those certified.
+    fn certified_grasps(
+        &self,
+        ranked: &[(ValidSet, Quality)],
+        surface: &crate::mesh::SurfaceIndex,
+    ) -> Vec<(usize, Vec<GraspJson>)> {
+        let mut tried = Vec::new();
+        for (i, (v, _)) in ranked.iter().enumerate() {
+            let built = self.set_grasps(v, i + 1);
+            let certified: Vec<GraspJson> = built.par_iter().filter_map(|g| self.certified(g, surface)).collect();
+            let done = !certified.is_empty();
+            tried.push((built.len(), certified));
+            if done {
+                break;
+            }
+        }
+        tried
     }
 
     fn face_set_json(&self, rank: usize, v: &ValidSet, q: &Quality, types: Vec<GraspType>) -> FaceSetJson {

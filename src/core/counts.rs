@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// What the search did, for the report's `counts.search` (sums over the four searches).
-#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct SearchCounts {
     /// Sets left out with their face pair's bound, their triple's, or their own.
     pub pruned_by_pair: u64,
@@ -31,4 +31,40 @@ pub struct SearchCounts {
     pub valid_seen: u64,
     /// Passes over the set tree.
     pub passes: u64,
+    /// `false` when the search's time budget ended it before it had proved its sets the best: they
+    /// are the best found, and no set not yet seen has Q above `upper_bound`. Absent (true) otherwise.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub exact: bool,
+    /// With `exact: false`: an upper bound on the Q of every set the search did not evaluate (absent
+    /// when the budget ended it before Q's normalisers were known, so no set was ranked).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub upper_bound: Option<f64>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+impl Default for SearchCounts {
+    fn default() -> Self {
+        SearchCounts {
+            pruned_by_pair: 0,
+            pruned_by_triple: 0,
+            pruned_by_set: 0,
+            pruned_by_orientation: 0,
+            pruned_by_gpu: 0,
+            bounded: 0,
+            hulls: 0,
+            grown_hulls: 0,
+            position_tests: 0,
+            valid_seen: 0,
+            passes: 0,
+            exact: true,
+            upper_bound: None,
+        }
+    }
 }

@@ -66,6 +66,9 @@ pub const PIECE_GAP_TOLERANCE: f64 = 1e-2;
 pub const FACE_ANGLE: f64 = 1e-5;
 /// Default distance (fraction of the diagonal) within which a vertex lies on its face's plane.
 pub const FACE_DISTANCE: f64 = 1e-6;
+/// Default distance (fraction of the diagonal) within which the triangles of an approximate face lie
+/// on its plane (`faces::approximate`): half the 1 % a grasp planner may stray from a scan.
+pub const APPROXIMATION_DISTANCE: f64 = 5e-3;
 /// Absolute (radians): a convex polygon's turning angle equals 2π to within this; winding twice
 /// would be a self-overlapping polygon.
 pub const TURNING_ANGLE: f64 = 1e-6;
@@ -106,6 +109,9 @@ pub const LINES_MEET: f64 = 1e-7;
 /// face are moved onto them (half the 1e-7 the independent verification allows); closer ones stay as
 /// built.
 pub const CONTACT_SURFACE_TOLERANCE: f64 = 5e-8;
+/// A certified grasp's force directions keep their tangential part below μ(1 − this) times their
+/// normal part, so a reader's rounding of the JSON cannot put them on their cone.
+pub const CERTIFIED_CONE_SLACK: f64 = 1e-6;
 /// A clipped contact polygon whose area is below this (relative to the squared scale) is empty.
 pub const POLYGON_AREA_ZERO: f64 = 1e-18;
 

@@ -8,6 +8,10 @@
 //!   long edge, so the triangle across that edge is split in two at the middle corner and the needle
 //!   removed, which leaves every edge matched as before.
 //!
+//! A third defect goes with the first: a *fold*, two triangles on the same three corners wound against
+//! each other (a sliver collapsed onto its neighbour, as in YCB's scans), encloses nothing and goes
+//! too; of exact duplicates (same corners, same winding) one copy stays.
+//!
 //! The caller validates the result as any other mesh; when it fails, the degenerate triangle is what
 //! gets reported, exactly as without the repair.
 
@@ -124,4 +128,67 @@ pub(super) fn remove_degenerate(vertices: &[Vec3], tris: &mut Vec<[usize; 3]>, a
     }
     *tris = out;
     Some(removed)
+}
+
+/// Removes both triangles of every fold (same corners, opposite winding) and the extra copies of
+/// duplicated triangles; returns how many were removed. The others keep their order.
+pub(super) fn remove_folds(tris: &mut Vec<[usize; 3]>) -> usize {
+    // sorted corners -> (count wound one way, count wound the other way), one way being the sorted
+    // corners' cyclic order
+    let key = |t: &[usize; 3]| {
+        let mut s = *t;
+        s.sort_unstable();
+        let even = (0..3).any(|k| [t[k], t[(k + 1) % 3], t[(k + 2) % 3]] == s);
+        (s, even)
+    };
+    let mut count: HashMap<[usize; 3], (usize, usize)> = HashMap::with_capacity(tris.len());
+    for t in tris.iter() {
+        let (s, even) = key(t);
+        let c = count.entry(s).or_default();
+        if even {
+            c.0 += 1;
+        } else {
+            c.1 += 1;
+        }
+    }
+    if count.len() == tris.len() {
+        return 0;
+    }
+    let before = tris.len();
+    // a fold cancels one of each winding; the surplus of one winding keeps a single copy
+    let mut seen: HashMap<[usize; 3], bool> = HashMap::new();
+    tris.retain(|t| {
+        let (s, even) = key(t);
+        let (a, b) = count[&s];
+        if a == b || (even != (a > b)) {
+            return false;
+        }
+        !std::mem::replace(seen.entry(s).or_default(), true)
+    });
+    before - tris.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::remove_folds;
+
+    #[test]
+    fn folds_go_and_duplicates_keep_one_copy() {
+        let tet = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
+        let mut t = tet.clone();
+        assert_eq!(remove_folds(&mut t), 0);
+        assert_eq!(t, tet);
+        // a fold on new corners, inserted between the faces: both go, the rest keeps its order
+        let mut t = vec![tet[0], [4, 5, 6], tet[1], tet[2], [5, 4, 6], tet[3]];
+        assert_eq!(remove_folds(&mut t), 2);
+        assert_eq!(t, tet);
+        // a duplicate (rotated, same winding) of a face: one copy stays, at the first place
+        let mut t = vec![tet[0], tet[1], [3, 0, 1], tet[2], tet[3]];
+        assert_eq!(remove_folds(&mut t), 1);
+        assert_eq!(t, tet);
+        // a face and its fold partner: the pair cancels, the face's duplicate stays once
+        let mut t = vec![tet[0], [2, 0, 1], [0, 1, 2], tet[1], tet[2], tet[3]];
+        assert_eq!(remove_folds(&mut t), 2);
+        assert_eq!(t, tet);
+    }
 }

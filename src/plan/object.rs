@@ -1,9 +1,9 @@
 //! The object a plan runs on: its mesh loaded and checked, its faces extracted, its mass properties.
 
 use super::{ms, PlanError};
-use crate::faces::{extract_faces, Face, FaceOptions};
+use crate::faces::{approximate_faces, extract_faces, Approximation, ApproximationOptions, Face, FaceOptions};
 use crate::geom::to_array;
-use crate::mesh::{load_mesh, MassProperties, TriMesh};
+use crate::mesh::{load_mesh, MassProperties, SurfaceIndex, TriMesh};
 use crate::report::FaceJson;
 use std::path::Path;
 use std::time::Instant;
@@ -23,15 +23,108 @@ pub struct Object {
     /// Faces of a union of convex pieces that are not on the object's convex hull (inside another piece
     /// or in a concavity): left out of `faces`, since only hull faces are known to be on the surface.
     pub inner_faces: usize,
+    /// When `faces` approximate the surface instead of being its own planar faces: what was done, and
+    /// the file's triangles that every grasp is certified on.
+    pub approximation: Option<ObjectApproximation>,
     /// Wall time of reading and validating the mesh file, in milliseconds (0 for `from_mesh`).
     pub load_ms: f64,
     /// Wall time of splitting the mesh into faces, in milliseconds.
     pub faces_ms: f64,
 }
 
+/// An object's approximate faces: what was done, and the surface they are certified on.
+#[derive(Clone, Debug)]
+pub struct ObjectApproximation {
+    /// Tolerances used, distances measured.
+    pub stats: Approximation,
+    /// Planar faces of the file itself.
+    pub faces_before: usize,
+    /// The file's triangles, for the certification of every grasp on them.
+    pub surface: SurfaceIndex,
+}
+
+/// When the planner works on approximate faces (`faces::approximate`) instead of the file's own.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Approximate {
+    /// When the file has more than [`APPROXIMATE_ABOVE`] planar faces.
+    #[default]
+    Auto,
+    /// Never: the exact search on the file's faces, however many.
+    Never,
+    /// Always.
+    Always,
+}
+
+impl ObjectApproximation {
+    /// The report's block for an object of `faces_after` faces and diagonal `diag`, with the
+    /// certification's outcome: per set tried, the grasps built and those certified.
+    pub fn json(
+        &self,
+        faces_after: usize,
+        diag: f64,
+        tried: &[(usize, Vec<crate::report::GraspJson>)],
+    ) -> crate::report::ApproximationJson {
+        let s = &self.stats;
+        crate::report::ApproximationJson {
+            method: "planar-regions".to_string(),
+            faces_before: self.faces_before,
+            faces_after,
+            regions: s.regions,
+            distance_tolerance: s.distance_tolerance,
+            angle_tolerance_deg: s.angle_tolerance.to_degrees(),
+            max_distance: s.max_distance,
+            max_distance_relative: s.max_distance / diag,
+            area_covered: s.area_covered,
+            grasps_planned: tried.iter().map(|(n, _)| n).sum(),
+            grasps_certified: tried.iter().map(|(_, c)| c.len()).sum(),
+            sets_tried: tried.len(),
+        }
+    }
+}
+
+impl Approximate {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Approximate::Auto => "auto",
+            Approximate::Never => "off",
+            Approximate::Always => "on",
+        }
+    }
+}
+
+/// Planar faces above which `Approximate::Auto` approximates: pybullet's random objects (up to ~130
+/// faces) plan exactly in seconds, round objects of 300 faces do not finish in minutes.
+pub const APPROXIMATE_ABOVE: usize = 150;
+
+/// How an object is prepared for planning.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ObjectOptions {
+    /// Whether to approximate.
+    pub approximate: Approximate,
+    /// How coarsely.
+    pub approximation: ApproximationOptions,
+}
+
+impl ObjectOptions {
+    /// The file's own faces, never an approximation (what `evaluate`, `optimum` and `regions` need:
+    /// they read the faces as the file has them).
+    pub fn exact() -> ObjectOptions {
+        ObjectOptions {
+            approximate: Approximate::Never,
+            ..ObjectOptions::default()
+        }
+    }
+}
+
 impl Object {
-    /// Loads, validates and splits a mesh file into faces.
+    /// Loads, validates and splits a mesh file into its own planar faces.
     pub fn load(path: &Path) -> Result<Object, PlanError> {
+        Object::load_with(path, &ObjectOptions::exact())
+    }
+
+    /// Loads and validates a mesh file, and gives it faces as `options` say.
+    pub fn load_with(path: &Path, options: &ObjectOptions) -> Result<Object, PlanError> {
         let t = Instant::now();
         let mesh = load_mesh(path)?;
         let load_ms = ms(t);
@@ -39,12 +132,43 @@ impl Object {
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let mut obj = Object::from_mesh(name, mesh)?;
+        let mut obj = Object::from_mesh_with(name, mesh, options)?;
         obj.load_ms = load_ms;
         Ok(obj)
     }
 
-    /// Splits an already validated mesh into faces.
+    /// [`Object::from_mesh`], then the approximate faces where `options` ask for them.
+    pub fn from_mesh_with(name: String, mesh: TriMesh, options: &ObjectOptions) -> Result<Object, PlanError> {
+        let mut obj = Object::from_mesh(name, mesh)?;
+        let wanted = match options.approximate {
+            Approximate::Auto => obj.faces.len() > APPROXIMATE_ABOVE,
+            Approximate::Never => false,
+            Approximate::Always => true,
+        };
+        if wanted {
+            let t = Instant::now();
+            let surface =
+                SurfaceIndex::new(&obj.mesh.vertices, &obj.mesh.triangles).ok_or(PlanError::TooFewFaces(0))?;
+            let (faces, stats) = approximate_faces(
+                &obj.mesh.vertices,
+                &obj.mesh.triangles,
+                obj.mass.bbox_diagonal,
+                &surface,
+                &options.approximation,
+            )?;
+            obj.approximation = Some(ObjectApproximation {
+                stats,
+                faces_before: obj.faces.len(),
+                surface,
+            });
+            obj.faces = faces;
+            obj.inner_faces = 0;
+            obj.faces_ms += ms(t);
+        }
+        Ok(obj)
+    }
+
+    /// Splits an already validated mesh into its own planar faces.
     pub fn from_mesh(name: String, mesh: TriMesh) -> Result<Object, PlanError> {
         let t = Instant::now();
         let options = FaceOptions::default();
@@ -65,6 +189,7 @@ impl Object {
             inner_faces: all - faces.len(),
             faces,
             mass,
+            approximation: None,
             load_ms: 0.0,
             faces_ms,
         })

@@ -5,6 +5,7 @@ use crate::core::{ConeFrame, ContactRule, Friction, Optimize};
 use crate::geom::Vec3;
 use crate::metrics::MetricKey;
 use crate::position::PositionMode;
+use super::ObjectOptions;
 
 /// Options of `plan` and `screen` (docs/method.md §4 flags).
 #[derive(Clone, Debug, PartialEq)]
@@ -36,6 +37,13 @@ pub struct PlanOptions {
     /// How the linearised cones of the metrics are turned about the normals (fixed to the faces, so the
     /// plan moves with the object; or world axes, to compare with tools that use them).
     pub cone_frame: ConeFrame,
+    /// How the object gets its faces where a batch or binding loads it (`batch::plan_file`, Python):
+    /// its own, or an approximation when it has too many.
+    pub object: ObjectOptions,
+    /// Seconds the best-first search may take before it returns the best sets found so far
+    /// (`counts.search.exact: false`, with an upper bound on what it did not see); `None`: no limit,
+    /// the exact answer however long it takes.
+    pub budget: Option<f64>,
 }
 
 /// How `plan` finds its best face sets; all give the same sets and values.
@@ -95,6 +103,8 @@ impl Default for PlanOptions {
             cone_frame: ConeFrame::Face,
             optimize: Optimize::Epsilon,
             rank_by: None,
+            object: ObjectOptions::default(),
+            budget: None,
         }
     }
 }

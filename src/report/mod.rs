@@ -33,7 +33,7 @@ pub struct FaceJson {
 }
 
 /// Table 1 of the paper: N_C, N_SC, N_OC, N_PC.
-#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Serialize, Deserialize, Clone, Debug, Default, PartialEq)]
 pub struct Counts {
     /// N_C: planar faces of the object.
     pub faces: usize,
@@ -198,7 +198,11 @@ pub struct PlanReport {
     /// written before the field existed turned them in world axes).
     #[serde(default = "world")]
     pub cone_frame: String,
-    /// All planar faces of the object.
+    /// Present when `faces` approximate the surface (a dense or curved mesh): what was done, how far
+    /// the faces are from the file's triangles, and how the grasps were certified on those triangles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approximation: Option<ApproximationJson>,
+    /// All planar faces of the object (the approximate faces, where `approximation` says so).
     pub faces: Vec<FaceJson>,
     /// Table 1 counts.
     pub counts: Counts,
@@ -208,6 +212,36 @@ pub struct PlanReport {
     pub face_sets: Vec<FaceSetJson>,
     /// The grasps built on the listed sets.
     pub grasps: Vec<GraspJson>,
+}
+
+/// The report's `approximation` block (docs/guide/objects.md).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct ApproximationJson {
+    /// `planar-regions`: regions of the file's triangles within a distance of one plane, each face the
+    /// convex hull of its region projected on that plane.
+    pub method: String,
+    /// Planar faces of the file itself.
+    pub faces_before: usize,
+    /// Faces planned on.
+    pub faces_after: usize,
+    /// Regions found before the `faces_after` largest were kept.
+    pub regions: usize,
+    /// Largest distance of a region's triangles from its plane, as a fraction of the bbox diagonal.
+    pub distance_tolerance: f64,
+    /// Largest angle between a triangle's normal and its region's, in degrees.
+    pub angle_tolerance_deg: f64,
+    /// Largest distance from a point of a face to the file's triangles (object units), measured.
+    pub max_distance: f64,
+    /// `max_distance` as a fraction of the bbox diagonal.
+    pub max_distance_relative: f64,
+    /// Fraction of the file's surface area under a kept face.
+    pub area_covered: f64,
+    /// Grasps built on the approximate faces, before certification.
+    pub grasps_planned: usize,
+    /// Of those, the grasps that hold on the file's triangles: the report's `grasps`.
+    pub grasps_certified: usize,
+    /// Face sets whose grasps were tried, best first, until one had a certified grasp.
+    pub sets_tried: usize,
 }
 
 fn exhaustive() -> String {

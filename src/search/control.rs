@@ -58,6 +58,8 @@ pub struct Status {
 pub struct Control<'a> {
     /// Set to `true` to stop the search (it then ends with `Interrupted`); `None`: never stopped.
     pub stop: Option<&'a AtomicBool>,
+    /// When the search must return what it has (`counts.exact: false`); `None`: it runs to the end.
+    pub deadline: Option<std::time::Instant>,
     /// Called with the search's status as it goes; `None`: no progress display.
     pub progress: Option<&'a (dyn Fn(&Status) + Sync)>,
     /// A device for the bound pass (`None`: the CPU bounds every set). If it cannot take the

@@ -209,6 +209,7 @@ pub(super) fn scan_batches<B: Bound, T: Send>(
             if chunk[0].ub < floor.get() {
                 return Ok(());
             }
+            stream.pending = Some(chunk[0].ub);
             if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                 return Err(Stopped);
             }
@@ -232,6 +233,7 @@ pub(super) fn scan_batches<B: Bound, T: Send>(
                 }
                 apply(e, r);
             }
+            stream.pending = rest.first().map(|e| e.ub);
             size = if floor.get() > f {
                 EVAL_CHUNK
             } else {

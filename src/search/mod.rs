@@ -33,7 +33,7 @@ use crate::quality::{inradius, Normalizers, Quality, SetShape, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
 use filter::Bound;
 use std::cell::Cell;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use stream::{Stopped, Stream, StreamStats};
 
 pub use control::{Control, Interrupted, Stage, Status};
@@ -301,9 +301,49 @@ fn exact_quality(
     ))
 }
 
-/// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them.
+/// The `top` best valid sets of `planner`'s object, exactly as the exhaustive ranking orders them; or,
+/// when `ctl.deadline` passes first, the best found by then (`counts.exact: false`, with an upper
+/// bound on the Q of every set not evaluated once the normalisers are known, and no sets before).
 pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
-    best_sets_warmed(planner, top, ctl, WARM_UP)
+    let Some(deadline) = ctl.deadline else {
+        return best_sets_warmed(planner, top, ctl, WARM_UP);
+    };
+    // one flag the walks watch, raised by the user's or by the clock
+    let halt = AtomicBool::new(false);
+    let done = AtomicBool::new(false);
+    let outcome = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !done.load(Ordering::Relaxed) {
+                let asked = ctl.stop.is_some_and(|s| s.load(Ordering::Relaxed));
+                if asked || std::time::Instant::now() >= deadline {
+                    halt.store(true, Ordering::Relaxed);
+                    return;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        });
+        let inner = Control {
+            stop: Some(&halt),
+            ..*ctl
+        };
+        let outcome = best_sets_warmed(planner, top, &inner, WARM_UP);
+        done.store(true, Ordering::Relaxed);
+        outcome
+    });
+    if ctl.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+        return Err(Interrupted);
+    }
+    Ok(outcome.unwrap_or_else(|Interrupted| {
+        // the clock ended one of the first three searches: Q is not defined yet
+        let mut counts = SearchCounts::default();
+        counts.exact = false;
+        SearchOutcome {
+            ranked: Vec::new(),
+            normalizers: None,
+            counts,
+            backend: "cpu".to_string(),
+        }
+    }))
 }
 
 /// Best-first batches before the sweeps of the d_cmax and top-N searches.
@@ -359,47 +399,57 @@ fn best_sets_on(
     let floor = Cell::new(0.0);
     let best = std::cell::RefCell::new(TopSets::new(top));
     let mut s = Stream::new(prep, &quality, warm_up.top[0].max(top), true);
+    let mut exact = true;
     if top > 0 {
-        let add = |found: Option<(ValidSet, Quality)>| {
-            if let Some((v, q)) = found {
-                if let Some(f) = best.borrow_mut().insert(v, q) {
-                    floor.set(f);
-                }
-            }
-        };
-        for k in warm_up.top.map(|k| k.max(top)) {
-            s.set_batch(k);
-            scan_batches(
-                &mut s,
-                ctl,
-                Stage::TopSets,
-                &floor,
-                1,
-                |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f, None),
-                |_, r| add(r),
-            )?;
-        }
-        s.sweep(
-            floor.get(),
-            ctl.stop,
-            || (Sweeper::default(), TopSets::new(top)),
-            |(w, best), e, f| {
-                let found = swept_quality(&ev, &quality, w, &e.set, f);
-                found.and_then(|(v, q)| best.insert(v, q)).unwrap_or(f64::NEG_INFINITY)
-            },
-            |walks, stats| {
-                for (_, found) in walks {
-                    for (_, v, q) in found.best {
-                        add(Some((v, q)));
+        let mut search = || -> Result<(), Stopped> {
+            let add = |found: Option<(ValidSet, Quality)>| {
+                if let Some((v, q)) = found {
+                    if let Some(f) = best.borrow_mut().insert(v, q) {
+                        floor.set(f);
                     }
                 }
-                report_sweep(ctl, Stage::TopSets, stats, &ev);
-                floor.get()
-            },
-        )?;
+            };
+            for k in warm_up.top.map(|k| k.max(top)) {
+                s.set_batch(k);
+                scan_batches(
+                    &mut s,
+                    ctl,
+                    Stage::TopSets,
+                    &floor,
+                    1,
+                    |solver, e, f| exact_quality(&ev, &quality, solver, &e.set, f, None),
+                    |_, r| add(r),
+                )?;
+            }
+            s.sweep(
+                floor.get(),
+                ctl.stop,
+                || (Sweeper::default(), TopSets::new(top)),
+                |(w, best), e, f| {
+                    let found = swept_quality(&ev, &quality, w, &e.set, f);
+                    found.and_then(|(v, q)| best.insert(v, q)).unwrap_or(f64::NEG_INFINITY)
+                },
+                |walks, stats| {
+                    for (_, found) in walks {
+                        for (_, v, q) in found.best {
+                            add(Some((v, q)));
+                        }
+                    }
+                    report_sweep(ctl, Stage::TopSets, stats, &ev);
+                    floor.get()
+                },
+            )?;
+            Ok(())
+        };
+        // stopped here (by the clock, or the user: the caller tells which), the best found so far
+        exact = search().is_ok();
     }
     counts.add_stream(&s.stats);
     ev.counts(&mut counts);
+    if !exact {
+        counts.exact = false;
+        counts.upper_bound = Some(s.unseen_bound());
+    }
     Ok(SearchOutcome {
         ranked: best.into_inner().best.into_iter().map(|(_, v, q)| (v, q)).collect(),
         normalizers: Some(norm),

@@ -89,6 +89,8 @@ pub(crate) struct Stream<'a, B: Bound> {
     orientation: bool,
     k: usize,
     cursor: Option<Entry>,
+    /// The bound of the first entry of the last batch not yet evaluated (`scan_batches` keeps it).
+    pub(crate) pending: Option<f64>,
     exhausted: bool,
     pub stats: StreamStats,
 }
@@ -105,9 +107,17 @@ impl<'a, B: Bound> Stream<'a, B> {
             orientation,
             k: k.max(1),
             cursor: None,
+            pending: None,
             exhausted: false,
             stats: StreamStats::default(),
         }
+    }
+
+    /// An upper bound on the bound of every set not yet handed to an evaluation: the first of the
+    /// last batch that was not evaluated, or else the last one handed out (the stream goes in
+    /// descending order of bound); infinite before the first batch.
+    pub fn unseen_bound(&self) -> f64 {
+        self.pending.or(self.cursor.map(|c| c.ub)).unwrap_or(f64::INFINITY)
     }
 
     /// Sets the size of the next batches.
@@ -175,6 +185,7 @@ impl<'a, B: Bound> Stream<'a, B> {
         // Fewer than k leaves means no heap ever filled, so nothing was cut but by `floor`.
         self.exhausted = all.len() < k;
         self.cursor = all.last().copied().or(self.cursor);
+        self.pending = None;
         self.k = self.k.max(K_MAX);
         Ok(all)
     }

@@ -7,7 +7,8 @@ use quadgrasp::batch::Shard;
 use quadgrasp::core::{ConeFrame, ContactRule, Optimize};
 use quadgrasp::geom::Vec3;
 use quadgrasp::metrics::MetricKey;
-use quadgrasp::plan::{PlanOptions, SearchMode};
+use quadgrasp::faces::ApproximationOptions;
+use quadgrasp::plan::{Approximate, ObjectOptions, PlanOptions, SearchMode};
 use quadgrasp::position::PositionMode;
 use quadgrasp::regions::RegionOptions;
 use quadgrasp::render::View;
@@ -223,15 +224,93 @@ pub(crate) struct PlanArgs {
     pub(crate) regions: bool,
     #[command(flatten)]
     pub(crate) region: RegionArgs,
-    /// Give up after SECONDS: one-line error, exit 1, no output file.
+    /// Give up after SECONDS: one-line error, exit 1, no output file (the search's budget is then at
+    /// most half of it).
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub(crate) time_limit: Option<f64>,
+    #[command(flatten)]
+    pub(crate) answer: AnswerArgs,
     #[command(flatten)]
     pub(crate) picture: PictureArgs,
     /// More meshes, folders of meshes or glob patterns (batch mode, with --jsonl).
     pub(crate) more: Vec<String>,
     #[command(flatten)]
     pub(crate) batch: BatchArgs,
+}
+
+/// How `plan` bounds its time and its faces on dense or curved meshes (docs/guide/objects.md).
+#[derive(Args)]
+pub(crate) struct AnswerArgs {
+    /// Seconds the best-first search may take; then it returns the best sets found so far
+    /// (counts.search.exact: false, with an upper bound on any Q it did not see).
+    #[arg(long, value_name = "SECONDS", default_value_t = 3.0, allow_hyphen_values = true)]
+    pub(crate) budget: f64,
+    /// No budget: the exact best sets however long the search takes (or nothing, past --time-limit).
+    #[arg(long)]
+    pub(crate) exact: bool,
+    /// Plan on approximate planar faces: auto (when the file has more than 150 planar faces), on or
+    /// off. Every grasp is then certified on the file's own triangles.
+    #[arg(long, value_name = "WHEN", default_value = "auto")]
+    pub(crate) approximate: ApproximateArg,
+    /// Largest distance of the approximate faces' triangles from their planes, as a fraction of the
+    /// bounding-box diagonal (the finest of a quarter, a half and all of it that fits --max-faces).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.005, allow_hyphen_values = true)]
+    pub(crate) approximation_distance: f64,
+    /// Most approximate faces (the largest regions are kept).
+    #[arg(long, value_name = "N", default_value_t = 48)]
+    pub(crate) max_faces: usize,
+}
+
+/// `--approximate`'s values.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub(crate) enum ApproximateArg {
+    Auto,
+    On,
+    Off,
+}
+
+impl AnswerArgs {
+    /// The object options these flags ask for, each checked against its range.
+    pub(crate) fn object(&self) -> Result<ObjectOptions, CliError> {
+        if !(self.approximation_distance > 0.0 && self.approximation_distance < 1.0) {
+            return Err(CliError::OutOfRange {
+                flag: "--approximation-distance",
+                range: "in (0, 1)",
+                got: self.approximation_distance,
+            });
+        }
+        if self.max_faces < 4 {
+            return Err(CliError::OutOfRange {
+                flag: "--max-faces",
+                range: "at least 4",
+                got: self.max_faces as f64,
+            });
+        }
+        Ok(ObjectOptions {
+            approximate: match self.approximate {
+                ApproximateArg::Auto => Approximate::Auto,
+                ApproximateArg::On => Approximate::Always,
+                ApproximateArg::Off => Approximate::Never,
+            },
+            approximation: ApproximationOptions {
+                distance: self.approximation_distance,
+                max_faces: self.max_faces,
+                ..ApproximationOptions::default()
+            },
+        })
+    }
+
+    /// The search's budget: none with --exact, else --budget, at most half of `time_limit`.
+    pub(crate) fn budget(&self, time_limit: Option<f64>) -> Result<Option<f64>, CliError> {
+        if !(self.budget > 0.0 && self.budget.is_finite()) {
+            return Err(CliError::OutOfRange {
+                flag: "--budget",
+                range: "a finite number of seconds > 0",
+                got: self.budget,
+            });
+        }
+        Ok((!self.exact).then(|| time_limit.map_or(self.budget, |t| self.budget.min(0.5 * t))))
+    }
 }
 
 #[derive(Args)]
@@ -318,6 +397,8 @@ impl PlanArgs {
             cone_frame: self.cone_frame,
             optimize: self.optimize,
             rank_by: self.rank_by,
+            object: self.answer.object()?,
+            budget: self.answer.budget(self.time_limit)?,
         })
     }
 }

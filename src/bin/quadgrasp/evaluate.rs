@@ -18,7 +18,7 @@ pub(crate) fn run_evaluate(a: EvaluateArgs) -> CliResult {
     let contacts = parse_contacts(&text, a.grasp_index).map_err(input)?;
     // a plan's own μ, c_m and position mode, so that its grasps score as they were reported
     let fields = plan_settings(&text).map_err(input)?;
-    let object = load(&a.mesh)?;
+    let object = load(&a.mesh, &quadgrasp::plan::ObjectOptions::exact())?;
     let options = PlanOptions {
         friction: Friction::new(a.mu.or(fields.mu).unwrap_or(0.36))?,
         center_of_mass: a.com.or(fields.center_of_mass),

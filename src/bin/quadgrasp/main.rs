@@ -102,7 +102,7 @@ fn run_render(a: RenderArgs) -> CliResult {
 }
 
 fn run_faces(a: FacesArgs) -> CliResult {
-    let object = load(&a.mesh)?;
+    let object = load(&a.mesh, &quadgrasp::plan::ObjectOptions::exact())?;
     match &a.json {
         Some(t) => {
             let faces = FacesReport {

@@ -13,7 +13,7 @@ pub(crate) fn run_optimum(a: OptimumArgs) -> CliResult {
     if a.points == 0 {
         return Err(CliError::Usage("--points must be at least 1"));
     }
-    let object = load(&a.mesh)?;
+    let object = load(&a.mesh, &quadgrasp::plan::ObjectOptions::exact())?;
     let options = PlanOptions {
         friction: Friction::new(a.mu)?,
         cone_frame: a.cone_frame,

@@ -31,7 +31,7 @@ pub(crate) fn run_plan(a: PlanArgs) -> CliResult {
         return Err(CliError::Usage("several meshes and --shard need --jsonl FILE"));
     }
     start_time_limit(a.time_limit, &a.common.mesh.display().to_string(), "nothing written")?;
-    let object = load(&a.common.mesh)?;
+    let object = load(&a.common.mesh, &options.object)?;
     install_interrupt_handler();
     let spinner = search_spinner(&object.name);
     let show = |s: &quadgrasp::search::Status| {

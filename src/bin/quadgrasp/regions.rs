@@ -13,7 +13,7 @@ use quadgrasp::Friction;
 
 pub(crate) fn run_regions(a: RegionsArgs) -> CliResult {
     let mut report = read_plan(&a.plan)?;
-    let object = load(&a.mesh)?;
+    let object = load(&a.mesh, &quadgrasp::plan::ObjectOptions::exact())?;
     let options = PlanOptions {
         friction: Friction::new(report.mu)?,
         center_of_mass: Some(Vec3::from(report.center_of_mass)),

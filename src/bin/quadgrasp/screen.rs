@@ -53,7 +53,7 @@ pub(crate) fn run_screen(a: ScreenArgs) -> CliResult {
 
 /// One screened mesh: its summary (the `--json` / JSONL payload), its survivors written to `survivors`.
 fn screen_one(path: &Path, a: &ScreenArgs, survivors: Option<&Path>) -> Result<Recorded<ScreenReport>, CliError> {
-    let object = load(path)?;
+    let object = load(path, &quadgrasp::plan::ObjectOptions::exact())?;
     let options = PlanOptions {
         friction: Friction::new(a.mu)?,
         position: a.position,
