@@ -445,7 +445,10 @@ impl<'a> Planner<'a> {
             SearchMode::BestFirst | SearchMode::Auto => {
                 let t = Instant::now();
                 let mut ctl = self.control;
-                ctl.deadline = self.options.budget.map(|b| t_total + std::time::Duration::from_secs_f64(b));
+                ctl.deadline = self
+                    .options
+                    .budget
+                    .map(|b| t_total + std::time::Duration::from_secs_f64(b));
                 #[cfg(feature = "gpu")]
                 {
                     ctl.gpu = screen.device();

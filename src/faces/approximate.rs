@@ -53,7 +53,8 @@ pub struct Approximation {
     /// The angle tolerance used (radians).
     pub angle_tolerance: f64,
     /// Largest distance from a point of a kept face to the surface, measured at the face's corners,
-    /// edge midpoints and a grid over its interior (object units).
+    /// edge midpoints and a grid over its interior (object units); faces beyond twice the distance
+    /// tolerance are dropped.
     pub max_distance: f64,
     /// Fraction of the surface area whose regions are kept as faces.
     pub area_covered: f64,
@@ -91,23 +92,30 @@ pub fn approximate_faces(
     let mut regions = surface.refine(regions, options.max_faces, dist, options.angle);
     // in order of their first triangle (the file's order, not the pose's)
     regions.sort_by_key(|r| r.members[0]);
+    // a face whose hull bridges a concavity of its region (a stem's dimple, a gap in a scan) strays
+    // further than its triangles do: beyond twice the tolerance it takes no part
+    let limit = 2.0 * options.distance * diag;
     let mut faces = Vec::with_capacity(regions.len());
     let mut covered = 0.0;
+    let mut max_distance: f64 = 0.0;
     for (r, region) in regions.iter().enumerate() {
         let Some(face) = surface.face_of(region, r) else {
             continue;
         };
+        let strays = samples(&face)
+            .iter()
+            .map(|p| index.nearest(p).distance)
+            .fold(0.0, f64::max);
+        if strays > limit {
+            continue;
+        }
+        max_distance = max_distance.max(strays);
         covered += region.area;
         faces.push(Face {
             id: faces.len(),
             ..face
         });
     }
-    let max_distance = faces
-        .iter()
-        .flat_map(samples)
-        .map(|p| index.nearest(&p).distance)
-        .fold(0.0, f64::max);
     Ok((
         faces,
         Approximation {

@@ -1,11 +1,11 @@
 //! The options of a plan (docs/method.md §4 flags) and how the best sets are searched for.
 
+use super::ObjectOptions;
 use crate::combin::set_count;
 use crate::core::{ConeFrame, ContactRule, Friction, Optimize};
 use crate::geom::Vec3;
 use crate::metrics::MetricKey;
 use crate::position::PositionMode;
-use super::ObjectOptions;
 
 /// Options of `plan` and `screen` (docs/method.md §4 flags).
 #[derive(Clone, Debug, PartialEq)]
