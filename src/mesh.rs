@@ -17,12 +17,14 @@ mod ply;
 mod read;
 mod repair;
 mod solid;
+mod soup;
 
 use repair::Degeneracy;
 
 pub use closest::{Nearest, SurfaceIndex};
 pub use compound::MAX_PIECE_INTERSECTIONS;
-pub use read::{load_mesh, one_line, parse_mesh};
+pub use read::{load_mesh, load_repairing, one_line, parse_mesh, Loaded};
+pub use soup::{Repaired, RepairedSolid};
 
 /// A closed, manifold, outward-wound triangle mesh with welded vertices.
 #[derive(Clone, Debug, PartialEq)]

@@ -26,7 +26,7 @@ use crate::report::{
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
-pub use object::{Approximate, Object, ObjectApproximation, ObjectOptions, APPROXIMATE_ABOVE};
+pub use object::{Approximate, Object, ObjectApproximation, ObjectOptions, ObjectRepair, APPROXIMATE_ABOVE};
 pub use options::{PlanOptions, SearchMode, AUTO_EXHAUSTIVE_SETS};
 use polygon::polygon_centroid;
 pub use polygon::shrink_polygon;
@@ -41,6 +41,10 @@ pub enum PlanError {
     /// The mesh file could not be read or failed validation.
     #[error("{0}")]
     Mesh(#[from] MeshError),
+    /// The file's surface is not one closed solid (a hole, crossing triangles, ...): refused unless
+    /// `ObjectOptions::repair` asks to plan on it as it stands.
+    #[error("{0} (--repair plans on it as it stands)")]
+    NeedsRepair(MeshError),
     /// Splitting the mesh into planar convex faces failed.
     #[error("{0}")]
     Faces(#[from] FaceError),
@@ -504,6 +508,11 @@ impl<'a> Planner<'a> {
             cone_frame: self.options.cone_frame.name().to_string(),
             optimize: self.options.optimize.name().to_string(),
             approximation,
+            repair: self
+                .object
+                .repair
+                .as_ref()
+                .map(|r| r.json(self.object.mass.bbox_diagonal)),
             faces: self.object.face_json(),
             search: search.name().to_string(),
             finger_radius: self.options.finger_radius,

@@ -232,7 +232,7 @@ class Object:
 
     __slots__ = ("_native",)
 
-    def __init__(self, vertices: Any, faces: Any, name: str = "object"):
+    def __init__(self, vertices: Any, faces: Any, name: str = "object", repair: bool = False):
         v = np.ascontiguousarray(vertices, dtype=np.float64)
         f = np.asarray(faces)
         if v.ndim != 2 or v.shape[1] != 3:
@@ -244,7 +244,7 @@ class Object:
         if f.dtype.kind == "u" and f.size and f.max() > np.iinfo(np.int64).max:
             raise ValueError("vertex index out of range")
         f = np.ascontiguousarray(f, dtype=np.int64)
-        self._native = _native.from_arrays(v, f, str(name))
+        self._native = _native.from_arrays(v, f, str(name), bool(repair))
 
     @classmethod
     def _wrap(cls, native: Any) -> "Object":
@@ -261,7 +261,7 @@ class Object:
 
     def __reduce__(self):
         # pickled as its welded mesh (for Ray and multiprocessing); rebuilt and re-validated on load
-        return (Object, (self.vertices, self.triangles, self.name))
+        return (Object, (self.vertices, self.triangles, self.name, self._native.repaired))
 
     def __repr__(self) -> str:
         return f"<quadgrasp.Object {self.name!r}: {len(self)} faces>"
@@ -311,12 +311,18 @@ class Object:
         optimize: str = "epsilon",
         rank_by: Optional[str] = None,
         cone_frame: str = "face",
+        time_limit: Optional[float] = 3.0,
+        approximate: str = "auto",
     ) -> Plan:
         """Plans grasps like ``quadgrasp plan``: finds the best face sets (``search``: "auto", an
         exact "best-first" search with bounded memory, or "exhaustive" screening of every set), places
         and verifies contacts on the best. ``optimize``: what the optimised grasp maximises ("epsilon"
         or "capacity", what a force-controlled hand holds); ``rank_by``: a metric name to order the
-        grasps by, largest first. Options and defaults are the CLI's."""
+        grasps by, largest first. ``time_limit``: seconds the search may take before it returns the
+        best sets found so far (``counts["search"]["exact"]`` is then False), ``None`` for the exact
+        answer however long (the CLI's ``--budget`` / ``--exact``). ``approximate``: "auto" (dense or
+        curved meshes of more than 150 planar faces are planned on approximate faces, every grasp
+        certified on the mesh's own triangles), "on" or "off". Options and defaults are the CLI's."""
         return Plan(
             self._native.plan_json(
                 float(mu),
@@ -331,6 +337,8 @@ class Object:
                 optimize,
                 rank_by,
                 cone_frame,
+                None if time_limit is None else float(time_limit),
+                approximate,
             )
         )
 
@@ -347,9 +355,12 @@ class Object:
         return Screen(self._native.screen_json(float(mu), backend, position, phase, _count(top, "top")))
 
 
-def load(path: PathLike) -> Object:
-    """Loads a mesh file (OBJ, STL, OFF or PLY); ``ValueError`` for a bad mesh."""
-    return Object._wrap(_native.load(os.fspath(path)))
+def load(path: PathLike, repair: bool = False) -> Object:
+    """Loads a mesh file (OBJ, STL, OFF or PLY); ``ValueError`` for a bad mesh. ``repair``: a surface
+    that is not one closed solid (a hole, crossing triangles, ...) is taken as it stands, the CLI's
+    ``--repair``: contacts on its triangles only, the mass properties of the surface itself or of its
+    convex hull."""
+    return Object._wrap(_native.load(os.fspath(path), bool(repair)))
 
 
 def evaluate(

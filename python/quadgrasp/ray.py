@@ -24,6 +24,8 @@ _OPTIONS = {
     "contacts": "optimized",
     "backend": "auto",
     "inset": 0.05,
+    "time_limit": 3.0,
+    "approximate": "auto",
 }
 
 
@@ -134,6 +136,8 @@ def plan_many(
         raise TypeError(f"unknown plan options: {', '.join(sorted(unknown))} (known: {', '.join(_OPTIONS)})")
     opts = {**_OPTIONS, **options}
     opts["mu"], opts["inset"] = float(opts["mu"]), float(opts["inset"])
+    if opts["time_limit"] is not None:
+        opts["time_limit"] = float(opts["time_limit"])
     opts["top"] = _count(opts["top"], "top")
     opts["com"] = _vec3(opts["com"], "com")
     _native.check_plan_options(opts["position"], opts["contacts"])

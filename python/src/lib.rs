@@ -11,8 +11,8 @@ use quadgrasp::batch;
 use quadgrasp::core::Friction;
 use quadgrasp::evaluate::ContactInput;
 use quadgrasp::geom::Vec3;
-use quadgrasp::mesh::{MeshError, TriMesh};
-use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner, SearchMode};
+use quadgrasp::mesh::MeshError;
+use quadgrasp::plan::{Object, ObjectOptions, PlanError, PlanOptions, Planner, SearchMode};
 use quadgrasp::report::{ErrorRecord, PlanReport, PLAN_SCHEMA};
 use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use std::ops::ControlFlow;
@@ -125,6 +125,29 @@ fn plan_options(
     })
 }
 
+/// `time_limit` as the search's budget: seconds > 0, or `None` for the exact answer however long.
+fn budget(time_limit: Option<f64>) -> PyResult<Option<f64>> {
+    match time_limit {
+        Some(t) if !(t > 0.0 && t.is_finite()) => Err(value_error(format!(
+            "time_limit must be a finite number of seconds > 0 (or None: no limit), got {t}"
+        ))),
+        t => Ok(t),
+    }
+}
+
+/// The `approximate` option by name.
+fn approximate_mode(name: &str) -> PyResult<quadgrasp::plan::Approximate> {
+    use quadgrasp::plan::Approximate;
+    match name {
+        "auto" => Ok(Approximate::Auto),
+        "on" => Ok(Approximate::Always),
+        "off" => Ok(Approximate::Never),
+        _ => Err(value_error(format!(
+            "unknown approximate {name:?}: expected auto, on or off"
+        ))),
+    }
+}
+
 fn plan_object(object: &Object, options: PlanOptions, backend: &str) -> PyResult<PlanReport> {
     let sets = batch::screened_sets(object, &options);
     // a best-first search runs Python's signal handlers between its batches of candidates
@@ -197,6 +220,12 @@ impl NativeObject {
         PyArray1::from_slice(py, &[c.x, c.y, c.z])
     }
 
+    /// Whether the object was loaded with `repair` and its surface is not one closed solid.
+    #[getter]
+    fn repaired(&self) -> bool {
+        self.inner.repair.is_some()
+    }
+
     #[getter]
     fn volume(&self) -> f64 {
         self.inner.mass.volume
@@ -213,7 +242,7 @@ impl NativeObject {
     }
 
     /// The `plan --json` report.
-    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face"))]
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face", time_limit=Some(3.0), approximate="auto"))]
     #[allow(clippy::too_many_arguments)]
     fn plan_json(
         &self,
@@ -230,8 +259,12 @@ impl NativeObject {
         optimize: &str,
         rank_by: Option<&str>,
         cone_frame: &str,
+        time_limit: Option<f64>,
+        approximate: &str,
     ) -> PyResult<String> {
         let mut options = plan_options(mu, top, com, position, contacts, inset)?;
+        options.budget = budget(time_limit)?;
+        options.object.approximate = approximate_mode(approximate)?;
         options.search = match search {
             "auto" => SearchMode::Auto,
             "best-first" => SearchMode::BestFirst,
@@ -247,7 +280,10 @@ impl NativeObject {
         options.rank_by = rank_by.map(str::parse).transpose().map_err(value_error)?;
         options.cone_frame = cone_frame.parse().map_err(value_error)?;
         let object = self.inner.clone();
-        detached(py, || to_json(&plan_object(&object, options, backend)?))
+        detached(py, || {
+            let object = (*object).clone().approximated(&options.object).map_err(plan_error)?;
+            to_json(&plan_object(&object, options, backend)?)
+        })
     }
 
     /// The `screen --json` summary (`mesh` is the object's name).
@@ -333,10 +369,16 @@ impl NativeObject {
     }
 }
 
-/// Loads a mesh file (OBJ, STL, OFF, PLY); errors carry the CLI's message.
+/// Loads a mesh file (OBJ, STL, OFF, PLY); errors carry the CLI's message. `repair`: a surface that
+/// is not one closed solid is taken as it stands (the CLI's `--repair`).
 #[pyfunction]
-fn load(py: Python<'_>, path: PathBuf) -> PyResult<NativeObject> {
-    detached(py, || match Object::load(&path) {
+#[pyo3(signature = (path, repair=false))]
+fn load(py: Python<'_>, path: PathBuf, repair: bool) -> PyResult<NativeObject> {
+    let options = ObjectOptions {
+        repair,
+        ..ObjectOptions::exact()
+    };
+    detached(py, || match Object::load_with(&path, &options) {
         Ok(o) => Ok(NativeObject { inner: Arc::new(o) }),
         Err(e) => {
             let message = format!("{}: {e}", path.display());
@@ -351,13 +393,16 @@ fn load(py: Python<'_>, path: PathBuf) -> PyResult<NativeObject> {
     })
 }
 
-/// An object from a vertex array (n, 3) and a triangle array (m, 3), validated like a file.
+/// An object from a vertex array (n, 3) and a triangle array (m, 3), validated like a file (`repair`:
+/// as `load`'s).
 #[pyfunction]
+#[pyo3(signature = (vertices, triangles, name, repair=false))]
 fn from_arrays(
     py: Python<'_>,
     vertices: PyReadonlyArray2<'_, f64>,
     triangles: PyReadonlyArray2<'_, i64>,
     name: String,
+    repair: bool,
 ) -> PyResult<NativeObject> {
     let (v, t) = (vertices.as_array(), triangles.as_array());
     if v.ncols() != 3 {
@@ -380,8 +425,11 @@ fn from_arrays(
         .map(|r| [r[0], r[1], r[2]].map(|i| usize::try_from(i).unwrap_or(usize::MAX)))
         .collect();
     detached(py, || {
-        let mesh = TriMesh::from_raw(points, tris).map_err(value_error)?;
-        let object = Object::from_mesh(name, mesh).map_err(plan_error)?;
+        let options = ObjectOptions {
+            repair,
+            ..ObjectOptions::exact()
+        };
+        let object = Object::from_raw_with(name, points, tris, &options).map_err(plan_error)?;
         Ok(NativeObject {
             inner: Arc::new(object),
         })
@@ -391,7 +439,7 @@ fn from_arrays(
 /// One line of `quadgrasp plan --jsonl` for a mesh file, or for an object keyed by `key`: a failing
 /// mesh gives its error line (the batch goes on); only bad option names raise.
 #[pyfunction]
-#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset))]
+#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset, time_limit=Some(3.0), approximate="auto"))]
 #[allow(clippy::too_many_arguments)]
 fn plan_record(
     py: Python<'_>,
@@ -405,13 +453,22 @@ fn plan_record(
     contacts: &str,
     backend: &str,
     inset: f64,
+    time_limit: Option<f64>,
+    approximate: &str,
 ) -> PyResult<String> {
-    let options = plan_options(mu, top, com, position, contacts, inset)?;
+    let mut options = plan_options(mu, top, com, position, contacts, inset)?;
+    options.budget = budget(time_limit)?;
+    options.object.approximate = approximate_mode(approximate)?;
     let object = object.map(|o| o.inner.clone());
     detached(py, || {
         let result = match (&path, &object) {
             (Some(p), None) => batch::plan_file(p, &options, backend).map_err(|e| e.to_string()),
-            (None, Some(o)) => match plan_object(o, options, backend) {
+            (None, Some(o)) => match (**o)
+                .clone()
+                .approximated(&options.object)
+                .map_err(plan_error)
+                .and_then(|o| plan_object(&o, options, backend))
+            {
                 Ok(r) => Ok(r),
                 // Ctrl-C stops the batch; anything else is this object's error line
                 Err(e) => Err(Python::attach(|py| {

@@ -1,7 +1,7 @@
 //! Reading the mesh formats (binary and ASCII STL, OBJ, OFF; PLY in `ply`) into raw vertices and
 //! triangles, which `TriMesh::from_raw` then welds and validates.
 
-use super::{ply, MeshError, TriMesh};
+use super::{ply, MeshError, Repaired, TriMesh};
 use crate::geom::Vec3;
 use std::io::Cursor;
 use std::path::Path;
@@ -19,8 +19,42 @@ pub fn load_mesh(path: &Path) -> Result<TriMesh, MeshError> {
     parse_mesh(&bytes, &name)
 }
 
+/// A file read for planning: one closed solid, or (`--repair`) a surface that is not one, taken as it
+/// stands.
+#[derive(Clone, Debug)]
+pub enum Loaded {
+    /// Welded, validated, wound outward.
+    Solid(TriMesh),
+    /// Refused for a defect that changes the solid (`MeshError::repairable`), taken as it stands.
+    Repaired(Repaired),
+}
+
+/// [`load_mesh`], except that a surface refused for a repairable defect is taken as it stands.
+pub fn load_repairing(path: &Path) -> Result<Loaded, MeshError> {
+    let bytes = std::fs::read(path).map_err(|source| MeshError::Unreadable {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let (vertices, triangles) = parse_raw(&bytes, &name)?;
+    match TriMesh::from_raw(vertices.clone(), triangles.clone()) {
+        Ok(mesh) => Ok(Loaded::Solid(mesh)),
+        Err(e) if e.repairable() => Ok(Loaded::Repaired(TriMesh::repaired(vertices, triangles, e)?)),
+        Err(e) => Err(e),
+    }
+}
+
 /// Parses a mesh held in memory; `file_name` supplies the extension fallback and error context.
 pub fn parse_mesh(bytes: &[u8], file_name: &str) -> Result<TriMesh, MeshError> {
+    let (vertices, triangles) = parse_raw(bytes, file_name)?;
+    TriMesh::from_raw(vertices, triangles)
+}
+
+/// The raw vertices and triangles of a mesh held in memory, as the file has them.
+fn parse_raw(bytes: &[u8], file_name: &str) -> Result<(Vec<Vec3>, Vec<[usize; 3]>), MeshError> {
     if bytes.iter().all(|b| b.is_ascii_whitespace()) {
         return Err(MeshError::Empty);
     }
@@ -48,7 +82,7 @@ pub fn parse_mesh(bytes: &[u8], file_name: &str) -> Result<TriMesh, MeshError> {
             })
         }
     };
-    TriMesh::from_raw(vertices, triangles)
+    Ok((vertices, triangles))
 }
 
 const BOM: &[u8] = b"\xEF\xBB\xBF";

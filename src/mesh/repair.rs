@@ -186,8 +186,8 @@ mod tests {
         let mut t = vec![tet[0], tet[1], [3, 0, 1], tet[2], tet[3]];
         assert_eq!(remove_folds(&mut t), 1);
         assert_eq!(t, tet);
-        // a face and its fold partner: the pair cancels, the face's duplicate stays once
-        let mut t = vec![tet[0], [2, 0, 1], [0, 1, 2], tet[1], tet[2], tet[3]];
+        // a face, its fold partner and its duplicate: one pair cancels, the face stays once
+        let mut t = vec![tet[0], [0, 1, 2], tet[1], tet[0], tet[2], tet[3]];
         assert_eq!(remove_folds(&mut t), 2);
         assert_eq!(t, tet);
     }

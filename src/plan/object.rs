@@ -2,8 +2,8 @@
 
 use super::{ms, PlanError};
 use crate::faces::{approximate_faces, extract_faces, Approximation, ApproximationOptions, Face, FaceOptions};
-use crate::geom::to_array;
-use crate::mesh::{load_mesh, MassProperties, SurfaceIndex, TriMesh};
+use crate::geom::{to_array, Vec3};
+use crate::mesh::{load_mesh, load_repairing, Loaded, MassProperties, Repaired, RepairedSolid, SurfaceIndex, TriMesh};
 use crate::report::FaceJson;
 use std::path::Path;
 use std::time::Instant;
@@ -26,6 +26,8 @@ pub struct Object {
     /// When `faces` approximate the surface instead of being its own planar faces: what was done, and
     /// the file's triangles that every grasp is certified on.
     pub approximation: Option<ObjectApproximation>,
+    /// When the file's surface is not one closed solid and was taken as it stands (`--repair`).
+    pub repair: Option<ObjectRepair>,
     /// Wall time of reading and validating the mesh file, in milliseconds (0 for `from_mesh`).
     pub load_ms: f64,
     /// Wall time of splitting the mesh into faces, in milliseconds.
@@ -41,6 +43,31 @@ pub struct ObjectApproximation {
     pub faces_before: usize,
     /// The file's triangles, for the certification of every grasp on them.
     pub surface: SurfaceIndex,
+}
+
+/// What `--repair` did to a file whose surface is not one closed solid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectRepair {
+    /// The defect, as loading without `--repair` reports it.
+    pub defect: String,
+    /// `as-wound` (the surface itself: it only crosses itself) or `convex-hull`.
+    pub solid: &'static str,
+    /// Largest distance from the solid's boundary to the file's triangles (object units).
+    pub max_distance: f64,
+    /// Closed shells of the solid.
+    pub pieces: usize,
+}
+
+impl ObjectRepair {
+    /// The report's block, for an object of diagonal `diag`.
+    pub fn json(&self, diag: f64) -> crate::report::RepairJson {
+        crate::report::RepairJson {
+            defect: self.defect.clone(),
+            solid: self.solid.to_string(),
+            max_distance: self.max_distance,
+            max_distance_relative: self.max_distance / diag,
+        }
+    }
 }
 
 /// When the planner works on approximate faces (`faces::approximate`) instead of the file's own.
@@ -104,6 +131,10 @@ pub struct ObjectOptions {
     pub approximate: Approximate,
     /// How coarsely.
     pub approximation: ApproximationOptions,
+    /// Plan on a file whose surface is not one closed solid, as it stands (`mesh::soup`): contacts
+    /// on its triangles only, the solid the surface itself (it only crosses itself) or its convex
+    /// hull. Off: such a file is refused, the error naming `--repair`.
+    pub repair: bool,
 }
 
 impl ObjectOptions {
@@ -123,49 +154,125 @@ impl Object {
         Object::load_with(path, &ObjectOptions::exact())
     }
 
-    /// Loads and validates a mesh file, and gives it faces as `options` say.
+    /// Loads and validates a mesh file (or, with `options.repair`, takes a surface that is not one
+    /// solid as it stands), and gives it faces as `options` say.
     pub fn load_with(path: &Path, options: &ObjectOptions) -> Result<Object, PlanError> {
         let t = Instant::now();
-        let mesh = load_mesh(path)?;
+        let loaded = if options.repair {
+            load_repairing(path)?
+        } else {
+            Loaded::Solid(load_mesh(path).map_err(|e| match e.repairable() {
+                true => PlanError::NeedsRepair(e),
+                false => PlanError::Mesh(e),
+            })?)
+        };
         let load_ms = ms(t);
         let name = path
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let mut obj = Object::from_mesh_with(name, mesh, options)?;
+        let mut obj = match loaded {
+            Loaded::Solid(mesh) => Object::from_mesh_with(name, mesh, options)?,
+            Loaded::Repaired(r) => Object::from_repaired(name, r, options)?,
+        };
         obj.load_ms = load_ms;
+        Ok(obj)
+    }
+
+    /// An object from raw vertices and triangles (a binding's arrays), validated like a file, or with
+    /// `options.repair` taken as it stands when it is not one solid; faces as `options` say.
+    pub fn from_raw_with(
+        name: String,
+        vertices: Vec<Vec3>,
+        triangles: Vec<[usize; 3]>,
+        options: &ObjectOptions,
+    ) -> Result<Object, PlanError> {
+        let kept = options.repair.then(|| (vertices.clone(), triangles.clone()));
+        match (TriMesh::from_raw(vertices, triangles), kept) {
+            (Ok(mesh), _) => Object::from_mesh_with(name, mesh, options),
+            (Err(e), Some((v, t))) if e.repairable() => {
+                Object::from_repaired(name, TriMesh::repaired(v, t, e)?, options)
+            }
+            (Err(e), None) if e.repairable() => Err(PlanError::NeedsRepair(e)),
+            (Err(e), _) => Err(PlanError::Mesh(e)),
+        }
+    }
+
+    /// An object on a surface taken as it stands: approximate faces over its triangles (always: they
+    /// are the only surface a contact may touch, and certification puts every grasp back on them),
+    /// the mass properties of the solid it stands for.
+    pub fn from_repaired(name: String, r: Repaired, options: &ObjectOptions) -> Result<Object, PlanError> {
+        let t = Instant::now();
+        let (mass, pieces) = match &r.solid {
+            RepairedSolid::AsWound => (r.surface.mass_properties(), r.surface.pieces()),
+            RepairedSolid::ConvexHull(hull) => (hull.mass_properties(), 1),
+        };
+        let faces_before =
+            extract_faces(&r.surface, &FaceOptions::default()).map_or(r.surface.triangles.len(), |f| f.len());
+        let obj = Object {
+            name,
+            inner_faces: 0,
+            faces: Vec::new(),
+            mass,
+            approximation: None,
+            repair: Some(ObjectRepair {
+                defect: r.defect,
+                solid: match r.solid {
+                    RepairedSolid::AsWound => "as-wound",
+                    RepairedSolid::ConvexHull(_) => "convex-hull",
+                },
+                max_distance: r.max_distance,
+                pieces,
+            }),
+            mesh: r.surface,
+            load_ms: 0.0,
+            faces_ms: 0.0,
+        };
+        let mut obj = obj.approximated(&ObjectOptions {
+            approximate: Approximate::Always,
+            ..*options
+        })?;
+        if let Some(a) = &mut obj.approximation {
+            a.faces_before = faces_before;
+        }
+        obj.faces_ms = ms(t);
         Ok(obj)
     }
 
     /// [`Object::from_mesh`], then the approximate faces where `options` ask for them.
     pub fn from_mesh_with(name: String, mesh: TriMesh, options: &ObjectOptions) -> Result<Object, PlanError> {
-        let mut obj = Object::from_mesh(name, mesh)?;
+        Object::from_mesh(name, mesh)?.approximated(options)
+    }
+
+    /// The object with approximate faces where `options` ask for them (`Approximate::Auto`: when it
+    /// has more than [`APPROXIMATE_ABOVE`] faces of its own), else as it is.
+    pub fn approximated(mut self, options: &ObjectOptions) -> Result<Object, PlanError> {
         let wanted = match options.approximate {
-            Approximate::Auto => obj.faces.len() > APPROXIMATE_ABOVE,
+            Approximate::Auto => self.faces.len() > APPROXIMATE_ABOVE,
             Approximate::Never => false,
             Approximate::Always => true,
         };
-        if wanted {
-            let t = Instant::now();
-            let surface =
-                SurfaceIndex::new(&obj.mesh.vertices, &obj.mesh.triangles).ok_or(PlanError::TooFewFaces(0))?;
-            let (faces, stats) = approximate_faces(
-                &obj.mesh.vertices,
-                &obj.mesh.triangles,
-                obj.mass.bbox_diagonal,
-                &surface,
-                &options.approximation,
-            )?;
-            obj.approximation = Some(ObjectApproximation {
-                stats,
-                faces_before: obj.faces.len(),
-                surface,
-            });
-            obj.faces = faces;
-            obj.inner_faces = 0;
-            obj.faces_ms += ms(t);
+        if !wanted || self.approximation.is_some() {
+            return Ok(self);
         }
-        Ok(obj)
+        let t = Instant::now();
+        let surface = SurfaceIndex::new(&self.mesh.vertices, &self.mesh.triangles).ok_or(PlanError::TooFewFaces(0))?;
+        let (faces, stats) = approximate_faces(
+            &self.mesh.vertices,
+            &self.mesh.triangles,
+            self.mass.bbox_diagonal,
+            &surface,
+            &options.approximation,
+        )?;
+        self.approximation = Some(ObjectApproximation {
+            stats,
+            faces_before: self.faces.len(),
+            surface,
+        });
+        self.faces = faces;
+        self.inner_faces = 0;
+        self.faces_ms += ms(t);
+        Ok(self)
     }
 
     /// Splits an already validated mesh into its own planar faces.
@@ -190,6 +297,7 @@ impl Object {
             faces,
             mass,
             approximation: None,
+            repair: None,
             load_ms: 0.0,
             faces_ms,
         })

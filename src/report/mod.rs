@@ -202,6 +202,10 @@ pub struct PlanReport {
     /// the faces are from the file's triangles, and how the grasps were certified on those triangles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub approximation: Option<ApproximationJson>,
+    /// Present when the file's surface is not one closed solid and was taken as it stands
+    /// (`--repair`): what was wrong, the solid the mass properties come from, how far it is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repair: Option<RepairJson>,
     /// All planar faces of the object (the approximate faces, where `approximation` says so).
     pub faces: Vec<FaceJson>,
     /// Table 1 counts.
@@ -212,6 +216,21 @@ pub struct PlanReport {
     pub face_sets: Vec<FaceSetJson>,
     /// The grasps built on the listed sets.
     pub grasps: Vec<GraspJson>,
+}
+
+/// The report's `repair` block (docs/guide/objects.md).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct RepairJson {
+    /// The defect, as loading without `--repair` reports it.
+    pub defect: String,
+    /// The solid of the mass properties: `as-wound` (the surface itself, which only crosses itself)
+    /// or `convex-hull` (of the file's vertices).
+    pub solid: String,
+    /// Largest distance from the solid's boundary to the file's triangles (object units), measured at
+    /// the hull triangles' corners, edge midpoints and centroids; 0 for `as-wound`.
+    pub max_distance: f64,
+    /// `max_distance` as a fraction of the bbox diagonal.
+    pub max_distance_relative: f64,
 }
 
 /// The report's `approximation` block (docs/guide/objects.md).

@@ -259,6 +259,12 @@ pub(crate) struct AnswerArgs {
     /// Most approximate faces (the largest regions are kept).
     #[arg(long, value_name = "N", default_value_t = 48)]
     pub(crate) max_faces: usize,
+    /// Plan on a file whose surface is not one closed solid (a hole, non-manifold or crossing
+    /// triangles, separate shells) as it stands: contacts only on its triangles, the mass properties
+    /// of the surface itself (when it only crosses itself) or else of its convex hull; the report's
+    /// `repair` block says which and how far that solid is from the file.
+    #[arg(long)]
+    pub(crate) repair: bool,
 }
 
 /// `--approximate`'s values.
@@ -297,6 +303,7 @@ impl AnswerArgs {
                 max_faces: self.max_faces,
                 ..ApproximationOptions::default()
             },
+            repair: self.repair,
         })
     }
 

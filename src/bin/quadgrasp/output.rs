@@ -160,10 +160,33 @@ pub(crate) fn print_object_notes(planner: &Planner, finger_radius: f64) {
     if object.mesh.removed_triangles > 0 {
         let n = object.mesh.removed_triangles;
         eprintln!(
-            "{}: {n} zero-area triangle{} removed (no surface; the rest is closed without {})",
+            "{}: {n} zero-area or folded triangle{} removed (no surface; the rest is closed without {})",
             object.name,
             if n == 1 { " was" } else { "s were" },
             if n == 1 { "it" } else { "them" }
+        );
+    }
+    if let Some(r) = &object.repair {
+        eprintln!(
+            "{}: repaired ({}): contacts on its triangles only, the mass properties of {}, {:.2} % of the \
+             diagonal from them at most",
+            object.name,
+            r.defect,
+            match r.solid {
+                "as-wound" => "the surface as it winds",
+                _ => "its convex hull",
+            },
+            100.0 * r.max_distance / object.mass.bbox_diagonal
+        );
+    }
+    if let Some(a) = object.approximation.as_ref().filter(|_| object.repair.is_none()) {
+        eprintln!(
+            "{}: {} planar faces; planned on {} approximate ones, within {:.2} % of the diagonal of the file's \
+             triangles, and every grasp certified on those triangles (--approximate off: the exact search)",
+            object.name,
+            a.faces_before,
+            object.faces.len(),
+            100.0 * a.stats.max_distance / object.mass.bbox_diagonal
         );
     }
     if object.inner_faces > 0 {
