@@ -45,6 +45,12 @@ pub enum PlanError {
     /// `ObjectOptions::repair` asks to plan on it as it stands.
     #[error("{0} (--repair plans on it as it stands)")]
     NeedsRepair(MeshError),
+    /// The search's budget ended before Q's normalisers were known, so no set was ranked.
+    #[error(
+        "the search's budget of {0} s ended before any set was ranked: raise it (--budget SECONDS) or search \
+         without one (--exact)"
+    )]
+    NothingRanked(f64),
     /// Splitting the mesh into planar convex faces failed.
     #[error("{0}")]
     Faces(#[from] FaceError),
@@ -458,6 +464,9 @@ impl<'a> Planner<'a> {
                     ctl.gpu = screen.device();
                 }
                 let outcome = crate::search::best_sets(self, top, &ctl).map_err(|_| PlanError::Interrupted)?;
+                if !outcome.counts.exact && outcome.counts.upper_bound.is_none() {
+                    return Err(PlanError::NothingRanked(self.options.budget.unwrap_or(0.0)));
+                }
                 let n = self.object.faces.len();
                 let counts = Counts {
                     faces: n,

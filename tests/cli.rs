@@ -155,10 +155,11 @@ fn bad_input_is_one_clear_error_and_exit_1() {
     assert_rejected(&["plan", &nan], "finite");
     let (_d4, open) = write_temp("open.obj", cube_with(&CUBE_FACES[1..], "").as_bytes());
     assert_rejected(&["plan", &open], "open");
+    assert_rejected(&["plan", &open], "--repair");
+    // a fin on an edge (a pair of triangles wound against each other would be a fold, removed)
     let mut nm = CUBE_FACES.to_vec();
-    nm.push("f 1 3 7");
-    nm.push("f 1 7 3");
-    let (_d5, nonmanifold) = write_temp("nm.obj", cube_with(&nm, "").as_bytes());
+    nm.push("f 1 3 9");
+    let (_d5, nonmanifold) = write_temp("nm.obj", format!("{}v 0 0 3\n", cube_with(&nm, "")).as_bytes());
     assert_rejected(&["plan", &nonmanifold], "manifold");
     let (_d6, degenerate) = write_temp(
         "deg.obj",

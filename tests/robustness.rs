@@ -362,6 +362,10 @@ fn time_limit_ends_the_run_with_nothing_written() {
             o,
             "--time-limit",
             "0.2",
+            // the exact search on the file's own 320 faces (else a budget answers within the limit)
+            "--exact",
+            "--approximate",
+            "off",
         ],
         "time limit of 0.2 s reached",
     );

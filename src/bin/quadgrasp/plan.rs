@@ -75,18 +75,18 @@ pub(crate) fn run_plan(a: PlanArgs) -> CliResult {
     report.timings_ms.backend = backend_ms;
     report.timings_ms.total += backend_ms;
     begin_output();
-    if let Some(search) = report.counts.search.as_ref().filter(|s| !s.exact) {
-        match search.upper_bound {
-            Some(bound) => eprintln!(
-                "{}: the search's budget ended it: these are the best sets found, and no set it did not \
-                 see has Q above {bound:.4} (--exact: the proven best)",
-                object.name
-            ),
-            None => eprintln!(
-                "{}: the search's budget ended it before any set was ranked (--budget SECONDS, or --exact)",
-                object.name
-            ),
-        }
+    if let Some(bound) = report
+        .counts
+        .search
+        .as_ref()
+        .filter(|s| !s.exact)
+        .and_then(|s| s.upper_bound)
+    {
+        eprintln!(
+            "{}: the search's budget ended it: these are the best sets found, and no set it did not see has \
+             Q above {bound:.4} (--exact: the proven best)",
+            object.name
+        );
     }
     if report.grasps.is_empty() {
         eprintln!(
