@@ -26,6 +26,7 @@ _OPTIONS = {
     "inset": 0.05,
     "time_limit": 3.0,
     "approximate": "auto",
+    "repair": False,
 }
 
 
@@ -123,7 +124,8 @@ def plan_many(
     ``paths_or_objects``: mesh files, folders or glob patterns (expanded as the CLI does) and/or
     :class:`quadgrasp.Object` (keyed by ``name``). ``address``: the cluster (``"auto"`` inside one,
     ``"ray://head:10001"`` from outside); a local instance when ``None``. ``options``: those of
-    :meth:`Object.plan`. ``num_cpus``: CPUs per task. ``ordered``: lines in input order (as the
+    :meth:`Object.plan` (``time_limit``, ``approximate`` included), and ``repair`` (a mesh file
+    whose surface is not one closed solid is planned as it stands, as :func:`quadgrasp.load`'s). ``num_cpus``: CPUs per task. ``ordered``: lines in input order (as the
     CLI writes them) rather than as tasks finish. ``shard``: ``"I/N"``, as the CLI's ``--shard``.
     Returns the numbers of objects planned, failed (error lines) and skipped (already in ``out``).
     """

@@ -439,7 +439,7 @@ fn from_arrays(
 /// One line of `quadgrasp plan --jsonl` for a mesh file, or for an object keyed by `key`: a failing
 /// mesh gives its error line (the batch goes on); only bad option names raise.
 #[pyfunction]
-#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset, time_limit=Some(3.0), approximate="auto"))]
+#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset, time_limit=Some(3.0), approximate="auto", repair=false))]
 #[allow(clippy::too_many_arguments)]
 fn plan_record(
     py: Python<'_>,
@@ -455,10 +455,12 @@ fn plan_record(
     inset: f64,
     time_limit: Option<f64>,
     approximate: &str,
+    repair: bool,
 ) -> PyResult<String> {
     let mut options = plan_options(mu, top, com, position, contacts, inset)?;
     options.budget = budget(time_limit)?;
     options.object.approximate = approximate_mode(approximate)?;
+    options.object.repair = repair;
     let object = object.map(|o| o.inner.clone());
     detached(py, || {
         let result = match (&path, &object) {

@@ -141,7 +141,7 @@ def test_pickle_round_trip():
         ("cube", "cube-9", "negative index"),
         ("cube-nan", "cube", "non-finite"),
         ("cube", "cube-open", "open mesh"),
-        ("cube", "cube+extra", "non-manifold"),
+        ("cube+apex", "cube+fin", "non-manifold"),
         (np.zeros((0, 3)), np.zeros((0, 3), dtype=int), "empty mesh"),
     ],
 )
@@ -151,6 +151,8 @@ def test_bad_arrays_raise_value_error(vertices, faces, message):
     if isinstance(vertices, str):
         if vertices == "cube-nan":
             v[3, 1] = np.nan
+        if vertices == "cube+apex":
+            v = np.vstack([v, [[0.0, 0.0, 5.0]]])
         vertices = v
     if isinstance(faces, str):
         faces = {
@@ -158,8 +160,8 @@ def test_bad_arrays_raise_value_error(vertices, faces, message):
             "cube+8": np.where(t == 7, 8, t),
             "cube-9": np.where(t == 7, -9, t),
             "cube-open": t[:-1],
-            # a second cube sharing one edge's vertices: that edge has four triangles
-            "cube+extra": np.vstack([t, t[:2]]),
+            # a fin on one edge: that edge has three triangles
+            "cube+fin": np.vstack([t, [[t[0][0], t[0][1], 8]]]),
         }[faces]
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)").replace("+", r"\+")):
         quadgrasp.Object(vertices, faces)
@@ -254,3 +256,50 @@ def test_a_best_first_search_runs_its_bound_pass_on_the_gpu_backend():
     assert cpu.backend == "cpu" and gpu.backend.startswith("gpu (")
     assert gpu.to_dict()["counts"]["search"]["pruned_by_gpu"] > 0
     assert gpu.to_dict()["face_sets"] == cpu.to_dict()["face_sets"]
+
+
+DEFECTS = MESHES.parent.parent / "tests" / "fixtures" / "defects"
+
+
+def test_duplicate_and_folded_triangles_are_fixed_at_load():
+    cube = quadgrasp.load(CUBE)
+    v, t = cube.vertices, cube.triangles
+    # the same surface twice over in places, and a fold: the cube
+    doubled = quadgrasp.Object(v, np.vstack([t, t[:2], [[0, 5, 3], [0, 3, 5]]]))
+    assert len(doubled) == len(cube) and doubled.volume == pytest.approx(cube.volume, rel=1e-12)
+
+
+def test_time_limit_and_approximate_reach_the_planner(cli):
+    ico = MESHES / "icosphere_3.obj"
+    plan = quadgrasp.load(ico).plan(backend="cpu")
+    d = plan.to_dict()
+    assert d["approximation"]["faces_before"] == 1280 and d["approximation"]["faces_after"] <= 48
+    assert d["approximation"]["grasps_certified"] == len(plan.grasps) >= 1
+    expected = json.loads(cli("plan", ico, "--backend", "cpu", "--json", "-").stdout)
+    assert strip_timings(d) == strip_timings(expected)
+    off = quadgrasp.load(MESHES / "cube.obj").plan(backend="cpu", time_limit=None, approximate="off")
+    assert strip_timings(off.to_dict()) == strip_timings(quadgrasp.load(CUBE).plan(backend="cpu").to_dict())
+    on = quadgrasp.load(CUBE).plan(backend="cpu", approximate="on").to_dict()
+    assert on["approximation"]["faces_after"] == 6
+    cube = quadgrasp.load(CUBE)
+    with pytest.raises(ValueError, match="time_limit must be"):
+        cube.plan(time_limit=0)
+    with pytest.raises(ValueError, match="unknown approximate"):
+        cube.plan(approximate="nope")
+
+
+def test_repair_plans_on_a_surface_that_is_not_one_solid(cli):
+    box = DEFECTS / "open_box.obj"
+    with pytest.raises(ValueError, match="open mesh.*--repair"):
+        quadgrasp.load(box)
+    obj = quadgrasp.load(box, repair=True)
+    plan = obj.plan(backend="cpu").to_dict()
+    assert plan["repair"]["solid"] == "convex-hull" and plan["repair"]["max_distance"] == pytest.approx(0.5)
+    expected = json.loads(cli("plan", box, "--repair", "--backend", "cpu", "--json", "-").stdout)
+    assert strip_timings(plan) == strip_timings(expected)
+    assert all(c["point"][2] < 1 - 1e-9 for g in plan["grasps"] for c in g["contacts"])
+    # pickled as its arrays, and taken as it stands again on the other side
+    import pickle
+
+    copy = pickle.loads(pickle.dumps(obj))
+    assert strip_timings(copy.plan(backend="cpu").to_dict())["repair"] == plan["repair"]

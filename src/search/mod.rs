@@ -335,8 +335,10 @@ pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Re
     }
     Ok(outcome.unwrap_or_else(|Interrupted| {
         // the clock ended one of the first three searches: Q is not defined yet
-        let mut counts = SearchCounts::default();
-        counts.exact = false;
+        let counts = SearchCounts {
+            exact: false,
+            ..SearchCounts::default()
+        };
         SearchOutcome {
             ranked: Vec::new(),
             normalizers: None,

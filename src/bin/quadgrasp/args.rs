@@ -29,7 +29,7 @@ pub(crate) struct Cli {
 #[derive(Subcommand)]
 pub(crate) enum Command {
     /// Plan grasps: screen every 4-face set, rank the valid ones, build and verify contacts.
-    Plan(PlanArgs),
+    Plan(Box<PlanArgs>),
     /// Run both screening phases and print the Table 1 counts and times.
     Screen(ScreenArgs),
     /// List the planar convex faces of a mesh.

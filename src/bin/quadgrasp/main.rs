@@ -53,7 +53,7 @@ fn main() -> ExitCode {
     // A panic is a bug; report it as one line like any other error instead of a backtrace.
     std::panic::set_hook(Box::new(|_| {}));
     let result = std::panic::catch_unwind(|| match cli.command {
-        Command::Plan(a) => plan::run_plan(a),
+        Command::Plan(a) => plan::run_plan(*a),
         Command::Screen(a) => screen::run_screen(a),
         Command::Faces(a) => run_faces(a),
         Command::Render(a) => run_render(a),
