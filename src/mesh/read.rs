@@ -8,6 +8,12 @@ use std::path::Path;
 
 /// Reads a mesh file and returns it welded, validated and oriented outward.
 pub fn load_mesh(path: &Path) -> Result<TriMesh, MeshError> {
+    let (bytes, name) = read_file(path)?;
+    parse_mesh(&bytes, &name)
+}
+
+/// The file's bytes and its name (for the format's extension fallback and the messages).
+fn read_file(path: &Path) -> Result<(Vec<u8>, String), MeshError> {
     let bytes = std::fs::read(path).map_err(|source| MeshError::Unreadable {
         path: path.display().to_string(),
         source,
@@ -16,7 +22,7 @@ pub fn load_mesh(path: &Path) -> Result<TriMesh, MeshError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    parse_mesh(&bytes, &name)
+    Ok((bytes, name))
 }
 
 /// A file read for planning: one closed solid, or (`--repair`) a surface that is not one, taken as it
@@ -31,14 +37,7 @@ pub enum Loaded {
 
 /// [`load_mesh`], except that a surface refused for a repairable defect is taken as it stands.
 pub fn load_repairing(path: &Path) -> Result<Loaded, MeshError> {
-    let bytes = std::fs::read(path).map_err(|source| MeshError::Unreadable {
-        path: path.display().to_string(),
-        source,
-    })?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let (bytes, name) = read_file(path)?;
     let (vertices, triangles) = parse_raw(&bytes, &name)?;
     match TriMesh::from_raw(vertices.clone(), triangles.clone()) {
         Ok(mesh) => Ok(Loaded::Solid(mesh)),

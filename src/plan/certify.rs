@@ -1,19 +1,18 @@
 //! Grasps planned on approximate faces, certified on the file's own triangles (docs/method.md §3.1):
 //! each contact moves to the nearest point of the surface and takes the inward normal of the
-//! triangle there; the forces are solved again (the exact-cone margin's most robust equilibrium,
-//! projected onto exact balance), and the grasp is verified and scored with those points and
-//! normals. A grasp that does not hold there is dropped, never emitted unverified.
+//! triangle there; the forces are solved again (`optimize::exact_equilibrium`: the exact-cone margin's
+//! most robust equilibrium, projected onto exact balance), and the grasp is verified and scored with
+//! those points and normals. A grasp that does not hold there is dropped, never emitted unverified.
 
 use super::Planner;
 use crate::core::tolerance::CERTIFIED_CONE_SLACK;
 use crate::core::ConeFrame;
 use crate::geom::{edge_tangent, from_array, to_array, Vec3};
 use crate::mesh::SurfaceIndex;
-use crate::metrics::max_margin_forces;
 use crate::metrics::ContactPoint;
+use crate::optimize::exact_equilibrium;
 use crate::report::{ContactJson, GraspJson};
 use crate::verify::{planned_forces, verify_grasp};
-use nalgebra::{SMatrix, SVector};
 
 impl Planner<'_> {
     /// `g` moved onto the triangles of `surface` and verified there, with its metrics; `None` when it
@@ -25,10 +24,12 @@ impl Planner<'_> {
             .map(|c| self.surface_contact(surface, &from_array(c.point)))
             .collect::<Option<_>>()?;
         let mu = self.options.friction.mu;
-        let (_, forces) = max_margin_forces(&contacts, mu, &self.frame)?;
-        let forces = self.balanced(&contacts, &forces)?;
-        let directions: [Vec3; 4] = std::array::from_fn(|k| forces[k].normalize());
-        // strictly inside each cone, with room for the rounding of the JSON's readers
+        let points: [Vec3; 4] = std::array::from_fn(|k| contacts[k].point);
+        let normals: [Vec3; 4] = std::array::from_fn(|k| contacts[k].normal);
+        let tangents: [Vec3; 4] = std::array::from_fn(|k| contacts[k].tangent);
+        let directions = exact_equilibrium(&points, &normals, &tangents, mu, &self.frame)?;
+        // inside each cone with room to spare: a reader computes the normals from the file's own
+        // (unwelded) corners
         let inside = contacts.iter().zip(&directions).all(|(c, d)| {
             let normal = c.normal.dot(d);
             (d - c.normal * normal).norm() < mu * normal * (1.0 - CERTIFIED_CONE_SLACK)
@@ -36,9 +37,6 @@ impl Planner<'_> {
         if !inside {
             return None;
         }
-        let points: [Vec3; 4] = std::array::from_fn(|k| contacts[k].point);
-        let normals: [Vec3; 4] = std::array::from_fn(|k| contacts[k].normal);
-        let tangents: [Vec3; 4] = std::array::from_fn(|k| contacts[k].tangent);
         let check = verify_grasp(&points, &normals, &tangents, &directions, &self.friction, &self.frame);
         if !check.force_closure || check.magnitudes.iter().any(|&m| !(m > 0.0)) {
             return None;
@@ -74,27 +72,5 @@ impl Planner<'_> {
             ConeFrame::Face => ContactPoint::new(near.point, normal, edge_tangent(&a, &b, &normal)),
             ConeFrame::World => ContactPoint::world(near.point, normal),
         })
-    }
-
-    /// `forces` moved to the nearest exact balance (zero net force and torque about the centre of mass,
-    /// torques scaled by r_max): the solver's equilibrium is only as good as its accuracy.
-    fn balanced(&self, contacts: &[ContactPoint], forces: &[Vec3]) -> Option<[Vec3; 4]> {
-        let mut a = SMatrix::<f64, 6, 12>::zeros();
-        for (i, c) in contacts.iter().enumerate() {
-            let rel = (c.point - self.frame.center_of_mass) / self.frame.torque_scale;
-            for d in 0..3 {
-                let mut e = Vec3::zeros();
-                e[d] = 1.0;
-                let t = rel.cross(&e);
-                a[(d, 3 * i + d)] = 1.0;
-                for k in 0..3 {
-                    a[(3 + k, 3 * i + d)] = t[k];
-                }
-            }
-        }
-        let f = SVector::<f64, 12>::from_iterator(forces.iter().flat_map(|v| [v.x, v.y, v.z]));
-        let correction = a.transpose() * (a * a.transpose()).try_inverse()? * (a * f);
-        let f = f - correction;
-        Some(std::array::from_fn(|i| Vec3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2])))
     }
 }
