@@ -218,6 +218,63 @@ fn robosuite_meshes_with_zero_area_triangles_pass_the_oracle() {
     }
 }
 
+/// Plans on approximate faces (a dense sphere, robosuite's 304-facet lemon) and on surfaces taken as
+/// they stand (`--repair`: a box without its lid, a fin, crossing walls, two separate brackets): the
+/// strict oracle, reading the original file, accepts every grasp — each contact on the file's own
+/// triangles with their normal.
+#[test]
+fn approximated_and_repaired_plans_pass_the_strict_oracle_on_the_original_file() {
+    let Some(oracle) = oracle("approximated_and_repaired_plans_pass_the_strict_oracle_on_the_original_file") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let cases: [(PathBuf, &[&str], &str); 7] = [
+        (mesh_path("icosphere_3.obj"), &[], "approximation"),
+        (root.join("tests/fixtures/robosuite/lemon.stl"), &[], "approximation"),
+        (mesh_path("l_bracket.obj"), &["--approximate", "on"], "approximation"),
+        (
+            root.join("tests/fixtures/defects/open_box.obj"),
+            &["--repair"],
+            "repair",
+        ),
+        (
+            root.join("tests/fixtures/defects/nonmanifold_fin_cube.obj"),
+            &["--repair"],
+            "repair",
+        ),
+        (
+            root.join("tests/fixtures/defects/selfintersecting_twisted_prism.obj"),
+            &["--repair"],
+            "repair",
+        ),
+        (
+            root.join("tests/fixtures/defects/separate_l_brackets.obj"),
+            &["--repair"],
+            "repair",
+        ),
+    ];
+    for (mesh, flags, block) in cases {
+        let name = mesh.file_name().unwrap().to_string_lossy().into_owned();
+        let (file, plan) = plan(dir.path(), &mesh, flags);
+        assert!(plan[block].is_object(), "{name}: no {block} block");
+        let out = Command::new("python3")
+            .arg(oracle.join("verify.py"))
+            .args([&mesh, &file])
+            .arg("--strict")
+            .output()
+            .expect("python3");
+        assert!(
+            out.status.success(),
+            "{name}: the strict oracle refused: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        let v: Value = serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().last().unwrap()).unwrap();
+        let grasps = plan["grasps"].as_array().unwrap().len() as u64;
+        assert!(grasps > 0 && count(&v, "grasps") == grasps, "{name}");
+    }
+}
+
 #[test]
 fn paper_mode_residuals_match_the_oracle() {
     let Some(oracle) = oracle("paper_mode_residuals_match_the_oracle") else {
