@@ -91,6 +91,8 @@ pub(crate) struct Stream<'a, B: Bound> {
     cursor: Option<Entry>,
     /// The bound of the first entry of the last batch not yet evaluated (`scan_batches` keeps it).
     pub(crate) pending: Option<f64>,
+    /// First faces below this one have been swept: none of their sets is left.
+    swept_until: usize,
     exhausted: bool,
     pub stats: StreamStats,
 }
@@ -108,6 +110,7 @@ impl<'a, B: Bound> Stream<'a, B> {
             k: k.max(1),
             cursor: None,
             pending: None,
+            swept_until: 0,
             exhausted: false,
             stats: StreamStats::default(),
         }
@@ -234,6 +237,7 @@ impl<'a, B: Bound> Stream<'a, B> {
                 states.push(s);
             }
             floor = floor.max(merge(states, &self.stats));
+            self.swept_until = block.last().map_or(self.swept_until, |&i| i + 1);
         }
         self.stats.passes += 1;
         self.exhausted = true;
