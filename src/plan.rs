@@ -35,6 +35,9 @@ use std::ops::ControlFlow;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+/// The fewest faces a retry on coarser approximate faces goes down to (`Planner::plan`).
+const MIN_COARSER_FACES: usize = 12;
+
 /// Why an object could not be loaded or planned on.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
@@ -431,8 +434,25 @@ impl<'a> Planner<'a> {
     }
 
     /// The full plan: the best sets (by [`SearchMode`]), contacts on the best set, verification of
-    /// every grasp.
+    /// every grasp. On approximate faces, a budget that ends before any set is ranked is tried again
+    /// on half as many faces (down to 12), each try with the whole budget.
     pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
+        match self.plan_once(screen) {
+            Err(PlanError::NothingRanked(budget)) if self.object.faces.len() > 2 * MIN_COARSER_FACES => {
+                match self.object.coarser()? {
+                    Some(coarser) => Planner {
+                        control: self.control,
+                        ..Planner::new(&coarser, self.options.clone())?
+                    }
+                    .plan(screen),
+                    None => Err(PlanError::NothingRanked(budget)),
+                }
+            }
+            other => other,
+        }
+    }
+
+    fn plan_once(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
         let t_total = Instant::now();
         let top = self.options.top;
         let search = self.options.search.resolve(self.object.faces.len());

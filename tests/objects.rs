@@ -139,6 +139,17 @@ fn a_dense_mesh_is_planned_on_approximate_faces_and_certified_on_its_triangles()
         quadgrasp::geom::to_array(&exact.mass.center_of_mass)
     );
 
+    // what a plan falls back to when its budget ranks nothing: half the faces, certified the same way
+    let coarser = object.coarser().expect("faces").expect("approximate faces");
+    assert!(coarser.faces.len() <= object.faces.len() / 2, "{}", coarser.faces.len());
+    assert_eq!(
+        coarser.approximation.as_ref().expect("approximate").options.max_faces,
+        object.faces.len() / 2
+    );
+    let report = plan_object(&coarser, PlanOptions::default());
+    assert_on_surface(&report, &surface, diag);
+    assert!(exact.coarser().expect("faces").is_none());
+
     // off: the file's own faces; a small object is never approximated unless asked
     let off = ObjectOptions {
         approximate: Approximate::Never,

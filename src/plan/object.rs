@@ -43,6 +43,8 @@ pub struct ObjectApproximation {
     pub faces_before: usize,
     /// The file's triangles, for the certification of every grasp on them.
     pub surface: SurfaceIndex,
+    /// The options the faces were made with.
+    pub options: ApproximationOptions,
 }
 
 /// What `--repair` did to a file whose surface is not one closed solid.
@@ -268,11 +270,39 @@ impl Object {
             stats,
             faces_before: self.faces.len(),
             surface,
+            options: options.approximation,
         });
         self.faces = faces;
         self.inner_faces = 0;
         self.faces_ms += ms(t);
         Ok(self)
+    }
+
+    /// The object on approximate faces half as many as it has now (`None` when its faces are the file's
+    /// own): what a plan falls back to when its budget ends before any set is ranked.
+    pub fn coarser(&self) -> Result<Option<Object>, PlanError> {
+        let Some(a) = &self.approximation else {
+            return Ok(None);
+        };
+        let approximation = ApproximationOptions {
+            max_faces: (self.faces.len() / 2).max(4),
+            ..a.options
+        };
+        let (faces, stats) = approximate_faces(
+            &self.mesh.vertices,
+            &self.mesh.triangles,
+            self.mass.bbox_diagonal,
+            &a.surface,
+            &approximation,
+        )?;
+        let mut coarser = self.clone();
+        coarser.faces = faces;
+        coarser.approximation = Some(ObjectApproximation {
+            stats,
+            options: approximation,
+            ..a.clone()
+        });
+        Ok(Some(coarser))
     }
 
     /// Splits an already validated mesh into its own planar faces.
