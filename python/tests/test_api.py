@@ -232,7 +232,7 @@ def test_ctrl_c_interrupts_a_long_plan():
         "import sys, quadgrasp\n"
         f"o = quadgrasp.load({str(MESHES / 'icosphere_3.obj')!r})\n"
         "print('started', flush=True)\n"
-        "o.plan(backend='cpu', search='exhaustive')\n"
+        "o.plan(backend='cpu', search='exhaustive', approximate='off', time_limit=None)\n"
     )
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
