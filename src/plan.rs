@@ -15,6 +15,7 @@ use crate::position::{PositionSolver, SetGeometry};
 use crate::quality::{qualities, set_shape, Quality, SetShape, TripleHulls};
 pub use crate::quality::{quality_key, ValidSet};
 
+mod many;
 mod object;
 mod options;
 mod polygon;
@@ -25,6 +26,7 @@ use crate::report::{
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
+pub use many::{grasp_distance, least_distance, smaller_is_better, GraspRank, ManyGrasps, DEFAULT_GRASP_DISTANCE};
 pub use object::Object;
 pub use options::{PlanOptions, SearchMode, AUTO_EXHAUSTIVE_SETS};
 use polygon::polygon_centroid;
@@ -67,6 +69,9 @@ pub enum PlanError {
     /// `finger_radius` is negative or not finite.
     #[error("--finger-radius must be a finite number >= 0, got {0}")]
     BadFingerRadius(f64),
+    /// `grasps` asks for no grasp or has a bad distance.
+    #[error("{0}")]
+    BadGrasps(String),
 }
 
 /// The outcome of the screening phases.
@@ -422,6 +427,9 @@ impl<'a> Planner<'a> {
     /// The full plan: the best sets (by [`SearchMode`]), contacts on the best set, verification of
     /// every grasp.
     pub fn plan(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
+        if let Some(many) = &self.options.grasps {
+            return self.plan_many(screen, many);
+        }
         let t_total = Instant::now();
         let top = self.options.top;
         let search = self.options.search.resolve(self.object.faces.len());
@@ -534,6 +542,7 @@ impl<'a> Planner<'a> {
             },
             face_sets,
             grasps,
+            distinct: None,
         })
     }
 

@@ -99,7 +99,13 @@ pub struct UnknownMetric(pub String);
 
 impl std::str::FromStr for MetricKey {
     type Err = UnknownMetric;
+    /// A key, or the alias `epsilon` (ε_L1, m = 4) or `margin` (the exact-cone margin).
     fn from_str(s: &str) -> Result<Self, UnknownMetric> {
+        let s = match s {
+            "epsilon" => "epsilon_l1_m4",
+            "margin" => "exact_cone_margin",
+            s => s,
+        };
         METRICS
             .iter()
             .find(|(k, _)| *k == s)

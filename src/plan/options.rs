@@ -36,6 +36,9 @@ pub struct PlanOptions {
     /// How the linearised cones of the metrics are turned about the normals (fixed to the faces, so the
     /// plan moves with the object; or world axes, to compare with tools that use them).
     pub cone_frame: ConeFrame,
+    /// `plan --grasps K`: K distinct grasps over as many of the best sets as they need, ranked by
+    /// robustness (`plan::many`); `None`: the grasps of the best set, as the paper makes them.
+    pub grasps: Option<super::ManyGrasps>,
 }
 
 /// How `plan` finds its best face sets; all give the same sets and values.
@@ -95,6 +98,7 @@ impl Default for PlanOptions {
             cone_frame: ConeFrame::Face,
             optimize: Optimize::Epsilon,
             rank_by: None,
+            grasps: None,
         }
     }
 }

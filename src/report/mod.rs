@@ -208,6 +208,31 @@ pub struct PlanReport {
     pub face_sets: Vec<FaceSetJson>,
     /// The grasps built on the listed sets.
     pub grasps: Vec<GraspJson>,
+    /// What `plan --grasps K` found (absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distinct: Option<DistinctJson>,
+}
+
+/// The summary of `plan --grasps K`: how many distinct grasps were asked for and emitted, and how.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+pub struct DistinctJson {
+    /// K.
+    pub asked: usize,
+    /// Grasps emitted: K, or fewer where fewer distinct verified grasps were found.
+    pub emitted: usize,
+    /// The order of the grasps, most robust first: a metric key or `quality`.
+    pub rank_by: String,
+    /// Two grasps whose contacts, matched one to one, all lie within this distance (object units) are
+    /// the same grasp.
+    pub min_distance: f64,
+    /// The least distance between two emitted grasps (`null` for fewer than two).
+    pub least_distance: Option<f64>,
+    /// Face sets taken from the search.
+    pub sets_searched: usize,
+    /// Verified force-closure grasps built on them, before near-duplicates were removed.
+    pub candidates: usize,
+    /// Whether the search had no more valid sets to give (fewer than asked for).
+    pub every_set: bool,
 }
 
 fn exhaustive() -> String {

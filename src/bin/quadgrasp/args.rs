@@ -6,8 +6,7 @@ use clap::{Args, Parser, Subcommand};
 use quadgrasp::batch::Shard;
 use quadgrasp::core::{ConeFrame, ContactRule, Optimize};
 use quadgrasp::geom::Vec3;
-use quadgrasp::metrics::MetricKey;
-use quadgrasp::plan::{PlanOptions, SearchMode};
+use quadgrasp::plan::{GraspRank, ManyGrasps, PlanOptions, SearchMode, DEFAULT_GRASP_DISTANCE};
 use quadgrasp::position::PositionMode;
 use quadgrasp::regions::RegionOptions;
 use quadgrasp::render::View;
@@ -212,9 +211,19 @@ pub(crate) struct PlanArgs {
     #[arg(long, default_value = "epsilon")]
     pub(crate) optimize: Optimize,
     /// Order the grasps by this metric, largest first (e.g. capacity_force, epsilon_l1_m4; a grasp
-    /// without it goes last); default: the optimised grasp first, then the paper-rule grasps.
+    /// without it goes last); default: the optimised grasp first, then the paper-rule grasps. Aliases:
+    /// epsilon (epsilon_l1_m4), margin (exact_cone_margin); with --grasps also quality (the face set's
+    /// Q), and min_mu / friction_ratio rank smallest first. With --grasps the default is epsilon.
     #[arg(long, value_name = "METRIC")]
-    pub(crate) rank_by: Option<MetricKey>,
+    pub(crate) rank_by: Option<GraspRank>,
+    /// K distinct verified grasps over as many of the best face sets as they need, most robust first
+    /// (--rank-by); fewer where fewer exist (stderr says so). Default: the grasps of the best set.
+    #[arg(long, value_name = "K")]
+    pub(crate) grasps: Option<usize>,
+    /// With --grasps: two grasps whose contacts (matched one to one) all lie within this fraction of
+    /// the bounding-box diagonal of each other are one grasp.
+    #[arg(long, value_name = "F", default_value_t = DEFAULT_GRASP_DISTANCE, allow_hyphen_values = true)]
+    pub(crate) grasp_distance: f64,
     /// Write the plan as JSON to FILE, or to stdout with "-".
     #[arg(long)]
     pub(crate) json: Option<String>,
@@ -317,7 +326,16 @@ impl PlanArgs {
             finger_radius: self.finger_radius,
             cone_frame: self.cone_frame,
             optimize: self.optimize,
-            rank_by: self.rank_by,
+            // one set's grasps share its Q: `quality` keeps their order
+            rank_by: match self.rank_by {
+                Some(GraspRank::Metric(key)) if self.grasps.is_none() => Some(key),
+                _ => None,
+            },
+            grasps: self.grasps.map(|count| ManyGrasps {
+                count,
+                distance: self.grasp_distance,
+                rank: self.rank_by.unwrap_or_default(),
+            }),
         })
     }
 }

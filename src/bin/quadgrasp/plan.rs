@@ -83,6 +83,20 @@ pub(crate) fn run_plan(a: PlanArgs) -> CliResult {
             if a.regions { ", so there are no regions" } else { "" }
         );
     }
+    if let Some(d) = report.distinct.as_ref().filter(|d| d.emitted < d.asked) {
+        eprintln!(
+            "{}: {} distinct grasps asked for, {} found on {} face sets{}",
+            object.name,
+            d.asked,
+            d.emitted,
+            d.sets_searched,
+            if d.every_set {
+                " (every valid set)"
+            } else {
+                " (the set cap)"
+            }
+        );
+    }
     if a.regions {
         for k in 0..report.grasps.len() {
             // a grasp whose regions cannot be certified keeps none; the others still get theirs
