@@ -185,6 +185,22 @@ fn default_plans_of_every_bundled_mesh_pass_the_oracle() {
     }
 }
 
+/// `plan --grasps 20` on every bundled mesh: each of the grasps, over many face sets, passes the oracle.
+#[test]
+fn many_grasp_plans_of_every_bundled_mesh_pass_the_oracle() {
+    let Some(oracle) = oracle("many_grasp_plans_of_every_bundled_mesh_pass_the_oracle") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for name in SMALL_MESHES {
+        let mesh = mesh_path(name);
+        let (file, plan) = plan(dir.path(), &mesh, &["--grasps", "20"]);
+        let v = python(&oracle.join("verify.py"), &[&mesh, &file], &["--strict"]);
+        eprintln!("{name}: {v}");
+        assert_every_grasp_checks_out(name, &plan, &v);
+    }
+}
+
 /// A convex decomposition from pybullet (three pieces with gaps between them) plans on its union; the
 /// oracle, which knows nothing of pieces, finds every contact on the mesh and every grasp in closure,
 /// and its plain volume centroid equals the union's (the pieces do not overlap).
