@@ -9,6 +9,8 @@ python3 -m venv "$venv"
 "$venv/bin/python" -m pip install -q --upgrade pip
 "$venv/bin/python" -m pip install -q . pytest trimesh
 "$venv/bin/python" -m pip install -q ray || echo "python/ci.sh: ray could not be installed; its tests skip" >&2
+# the simulator check of `quadgrasp mjcf` scenes (python/tests/test_mjcf.py)
+"$venv/bin/python" -m pip install -q mujoco || echo "python/ci.sh: mujoco could not be installed; its tests skip" >&2
 cargo build --release --bin quadgrasp
 export QUADGRASP_CLI="${CARGO_TARGET_DIR:-$PWD/target}/release/quadgrasp"
 set +e

@@ -67,6 +67,7 @@ pub mod evaluate;
 pub mod batch;
 pub mod report;
 pub mod render;
+pub mod mjcf;
 
 pub use crate::core::{BadFriction, ContactRule, Friction, GraspType, WrenchFrame};
 pub use plan::{Object, PlanError, PlanOptions, Planner};

@@ -40,6 +40,8 @@ pub(crate) enum Command {
     Optimum(OptimumArgs),
     /// Certified independent contact regions of a saved plan's grasps (see `plan --regions`).
     Regions(RegionsArgs),
+    /// A MuJoCo scene (MJCF) of a saved plan's grasp: the object free, four fingertips pushing.
+    Mjcf(crate::mjcf::MjcfArgs),
 }
 
 #[derive(Args)]

@@ -25,6 +25,8 @@ pub(crate) enum CliError {
     Render(#[from] RenderError),
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Mjcf(#[from] quadgrasp::mjcf::MjcfError),
     #[error("plan: {0}")]
     Name(#[from] quadgrasp::core::UnknownName),
     /// A file that cannot be read or written.

@@ -13,6 +13,7 @@ mod args;
 mod batch;
 mod error;
 mod evaluate;
+mod mjcf;
 mod optimum;
 mod output;
 mod plan;
@@ -60,6 +61,7 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => evaluate::run_evaluate(a),
         Command::Optimum(a) => optimum::run_optimum(a),
         Command::Regions(a) => regions::run_regions(a),
+        Command::Mjcf(a) => mjcf::run_mjcf(a),
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
