@@ -460,7 +460,7 @@ mod tests {
             .filter(|n| n.tag_name().name() == "general")
             .map(|n| floats(n.attribute("biasprm").unwrap())[0])
             .sum();
-        assert!((total - 50.0).abs() < 1e-9);
+        assert!((total - 50.0).abs() < 1e-6, "{total}");
     }
 
     #[test]

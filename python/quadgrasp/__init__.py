@@ -33,6 +33,7 @@ __all__ = [
     "Plan",
     "Screen",
     "evaluate",
+    "grasp_arrays",
     "load",
 ]
 
@@ -178,8 +179,45 @@ class _Report:
         return dict(self._dict["timings_ms"])
 
 
+def grasp_arrays(report: Dict[str, Any]) -> Dict[str, np.ndarray]:
+    """The grasps of a ``plan --json`` report (or a ``--jsonl`` line) as arrays, K grasps in the
+    report's order: ``points``, ``normals``, ``forces`` (unit directions), ``force_vectors``
+    (planned forces) (K, 4, 3); ``magnitudes`` (K, 4); ``grasp_faces`` (K, 4) int; ``face_set_rank``
+    (K,) int; ``quality`` (K,), the Q of each grasp's face set; ``force_closure`` (K,) bool;
+    ``equilibrium_residual`` (K,); and ``metric_<key>`` (K,) for every metric, NaN where null."""
+    grasps = report.get("grasps") or []
+    k = len(grasps)
+    quality = {s["rank"]: s["quality"] for s in report.get("face_sets") or []}
+
+    def stack(key: str) -> np.ndarray:
+        return np.array([[c[key] for c in g["contacts"]] for g in grasps], dtype=float).reshape(k, 4, 3)
+
+    out: Dict[str, np.ndarray] = {
+        "points": stack("point"),
+        "normals": stack("normal"),
+        "forces": stack("force"),
+        "magnitudes": np.array([g["magnitudes"] for g in grasps], dtype=float).reshape(k, 4),
+        "grasp_faces": np.array([g["faces"] for g in grasps], dtype=np.int64).reshape(k, 4),
+        "face_set_rank": np.array([g["face_set_rank"] for g in grasps], dtype=np.int64),
+        "quality": np.array([quality.get(g["face_set_rank"], np.nan) for g in grasps], dtype=float),
+        "force_closure": np.array([g["force_closure"] for g in grasps], dtype=bool),
+        "equilibrium_residual": np.array([g["equilibrium_residual"] for g in grasps], dtype=float),
+    }
+    out["force_vectors"] = out["forces"] * out["magnitudes"][:, :, None]
+    keys = sorted({key for g in grasps for key in (g.get("metrics") or {})})
+    for key in keys:
+        values = [(g.get("metrics") or {}).get(key) for g in grasps]
+        out["metric_" + key] = np.array([np.nan if v is None else v for v in values], dtype=float)
+    return out
+
+
 class Plan(_Report):
-    """The result of :meth:`Object.plan`: the ``quadgrasp plan --json`` report, typed."""
+    """The result of :meth:`Object.plan`: the ``quadgrasp plan --json`` report, typed.
+
+    Beside the objects (``grasps``, ``face_sets``), the grasps as arrays, K grasps in order:
+    ``points``, ``normals``, ``forces`` (unit force directions) and ``force_vectors`` (K, 4, 3),
+    ``magnitudes`` (K, 4), ``grasp_faces`` (K, 4), and ``metrics``, a dict of (K,) arrays (NaN where a
+    value is null). ``distinct`` is the summary of ``plan(grasps=K)`` (``None`` without it)."""
 
     def __init__(self, text: str):
         super().__init__(text)
@@ -189,6 +227,24 @@ class Plan(_Report):
         self.faces: List[Face] = [Face._from(f) for f in d["faces"]]
         self.face_sets: List[FaceSet] = [FaceSet._from(s) for s in d["face_sets"]]
         self.grasps: List[Grasp] = [Grasp._from(g) for g in d["grasps"]]
+        self.distinct: Optional[Dict[str, Any]] = d.get("distinct")
+        a = grasp_arrays(d)
+        self._arrays = a
+        self.points: np.ndarray = a["points"]
+        self.normals: np.ndarray = a["normals"]
+        self.forces: np.ndarray = a["forces"]
+        self.force_vectors: np.ndarray = a["force_vectors"]
+        self.magnitudes: np.ndarray = a["magnitudes"]
+        self.grasp_faces: np.ndarray = a["grasp_faces"]
+        self.metrics: Dict[str, np.ndarray] = {k[len("metric_") :]: v for k, v in a.items() if k.startswith("metric_")}
+
+    def arrays(self) -> Dict[str, np.ndarray]:
+        """Every array of :func:`grasp_arrays` (fresh copies), e.g. for ``np.savez``."""
+        return {k: v.copy() for k, v in self._arrays.items()}
+
+    def save_npz(self, path: PathLike) -> None:
+        """Writes :meth:`arrays` to a compressed ``.npz`` file."""
+        np.savez_compressed(os.fspath(path), **self._arrays)
 
 
 class Screen(_Report):
@@ -311,12 +367,18 @@ class Object:
         optimize: str = "epsilon",
         rank_by: Optional[str] = None,
         cone_frame: str = "face",
+        grasps: Optional[int] = None,
+        grasp_distance: float = 0.02,
     ) -> Plan:
         """Plans grasps like ``quadgrasp plan``: finds the best face sets (``search``: "auto", an
         exact "best-first" search with bounded memory, or "exhaustive" screening of every set), places
         and verifies contacts on the best. ``optimize``: what the optimised grasp maximises ("epsilon"
         or "capacity", what a force-controlled hand holds); ``rank_by``: a metric name to order the
-        grasps by, largest first. Options and defaults are the CLI's."""
+        grasps by, largest first. ``grasps=K``: K distinct verified grasps over as many of the best
+        face sets as they need, most robust first by ``rank_by`` (default "epsilon"; also "min_mu",
+        "margin", "quality" or any metric), no two whose contacts all lie within ``grasp_distance``
+        of the diagonal of each other (``plan --grasps K``); fewer where fewer exist, as
+        ``plan.distinct`` says. Options and defaults are the CLI's."""
         return Plan(
             self._native.plan_json(
                 float(mu),
@@ -331,6 +393,8 @@ class Object:
                 optimize,
                 rank_by,
                 cone_frame,
+                None if grasps is None else _count(grasps, "grasps"),
+                float(grasp_distance),
             )
         )
 

@@ -31,6 +31,11 @@ class NativeObject:
         inset: float,
         search: str = "auto",
         finger_radius: float = 0.0,
+        optimize: str = "epsilon",
+        rank_by: Optional[str] = None,
+        cone_frame: str = "face",
+        grasps: Optional[int] = None,
+        grasp_distance: float = 0.02,
     ) -> str: ...
     def screen_json(self, mu: float, backend: str, position: str, phase: str, top: int) -> str: ...
     def evaluate_json(
@@ -55,6 +60,9 @@ def plan_record(
     contacts: str,
     backend: str,
     inset: float,
+    grasps: Optional[int] = None,
+    grasp_distance: float = 0.02,
+    rank_by: Optional[str] = None,
 ) -> str: ...
 def check_plan_options(position: str, contacts: str) -> None: ...
 def expand_inputs(args: List[str]) -> List[str]: ...

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import time
 from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 
-from . import Object, _native, _count, _vec3
+from . import Object, _native, _count, _vec3, grasp_arrays
 
 _OPTIONS = {
     "mu": 0.36,
@@ -24,6 +25,9 @@ _OPTIONS = {
     "contacts": "optimized",
     "backend": "auto",
     "inset": 0.05,
+    "grasps": None,
+    "grasp_distance": 0.02,
+    "rank_by": None,
 }
 
 
@@ -104,6 +108,20 @@ def _append(fd: int, line: str) -> None:
         data = data[os.write(fd, data):]
 
 
+def npz_name(key: str) -> str:
+    """The file name ``plan_many(..., npz=DIR)`` gives the arrays of the object keyed ``key``."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", key) + ".npz"
+
+
+def _write_npz(folder: str, key: str, record: Dict[str, Any]) -> None:
+    import numpy as np
+
+    path = os.path.join(folder, npz_name(key))
+    tmp = path + ".tmp.npz"
+    np.savez_compressed(tmp, **grasp_arrays(record))
+    os.replace(tmp, path)  # no torn file after a kill
+
+
 def plan_many(
     paths_or_objects: Iterable[Union[str, "os.PathLike[str]", Object]],
     out: str = "results.jsonl",
@@ -114,6 +132,7 @@ def plan_many(
     progress: bool = True,
     shard: Optional[str] = None,
     init_kwargs: Optional[Dict[str, Any]] = None,
+    npz: Optional[Union[str, "os.PathLike[str]"]] = None,
     **options: Any,
 ) -> Dict[str, int]:
     """Plans every object on Ray and appends one ``plan --jsonl`` line per object to ``out``.
@@ -123,6 +142,10 @@ def plan_many(
     ``"ray://head:10001"`` from outside); a local instance when ``None``. ``options``: those of
     :meth:`Object.plan`. ``num_cpus``: CPUs per task. ``ordered``: lines in input order (as the
     CLI writes them) rather than as tasks finish. ``shard``: ``"I/N"``, as the CLI's ``--shard``.
+    ``grasps=K`` (with ``grasp_distance``, ``rank_by``): K distinct grasps per object, as
+    :meth:`Object.plan`. ``npz``: a folder; each planned object's grasps are also written there as
+    :func:`quadgrasp.grasp_arrays` in ``<key>.npz`` (the key with every character but letters, digits,
+    ``.``, ``-`` and ``_`` made ``_``).
     Returns the numbers of objects planned, failed (error lines) and skipped (already in ``out``).
     """
     try:
@@ -136,6 +159,11 @@ def plan_many(
     opts["mu"], opts["inset"] = float(opts["mu"]), float(opts["inset"])
     opts["top"] = _count(opts["top"], "top")
     opts["com"] = _vec3(opts["com"], "com")
+    opts["grasps"] = None if opts["grasps"] is None else _count(opts["grasps"], "grasps")
+    opts["grasp_distance"] = float(opts["grasp_distance"])
+    npz_dir = None if npz is None else os.fspath(npz)
+    if npz_dir is not None:
+        os.makedirs(npz_dir, exist_ok=True)
     _native.check_plan_options(opts["position"], opts["contacts"])
     threads = _count(num_cpus, "num_cpus") or 1
 
@@ -170,7 +198,10 @@ def plan_many(
                 except ray.exceptions.RayError as e:  # a crashed worker, a lost node: this object's error
                     line = _native.error_record(todo[i][0], f"ray task failed: {e}")
                 results[i] = line
-                bar.step(todo[i][0], json.loads(line).get("ok") is True)
+                record = json.loads(line)
+                if npz_dir is not None and record.get("ok") is True:
+                    _write_npz(npz_dir, todo[i][0], record)
+                bar.step(todo[i][0], record.get("ok") is True)
             if not ordered:
                 for i in sorted(results):
                     _append(fd, results.pop(i))

@@ -12,7 +12,9 @@ use quadgrasp::core::Friction;
 use quadgrasp::evaluate::ContactInput;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::{MeshError, TriMesh};
-use quadgrasp::plan::{Object, PlanError, PlanOptions, Planner, SearchMode};
+use quadgrasp::plan::{
+    GraspRank, ManyGrasps, Object, PlanError, PlanOptions, Planner, SearchMode, DEFAULT_GRASP_DISTANCE,
+};
 use quadgrasp::report::{ErrorRecord, PlanReport, PLAN_SCHEMA};
 use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use std::ops::ControlFlow;
@@ -125,6 +127,26 @@ fn plan_options(
     })
 }
 
+/// `rank_by` and `grasps` as the CLI reads `--rank-by`, `--grasps` and `--grasp-distance`.
+fn set_rank_and_grasps(
+    options: &mut PlanOptions,
+    rank_by: Option<&str>,
+    grasps: Option<usize>,
+    grasp_distance: f64,
+) -> PyResult<()> {
+    let rank: Option<GraspRank> = rank_by.map(str::parse).transpose().map_err(value_error)?;
+    options.rank_by = match rank {
+        Some(GraspRank::Metric(key)) if grasps.is_none() => Some(key),
+        _ => None,
+    };
+    options.grasps = grasps.map(|count| ManyGrasps {
+        count,
+        distance: grasp_distance,
+        rank: rank.unwrap_or_default(),
+    });
+    Ok(())
+}
+
 fn plan_object(object: &Object, options: PlanOptions, backend: &str) -> PyResult<PlanReport> {
     let sets = batch::screened_sets(object, &options);
     // a best-first search runs Python's signal handlers between its batches of candidates
@@ -213,7 +235,7 @@ impl NativeObject {
     }
 
     /// The `plan --json` report.
-    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face"))]
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face", grasps=None, grasp_distance=DEFAULT_GRASP_DISTANCE))]
     #[allow(clippy::too_many_arguments)]
     fn plan_json(
         &self,
@@ -230,6 +252,8 @@ impl NativeObject {
         optimize: &str,
         rank_by: Option<&str>,
         cone_frame: &str,
+        grasps: Option<usize>,
+        grasp_distance: f64,
     ) -> PyResult<String> {
         let mut options = plan_options(mu, top, com, position, contacts, inset)?;
         options.search = match search {
@@ -244,8 +268,8 @@ impl NativeObject {
         };
         options.finger_radius = finger_radius;
         options.optimize = optimize.parse().map_err(value_error)?;
-        options.rank_by = rank_by.map(str::parse).transpose().map_err(value_error)?;
         options.cone_frame = cone_frame.parse().map_err(value_error)?;
+        set_rank_and_grasps(&mut options, rank_by, grasps, grasp_distance)?;
         let object = self.inner.clone();
         detached(py, || to_json(&plan_object(&object, options, backend)?))
     }
@@ -391,7 +415,7 @@ fn from_arrays(
 /// One line of `quadgrasp plan --jsonl` for a mesh file, or for an object keyed by `key`: a failing
 /// mesh gives its error line (the batch goes on); only bad option names raise.
 #[pyfunction]
-#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset))]
+#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset, grasps=None, grasp_distance=DEFAULT_GRASP_DISTANCE, rank_by=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan_record(
     py: Python<'_>,
@@ -405,8 +429,12 @@ fn plan_record(
     contacts: &str,
     backend: &str,
     inset: f64,
+    grasps: Option<usize>,
+    grasp_distance: f64,
+    rank_by: Option<&str>,
 ) -> PyResult<String> {
-    let options = plan_options(mu, top, com, position, contacts, inset)?;
+    let mut options = plan_options(mu, top, com, position, contacts, inset)?;
+    set_rank_and_grasps(&mut options, rank_by, grasps, grasp_distance)?;
     let object = object.map(|o| o.inner.clone());
     detached(py, || {
         let result = match (&path, &object) {

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import quadgrasp
@@ -113,3 +114,26 @@ def test_killed_ray_batch_loses_and_duplicates_nothing(cli, local_ray, batch_dir
         f.write(b'{"schema": "quadgrasp.plan/1", "mesh": "torn')  # a line cut by a kill mid-write
     quadgrasp.ray.plan_many([str(batch_dir)], out=str(out), backend="cpu", progress=False)
     assert jsonl(out) == expected
+
+
+def test_ray_many_grasps_write_lines_and_arrays(cli, local_ray, batch_dir, tmp_path):
+    """`plan_many(..., grasps=K, npz=DIR)`: each line is `plan --grasps K --jsonl`'s, and each planned
+    object's arrays are in DIR, equal to the line's grasps."""
+    (batch_dir / "broken.obj").unlink()
+    want = tmp_path / "cli.jsonl"
+    cli("plan", batch_dir, "--grasps", 6, "--backend", "cpu", "--jsonl", want)
+    out, arrays = tmp_path / "ray.jsonl", tmp_path / "npz"
+    summary = quadgrasp.ray.plan_many(
+        [str(batch_dir)], out=str(out), backend="cpu", progress=False, grasps=6, npz=str(arrays)
+    )
+    assert summary["failed"] == 0
+    lines = jsonl(out)
+    assert lines == jsonl(want)
+    for line in lines:
+        a = np.load(arrays / quadgrasp.ray.npz_name(line["mesh"]))
+        k = len(line["grasps"])
+        assert 1 <= k <= 6 and line["distinct"]["emitted"] == k
+        assert a["points"].shape == (k, 4, 3) and a["normals"].shape == (k, 4, 3) and a["forces"].shape == (k, 4, 3)
+        assert a["metric_epsilon_l1_m4"].shape == (k,)
+        assert np.array_equal(a["points"][0], [c["point"] for c in line["grasps"][0]["contacts"]])
+        assert np.all(np.diff(a["metric_epsilon_l1_m4"]) <= 0)  # most robust first
