@@ -3,7 +3,8 @@
 //! with near-duplicates removed (two grasps are one when each contact of the one lies within a distance
 //! of a contact of the other, matched one to one).
 //!
-//! The sets come from the plan's own search, asked for more sets (doubling) until K distinct grasps
+//! The sets come from the plan's own search, asked for K sets first (a set gives two to four grasps;
+//! the search's time grows slowly with the sets asked for), then for more (doubling) until K distinct grasps
 //! are found, every valid set was taken, or the set cap is reached; the grasps of a set are built once.
 //! Candidates are ranked by the one metric first (computed as the report computes it), thinned greedily
 //! in that order, cut to K, and only the K kept get every metric.
@@ -174,7 +175,7 @@ impl Planner<'_> {
         let t_total = Instant::now();
         let min_distance = many.distance * self.object.mass.bbox_diagonal;
         let cap = self.options.top.max(SETS_PER_GRASP * many.count);
-        let mut top = self.options.top.max(many.count.div_ceil(2)).min(cap);
+        let mut top = self.options.top.max(many.count).min(cap);
         let mut candidates: Vec<Candidate> = Vec::new();
         let mut contacts_ms = 0.0;
         // sets whose grasps are built: the best `done`
