@@ -24,6 +24,8 @@ pub(crate) struct Cli {
     pub(crate) command: Command,
 }
 
+// parsed once per run: the size of the largest variant does not matter
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 pub(crate) enum Command {
     /// Plan grasps: screen every 4-face set, rank the valid ones, build and verify contacts.
