@@ -16,6 +16,7 @@ use crate::quality::{qualities, set_shape, Quality, SetShape, TripleHulls};
 pub use crate::quality::{quality_key, ValidSet};
 
 mod certify;
+mod many;
 mod object;
 mod options;
 mod polygon;
@@ -26,6 +27,7 @@ use crate::report::{
 };
 use crate::screen::{OrientationScreen, ScreenError};
 use crate::verify::verify_grasp;
+pub use many::{grasp_distance, least_distance, smaller_is_better, GraspRank, ManyGrasps, DEFAULT_GRASP_DISTANCE};
 pub use object::{Approximate, Object, ObjectApproximation, ObjectOptions, ObjectRepair, APPROXIMATE_ABOVE};
 pub use options::{PlanOptions, SearchMode, AUTO_EXHAUSTIVE_SETS};
 use polygon::polygon_centroid;
@@ -81,6 +83,9 @@ pub enum PlanError {
     /// `finger_radius` is negative or not finite.
     #[error("--finger-radius must be a finite number >= 0, got {0}")]
     BadFingerRadius(f64),
+    /// `grasps` asks for no grasp or has a bad distance.
+    #[error("{0}")]
+    BadGrasps(String),
 }
 
 /// The outcome of the screening phases.
@@ -452,7 +457,11 @@ impl<'a> Planner<'a> {
         }
     }
 
+    /// [`Self::plan`] without the retry on coarser faces.
     fn plan_once(&self, screen: &mut dyn OrientationScreen) -> Result<PlanReport, PlanError> {
+        if let Some(many) = &self.options.grasps {
+            return self.plan_many(screen, many);
+        }
         let t_total = Instant::now();
         let top = self.options.top;
         let search = self.options.search.resolve(self.object.faces.len());
@@ -556,6 +565,7 @@ impl<'a> Planner<'a> {
             },
             face_sets,
             grasps,
+            distinct: None,
         })
     }
 
@@ -647,11 +657,7 @@ impl<'a> Planner<'a> {
     /// Fills in the metrics of `grasps` (from their contacts), all grasps in parallel.
     fn score(&self, grasps: &mut [GraspJson]) {
         grasps.par_iter_mut().for_each(|g| {
-            let contacts: Vec<ContactPoint> = g
-                .contacts
-                .iter()
-                .map(|c| self.contact(c.face, from_array(c.point)))
-                .collect();
+            let contacts: Vec<ContactPoint> = g.contacts.iter().map(|c| self.contact_of(c)).collect();
             let directions: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].force).normalize());
             let forces = crate::verify::planned_forces(&directions);
             g.metrics = Some(self.metrics_of(&contacts, forces.as_ref().map(|f| &f[..])));
@@ -775,6 +781,7 @@ impl<'a> Planner<'a> {
                     point: to_array(&points[k]),
                     normal: to_array(&normals[k]),
                     force: to_array(&forces[k]),
+                    triangle: None,
                 })
                 .collect(),
             magnitudes: check.magnitudes,
@@ -797,6 +804,17 @@ impl Planner<'_> {
     /// Faces `ids` as the brute-force optimum reads them: polygon, inward normal, cone tangent.
     pub fn lattice_faces(&self, ids: [usize; 4]) -> [(Vec<Vec3>, Vec3, Vec3); 4] {
         ids.map(|i| (self.object.faces[i].vertices.clone(), self.normals[i], self.tangents[i]))
+    }
+
+    /// The contact a report's contact stands for: on the file's triangle it was certified on, where it
+    /// has one (approximate faces), else on its face.
+    pub fn contact_of(&self, c: &ContactJson) -> ContactPoint {
+        match (c.triangle, &self.object.approximation) {
+            (Some(t), Some(a)) => self
+                .triangle_contact(&a.surface, t, from_array(c.point))
+                .unwrap_or_else(|| self.contact(c.face, from_array(c.point))),
+            _ => self.contact(c.face, from_array(c.point)),
+        }
     }
 
     /// The contact at `point` (object coordinates) on face `face`, its cone turned as the options say.

@@ -38,6 +38,8 @@ class NativeObject:
         cone_frame: str = "face",
         time_limit: Optional[float] = 3.0,
         approximate: str = "auto",
+        grasps: Optional[int] = None,
+        grasp_distance: float = 0.02,
     ) -> str: ...
     def screen_json(self, mu: float, backend: str, position: str, phase: str, top: int) -> str: ...
     def evaluate_json(
@@ -65,6 +67,9 @@ def plan_record(
     time_limit: Optional[float] = 3.0,
     approximate: str = "auto",
     repair: bool = False,
+    grasps: Optional[int] = None,
+    grasp_distance: float = 0.02,
+    rank_by: Optional[str] = None,
 ) -> str: ...
 def check_plan_options(position: str, contacts: str) -> None: ...
 def expand_inputs(args: List[str]) -> List[str]: ...

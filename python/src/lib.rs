@@ -12,7 +12,9 @@ use quadgrasp::core::Friction;
 use quadgrasp::evaluate::ContactInput;
 use quadgrasp::geom::Vec3;
 use quadgrasp::mesh::MeshError;
-use quadgrasp::plan::{Object, ObjectOptions, PlanError, PlanOptions, Planner, SearchMode};
+use quadgrasp::plan::{
+    GraspRank, ManyGrasps, Object, ObjectOptions, PlanError, PlanOptions, Planner, SearchMode, DEFAULT_GRASP_DISTANCE,
+};
 use quadgrasp::report::{ErrorRecord, PlanReport, PLAN_SCHEMA};
 use quadgrasp::screen::{OrientationScreen, Progress, ScreenError, ScreenStats, Sink};
 use std::ops::ControlFlow;
@@ -148,6 +150,26 @@ fn approximate_mode(name: &str) -> PyResult<quadgrasp::plan::Approximate> {
     }
 }
 
+/// `rank_by` and `grasps` as the CLI reads `--rank-by`, `--grasps` and `--grasp-distance`.
+fn set_rank_and_grasps(
+    options: &mut PlanOptions,
+    rank_by: Option<&str>,
+    grasps: Option<usize>,
+    grasp_distance: f64,
+) -> PyResult<()> {
+    let rank: Option<GraspRank> = rank_by.map(str::parse).transpose().map_err(value_error)?;
+    options.rank_by = match rank {
+        Some(GraspRank::Metric(key)) if grasps.is_none() => Some(key),
+        _ => None,
+    };
+    options.grasps = grasps.map(|count| ManyGrasps {
+        count,
+        distance: grasp_distance,
+        rank: rank.unwrap_or_default(),
+    });
+    Ok(())
+}
+
 fn plan_object(object: &Object, options: PlanOptions, backend: &str) -> PyResult<PlanReport> {
     let sets = batch::screened_sets(object, &options);
     // a best-first search runs Python's signal handlers between its batches of candidates
@@ -242,7 +264,7 @@ impl NativeObject {
     }
 
     /// The `plan --json` report.
-    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face", time_limit=Some(3.0), approximate="auto"))]
+    #[pyo3(signature = (mu, top, com, position, contacts, backend, inset, search="auto", finger_radius=0.0, optimize="epsilon", rank_by=None, cone_frame="face", time_limit=Some(3.0), approximate="auto", grasps=None, grasp_distance=DEFAULT_GRASP_DISTANCE))]
     #[allow(clippy::too_many_arguments)]
     fn plan_json(
         &self,
@@ -261,6 +283,8 @@ impl NativeObject {
         cone_frame: &str,
         time_limit: Option<f64>,
         approximate: &str,
+        grasps: Option<usize>,
+        grasp_distance: f64,
     ) -> PyResult<String> {
         let mut options = plan_options(mu, top, com, position, contacts, inset)?;
         options.budget = budget(time_limit)?;
@@ -277,8 +301,8 @@ impl NativeObject {
         };
         options.finger_radius = finger_radius;
         options.optimize = optimize.parse().map_err(value_error)?;
-        options.rank_by = rank_by.map(str::parse).transpose().map_err(value_error)?;
         options.cone_frame = cone_frame.parse().map_err(value_error)?;
+        set_rank_and_grasps(&mut options, rank_by, grasps, grasp_distance)?;
         let object = self.inner.clone();
         detached(py, || {
             let object = (*object).clone().approximated(&options.object).map_err(plan_error)?;
@@ -439,7 +463,7 @@ fn from_arrays(
 /// One line of `quadgrasp plan --jsonl` for a mesh file, or for an object keyed by `key`: a failing
 /// mesh gives its error line (the batch goes on); only bad option names raise.
 #[pyfunction]
-#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset, time_limit=Some(3.0), approximate="auto", repair=false))]
+#[pyo3(signature = (key, path, object, mu, top, com, position, contacts, backend, inset, time_limit=Some(3.0), approximate="auto", repair=false, grasps=None, grasp_distance=DEFAULT_GRASP_DISTANCE, rank_by=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan_record(
     py: Python<'_>,
@@ -456,11 +480,15 @@ fn plan_record(
     time_limit: Option<f64>,
     approximate: &str,
     repair: bool,
+    grasps: Option<usize>,
+    grasp_distance: f64,
+    rank_by: Option<&str>,
 ) -> PyResult<String> {
     let mut options = plan_options(mu, top, com, position, contacts, inset)?;
     options.budget = budget(time_limit)?;
     options.object.approximate = approximate_mode(approximate)?;
     options.object.repair = repair;
+    set_rank_and_grasps(&mut options, rank_by, grasps, grasp_distance)?;
     let object = object.map(|o| o.inner.clone());
     detached(py, || {
         let result = match (&path, &object) {

@@ -8,7 +8,7 @@ use super::Planner;
 use crate::core::tolerance::CERTIFIED_CONE_SLACK;
 use crate::core::ConeFrame;
 use crate::geom::{edge_tangent, from_array, to_array, Vec3};
-use crate::mesh::SurfaceIndex;
+use crate::mesh::{Nearest, SurfaceIndex};
 use crate::metrics::ContactPoint;
 use crate::optimize::exact_equilibrium;
 use crate::report::{ContactJson, GraspJson};
@@ -18,10 +18,14 @@ impl Planner<'_> {
     /// `g` moved onto the triangles of `surface` and verified there, with its metrics; `None` when it
     /// is not a force-closure grasp in equilibrium on them.
     pub(crate) fn certified(&self, g: &GraspJson, surface: &SurfaceIndex) -> Option<GraspJson> {
-        let contacts: Vec<ContactPoint> = g
+        let near: Vec<Nearest> = g
             .contacts
             .iter()
-            .map(|c| self.surface_contact(surface, &from_array(c.point)))
+            .map(|c| surface.nearest(&from_array(c.point)))
+            .collect();
+        let contacts: Vec<ContactPoint> = near
+            .iter()
+            .map(|n| self.triangle_contact(surface, n.triangle, n.point))
             .collect::<Option<_>>()?;
         let mu = self.options.friction.mu;
         let points: [Vec3; 4] = std::array::from_fn(|k| contacts[k].point);
@@ -52,6 +56,7 @@ impl Planner<'_> {
                     point: to_array(&points[k]),
                     normal: to_array(&normals[k]),
                     force: to_array(&directions[k]),
+                    triangle: Some(near[k].triangle),
                 })
                 .collect(),
             magnitudes: check.magnitudes,
@@ -62,15 +67,15 @@ impl Planner<'_> {
         })
     }
 
-    /// The contact at the surface point nearest to `p`, with its triangle's inward normal.
-    fn surface_contact(&self, surface: &SurfaceIndex, p: &Vec3) -> Option<ContactPoint> {
-        let near = surface.nearest(p);
-        let [a, b, c] = surface.triangles().get(near.triangle)?.map(|i| surface.vertices()[i]);
+    /// The contact at `point` on triangle `t` of `surface`, with the triangle's inward normal and its
+    /// first edge as the cone's t₁ (world axes with `--cone-frame world`).
+    pub(crate) fn triangle_contact(&self, surface: &SurfaceIndex, t: usize, point: Vec3) -> Option<ContactPoint> {
+        let [a, b, c] = surface.triangles().get(t)?.map(|i| surface.vertices()[i]);
         // the mesh is wound outward
         let normal = -(b - a).cross(&(c - a)).try_normalize(0.0)?;
         Some(match self.options.cone_frame {
-            ConeFrame::Face => ContactPoint::new(near.point, normal, edge_tangent(&a, &b, &normal)),
-            ConeFrame::World => ContactPoint::world(near.point, normal),
+            ConeFrame::Face => ContactPoint::new(point, normal, edge_tangent(&a, &b, &normal)),
+            ConeFrame::World => ContactPoint::world(point, normal),
         })
     }
 }

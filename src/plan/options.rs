@@ -44,6 +44,9 @@ pub struct PlanOptions {
     /// (`counts.search.exact: false`, with an upper bound on what it did not see); `None`: no limit,
     /// the exact answer however long it takes.
     pub budget: Option<f64>,
+    /// `plan --grasps K`: K distinct grasps over as many of the best sets as they need, ranked by
+    /// robustness (`plan::many`); `None`: the grasps of the best set, as the paper makes them.
+    pub grasps: Option<super::ManyGrasps>,
 }
 
 /// How `plan` finds its best face sets; all give the same sets and values.
@@ -105,6 +108,7 @@ impl Default for PlanOptions {
             rank_by: None,
             object: ObjectOptions::default(),
             budget: None,
+            grasps: None,
         }
     }
 }
