@@ -28,7 +28,7 @@ const LAYERS: &[&[&str]] = &[
     &["report"],
     // The planner that chains the stages, and what is built on it.
     &["plan"],
-    &["regions", "batch", "render"],
+    &["regions", "batch", "render", "mjcf"],
     &["evaluate"],
 ];
 
