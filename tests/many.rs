@@ -66,8 +66,8 @@ fn check(name: &str, report: &PlanReport, k: usize, key: &str, smaller_first: bo
 #[test]
 fn many_grasps_on_the_bundled_meshes_are_distinct_verified_and_ranked() {
     for name in SMALL_MESHES {
-        let report = many(name, ManyGrasps::new(12));
-        check(name, &report, 12, "epsilon_l1_m4", false);
+        let report = many(name, ManyGrasps::new(20));
+        check(name, &report, 20, "epsilon_l1_m4", false);
     }
 }
 

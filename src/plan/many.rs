@@ -24,6 +24,11 @@ use std::time::Instant;
 /// diagonal.
 pub const DEFAULT_GRASP_DISTANCE: f64 = 0.02;
 
+/// Candidates whose equilibrium residual is above this are left out: the optimised grasp of a set with
+/// two pairs of opposite faces (force directions of rank 2) can balance only to ≈ 6e-9 (the cube's
+/// sets [0, 2, 3, 5], [1, 2, 3, 4]), where every grasp of a default plan balances to 1e-15.
+pub const MAX_RESIDUAL: f64 = 1e-9;
+
 /// At most this many face sets per asked grasp are taken from the search (never fewer than `top`).
 pub const SETS_PER_GRASP: usize = 8;
 
@@ -257,7 +262,7 @@ impl Planner<'_> {
         optimized
             .into_iter()
             .chain(paper)
-            .filter(|g| g.force_closure)
+            .filter(|g| g.force_closure && g.equilibrium_residual <= MAX_RESIDUAL)
             .map(|grasp| {
                 let value = self.metric_value(&grasp, rank.metric());
                 let value = match value {
