@@ -139,6 +139,23 @@ fn a_dense_mesh_is_planned_on_approximate_faces_and_certified_on_its_triangles()
         quadgrasp::geom::to_array(&exact.mass.center_of_mass)
     );
 
+    // many grasps: every candidate certified on the triangles too
+    let many = plan_object(
+        &object,
+        PlanOptions {
+            grasps: Some(quadgrasp::plan::ManyGrasps::new(10)),
+            ..PlanOptions::default()
+        },
+    );
+    assert_eq!(many.grasps.len(), 10);
+    assert_on_surface(&many, &surface, diag);
+    let block = many.approximation.as_ref().expect("the approximation block");
+    assert!(block.grasps_certified >= 10 && block.grasps_planned >= block.grasps_certified);
+    assert!(many
+        .grasps
+        .iter()
+        .all(|g| g.contacts.iter().all(|c| c.triangle.is_some())));
+
     // what a plan falls back to when its budget ranks nothing: half the faces, certified the same way
     let coarser = object.coarser().expect("faces").expect("approximate faces");
     assert!(coarser.faces.len() <= object.faces.len() / 2, "{}", coarser.faces.len());

@@ -182,6 +182,8 @@ impl Planner<'_> {
         let cap = self.options.top.max(SETS_PER_GRASP * many.count);
         let mut top = self.options.top.max(many.count).min(cap);
         let mut candidates: Vec<Candidate> = Vec::new();
+        // grasps built, before certification on approximate faces and the balance filter
+        let mut built = 0;
         let mut contacts_ms = 0.0;
         // sets whose grasps are built: the best `done`
         let mut done = 0;
@@ -201,16 +203,18 @@ impl Planner<'_> {
             // without the retry on coarser faces: that retry is the whole plan's (`Planner::plan`)
             let report = sets.plan_once(screen)?;
             let t = Instant::now();
-            let fresh: Vec<Candidate> = report.face_sets[done.min(report.face_sets.len())..]
+            let fresh: Vec<(Vec<Candidate>, usize)> = report.face_sets[done.min(report.face_sets.len())..]
                 .par_iter()
                 .map_init(
                     || (PositionSolver::new(), TripleHulls::default()),
                     |(solver, hulls), fs| self.candidates_on(solver, hulls, fs, many.rank),
                 )
-                .flatten()
                 .collect();
             done = done.max(report.face_sets.len());
-            candidates.extend(fresh);
+            for (c, n) in fresh {
+                built += n;
+                candidates.extend(c);
+            }
             contacts_ms += super::ms(t);
             let exhausted = report.face_sets.len() < top;
             let chosen = select(&candidates, many.count, min_distance);
@@ -219,6 +223,11 @@ impl Planner<'_> {
                 let mut grasps: Vec<GraspJson> = chosen.iter().map(|&i| candidates[i].grasp.clone()).collect();
                 self.score(&mut grasps);
                 contacts_ms += super::ms(t);
+                let mut report = report;
+                if let Some(a) = &mut report.approximation {
+                    // what was certified over every set taken, not the inner plan's best set alone
+                    (a.grasps_planned, a.grasps_certified, a.sets_tried) = (built, candidates.len(), done);
+                }
                 return Ok(self.many_report(
                     report,
                     grasps,
@@ -236,17 +245,18 @@ impl Planner<'_> {
     }
 
     /// The verified force-closure grasps on face set `fs`: its paper-rule grasps and, with optimised
-    /// contacts, the optimised one; each with the value it is ranked by (metrics not yet filled in).
+    /// contacts, the optimised one; each with the value it is ranked by (metrics not yet filled in);
+    /// and how many were built.
     fn candidates_on(
         &self,
         solver: &mut PositionSolver,
         hulls: &mut TripleHulls,
         fs: &FaceSetJson,
         rank: GraspRank,
-    ) -> Vec<Candidate> {
+    ) -> (Vec<Candidate>, usize) {
         let faces: FaceSet = fs.faces.map(|i| i as u32);
         let Some(directions) = self.position_of(solver, &faces) else {
-            return Vec::new();
+            return (Vec::new(), 0);
         };
         let v = self.valid_set(hulls, &faces, directions);
         let mut paper = self.unscored_grasps_on(solver, &v, fs.rank);
@@ -260,9 +270,10 @@ impl Planner<'_> {
                 self.capacity_grasp(&v, fs.rank, &paper)
             }
         };
-        optimized
+        let built: Vec<GraspJson> = optimized.into_iter().chain(paper).collect();
+        let n = built.len();
+        let kept = built
             .into_iter()
-            .chain(paper)
             // on approximate faces, what holds on the file's own triangles
             .filter_map(|g| match &self.object.approximation {
                 Some(a) => self.certified(&g, &a.surface),
@@ -282,7 +293,8 @@ impl Planner<'_> {
                 };
                 Candidate { grasp, key }
             })
-            .collect()
+            .collect();
+        (kept, n)
     }
 
     /// The metric `key` of grasp `g`, exactly as [`Self::score`] reports it, without the others.
