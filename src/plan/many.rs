@@ -297,7 +297,7 @@ impl Planner<'_> {
         (kept, n)
     }
 
-    /// The metric `key` of grasp `g`, exactly as [`Self::score`] reports it, without the others.
+    /// The metric `key` of grasp `g`, exactly as the report scores it, without the others.
     pub fn metric_value(&self, g: &GraspJson, key: MetricKey) -> Option<f64> {
         let contacts: Vec<_> = g.contacts.iter().map(|c| self.contact_of(c)).collect();
         let directions: [Vec3; 4] = std::array::from_fn(|k| from_array(g.contacts[k].force).normalize());
