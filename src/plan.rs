@@ -823,10 +823,17 @@ impl Planner<'_> {
     }
 }
 
-/// `grasps` ordered by metric `key`, largest first; a grasp without a value goes last, ties keep their
-/// order.
+/// `grasps` ordered by metric `key`, most robust first (largest first; smallest first for `min_mu`
+/// and `friction_ratio`); a grasp without a value goes last, ties keep their order.
 pub fn rank_grasps_by(mut grasps: Vec<GraspJson>, key: MetricKey) -> Vec<GraspJson> {
-    let value = |g: &GraspJson| g.metrics.as_ref().and_then(|m| m.get(key)).unwrap_or(f64::NEG_INFINITY);
+    // the friction a grasp needs or uses: less is more robust, as `plan --grasps` ranks it
+    let sign = if smaller_is_better(key) { -1.0 } else { 1.0 };
+    let value = |g: &GraspJson| {
+        g.metrics
+            .as_ref()
+            .and_then(|m| m.get(key))
+            .map_or(f64::NEG_INFINITY, |v| sign * v)
+    };
     grasps.sort_by(|a, b| value(b).total_cmp(&value(a)));
     grasps
 }

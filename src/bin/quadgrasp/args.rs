@@ -218,7 +218,7 @@ pub(crate) struct PlanArgs {
     /// Order the grasps by this metric, largest first (e.g. capacity_force, epsilon_l1_m4; a grasp
     /// without it goes last); default: the optimised grasp first, then the paper-rule grasps. Aliases:
     /// epsilon (epsilon_l1_m4), margin (exact_cone_margin); with --grasps also quality (the face set's
-    /// Q), and min_mu / friction_ratio rank smallest first. With --grasps the default is epsilon.
+    /// Q). min_mu and friction_ratio rank smallest first. With --grasps the default is epsilon.
     #[arg(long, value_name = "METRIC")]
     pub(crate) rank_by: Option<GraspRank>,
     /// K distinct verified grasps over as many of the best face sets as they need, most robust first
