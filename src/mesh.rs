@@ -466,21 +466,13 @@ impl TriMesh {
     /// their order).
     fn validated_compact(
         welded: &[Vec3],
-        mut tris: Vec<[usize; 3]>,
+        tris: Vec<[usize; 3]>,
         lo: Vec3,
         hi: Vec3,
         diag: f64,
     ) -> Result<TriMesh, MeshError> {
-        let mut used = vec![false; welded.len()];
-        tris.iter().flatten().for_each(|&v| used[v] = true);
-        let mut remap = vec![usize::MAX; welded.len()];
-        let mut kept = Vec::with_capacity(welded.len());
-        for (i, _) in used.iter().enumerate().filter(|(_, &u)| u) {
-            remap[i] = kept.len();
-            kept.push(welded[i]);
-        }
-        tris.iter_mut().flatten().for_each(|v| *v = remap[*v]);
-        TriMesh::validated(kept, tris, lo, hi, diag)
+        let kept = compacted(welded, tris);
+        TriMesh::validated(kept.vertices, kept.triangles, lo, hi, diag)
     }
 
     /// The checks on a welded surface without degenerate triangles: closed, manifold, one solid, volume,
@@ -571,6 +563,16 @@ impl TriMesh {
     /// Number of shells: 1 for an ordinary solid, more for the union of convex pieces (`compound`).
     pub fn pieces(&self) -> usize {
         compound::shell_labels(self.vertices.len(), &self.triangles).1
+    }
+
+    /// The triangles of each shell (vertex-connected surface), shells in order of their first triangle.
+    pub fn shells(&self) -> Vec<Vec<usize>> {
+        let (labels, count) = compound::shell_labels(self.vertices.len(), &self.triangles);
+        let mut out = vec![Vec::new(); count];
+        for (t, &l) in labels.iter().enumerate() {
+            out[l as usize].push(t);
+        }
+        out
     }
 
     /// Whether the plane `normal · x = offset` (inward `normal`) has the whole object on its inner side,
@@ -700,6 +702,24 @@ fn closest_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {
     }
     let denom = 1.0 / (va + vb + vc);
     a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// `tris` over the vertices of `welded` they use, which keep their order (not validated).
+fn compacted(welded: &[Vec3], mut tris: Vec<[usize; 3]>) -> TriMesh {
+    let mut used = vec![false; welded.len()];
+    tris.iter().flatten().for_each(|&v| used[v] = true);
+    let mut remap = vec![usize::MAX; welded.len()];
+    let mut vertices = Vec::with_capacity(welded.len());
+    for (i, _) in used.iter().enumerate().filter(|(_, &u)| u) {
+        remap[i] = vertices.len();
+        vertices.push(welded[i]);
+    }
+    tris.iter_mut().flatten().for_each(|v| *v = remap[*v]);
+    TriMesh {
+        vertices,
+        triangles: tris,
+        removed_triangles: 0,
+    }
 }
 
 /// Every undirected edge must have exactly two triangles that traverse it in opposite directions.

@@ -228,7 +228,7 @@ pub fn collision_pieces(object: &Object) -> Vec<Vec<Vec3>> {
     let mesh = &object.mesh;
     let diag = object.mass.bbox_diagonal;
     let tol = 1e-9 * diag.max(1e-300);
-    let shells = shells(mesh.vertices.len(), &mesh.triangles);
+    let shells = mesh.shells();
     let mut pieces = Vec::new();
     let mut concave = false;
     for tris in &shells {
@@ -257,36 +257,6 @@ pub fn collision_pieces(object: &Object) -> Vec<Vec<Vec3>> {
         }
     }
     pieces
-}
-
-/// The triangles of each edge-connected shell.
-fn shells(vertex_count: usize, tris: &[[usize; 3]]) -> Vec<Vec<usize>> {
-    let mut parent: Vec<usize> = (0..vertex_count).collect();
-    fn find(parent: &mut [usize], mut x: usize) -> usize {
-        while parent[x] != x {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        x
-    }
-    for t in tris {
-        let r0 = find(&mut parent, t[0]);
-        for &i in &t[1..] {
-            let r = find(&mut parent, i);
-            parent[r] = r0;
-        }
-    }
-    let mut label: Vec<Option<usize>> = vec![None; vertex_count];
-    let mut out: Vec<Vec<usize>> = Vec::new();
-    for (k, t) in tris.iter().enumerate() {
-        let root = find(&mut parent, t[0]);
-        let l = *label[root].get_or_insert_with(|| {
-            out.push(Vec::new());
-            out.len() - 1
-        });
-        out[l].push(k);
-    }
-    out
 }
 
 /// The inertia tensor (ixx iyy izz ixy ixz iyz) about `com` of the mesh's solid with mass `mass`

@@ -73,7 +73,7 @@ impl TriMesh {
         if tris.is_empty() {
             return Err(defect);
         }
-        let mut surface = compact(&welded, tris);
+        let mut surface = super::compacted(&welded, tris);
         surface.removed_triangles = removed;
         // wound outward as a whole: the signed volume about the centre is positive
         let centre = (lo + hi) * 0.5;
@@ -106,24 +106,6 @@ impl TriMesh {
             defect: super::read::one_line(&defect.to_string()),
             max_distance,
         })
-    }
-}
-
-/// `tris` over the vertices they use, in order.
-fn compact(welded: &[Vec3], mut tris: Vec<[usize; 3]>) -> TriMesh {
-    let mut used = vec![false; welded.len()];
-    tris.iter().flatten().for_each(|&v| used[v] = true);
-    let mut remap = vec![usize::MAX; welded.len()];
-    let mut vertices = Vec::new();
-    for (i, _) in used.iter().enumerate().filter(|(_, &u)| u) {
-        remap[i] = vertices.len();
-        vertices.push(welded[i]);
-    }
-    tris.iter_mut().flatten().for_each(|v| *v = remap[*v]);
-    TriMesh {
-        vertices,
-        triangles: tris,
-        removed_triangles: 0,
     }
 }
 
