@@ -39,6 +39,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let progress = |s: &Status| {
             let mut seen = seen.lock().expect("stage log");
             if seen.last().is_none_or(|(stage, _)| *stage != s.stage) {
+                // on stderr too: a run cut short by a timeout still tells where it was
+                eprintln!("  {:.2} s: {:?}", t.elapsed().as_secs_f64(), s.stage);
                 seen.push((s.stage, t.elapsed().as_secs_f64()));
             }
         };
@@ -71,6 +73,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             c.bounded,
             c.hulls,
             c.grown_hulls
+        );
+        println!(
+            "    pruned by pair {}, triple {}, set {}, orientation {}; position tests {}, passes {}",
+            c.pruned_by_pair, c.pruned_by_triple, c.pruned_by_set, c.pruned_by_orientation, c.position_tests, c.passes
         );
         for (rank, (v, q)) in outcome.ranked.iter().enumerate().take(3) {
             println!("    #{} {:?} Q = {:.9}", rank + 1, v.faces, q.q);

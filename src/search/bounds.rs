@@ -40,6 +40,9 @@ pub(crate) struct Prep {
     clusters: ClusterVolumes,
     /// Per face, the least and largest e·(v − c_m) over its vertices v, for each of the [`AXES`].
     extent: Vec<[(f64, f64); AXES.len()]>,
+    /// `suffix[m]`: the joint extent of faces f ≥ m (empty past the end), all that the third and
+    /// fourth faces of a walk's pair (i, j < m) or the fourth of its triple can reach.
+    suffix: Vec<Extent>,
     normals: Vec<Vec3>,
     /// A conservative pass the walks run before these bounds (the GPU's), if any.
     pub filter: Option<Box<dyn SetFilter>>,
@@ -60,6 +63,47 @@ const AXES: [[f64; 3]; 9] = [
 ];
 const FRAMES: [[usize; 3]; 4] = [[0, 1, 2], [3, 4, 2], [5, 6, 1], [7, 8, 0]];
 
+/// The least and largest e·(x − c_m) over a point set, for each of the [`AXES`].
+type Extent = [(f64, f64); AXES.len()];
+
+/// The extent of the union of two point sets.
+fn joined(a: &Extent, b: &Extent) -> Extent {
+    std::array::from_fn(|x| (a[x].0.min(b[x].0), a[x].1.max(b[x].1)))
+}
+
+/// Bounds on d_c of every solid hull whose extent [a, b] along each axis holds `inner` and lies in
+/// `outer` (see [`Prep::radon_frames`]): the centroid's coordinate is in [(3a + b)/4, (a + 3b)/4],
+/// which lies in [(3·outer.lo + inner.hi)/4, (inner.lo + 3·outer.hi)/4]. A set's extent is known
+/// exactly (`inner` = `outer`); a pair's or triple's sets only hold its faces' and lie in the reach
+/// of the faces after it.
+fn radon_range(inner: &Extent, outer: &Extent) -> (f64, f64) {
+    let iv: Extent = std::array::from_fn(|a| {
+        let (lo, hi) = (outer[a].0, inner[a].1);
+        let (lo_in, hi_out) = (inner[a].0, outer[a].1);
+        ((3.0 * lo + hi) / 4.0, (lo_in + 3.0 * hi_out) / 4.0)
+    });
+    // squares compared, one root of each answer (the same values: sqrt is monotone)
+    let (mut down, mut up) = (0.0f64, f64::INFINITY);
+    for f in FRAMES {
+        let (mut d2, mut u2) = (0.0, 0.0);
+        for a in f {
+            let (lo, hi) = iv[a];
+            u2 += (lo * lo).max(hi * hi);
+            let near = if lo > 0.0 {
+                lo
+            } else if hi < 0.0 {
+                -hi
+            } else {
+                0.0
+            };
+            d2 += near * near;
+        }
+        down = down.max(d2);
+        up = up.min(u2);
+    }
+    (down.sqrt(), up.sqrt())
+}
+
 impl Prep {
     pub fn new(faces: &[crate::faces::Face], normals: &[Vec3], sin_alpha: f64, com: Vec3, diagonal: f64) -> Prep {
         let n = faces.len();
@@ -76,6 +120,24 @@ impl Prep {
         let o = (lo + hi) / 2.0;
         let rho = c.iter().map(|p| (p - o).norm()).fold(0.0, f64::max);
         let reach = c.iter().map(|p| (p - o).norm() + rho).collect();
+        let extent: Vec<Extent> = faces
+            .iter()
+            .map(|f| {
+                AXES.map(|a| {
+                    let e = Vec3::new(a[0], a[1], a[2]).normalize();
+                    f.vertices
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                            let x = e.dot(&(v - com));
+                            (lo.min(x), hi.max(x))
+                        })
+                })
+            })
+            .collect();
+        let mut suffix = vec![[(f64::INFINITY, f64::NEG_INFINITY); AXES.len()]; n + 1];
+        for f in (0..n).rev() {
+            suffix[f] = joined(&suffix[f + 1], &extent[f]);
+        }
         Prep {
             n,
             c,
@@ -89,20 +151,8 @@ impl Prep {
             com,
             tiny: REL_ZERO * diagonal,
             clusters: ClusterVolumes::new(faces, diagonal),
-            extent: faces
-                .iter()
-                .map(|f| {
-                    AXES.map(|a| {
-                        let e = Vec3::new(a[0], a[1], a[2]).normalize();
-                        f.vertices
-                            .iter()
-                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                                let x = e.dot(&(v - com));
-                                (lo.min(x), hi.max(x))
-                            })
-                    })
-                })
-                .collect(),
+            extent,
+            suffix,
             normals: normals.to_vec(),
             filter: None,
         }
@@ -119,7 +169,7 @@ impl Prep {
     }
 
     /// Per face, its least and largest e·(v − c_m) along each of the nine axes of the d_c frames.
-    pub fn extents(&self) -> &[[(f64, f64); AXES.len()]] {
+    pub fn extents(&self) -> &[Extent] {
         &self.extent
     }
 
@@ -157,7 +207,7 @@ pub(crate) struct TripleGeo {
     len3: f64,
     r3: f64,
     /// The three faces' joint extent along each of the [`AXES`].
-    extent3: [(f64, f64); AXES.len()],
+    extent3: Extent,
     /// Whether the three normals are parallel (see [`PARALLEL_NORMALS`]).
     parallel3: bool,
     /// The triple's row of cluster hull bounds ([`ClusterVolumes::row`]).
@@ -187,10 +237,7 @@ impl Prep {
             area3: n01.norm() / 2.0,
             len3: e0.norm() + e1.norm() + (ck - cj).norm(),
             r3: self.r[i].max(self.r[j]).max(self.r[k]),
-            extent3: std::array::from_fn(|a| {
-                let [x, y, z] = [i, j, k].map(|f| self.extent[f][a]);
-                (x.0.min(y.0).min(z.0), x.1.max(y.1).max(z.1))
-            }),
+            extent3: joined(&joined(&self.extent[i], &self.extent[j]), &self.extent[k]),
             parallel3: self.parallel(i, j) && self.parallel(i, k),
             cluster_row: self.clusters.row(i, j, k),
         }
@@ -211,33 +258,22 @@ impl Prep {
         if t.parallel3 && self.parallel(t.idx[0], l) {
             return None;
         }
-        let iv: [(f64, f64); AXES.len()] = std::array::from_fn(|a| {
-            let (lo, hi) = (
-                t.extent3[a].0.min(self.extent[l][a].0),
-                t.extent3[a].1.max(self.extent[l][a].1),
-            );
-            ((3.0 * lo + hi) / 4.0, (lo + 3.0 * hi) / 4.0)
-        });
-        // squares compared, one root of each answer (the same values: sqrt is monotone)
-        let (mut down, mut up) = (0.0f64, f64::INFINITY);
-        for f in FRAMES {
-            let (mut d2, mut u2) = (0.0, 0.0);
-            for a in f {
-                let (lo, hi) = iv[a];
-                u2 += (lo * lo).max(hi * hi);
-                let near = if lo > 0.0 {
-                    lo
-                } else if hi < 0.0 {
-                    -hi
-                } else {
-                    0.0
-                };
-                d2 += near * near;
-            }
-            down = down.max(d2);
-            up = up.min(u2);
-        }
-        Some((down.sqrt(), up.sqrt()))
+        let ext = joined(&t.extent3, &self.extent[l]);
+        Some(radon_range(&ext, &ext))
+    }
+
+    /// [`Self::radon_frames`] over every set {i, j, k, l} of a pair (k > j), widened: a set's hull
+    /// holds the pair's extent and lies in its joint extent with the faces after j. `None` where the
+    /// pair's normals are parallel (a set of it may be flat).
+    fn radon_pair(&self, i: usize, j: usize) -> Option<(f64, f64)> {
+        let inner = joined(&self.extent[i], &self.extent[j]);
+        (!self.parallel(i, j)).then(|| self.widened(radon_range(&inner, &joined(&inner, &self.suffix[j + 1]))))
+    }
+
+    /// [`Self::radon_pair`] for the sets {i, j, k, l} of a triple (l > k).
+    fn radon_triple(&self, t: &TripleGeo) -> Option<(f64, f64)> {
+        let outer = joined(&t.extent3, &self.suffix[t.idx[2] + 1]);
+        (!t.parallel3).then(|| self.widened(radon_range(&t.extent3, &outer)))
     }
 
     fn tetra(&self, t: &TripleGeo, l: usize) -> TetraGeo {
@@ -352,16 +388,18 @@ impl Bound for VolumeBound<'_> {
     }
 }
 
-/// d_c (q1 before normalisation); no useful bound above the set level.
+/// d_c (q1 before normalisation); above the set level from the extents of the faces a pair's or a
+/// triple's sets can hold ([`Prep::radon_pair`]).
 pub(crate) struct DistanceBound<'a>(pub &'a Prep);
 
 impl Bound for DistanceBound<'_> {
     type Triple = TripleGeo;
-    fn pair(&self, _: usize, _: usize) -> f64 {
-        f64::INFINITY
+    fn pair(&self, i: usize, j: usize) -> f64 {
+        self.0.radon_pair(i, j).map_or(f64::INFINITY, |r| r.1)
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
-        (f64::INFINITY, self.0.triple_geo(i, j, k))
+        let t = self.0.triple_geo(i, j, k);
+        (self.0.radon_triple(&t).map_or(f64::INFINITY, |r| r.1), t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.0;
@@ -384,25 +422,30 @@ pub(crate) struct NearBound<'a> {
     pub length_tol: f64,
 }
 
+impl NearBound<'_> {
+    /// −lo as q1 rounds it: 0 below the length tolerance.
+    fn near(&self, lo: f64) -> f64 {
+        if lo < self.length_tol {
+            0.0
+        } else {
+            -lo
+        }
+    }
+}
+
 impl Bound for NearBound<'_> {
     type Triple = TripleGeo;
-    fn pair(&self, _: usize, _: usize) -> f64 {
-        0.0
+    fn pair(&self, i: usize, j: usize) -> f64 {
+        self.prep.radon_pair(i, j).map_or(0.0, |r| self.near(r.0))
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
-        (0.0, self.prep.triple_geo(i, j, k))
+        let t = self.prep.triple_geo(i, j, k);
+        (self.prep.radon_triple(&t).map_or(0.0, |r| self.near(r.0)), t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.prep;
         let g = p.tetra(t, l);
-        let near = |range| {
-            let lo = p.widened(range).0;
-            if lo < self.length_tol {
-                0.0
-            } else {
-                -lo
-            }
-        };
+        let near = |range| self.near(p.widened(range).0);
         let range = p.centroid_distance_range(t, l, &g);
         let b = near(range);
         if b < threshold {
@@ -453,11 +496,13 @@ impl QualityBound<'_> {
 impl Bound for QualityBound<'_> {
     type Triple = TripleGeo;
     fn pair(&self, i: usize, j: usize) -> f64 {
-        self.q2_bound(self.prep.volume_pair(i, j))
+        let q1 = self.prep.radon_pair(i, j).map_or(1.0, |r| self.q1_at_least(r.0));
+        self.q2_bound(self.prep.volume_pair(i, j)) * q1
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         let t = self.prep.triple_geo(i, j, k);
-        (self.q2_bound(self.prep.volume_triple(&t)), t)
+        let q1 = self.prep.radon_triple(&t).map_or(1.0, |r| self.q1_at_least(r.0));
+        (self.q2_bound(self.prep.volume_triple(&t)) * q1, t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.prep;

@@ -628,9 +628,9 @@ mod tests {
         let n = obj.faces.len();
         for i in 0..n {
             for j in i + 1..n {
-                let (pv, pq) = (vb.pair(i, j), qb.pair(i, j));
+                let (pv, pq, pd, pn) = (vb.pair(i, j), qb.pair(i, j), db.pair(i, j), -nb.pair(i, j));
                 for k in j + 1..n {
-                    let ((tv, t1), (tq, t2), (_, t3), (_, t4)) = (
+                    let ((tv, t1), (tq, t2), (td, t3), (tn, t4)) = (
                         vb.triple(i, j, k),
                         qb.triple(i, j, k),
                         db.triple(i, j, k),
@@ -646,9 +646,14 @@ mod tests {
                             "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}"
                         );
                         let sd = db.set(&t3, l, f64::NEG_INFINITY);
-                        assert!(d <= sd, "{name} {set:?} d_c {d} > bound {sd}");
+                        assert!(
+                            d <= sd && d <= td && d <= pd,
+                            "{name} {set:?} d_c {d} > bound: set {sd} triple {td} pair {pd}"
+                        );
                         let near = -nb.set(&t4, l, f64::NEG_INFINITY);
-                        assert!(near <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {near}");
+                        for lower in [near, -tn, pn] {
+                            assert!(lower <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {lower} (set {near})");
+                        }
                         if let Some(&Quality { q, .. }) = q_of.get(&set) {
                             let sq = qb.set(&t2, l, f64::NEG_INFINITY);
                             assert!(
