@@ -18,6 +18,11 @@ pub struct SearchCounts {
     /// failures): the CPU never bounded them, so they are in no other count.
     #[serde(default)]
     pub pruned_by_gpu: u64,
+    /// Of `pruned_by_pair` and `pruned_by_triple`, the sets the d_c searches (d_cmax and the spread
+    /// below it) cut there: the only bounds they have above the set level are the Minkowski–Radon
+    /// ones from a pair's or triple's extent.
+    #[serde(default)]
+    pub pruned_by_extent: u64,
     /// Sets whose own bound was computed.
     pub bounded: u64,
     /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
@@ -57,6 +62,7 @@ impl Default for SearchCounts {
             pruned_by_set: 0,
             pruned_by_orientation: 0,
             pruned_by_gpu: 0,
+            pruned_by_extent: 0,
             bounded: 0,
             hulls: 0,
             grown_hulls: 0,

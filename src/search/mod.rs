@@ -144,6 +144,8 @@ fn find_normalizers(
         return Ok(None);
     }
     let seed = known.iter().map(|(_, g)| ev.dc(g)).fold(0.0, f64::max);
+    let above_set = |c: &SearchCounts| c.pruned_by_pair + c.pruned_by_triple;
+    let before = above_set(counts);
     let distance = DistanceBound(prep);
     let dc_max = largest_valid(
         ev,
@@ -182,6 +184,7 @@ fn find_normalizers(
         )?;
         counts.add_stream(&s.stats);
     }
+    counts.pruned_by_extent += above_set(counts) - before;
     Ok(Some(Normalizers {
         dc_max,
         v_max,
