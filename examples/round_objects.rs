@@ -13,7 +13,12 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 /// Stage order of the table's columns.
-const STAGES: [Stage; 4] = [Stage::VolumeMax, Stage::DistanceMax, Stage::DistanceSpread, Stage::TopSets];
+const STAGES: [Stage; 4] = [
+    Stage::VolumeMax,
+    Stage::DistanceMax,
+    Stage::DistanceSpread,
+    Stage::TopSets,
+];
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
@@ -59,7 +64,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             format!("{:.2}", end - seen[at].1)
         };
         let c = &outcome.counts;
-        let name = std::path::Path::new(path).file_name().map_or(path.clone(), |n| n.to_string_lossy().into_owned());
+        let name = std::path::Path::new(path)
+            .file_name()
+            .map_or(path.clone(), |n| n.to_string_lossy().into_owned());
         println!(
             "{:<28} {:>6} {:>13} {:>8} {:>8} {:>8} {:>8} {:>9.2} {:>11} {:>9} {:>8}",
             name,

@@ -655,7 +655,10 @@ mod tests {
                         );
                         let near = -nb.set(&t4, l, f64::NEG_INFINITY);
                         for lower in [near, -tn, pn] {
-                            assert!(lower <= d.max(tol), "{name} {set:?} d_c {d} < lower bound {lower} (set {near})");
+                            assert!(
+                                lower <= d.max(tol),
+                                "{name} {set:?} d_c {d} < lower bound {lower} (set {near})"
+                            );
                         }
                         if let Some(&Quality { q, .. }) = q_of.get(&set) {
                             let sq = qb.set(&t2, l, f64::NEG_INFINITY);
