@@ -39,7 +39,7 @@ pub(crate) struct Prep {
     /// The tighter V_c bound of exact cluster hulls, taken with the Steiner bound's minimum.
     clusters: ClusterVolumes,
     /// Per face, the least and largest e·(v − c_m) over its vertices v, for each of the [`AXES`].
-    extent: Vec<[(f64, f64); AXES.len()]>,
+    extent: Vec<Extent>,
     /// `suffix[m]`: the joint extent of faces f ≥ m (empty past the end), all that the third and
     /// fourth faces of a walk's pair (i, j < m) or the fourth of its triple can reach.
     suffix: Vec<Extent>,
@@ -63,45 +63,68 @@ const AXES: [[f64; 3]; 9] = [
 ];
 const FRAMES: [[usize; 3]; 4] = [[0, 1, 2], [3, 4, 2], [5, 6, 1], [7, 8, 0]];
 
-/// The least and largest e·(x − c_m) over a point set, for each of the [`AXES`].
-type Extent = [(f64, f64); AXES.len()];
-
-/// The extent of the union of two point sets.
-fn joined(a: &Extent, b: &Extent) -> Extent {
-    std::array::from_fn(|x| (a[x].0.min(b[x].0), a[x].1.max(b[x].1)))
+/// The least and largest e·(x − c_m) over a point set, for each of the [`AXES`] (kept as two rows,
+/// so that the bounds' per-axis arithmetic runs across them at once).
+#[derive(Clone, Copy)]
+pub(crate) struct Extent {
+    pub lo: [f64; AXES.len()],
+    pub hi: [f64; AXES.len()],
 }
 
-/// Bounds on d_c of every solid hull whose extent [a, b] along each axis holds `inner` and lies in
-/// `outer` (see [`Prep::radon_frames`]): the centroid's coordinate is in [(3a + b)/4, (a + 3b)/4],
-/// which lies in [(3·outer.lo + inner.hi)/4, (inner.lo + 3·outer.hi)/4]. A set's extent is known
-/// exactly (`inner` = `outer`); a pair's or triple's sets only hold its faces' and lie in the reach
-/// of the faces after it.
-fn radon_range(inner: &Extent, outer: &Extent) -> (f64, f64) {
-    let iv: Extent = std::array::from_fn(|a| {
-        let (lo, hi) = (outer[a].0, inner[a].1);
-        let (lo_in, hi_out) = (inner[a].0, outer[a].1);
-        ((3.0 * lo + hi) / 4.0, (lo_in + 3.0 * hi_out) / 4.0)
-    });
-    // squares compared, one root of each answer (the same values: sqrt is monotone)
-    let (mut down, mut up) = (0.0f64, f64::INFINITY);
-    for f in FRAMES {
-        let (mut d2, mut u2) = (0.0, 0.0);
-        for a in f {
-            let (lo, hi) = iv[a];
-            u2 += (lo * lo).max(hi * hi);
-            let near = if lo > 0.0 {
-                lo
-            } else if hi < 0.0 {
-                -hi
+impl Extent {
+    /// The extent of no point.
+    const EMPTY: Extent = Extent {
+        lo: [f64::INFINITY; AXES.len()],
+        hi: [f64::NEG_INFINITY; AXES.len()],
+    };
+
+    /// The extent of the union of two point sets.
+    fn joined(&self, b: &Extent) -> Extent {
+        Extent {
+            lo: std::array::from_fn(|x| self.lo[x].min(b.lo[x])),
+            hi: std::array::from_fn(|x| self.hi[x].max(b.hi[x])),
+        }
+    }
+}
+
+/// Which end of the d_c range a Minkowski–Radon bound gives.
+#[derive(Clone, Copy)]
+enum Side {
+    /// The least d_c (q1's and the spread search's bounds).
+    Near,
+    /// The largest d_c (the d_cmax search's).
+    Far,
+}
+
+/// A bound on d_c of every solid hull whose extent [a, b] along each axis holds `inner` and lies in
+/// `outer` (see [`Prep::frames`]): the centroid's coordinate is in [(3a + b)/4, (a + 3b)/4], which
+/// lies in [(3·outer.lo + inner.hi)/4, (inner.lo + 3·outer.hi)/4]. A set's extent is known exactly
+/// (`inner` = `outer`); a pair's or triple's sets only hold its faces' and lie in the reach of the
+/// faces after it.
+#[inline]
+fn radon(inner: &Extent, outer: &Extent, side: Side) -> f64 {
+    let lo: [f64; AXES.len()] = std::array::from_fn(|a| (3.0 * outer.lo[a] + inner.hi[a]) / 4.0);
+    let hi: [f64; AXES.len()] = std::array::from_fn(|a| (inner.lo[a] + 3.0 * outer.hi[a]) / 4.0);
+    // per axis, the square's least or largest value over the interval
+    let sq: [f64; AXES.len()] = match side {
+        Side::Far => std::array::from_fn(|a| (lo[a] * lo[a]).max(hi[a] * hi[a])),
+        Side::Near => std::array::from_fn(|a| {
+            let near = if lo[a] > 0.0 {
+                lo[a]
+            } else if hi[a] < 0.0 {
+                -hi[a]
             } else {
                 0.0
             };
-            d2 += near * near;
-        }
-        down = down.max(d2);
-        up = up.min(u2);
+            near * near
+        }),
+    };
+    // squares compared, one root of the answer (the same value: sqrt is monotone)
+    let sums = FRAMES.map(|[a, b, c]| sq[a] + sq[b] + sq[c]);
+    match side {
+        Side::Far => sums.into_iter().fold(f64::INFINITY, f64::min).sqrt(),
+        Side::Near => sums.into_iter().fold(0.0, f64::max).sqrt(),
     }
-    (down.sqrt(), up.sqrt())
 }
 
 impl Prep {
@@ -123,20 +146,19 @@ impl Prep {
         let extent: Vec<Extent> = faces
             .iter()
             .map(|f| {
-                AXES.map(|a| {
+                let along = AXES.map(|a| {
                     let e = Vec3::new(a[0], a[1], a[2]).normalize();
-                    f.vertices
-                        .iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                            let x = e.dot(&(v - com));
-                            (lo.min(x), hi.max(x))
-                        })
-                })
+                    f.vertices.iter().map(move |v| e.dot(&(v - com)))
+                });
+                Extent {
+                    lo: along.clone().map(|x| x.fold(f64::INFINITY, f64::min)),
+                    hi: along.map(|x| x.fold(f64::NEG_INFINITY, f64::max)),
+                }
             })
             .collect();
-        let mut suffix = vec![[(f64::INFINITY, f64::NEG_INFINITY); AXES.len()]; n + 1];
+        let mut suffix = vec![Extent::EMPTY; n + 1];
         for f in (0..n).rev() {
-            suffix[f] = joined(&suffix[f + 1], &extent[f]);
+            suffix[f] = suffix[f + 1].joined(&extent[f]);
         }
         Prep {
             n,
@@ -237,7 +259,7 @@ impl Prep {
             area3: n01.norm() / 2.0,
             len3: e0.norm() + e1.norm() + (ck - cj).norm(),
             r3: self.r[i].max(self.r[j]).max(self.r[k]),
-            extent3: joined(&joined(&self.extent[i], &self.extent[j]), &self.extent[k]),
+            extent3: self.extent[i].joined(&self.extent[j]).joined(&self.extent[k]),
             parallel3: self.parallel(i, j) && self.parallel(i, k),
             cluster_row: self.clusters.row(i, j, k),
         }
@@ -254,26 +276,27 @@ impl Prep {
     /// and largest values of the intervals. Only for sets of a solid hull: four faces whose normals
     /// are not all parallel (a flat set's centroid is the mean of its points; no such set is valid,
     /// its normals lying within a few degrees of each other).
-    fn radon_frames(&self, t: &TripleGeo, l: usize) -> Option<(f64, f64)> {
+    fn frames(&self, t: &TripleGeo, l: usize, side: Side) -> Option<f64> {
         if t.parallel3 && self.parallel(t.idx[0], l) {
             return None;
         }
-        let ext = joined(&t.extent3, &self.extent[l]);
-        Some(radon_range(&ext, &ext))
+        let ext = t.extent3.joined(&self.extent[l]);
+        Some(radon(&ext, &ext, side))
     }
 
-    /// [`Self::radon_frames`] over every set {i, j, k, l} of a pair (k > j), widened: a set's hull
-    /// holds the pair's extent and lies in its joint extent with the faces after j. `None` where the
-    /// pair's normals are parallel (a set of it may be flat).
-    fn radon_pair(&self, i: usize, j: usize) -> Option<(f64, f64)> {
-        let inner = joined(&self.extent[i], &self.extent[j]);
-        (!self.parallel(i, j)).then(|| self.widened(radon_range(&inner, &joined(&inner, &self.suffix[j + 1]))))
+    /// [`Self::frames`] over every set {i, j, k, l} of a pair (k > j), widened: a set's hull holds
+    /// the pair's extent and lies in its joint extent with the faces after j. `None` where the pair's
+    /// normals are parallel (a set of it may be flat).
+    fn radon_pair(&self, i: usize, j: usize, side: Side) -> Option<f64> {
+        let inner = self.extent[i].joined(&self.extent[j]);
+        let outer = inner.joined(&self.suffix[j + 1]);
+        (!self.parallel(i, j)).then(|| self.widened_side(radon(&inner, &outer, side), side))
     }
 
     /// [`Self::radon_pair`] for the sets {i, j, k, l} of a triple (l > k).
-    fn radon_triple(&self, t: &TripleGeo) -> Option<(f64, f64)> {
-        let outer = joined(&t.extent3, &self.suffix[t.idx[2] + 1]);
-        (!t.parallel3).then(|| self.widened(radon_range(&t.extent3, &outer)))
+    fn radon_triple(&self, t: &TripleGeo, side: Side) -> Option<f64> {
+        let outer = t.extent3.joined(&self.suffix[t.idx[2] + 1]);
+        (!t.parallel3).then(|| self.widened_side(radon(&t.extent3, &outer, side), side))
     }
 
     fn tetra(&self, t: &TripleGeo, l: usize) -> TetraGeo {
@@ -332,7 +355,7 @@ impl Prep {
         self.up_vol(g.v + shell(g.s, g.l, g.r)).min(g.cluster)
     }
 
-    /// Lower and upper bounds on d_c = |g − c_m| of a set, before the widening ([`Self::widened`]).
+    /// Lower and upper bounds on d_c = |g − c_m| of a set, before the widening against rounding ([`Self::widened_side`]).
     fn centroid_distance_range(&self, t: &TripleGeo, l: usize, g: &TetraGeo) -> (f64, f64) {
         let [i, j, k] = t.idx;
         let pts = [self.c[i], self.c[j], self.c[k], self.c[l]];
@@ -354,17 +377,22 @@ impl Prep {
         (pbar - e, (pbar + e).min(radon))
     }
 
-    /// `range` narrowed by the tighter but dearer [`Self::radon_frames`].
-    fn with_frames(&self, t: &TripleGeo, l: usize, (lo, hi): (f64, f64)) -> (f64, f64) {
-        match self.radon_frames(t, l) {
-            Some((d, u)) => (lo.max(d), hi.min(u)),
-            None => (lo, hi),
-        }
+    /// The near end of `range` raised by the tighter but dearer [`Self::frames`].
+    fn near_with_frames(&self, t: &TripleGeo, l: usize, (lo, _): (f64, f64)) -> f64 {
+        self.frames(t, l, Side::Near).map_or(lo, |d| lo.max(d))
     }
 
-    /// A distance range widened against rounding.
-    fn widened(&self, (lo, hi): (f64, f64)) -> (f64, f64) {
-        (self.down_len(lo), self.up_len(hi))
+    /// The far end of `range` lowered by [`Self::frames`].
+    fn far_with_frames(&self, t: &TripleGeo, l: usize, (_, hi): (f64, f64)) -> f64 {
+        self.frames(t, l, Side::Far).map_or(hi, |u| hi.min(u))
+    }
+
+    /// One end of a distance range widened against rounding.
+    fn widened_side(&self, x: f64, side: Side) -> f64 {
+        match side {
+            Side::Near => self.down_len(x),
+            Side::Far => self.up_len(x),
+        }
     }
 }
 
@@ -395,21 +423,21 @@ pub(crate) struct DistanceBound<'a>(pub &'a Prep);
 impl Bound for DistanceBound<'_> {
     type Triple = TripleGeo;
     fn pair(&self, i: usize, j: usize) -> f64 {
-        self.0.radon_pair(i, j).map_or(f64::INFINITY, |r| r.1)
+        self.0.radon_pair(i, j, Side::Far).unwrap_or(f64::INFINITY)
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         let t = self.0.triple_geo(i, j, k);
-        (self.0.radon_triple(&t).map_or(f64::INFINITY, |r| r.1), t)
+        (self.0.radon_triple(&t, Side::Far).unwrap_or(f64::INFINITY), t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.0;
         let g = p.tetra(t, l);
         let range = p.centroid_distance_range(t, l, &g);
-        let hi = p.widened(range).1;
+        let hi = p.up_len(range.1);
         if hi < threshold {
             return hi;
         }
-        p.widened(p.with_frames(t, l, range)).1
+        p.up_len(p.far_with_frames(t, l, range))
     }
     fn filter_mode(&self) -> Option<FilterMode> {
         Some(FilterMode::Distance)
@@ -436,22 +464,21 @@ impl NearBound<'_> {
 impl Bound for NearBound<'_> {
     type Triple = TripleGeo;
     fn pair(&self, i: usize, j: usize) -> f64 {
-        self.prep.radon_pair(i, j).map_or(0.0, |r| self.near(r.0))
+        self.prep.radon_pair(i, j, Side::Near).map_or(0.0, |d| self.near(d))
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         let t = self.prep.triple_geo(i, j, k);
-        (self.prep.radon_triple(&t).map_or(0.0, |r| self.near(r.0)), t)
+        (self.prep.radon_triple(&t, Side::Near).map_or(0.0, |d| self.near(d)), t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.prep;
         let g = p.tetra(t, l);
-        let near = |range| self.near(p.widened(range).0);
         let range = p.centroid_distance_range(t, l, &g);
-        let b = near(range);
+        let b = self.near(p.down_len(range.0));
         if b < threshold {
             return b;
         }
-        near(p.with_frames(t, l, range))
+        self.near(p.down_len(p.near_with_frames(t, l, range)))
     }
 }
 
@@ -496,12 +523,18 @@ impl QualityBound<'_> {
 impl Bound for QualityBound<'_> {
     type Triple = TripleGeo;
     fn pair(&self, i: usize, j: usize) -> f64 {
-        let q1 = self.prep.radon_pair(i, j).map_or(1.0, |r| self.q1_at_least(r.0));
+        let q1 = self
+            .prep
+            .radon_pair(i, j, Side::Near)
+            .map_or(1.0, |d| self.q1_at_least(d));
         self.q2_bound(self.prep.volume_pair(i, j)) * q1
     }
     fn triple(&self, i: usize, j: usize, k: usize) -> (f64, TripleGeo) {
         let t = self.prep.triple_geo(i, j, k);
-        let q1 = self.prep.radon_triple(&t).map_or(1.0, |r| self.q1_at_least(r.0));
+        let q1 = self
+            .prep
+            .radon_triple(&t, Side::Near)
+            .map_or(1.0, |d| self.q1_at_least(d));
         (self.q2_bound(self.prep.volume_triple(&t)) * q1, t)
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
@@ -514,11 +547,11 @@ impl Bound for QualityBound<'_> {
             return q;
         }
         let range = p.centroid_distance_range(t, l, &g);
-        let q = q2 * self.q1_at_least(p.widened(range).0);
+        let q = q2 * self.q1_at_least(p.down_len(range.0));
         if q == 0.0 || q < threshold {
             return q;
         }
-        q2 * self.q1_at_least(p.widened(p.with_frames(t, l, range)).0)
+        q2 * self.q1_at_least(p.down_len(p.near_with_frames(t, l, range)))
     }
     fn filter_mode(&self) -> Option<FilterMode> {
         Some(FilterMode::Quality(self.norm))

@@ -94,7 +94,7 @@ impl GpuFilter {
         let extent: Vec<[f32; 2]> = prep
             .extents()
             .iter()
-            .flat_map(|axes| axes.map(|(lo, hi)| [f32_down(lo), f32_up(hi)]))
+            .flat_map(|e| e.lo.iter().zip(&e.hi).map(|(&lo, &hi)| [f32_down(lo), f32_up(hi)]))
             .collect();
         let storage = wgpu::BufferUsages::STORAGE;
         let params = ctx.buffer(
