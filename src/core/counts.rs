@@ -23,6 +23,11 @@ pub struct SearchCounts {
     /// ones from a pair's or triple's extent.
     #[serde(default)]
     pub pruned_by_extent: u64,
+    /// Clusters of the V_c bound's table of exact cluster hulls in the last searches: the first
+    /// table's (at most 48), or the finer one's (at most 100) that replaces it after a V_cmax search
+    /// that grew more hulls than the finer table costs.
+    #[serde(default)]
+    pub clusters: u64,
     /// Sets whose own bound was computed.
     pub bounded: u64,
     /// Exact hulls (V_c, d_c) the searches asked for (some are reused from a cache).
@@ -63,6 +68,7 @@ impl Default for SearchCounts {
             pruned_by_orientation: 0,
             pruned_by_gpu: 0,
             pruned_by_extent: 0,
+            clusters: 0,
             bounded: 0,
             hulls: 0,
             grown_hulls: 0,

@@ -11,7 +11,7 @@
 //! holding every centroid. Every bound is widened by a relative 1e-9 so rounding cannot make it
 //! smaller than the exact value it bounds.
 
-use super::clusters::ClusterVolumes;
+use super::clusters::{ClusterVolumes, COARSE_CLUSTERS};
 use super::filter::{Bound, FilterMode, SetFilter};
 use crate::core::tolerance::{BOUND_WIDENING, PARALLEL_NORMALS, REL_ZERO};
 use crate::geom::Vec3;
@@ -36,8 +36,11 @@ pub(crate) struct Prep {
     com: Vec3,
     /// Absolute slack for lengths (volumes use its cube): rounding far below the object's size.
     tiny: f64,
-    /// The tighter V_c bound of exact cluster hulls, taken with the Steiner bound's minimum.
+    /// The tighter V_c bound of exact cluster hulls, taken with the Steiner bound's minimum; and a
+    /// finer table, where the search has built one, whose bounds are taken with the first's minimum
+    /// (so that a filter built on the first, like the GPU's, keeps every set the bounds keep).
     clusters: ClusterVolumes,
+    fine: Option<ClusterVolumes>,
     /// Per face, the least and largest e·(v − c_m) over its vertices v, for each of the [`AXES`].
     extent: Vec<Extent>,
     /// `suffix[m]`: the joint extent of faces f ≥ m (empty past the end), all that the third and
@@ -172,7 +175,8 @@ impl Prep {
             sin_alpha32: sin_alpha as f32,
             com,
             tiny: REL_ZERO * diagonal,
-            clusters: ClusterVolumes::new(faces, diagonal),
+            clusters: ClusterVolumes::new(faces, diagonal, COARSE_CLUSTERS),
+            fine: None,
             extent,
             suffix,
             normals: normals.to_vec(),
@@ -195,9 +199,26 @@ impl Prep {
         &self.extent
     }
 
-    /// The cluster table behind the V_c bound.
+    /// The first cluster table behind the V_c bound (the one a filter is built with).
     pub fn clusters(&self) -> &ClusterVolumes {
         &self.clusters
+    }
+
+    /// The clusters of the finest table the bounds use.
+    pub fn cluster_count(&self) -> usize {
+        self.fine.as_ref().unwrap_or(&self.clusters).m()
+    }
+
+    /// Replaces the first cluster table, for tests of the refinement from a coarse one.
+    #[cfg(test)]
+    pub fn set_first_clusters(&mut self, table: ClusterVolumes) {
+        self.clusters = table;
+    }
+
+    /// Bounds with the finer cluster table `table` too from now on (between searches: a triple's
+    /// bounds keep the rows of the tables they were computed with).
+    pub fn refine_clusters(&mut self, table: ClusterVolumes) {
+        self.fine = Some(table);
     }
 
     fn up_len(&self, x: f64) -> f64 {
@@ -234,6 +255,8 @@ pub(crate) struct TripleGeo {
     parallel3: bool,
     /// The triple's row of cluster hull bounds ([`ClusterVolumes::row`]).
     cluster_row: usize,
+    /// Its row of the finer table's (0 without one).
+    fine_row: usize,
 }
 
 /// The exact geometry of a set's centroid tetrahedron: volume, surface area, edge length, radius.
@@ -262,6 +285,7 @@ impl Prep {
             extent3: self.extent[i].joined(&self.extent[j]).joined(&self.extent[k]),
             parallel3: self.parallel(i, j) && self.parallel(i, k),
             cluster_row: self.clusters.row(i, j, k),
+            fine_row: self.fine.as_ref().map_or(0, |f| f.row(i, j, k)),
         }
     }
 
@@ -314,7 +338,10 @@ impl Prep {
             s,
             l: l_sum,
             r: t.r3.max(self.r[l]),
-            cluster: self.clusters.in_row(t.cluster_row, l),
+            cluster: match &self.fine {
+                Some(f) => self.clusters.in_row(t.cluster_row, l).min(f.in_row(t.fine_row, l)),
+                None => self.clusters.in_row(t.cluster_row, l),
+            },
         }
     }
 
@@ -333,7 +360,8 @@ impl Prep {
         let s = len * d_plus + (ai * ai + aj * aj) / 2.0;
         let l = len + 2.0 * (ai + aj + rho);
         let r = self.r[i].max(self.r[j]).max(self.r_from[j + 1]);
-        self.up_vol(v + shell(s, l, r)).min(self.clusters.pair(i, j))
+        let fine = self.fine.as_ref().map_or(f64::INFINITY, |f| f.pair(i, j));
+        self.up_vol(v + shell(s, l, r)).min(self.clusters.pair(i, j)).min(fine)
     }
 
     /// Bound on V_c over every set {i, j, k, l}, l > k.
@@ -348,7 +376,10 @@ impl Prep {
             + (ejk.cross(&oj).norm() + ejk.norm() * rho) / 2.0;
         let l = t.len3 + self.reach[i] + self.reach[j] + self.reach[k];
         let r = t.r3.max(self.r_from[k + 1]);
-        self.up_vol(v + shell(s, l, r)).min(self.clusters.triple(t.cluster_row))
+        let fine = self.fine.as_ref().map_or(f64::INFINITY, |f| f.triple(t.fine_row));
+        self.up_vol(v + shell(s, l, r))
+            .min(self.clusters.triple(t.cluster_row))
+            .min(fine)
     }
 
     fn volume_set(&self, g: &TetraGeo) -> f64 {

@@ -1,6 +1,6 @@
-//! A V_c bound from exact hulls of face clusters: the faces are grouped into at most [`MAX_CLUSTERS`]
-//! spatial clusters, and for every multiset of four clusters the exact hull volume of all their
-//! vertices is computed once.
+//! A V_c bound from exact hulls of face clusters: the faces are grouped into at most m spatial
+//! clusters ([`COARSE_CLUSTERS`], then [`FINE_CLUSTERS`] where the search needs it), and for every
+//! multiset of four clusters the exact hull volume of all their vertices is computed once.
 //!
 //! Why it holds: a set's vertices are among the vertices of its faces' clusters, and the hull volume
 //! grows with the point set, so V_c ≤ vol(conv(⋃ of the four clusters' vertices)). A triple's (or a
@@ -16,8 +16,13 @@ use crate::geom::Vec3;
 use crate::quality::{faces_hull, GrowScratch, GrowingHull};
 use rayon::prelude::*;
 
-/// Clusters at most: C(m + 3, 4) hulls (249 900) and C(m + 2, 3)·m table entries (7.5 MB).
-const MAX_CLUSTERS: usize = 48;
+/// Clusters of the first table at most: C(m + 3, 4) hulls (249 900) and C(m + 2, 3)·m table
+/// entries (7.5 MB).
+pub(crate) const COARSE_CLUSTERS: usize = 48;
+/// Clusters of the finer table at most (two faces each on a 200-face object): 4.4 M hulls and
+/// 137 MB, so it is built only for searches that have shown they need hulls (`crate::search`). On
+/// robosuite's 200-face panda link6 it cut the grown hulls from 15.8 M to 4.5 M.
+pub(crate) const FINE_CLUSTERS: usize = 100;
 /// Lloyd iterations after the farthest-point seeding.
 const LLOYD_ROUNDS: usize = 6;
 
@@ -40,9 +45,9 @@ pub(crate) struct ClusterVolumes {
 }
 
 impl ClusterVolumes {
-    pub fn new(faces: &[Face], diagonal: f64) -> ClusterVolumes {
-        let n = faces.len();
-        let m = (n / 2).clamp(1, MAX_CLUSTERS);
+    /// The table of at most `most` clusters (two faces each where the faces are fewer).
+    pub fn new(faces: &[Face], diagonal: f64, most: usize) -> ClusterVolumes {
+        let m = Self::size(faces.len(), most);
         let of = cluster(faces, m);
         let mut points: Vec<Vec<Vec3>> = vec![Vec::new(); m];
         for (f, &c) in faces.iter().zip(&of) {
@@ -109,6 +114,21 @@ impl ClusterVolumes {
             triple,
             pair,
         }
+    }
+
+    /// The clusters of the table of at most `most` on `n` faces.
+    pub fn size(n: usize, most: usize) -> usize {
+        (n / 2).clamp(1, most)
+    }
+
+    /// The hulls a table of `m` clusters builds: one per multiset of four, C(m + 3, 4).
+    pub fn cost(m: usize) -> u64 {
+        crate::combin::set_count(m + 3)
+    }
+
+    /// The number of clusters.
+    pub fn m(&self) -> usize {
+        self.m
     }
 
     /// The number of clusters m, each face's cluster, and the bound of every quadruple of clusters
@@ -195,14 +215,20 @@ mod tests {
     use super::*;
     use crate::plan::Object;
 
-    /// On a 32-face object (16 clusters): each set's bound is at least its exact hull volume, does not
-    /// depend on the order of the faces, and the triple and pair bounds are at least the set bounds.
+    /// On a 32-face object (16 clusters, and 3): each set's bound is at least its exact hull volume,
+    /// does not depend on the order of the faces, and the triple and pair bounds are at least the set
+    /// bounds.
     #[test]
     fn cluster_bounds_hold_in_every_order() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes/truncated_icosahedron.obj");
         let object = Object::load(&path).unwrap();
         let faces = &object.faces;
-        let table = ClusterVolumes::new(faces, object.mass.bbox_diagonal);
+        for most in [COARSE_CLUSTERS, 3] {
+            bounds_hold_in_every_order(faces, &ClusterVolumes::new(faces, object.mass.bbox_diagonal, most));
+        }
+    }
+
+    fn bounds_hold_in_every_order(faces: &[Face], table: &ClusterVolumes) {
         let n = faces.len();
         for rank in (0..crate::combin::set_count(n)).step_by(7) {
             let set = crate::combin::unrank_set(n, rank);

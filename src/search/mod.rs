@@ -31,6 +31,7 @@ use crate::position::PositionSolver;
 use crate::quality::ValidSet;
 use crate::quality::{inradius, Normalizers, Quality, SetShape, R_E_MAX};
 use bounds::{DistanceBound, NearBound, Prep, QualityBound, VolumeBound, Q3_MAX};
+use clusters::{ClusterVolumes, FINE_CLUSTERS};
 use filter::Bound;
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -115,12 +116,12 @@ fn prep_of(planner: &dyn SearchInput, ctl: &Control<'_>) -> Prep {
 }
 
 /// The exact normalisers (searches 1–3), `None` when no set is valid; d_cmax's best-first batch
-/// holds `distance_batch` sets.
+/// and the cluster table's refinement as `tuning` says.
 fn find_normalizers(
     ev: &Evaluator<'_, '_>,
-    prep: &Prep,
+    prep: &mut Prep,
     ctl: &Control<'_>,
-    distance_batch: usize,
+    tuning: &Tuning,
     counts: &mut SearchCounts,
 ) -> Result<Option<Normalizers>, Stopped> {
     let length_tol = ev.length_tol;
@@ -143,6 +144,23 @@ fn find_normalizers(
     if known.is_empty() {
         return Ok(None);
     }
+    // A search that grew many hulls is followed by searches that grow more (5–27× as many on the
+    // measured objects): a finer cluster table, whose tighter V_c (and so d_c and Q) bounds spare
+    // them 30–70 % of theirs, pays for itself up to a few times the first search's hulls.
+    let planner = ev.planner;
+    let budget = ev
+        .grown
+        .load(Ordering::Relaxed)
+        .saturating_mul(tuning.fine_hulls_per_grown);
+    let most = ClusterVolumes::size(planner.faces().len(), tuning.fine_clusters);
+    let fine = (prep.cluster_count() + 1..=most)
+        .take_while(|&m| ClusterVolumes::cost(m) <= budget)
+        .last();
+    if let Some(m) = fine {
+        prep.refine_clusters(ClusterVolumes::new(planner.faces(), planner.bbox_diagonal(), m));
+    }
+    counts.clusters = prep.cluster_count() as u64;
+    let prep = &*prep;
     let seed = known.iter().map(|(_, g)| ev.dc(g)).fold(0.0, f64::max);
     let above_set = |c: &SearchCounts| c.pruned_by_pair + c.pruned_by_triple;
     let before = above_set(counts);
@@ -151,7 +169,7 @@ fn find_normalizers(
         ev,
         ctl,
         Stage::DistanceMax,
-        Stream::new(prep, &distance, distance_batch, true),
+        Stream::new(prep, &distance, tuning.distance, true),
         seed,
         &mut known,
         counts,
@@ -309,7 +327,7 @@ fn exact_quality(
 /// bound on the Q of every set not evaluated once the normalisers are known, and no sets before).
 pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Result<SearchOutcome, Interrupted> {
     let Some(deadline) = ctl.deadline else {
-        return best_sets_warmed(planner, top, ctl, WARM_UP);
+        return best_sets_tuned(planner, top, ctl, TUNING);
     };
     // one flag the walks watch, raised by the user's or by the clock
     let halt = AtomicBool::new(false);
@@ -329,7 +347,7 @@ pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Re
             stop: Some(&halt),
             ..*ctl
         };
-        let outcome = best_sets_warmed(planner, top, &inner, WARM_UP);
+        let outcome = best_sets_tuned(planner, top, &inner, TUNING);
         done.store(true, Ordering::Relaxed);
         outcome
     });
@@ -351,43 +369,50 @@ pub fn best_sets(planner: &dyn SearchInput, top: usize, ctl: &Control<'_>) -> Re
     }))
 }
 
-/// Best-first batches before the sweeps of the d_cmax and top-N searches.
+/// Best-first batches before the sweeps of the d_cmax and top-N searches, and when the V_c bound's
+/// cluster table is refined.
 #[derive(Clone, Copy)]
-struct WarmUp {
+struct Tuning {
     /// d_cmax's one batch.
     distance: usize,
     /// The top-N search's: the first raises the floor within a few dozen sets, the second brings it
     /// near its final value on the slow pybullet objects (a sweep from a low floor sent twice the
     /// sets to the exact tests).
     top: [usize; 2],
+    /// The finer cluster table's clusters at most, and the hulls it may cost per hull the V_cmax
+    /// search grew: the largest table within both replaces the first for the later searches.
+    fine_clusters: usize,
+    fine_hulls_per_grown: u64,
 }
 
-const WARM_UP: WarmUp = WarmUp {
+const TUNING: Tuning = Tuning {
     distance: K_DISTANCE_MAX,
     top: [1024, 1 << 16],
+    fine_clusters: FINE_CLUSTERS,
+    fine_hulls_per_grown: 4,
 };
 
 /// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweeps do the work).
-fn best_sets_warmed(
+fn best_sets_tuned(
     planner: &dyn SearchInput,
     top: usize,
     ctl: &Control<'_>,
-    warm_up: WarmUp,
+    tuning: Tuning,
 ) -> Result<SearchOutcome, Interrupted> {
-    best_sets_on(planner, &prep_of(planner, ctl), top, ctl, warm_up)
+    best_sets_on(planner, &mut prep_of(planner, ctl), top, ctl, tuning)
 }
 
-/// [`best_sets_warmed`] with the bound data (and filter) `prep` of `planner`'s object.
+/// [`best_sets_tuned`] with the bound data (and filter) `prep` of `planner`'s object.
 fn best_sets_on(
     planner: &dyn SearchInput,
-    prep: &Prep,
+    prep: &mut Prep,
     top: usize,
     ctl: &Control<'_>,
-    warm_up: WarmUp,
+    tuning: Tuning,
 ) -> Result<SearchOutcome, Interrupted> {
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
-    let Some(norm) = find_normalizers(&ev, prep, ctl, warm_up.distance, &mut counts)? else {
+    let Some(norm) = find_normalizers(&ev, prep, ctl, &tuning, &mut counts)? else {
         ev.counts(&mut counts);
         return Ok(SearchOutcome {
             ranked: Vec::new(),
@@ -403,7 +428,7 @@ fn best_sets_on(
     ev.keep.store(false, Ordering::Relaxed);
     let floor = Cell::new(0.0);
     let best = std::cell::RefCell::new(TopSets::new(top));
-    let mut s = Stream::new(prep, &quality, warm_up.top[0].max(top), true);
+    let mut s = Stream::new(prep, &quality, tuning.top[0].max(top), true);
     let mut exact = true;
     if top > 0 {
         let mut search = || -> Result<(), Stopped> {
@@ -414,7 +439,7 @@ fn best_sets_on(
                     }
                 }
             };
-            for k in warm_up.top.map(|k| k.max(top)) {
+            for k in tuning.top.map(|k| k.max(top)) {
                 s.set_batch(k);
                 scan_batches(
                     &mut s,
@@ -539,10 +564,10 @@ pub struct SetRank {
 /// valid: its Q exactly, then the valid sets ranking before it, counted by a search over the sets
 /// whose bound reaches its Q (never the full position phase on every set).
 pub fn rank_of(planner: &dyn SearchInput, set: &FaceSet, ctl: &Control<'_>) -> Result<Option<SetRank>, Interrupted> {
-    let prep = prep_of(planner, ctl);
+    let mut prep = prep_of(planner, ctl);
     let ev = Evaluator::new(planner);
     let mut counts = SearchCounts::default();
-    let Some(norm) = find_normalizers(&ev, &prep, ctl, WARM_UP.distance, &mut counts)? else {
+    let Some(norm) = find_normalizers(&ev, &mut prep, ctl, &TUNING, &mut counts)? else {
         return Ok(None);
     };
     ev.keep.store(false, Ordering::Relaxed);
@@ -745,9 +770,10 @@ mod tests {
     }
 
     /// Warm-up batches so small that the sweeps do the work.
-    const TINY: WarmUp = WarmUp {
+    const TINY: Tuning = Tuning {
         distance: 1,
         top: [1, 1],
+        ..TUNING
     };
 
     /// With tiny warm-up batches, the sweeps find nearly every set: the result must still be the
@@ -762,7 +788,7 @@ mod tests {
         ] {
             let obj = object(name);
             let planner = planner_at(&obj, mu);
-            let swept = best_sets_warmed(&planner, 10, &Control::default(), TINY).unwrap();
+            let swept = best_sets_tuned(&planner, 10, &Control::default(), TINY).unwrap();
             assert!(swept.counts.grown_hulls > 0, "{name}: the sweep ran");
             assert_eq!(found_top(&swept), exhaustive_top(&planner), "{name} μ {mu}");
         }
@@ -807,6 +833,27 @@ mod tests {
         }
     }
 
+    /// A search that refines the cluster table after V_cmax (here from 8 clusters to 40, whatever
+    /// the hull counts) finds the exhaustive top sets with the finer table.
+    #[test]
+    fn a_refined_cluster_table_finds_the_exhaustive_top_sets() {
+        for (name, mu) in [("icosphere_1.obj", 0.36), ("l_bracket.obj", 0.2)] {
+            let obj = object(name);
+            let planner = planner_at(&obj, mu);
+            let mut prep = prep_of(&planner, &Control::default());
+            prep.set_first_clusters(ClusterVolumes::new(&obj.faces, planner.bbox_diagonal(), 8));
+            let n = obj.faces.len();
+            let tuning = Tuning {
+                fine_clusters: n / 2,
+                fine_hulls_per_grown: u64::MAX,
+                ..TINY
+            };
+            let found = best_sets_on(&planner, &mut prep, 10, &Control::default(), tuning).unwrap();
+            assert_eq!(found.counts.clusters, (n / 2) as u64, "{name}: the table was refined");
+            assert_eq!(found_top(&found), exhaustive_top(&planner), "{name} μ {mu}");
+        }
+    }
+
     /// With a filter in front, the walks bound only what it lists, and the answer is the unfiltered
     /// one, also where some requests fail and the walk bounds those sets itself.
     #[test]
@@ -819,14 +866,14 @@ mod tests {
             let obj = object(name);
             let planner = planner_at(&obj, mu);
             let want = exhaustive_top(&planner);
-            for (warm_up, fail_every) in [(WARM_UP, usize::MAX), (TINY, 3)] {
+            for (tuning, fail_every) in [(TUNING, usize::MAX), (TINY, 3)] {
                 let mut prep = prep_of(&planner, &Control::default());
                 prep.filter = Some(Box::new(ExactFilter {
                     prep: prep_of(&planner, &Control::default()),
                     fail_every,
                     requests: Default::default(),
                 }));
-                let found = best_sets_on(&planner, &prep, 10, &Control::default(), warm_up).unwrap();
+                let found = best_sets_on(&planner, &mut prep, 10, &Control::default(), tuning).unwrap();
                 assert!(found.counts.pruned_by_gpu > 0, "{name}: the filter dropped sets");
                 assert_eq!(found_top(&found), want, "{name} μ {mu} fail_every {fail_every}");
             }
@@ -842,8 +889,8 @@ mod tests {
             let valid = planner.screen(&mut CpuScreen::new()).unwrap().valid.unwrap();
             let shapes: Vec<SetShape> = valid.iter().map(|v| v.shape).collect();
             let exhaustive = Normalizers::of_all(&shapes, &com, planner.length_tolerance());
-            for warm_up in [WARM_UP, TINY] {
-                let found = best_sets_warmed(&planner, 10, &Control::default(), warm_up)
+            for tuning in [TUNING, TINY] {
+                let found = best_sets_tuned(&planner, 10, &Control::default(), tuning)
                     .unwrap()
                     .normalizers
                     .unwrap();
