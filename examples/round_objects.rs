@@ -83,14 +83,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         println!(
             "    pruned by pair {}, triple {} (of them by the d_c extent bounds {}), set {}, orientation {}; \
-             position tests {}, passes {}",
+             position tests {}, passes {}; cluster table {}",
             c.pruned_by_pair,
             c.pruned_by_triple,
             c.pruned_by_extent,
             c.pruned_by_set,
             c.pruned_by_orientation,
             c.position_tests,
-            c.passes
+            c.passes,
+            c.clusters
         );
         for (rank, (v, q)) in outcome.ranked.iter().enumerate().take(3) {
             println!("    #{} {:?} Q = {:.9}", rank + 1, v.faces, q.q);
