@@ -20,8 +20,8 @@ use rayon::prelude::*;
 /// entries (7.5 MB).
 pub(crate) const COARSE_CLUSTERS: usize = 48;
 /// Clusters of the finer table at most (two faces each on a 200-face object): 4.4 M hulls and
-/// 137 MB, so it is built only for searches that have shown they need hulls (`crate::search`). On
-/// robosuite's 200-face panda link6 it cut the grown hulls from 15.8 M to 4.5 M.
+/// 137 MB, so it is built only for searches that have shown they need hulls (`crate::search`). Built
+/// from the start, it cut the grown hulls of robosuite's 200-face panda link6 from 15.8 M to 4.5 M.
 pub(crate) const FINE_CLUSTERS: usize = 100;
 /// Lloyd iterations after the farthest-point seeding.
 const LLOYD_ROUNDS: usize = 6;

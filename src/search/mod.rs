@@ -144,9 +144,10 @@ fn find_normalizers(
     if known.is_empty() {
         return Ok(None);
     }
-    // A search that grew many hulls is followed by searches that grow more (5–27× as many on the
-    // measured objects): a finer cluster table, whose tighter V_c (and so d_c and Q) bounds spare
-    // them 30–70 % of theirs, pays for itself up to a few times the first search's hulls.
+    // A search that grew many hulls is followed by searches that grow more (4–26× as many on pybullet
+    // 074 and panda link6): a finer cluster table, whose tighter V_c (and so d_c and Q) bounds cut
+    // the grown hulls by 5–60 % (icosphere_2 to link6), pays for itself up to a few times the first
+    // search's hulls.
     let planner = ev.planner;
     let budget = ev
         .grown
