@@ -228,7 +228,9 @@ fn robosuite_meshes_with_zero_area_triangles_pass_the_oracle() {
         let mesh = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("tests/fixtures/robosuite")
             .join(name);
-        let (file, plan) = plan(dir.path(), &mesh, &[]);
+        // --exact: the default 3 s budget is near the milk carton's search time, which a loaded
+        // machine can push past it
+        let (file, plan) = plan(dir.path(), &mesh, &["--exact"]);
         let v = python(&oracle.join("verify.py"), &[&mesh, &file], &[]);
         assert_every_grasp_checks_out(name, &plan, &v);
     }
