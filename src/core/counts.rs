@@ -23,9 +23,9 @@ pub struct SearchCounts {
     /// ones from a pair's or triple's extent.
     #[serde(default)]
     pub pruned_by_extent: u64,
-    /// Clusters of the V_c bound's table of exact cluster hulls in the last searches: the first
-    /// table's (at most 48), or the finer one's (at most 100) that replaces it after a V_cmax search
-    /// that grew more hulls than the finer table costs.
+    /// Clusters of the finest table of exact cluster hulls the V_c bound used in the last searches:
+    /// the first table's (at most 48), or those of a finer one (at most 100, its bounds taken with the
+    /// first's minimum) built after a V_cmax search that grew at least a quarter of its hulls.
     #[serde(default)]
     pub clusters: u64,
     /// Sets whose own bound was computed.

@@ -381,7 +381,7 @@ struct Tuning {
     /// sets to the exact tests).
     top: [usize; 2],
     /// The finer cluster table's clusters at most, and the hulls it may cost per hull the V_cmax
-    /// search grew: the largest table within both replaces the first for the later searches.
+    /// search grew: the largest table within both joins the first for the later searches.
     fine_clusters: usize,
     fine_hulls_per_grown: u64,
 }
@@ -393,7 +393,7 @@ const TUNING: Tuning = Tuning {
     fine_hulls_per_grown: 4,
 };
 
-/// [`best_sets`] with the given warm-up batches (tests make them tiny, so that the sweeps do the work).
+/// [`best_sets`] with the given tuning (tests make its batches tiny, so that the sweeps do the work).
 fn best_sets_tuned(
     planner: &dyn SearchInput,
     top: usize,
