@@ -10,11 +10,13 @@
 //! `HULL_BOUND_WIDENING` (1e-6) and an absolute `REL_MARGIN`·diagonal³ (1e-9), far above the hull's
 //! own rounding (its tolerance is 1e-12 of the points' extent).
 
+use super::stream::Stopped;
 use crate::core::tolerance::{HULL_BOUND_WIDENING, REL_MARGIN};
 use crate::faces::Face;
 use crate::geom::Vec3;
 use crate::quality::{faces_hull, GrowScratch, GrowingHull};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Clusters of the first table at most: C(m + 3, 4) hulls (249 900) and C(m + 2, 3)·m table
 /// entries (7.5 MB).
@@ -47,6 +49,20 @@ pub(crate) struct ClusterVolumes {
 impl ClusterVolumes {
     /// The table of at most `most` clusters (two faces each where the faces are fewer).
     pub fn new(faces: &[Face], diagonal: f64, most: usize) -> ClusterVolumes {
+        match Self::build(faces, diagonal, most, None) {
+            Ok(table) => table,
+            Err(Stopped) => unreachable!("no stop flag"),
+        }
+    }
+
+    /// [`Self::new`], given up when `stop` is raised (a finer table costs seconds on 300 faces:
+    /// a search under a deadline must not overrun it by the build).
+    pub fn build(
+        faces: &[Face],
+        diagonal: f64,
+        most: usize,
+        stop: Option<&AtomicBool>,
+    ) -> Result<ClusterVolumes, Stopped> {
         let m = Self::size(faces.len(), most);
         let of = cluster(faces, m);
         let mut points: Vec<Vec<Vec3>> = vec![Vec::new(); m];
@@ -77,9 +93,12 @@ impl ClusterVolumes {
         let per_triple: Vec<Vec<f64>> = triples
             .par_iter()
             .map(|&[a, b, c]| {
+                if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                    return None;
+                }
                 let grown = GrowingHull::new(&[&points[a][..], &points[b][..], &points[c][..]]);
                 let mut scratch = GrowScratch::default();
-                (c..m)
+                let row = (c..m)
                     .map(|d| {
                         let pts = [a, b, c, d].map(|c| &points[c][..]);
                         if pts.iter().any(|p| p.is_empty()) {
@@ -88,9 +107,11 @@ impl ClusterVolumes {
                         let fast = grown.as_ref().and_then(|g| g.with(pts[3], &mut scratch));
                         widen(fast.map_or_else(|| faces_hull(pts).0, |(v, _)| v))
                     })
-                    .collect()
+                    .collect();
+                Some(row)
             })
-            .collect();
+            .collect::<Option<_>>()
+            .ok_or(Stopped)?;
         // each multiset a ≤ b ≤ c ≤ d in the rows of its four sub-triples
         let row = |x: usize, y: usize, z: usize| rank[(x * m + y) * m + z] as usize * m;
         let mut rows = vec![0.0f64; triples.len() * m];
@@ -106,14 +127,14 @@ impl ClusterVolumes {
         let pair: Vec<f64> = (0..m * m)
             .map(|ab| (0..m).map(|c| triple[rank[ab * m + c] as usize]).fold(0.0, f64::max))
             .collect();
-        ClusterVolumes {
+        Ok(ClusterVolumes {
             m,
             of,
             rank,
             rows,
             triple,
             pair,
-        }
+        })
     }
 
     /// The clusters of the table of at most `most` on `n` faces.
@@ -226,6 +247,19 @@ mod tests {
         for most in [COARSE_CLUSTERS, 3] {
             bounds_hold_in_every_order(faces, &ClusterVolumes::new(faces, object.mass.bbox_diagonal, most));
         }
+    }
+
+    /// A raised stop flag ends the build (the search then stops as at any other point).
+    #[test]
+    fn a_raised_stop_flag_ends_the_build() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/meshes/truncated_icosahedron.obj");
+        let object = Object::load(&path).unwrap();
+        let stop = AtomicBool::new(true);
+        let built = ClusterVolumes::build(&object.faces, object.mass.bbox_diagonal, COARSE_CLUSTERS, Some(&stop));
+        assert!(built.is_err());
+        stop.store(false, Ordering::Relaxed);
+        let built = ClusterVolumes::build(&object.faces, object.mass.bbox_diagonal, COARSE_CLUSTERS, Some(&stop));
+        assert_eq!(built.map(|t| t.m()).ok(), Some(16));
     }
 
     fn bounds_hold_in_every_order(faces: &[Face], table: &ClusterVolumes) {

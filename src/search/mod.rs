@@ -158,7 +158,12 @@ fn find_normalizers(
         .take_while(|&m| ClusterVolumes::cost(m) <= budget)
         .last();
     if let Some(m) = fine {
-        prep.refine_clusters(ClusterVolumes::new(planner.faces(), planner.bbox_diagonal(), m));
+        prep.refine_clusters(ClusterVolumes::build(
+            planner.faces(),
+            planner.bbox_diagonal(),
+            m,
+            ctl.stop,
+        )?);
     }
     counts.clusters = prep.cluster_count() as u64;
     let prep = &*prep;
