@@ -356,7 +356,8 @@ mod tests {
 
     /// A hull grown from three faces' hull by a fourth face (what [`faces_hull`] reports) has the
     /// volume and centroid of the hull of all the points at once up to rounding, whatever the faces
-    /// (real fixtures, float32 ones turned at random included).
+    /// (real fixtures, float32 ones turned at random included); so has the volume summed from the
+    /// pyramids the fourth face adds (what the cluster table uses).
     #[test]
     fn a_grown_hull_is_the_all_points_hull_up_to_rounding() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -389,6 +390,13 @@ mod tests {
                 };
                 let size = obj.mass.bbox_diagonal;
                 assert!((gv - v).abs() <= 1e-12 * size.powi(3), "{path} {set:?}: {gv} vs {v}");
+                let pyramids = hull
+                    .volume_with(hull.volume(), faces[3], &mut scratch)
+                    .expect("grows as `with` does");
+                assert!(
+                    (pyramids - v).abs() <= 1e-12 * size.powi(3),
+                    "{path} {set:?}: {pyramids} vs {v}"
+                );
                 if v > 1e-6 * size.powi(3) {
                     assert!((gg - g).norm() <= 1e-9 * size, "{path} {set:?}: {gg} vs {g}");
                 }

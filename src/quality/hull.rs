@@ -284,6 +284,19 @@ fn insert_points(
     sight: Sight,
     edges: &mut Edges,
 ) -> bool {
+    insert_points_adding(p, facets, points, sight, edges, &mut 0.0)
+}
+
+/// [`insert_points`], adding to `volume` the pyramid each point adds over each facet it sees (the
+/// hull grows by exactly these).
+fn insert_points_adding(
+    p: &[Vec3],
+    facets: &mut Vec<Facet>,
+    points: impl Iterator<Item = usize>,
+    sight: Sight,
+    edges: &mut Edges,
+    volume: &mut f64,
+) -> bool {
     for q in points {
         let pq = &p[q];
         let q1 = l1(pq);
@@ -297,6 +310,7 @@ fn insert_points(
         for r in start..facets.len() {
             let f = facets[r];
             if r == start || f.seen_from(p, pq, q1, sight) {
+                *volume += (f.normal.dot(pq) - f.offset) / 6.0;
                 let [a, b, c] = f.v.map(u64::from);
                 seen.extend([a << 32 | b, b << 32 | c, c << 32 | a]);
             } else {
@@ -375,6 +389,26 @@ impl GrowingHull {
         facets.extend_from_slice(&self.facets);
         let added = self.points.len()..points.len();
         insert_points(points, facets, added, Sight::Sure, edges).then(|| volume_centroid(points, facets, &self.inside))
+    }
+
+    /// Its volume.
+    pub fn volume(&self) -> f64 {
+        volume_centroid(&self.points, &self.facets, &self.inside).0
+    }
+
+    /// The volume of the hull of its points and `more`, as its own volume `own` ([`Self::volume`])
+    /// plus the pyramids the new points add (no pass over the final facets, no centroid): within
+    /// rounding of [`Self::with`]'s, for bounds widened far beyond it. `None` as for [`Self::with`].
+    pub fn volume_with(&self, own: f64, more: &[Vec3], scratch: &mut GrowScratch) -> Option<f64> {
+        let GrowScratch { points, facets, edges } = scratch;
+        points.clear();
+        points.extend_from_slice(&self.points);
+        points.extend_from_slice(more);
+        facets.clear();
+        facets.extend_from_slice(&self.facets);
+        let added = self.points.len()..points.len();
+        let mut volume = own;
+        insert_points_adding(points, facets, added, Sight::Sure, edges, &mut volume).then_some(volume)
     }
 }
 

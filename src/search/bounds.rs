@@ -215,8 +215,8 @@ impl Prep {
         self.clusters = table;
     }
 
-    /// Bounds with the finer cluster table `table` too from now on (between searches: a triple's
-    /// bounds keep the rows of the tables they were computed with).
+    /// Bounds with the finer cluster table `table` too from now on (before or between searches: a
+    /// triple's bounds keep the rows of the tables they were computed with).
     pub fn refine_clusters(&mut self, table: ClusterVolumes) {
         self.fine = Some(table);
     }

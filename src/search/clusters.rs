@@ -22,8 +22,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// entries (7.5 MB).
 pub(crate) const COARSE_CLUSTERS: usize = 48;
 /// Clusters of the finer table at most (two faces each on a 200-face object): 4.4 M hulls and
-/// 137 MB, so it is built only for searches that have shown they need hulls (`crate::search`). Built
-/// from the start, it cut the grown hulls of robosuite's 200-face panda link6 from 15.8 M to 4.5 M.
+/// 137 MB, so it is built only where the searches need hulls (`crate::search`: objects of more than
+/// 150 faces, and smaller ones whose V_cmax search grew many). Built from the start, it cut the grown
+/// hulls of robosuite's 200-face panda link6 from 15.8 M to 4.5 M.
 pub(crate) const FINE_CLUSTERS: usize = 100;
 /// Lloyd iterations after the farthest-point seeding.
 const LLOYD_ROUNDS: usize = 6;
@@ -74,8 +75,9 @@ impl ClusterVolumes {
             p.dedup();
         }
         // Per triple of clusters a ≤ b ≤ c, its hull grown by each fourth cluster d ≥ c (a third of
-        // the cost of a hull from scratch; the table's widening covers the rounding in which a grown
-        // hull differs from the exact one).
+        // the cost of a hull from scratch), its volume the triple's plus the pyramids d's points add
+        // (no pass over the grown facets; the table's widening covers the rounding in which that
+        // differs from the exact hull's).
         let mut triples = Vec::new();
         let mut rank = vec![0u32; m * m * m];
         for a in 0..m {
@@ -96,7 +98,8 @@ impl ClusterVolumes {
                 if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                     return None;
                 }
-                let grown = GrowingHull::new(&[&points[a][..], &points[b][..], &points[c][..]]);
+                let grown =
+                    GrowingHull::new(&[&points[a][..], &points[b][..], &points[c][..]]).map(|g| (g.volume(), g));
                 let mut scratch = GrowScratch::default();
                 let row = (c..m)
                     .map(|d| {
@@ -104,8 +107,10 @@ impl ClusterVolumes {
                         if pts.iter().any(|p| p.is_empty()) {
                             return 0.0;
                         }
-                        let fast = grown.as_ref().and_then(|g| g.with(pts[3], &mut scratch));
-                        widen(fast.map_or_else(|| faces_hull(pts).0, |(v, _)| v))
+                        let fast = grown
+                            .as_ref()
+                            .and_then(|(own, g)| g.volume_with(*own, pts[3], &mut scratch));
+                        widen(fast.unwrap_or_else(|| faces_hull(pts).0))
                     })
                     .collect();
                 Some(row)

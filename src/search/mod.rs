@@ -128,6 +128,15 @@ fn find_normalizers(
     // Valid sets met on the way, with their hulls: they seed the later searches' thresholds.
     let mut known: Vec<(f64, crate::geom::Vec3)> = Vec::new();
 
+    // Past `fine_first_faces` faces (objects that plan on approximate faces unless told not to) the
+    // searches grow millions of hulls with the first table alone (panda collision hulls: 2.9–9.7 M),
+    // and the finer one cuts them most when the V_cmax search has it too (hand 5.4 M → 0.6 M).
+    let planner = ev.planner;
+    let (n, diagonal) = (planner.faces().len(), planner.bbox_diagonal());
+    let most = ClusterVolumes::size(n, tuning.fine_clusters);
+    if n > tuning.fine_first_faces && most > prep.cluster_count() {
+        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, most, ctl.stop)?);
+    }
     // 1. V_cmax, seeded with nothing; 2. d_cmax, seeded with the valid sets the first one met.
     let volume = VolumeBound(prep);
     let v_max = largest_valid(
@@ -144,26 +153,19 @@ fn find_normalizers(
     if known.is_empty() {
         return Ok(None);
     }
-    // A search that grew many hulls is followed by searches that grow more (4–26× as many on pybullet
-    // 074 and panda link6): a finer cluster table, whose tighter V_c (and so d_c and Q) bounds cut
-    // the grown hulls by 5–60 % (icosphere_2 to link6), pays for itself up to a few times the first
-    // search's hulls.
-    let planner = ev.planner;
+    // Below that, a search that grew many hulls is followed by searches that grow more (4–26× as
+    // many on pybullet 074 and panda link6): a finer cluster table, whose tighter V_c (and so d_c and
+    // Q) bounds cut the grown hulls by 5–60 % (icosphere_2 to link6), pays for itself up to a few
+    // times the first search's hulls.
     let budget = ev
         .grown
         .load(Ordering::Relaxed)
         .saturating_mul(tuning.fine_hulls_per_grown);
-    let most = ClusterVolumes::size(planner.faces().len(), tuning.fine_clusters);
     let fine = (prep.cluster_count() + 1..=most)
         .take_while(|&m| ClusterVolumes::cost(m) <= budget)
         .last();
     if let Some(m) = fine {
-        prep.refine_clusters(ClusterVolumes::build(
-            planner.faces(),
-            planner.bbox_diagonal(),
-            m,
-            ctl.stop,
-        )?);
+        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, m, ctl.stop)?);
     }
     counts.clusters = prep.cluster_count() as u64;
     let prep = &*prep;
@@ -385,9 +387,11 @@ struct Tuning {
     /// near its final value on the slow pybullet objects (a sweep from a low floor sent twice the
     /// sets to the exact tests).
     top: [usize; 2],
-    /// The finer cluster table's clusters at most, and the hulls it may cost per hull the V_cmax
-    /// search grew: the largest table within both joins the first for the later searches.
+    /// The finer cluster table's clusters at most; the faces above which it is built before the
+    /// V_cmax search; below, the hulls it may cost per hull that search grew: the largest table
+    /// within both joins the first for the later searches.
     fine_clusters: usize,
+    fine_first_faces: usize,
     fine_hulls_per_grown: u64,
 }
 
@@ -395,6 +399,7 @@ const TUNING: Tuning = Tuning {
     distance: K_DISTANCE_MAX,
     top: [1024, 1 << 16],
     fine_clusters: FINE_CLUSTERS,
+    fine_first_faces: 150,
     fine_hulls_per_grown: 4,
 };
 
@@ -839,24 +844,29 @@ mod tests {
         }
     }
 
-    /// A search that refines the cluster table after V_cmax (here from 8 clusters to 40, whatever
-    /// the hull counts) finds the exhaustive top sets with the finer table.
+    /// A search that refines the cluster table (here from 8 clusters to n/2, whatever the hull
+    /// counts), after V_cmax or before it, finds the exhaustive top sets with the finer table.
     #[test]
     fn a_refined_cluster_table_finds_the_exhaustive_top_sets() {
         for (name, mu) in [("icosphere_1.obj", 0.36), ("l_bracket.obj", 0.2)] {
             let obj = object(name);
             let planner = planner_at(&obj, mu);
-            let mut prep = prep_of(&planner, &Control::default());
-            prep.set_first_clusters(ClusterVolumes::new(&obj.faces, planner.bbox_diagonal(), 8));
-            let n = obj.faces.len();
-            let tuning = Tuning {
-                fine_clusters: n / 2,
-                fine_hulls_per_grown: u64::MAX,
-                ..TINY
-            };
-            let found = best_sets_on(&planner, &mut prep, 10, &Control::default(), tuning).unwrap();
-            assert_eq!(found.counts.clusters, (n / 2) as u64, "{name}: the table was refined");
-            assert_eq!(found_top(&found), exhaustive_top(&planner), "{name} μ {mu}");
+            let want = exhaustive_top(&planner);
+            // each way alone: after V_cmax whatever its hulls, or before it and never after
+            for (fine_first_faces, fine_hulls_per_grown) in [(usize::MAX, u64::MAX), (0, 0)] {
+                let mut prep = prep_of(&planner, &Control::default());
+                prep.set_first_clusters(ClusterVolumes::new(&obj.faces, planner.bbox_diagonal(), 8));
+                let n = obj.faces.len();
+                let tuning = Tuning {
+                    fine_clusters: n / 2,
+                    fine_first_faces,
+                    fine_hulls_per_grown,
+                    ..TINY
+                };
+                let found = best_sets_on(&planner, &mut prep, 10, &Control::default(), tuning).unwrap();
+                assert_eq!(found.counts.clusters, (n / 2) as u64, "{name}: the table was refined");
+                assert_eq!(found_top(&found), want, "{name} μ {mu} first above {fine_first_faces}");
+            }
         }
     }
 
