@@ -323,7 +323,21 @@ impl Prep {
         (!t.parallel3).then(|| self.widened_side(radon(&t.extent3, &outer, side), side))
     }
 
+    /// The cluster hulls' bound on V_c of the set of a triple and face l (the table's, or the
+    /// smaller of both tables'): a lookup or two, cheaper than the centroid tetrahedron.
+    fn cluster_volume(&self, t: &TripleGeo, l: usize) -> f64 {
+        match &self.fine {
+            Some(f) => self.clusters.in_row(t.cluster_row, l).min(f.in_row(t.fine_row, l)),
+            None => self.clusters.in_row(t.cluster_row, l),
+        }
+    }
+
     fn tetra(&self, t: &TripleGeo, l: usize) -> TetraGeo {
+        self.tetra_with(t, l, self.cluster_volume(t, l))
+    }
+
+    /// [`Self::tetra`] with the cluster bound `cluster` already looked up.
+    fn tetra_with(&self, t: &TripleGeo, l: usize, cluster: f64) -> TetraGeo {
         let [i, j, k] = t.idx;
         let cl = self.c[l];
         let e2 = cl - self.c[i];
@@ -338,10 +352,7 @@ impl Prep {
             s,
             l: l_sum,
             r: t.r3.max(self.r[l]),
-            cluster: match &self.fine {
-                Some(f) => self.clusters.in_row(t.cluster_row, l).min(f.in_row(t.fine_row, l)),
-                None => self.clusters.in_row(t.cluster_row, l),
-            },
+            cluster,
         }
     }
 
@@ -408,16 +419,6 @@ impl Prep {
         (pbar - e, (pbar + e).min(radon))
     }
 
-    /// The near end of `range` raised by the tighter but dearer [`Self::frames`].
-    fn near_with_frames(&self, t: &TripleGeo, l: usize, (lo, _): (f64, f64)) -> f64 {
-        self.frames(t, l, Side::Near).map_or(lo, |d| lo.max(d))
-    }
-
-    /// The far end of `range` lowered by [`Self::frames`].
-    fn far_with_frames(&self, t: &TripleGeo, l: usize, (_, hi): (f64, f64)) -> f64 {
-        self.frames(t, l, Side::Far).map_or(hi, |u| hi.min(u))
-    }
-
     /// One end of a distance range widened against rounding.
     fn widened_side(&self, x: f64, side: Side) -> f64 {
         match side {
@@ -439,8 +440,13 @@ impl Bound for VolumeBound<'_> {
         let t = self.0.triple_geo(i, j, k);
         (self.0.volume_triple(&t), t)
     }
-    fn set(&self, t: &TripleGeo, l: usize, _: f64) -> f64 {
-        self.0.volume_set(&self.0.tetra(t, l))
+    fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
+        // the table's bound alone first: most sets end there, without the tetrahedron's roots
+        let cluster = self.0.cluster_volume(t, l);
+        if cluster < threshold {
+            return cluster;
+        }
+        self.0.volume_set(&self.0.tetra_with(t, l, cluster))
     }
     fn filter_mode(&self) -> Option<FilterMode> {
         Some(FilterMode::Volume)
@@ -462,13 +468,14 @@ impl Bound for DistanceBound<'_> {
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.0;
-        let g = p.tetra(t, l);
-        let range = p.centroid_distance_range(t, l, &g);
-        let hi = p.up_len(range.1);
-        if hi < threshold {
-            return hi;
+        // Minkowski–Radon first: one square root and no table lookups, where the centroid
+        // tetrahedron's bounds take a dozen roots
+        let radon = p.frames(t, l, Side::Far).unwrap_or(f64::INFINITY);
+        if p.up_len(radon) < threshold {
+            return p.up_len(radon);
         }
-        p.up_len(p.far_with_frames(t, l, range))
+        let range = p.centroid_distance_range(t, l, &p.tetra(t, l));
+        p.up_len(range.1.min(radon))
     }
     fn filter_mode(&self) -> Option<FilterMode> {
         Some(FilterMode::Distance)
@@ -503,13 +510,14 @@ impl Bound for NearBound<'_> {
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.prep;
-        let g = p.tetra(t, l);
-        let range = p.centroid_distance_range(t, l, &g);
-        let b = self.near(p.down_len(range.0));
+        // Minkowski–Radon first, as for `DistanceBound`
+        let near = p.frames(t, l, Side::Near).unwrap_or(0.0);
+        let b = self.near(p.down_len(near));
         if b < threshold {
             return b;
         }
-        self.near(p.down_len(p.near_with_frames(t, l, range)))
+        let range = p.centroid_distance_range(t, l, &p.tetra(t, l));
+        self.near(p.down_len(range.0.max(near)))
     }
 }
 
@@ -570,19 +578,23 @@ impl Bound for QualityBound<'_> {
     }
     fn set(&self, t: &TripleGeo, l: usize, threshold: f64) -> f64 {
         let p = self.prep;
-        let g = p.tetra(t, l);
-        let q2 = self.q2_bound(p.volume_set(&g));
-        // q1 ≤ q1_at_least(0): each refinement only when the looser bound still beats the threshold
+        // Each refinement only while the looser bound still beats the threshold: the table's V_c
+        // bound with q1 ≤ q1_at_least(0), then Minkowski–Radon's d_c, then the centroid
+        // tetrahedron's bounds (Steiner's V_c, the centroid's distance), the dearest.
+        let cluster = p.cluster_volume(t, l);
+        let q2 = self.q2_bound(cluster);
         let q = q2 * self.q1_at_least(0.0);
         if q == 0.0 || q < threshold {
             return q;
         }
-        let range = p.centroid_distance_range(t, l, &g);
-        let q = q2 * self.q1_at_least(p.down_len(range.0));
+        let near = p.frames(t, l, Side::Near).unwrap_or(0.0);
+        let q = q2 * self.q1_at_least(p.down_len(near));
         if q == 0.0 || q < threshold {
             return q;
         }
-        q2 * self.q1_at_least(p.down_len(p.near_with_frames(t, l, range)))
+        let g = p.tetra_with(t, l, cluster);
+        let range = p.centroid_distance_range(t, l, &g);
+        self.q2_bound(p.volume_set(&g)) * self.q1_at_least(p.down_len(range.0.max(near)))
     }
     fn filter_mode(&self) -> Option<FilterMode> {
         Some(FilterMode::Quality(self.norm))

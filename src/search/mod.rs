@@ -643,7 +643,8 @@ mod tests {
         .unwrap()
     }
 
-    /// Every bound, at every depth, is at least the exact value of every set below it.
+    /// Every bound, at every depth, is at least the exact value of every set below it; at the set
+    /// level also where a threshold at the exact value lets a cheaper bound end it early.
     fn assert_admissible(name: &str, mu: f64) {
         let obj = object(name);
         let planner = planner_at(&obj, mu);
@@ -681,14 +682,16 @@ mod tests {
                         let d = (g - com).norm();
                         let sv = vb.set(&t1, l, f64::NEG_INFINITY);
                         assert!(
-                            v <= sv && v <= tv && v <= pv,
+                            v <= sv && v <= tv && v <= pv && v <= vb.set(&t1, l, v),
                             "{name} {set:?} V {v} set {sv} triple {tv} pair {pv}"
                         );
                         let sd = db.set(&t3, l, f64::NEG_INFINITY);
                         assert!(
-                            d <= sd && d <= td && d <= pd,
+                            d <= sd && d <= td && d <= pd && d <= db.set(&t3, l, d),
                             "{name} {set:?} d_c {d} > bound: set {sd} triple {td} pair {pd}"
                         );
+                        let minus_d = if d < tol { 0.0 } else { -d };
+                        assert!(nb.set(&t4, l, minus_d) >= minus_d, "{name} {set:?} d_c {d} early");
                         let near = -nb.set(&t4, l, f64::NEG_INFINITY);
                         for lower in [near, -tn, pn] {
                             assert!(
@@ -699,7 +702,7 @@ mod tests {
                         if let Some(&Quality { q, .. }) = q_of.get(&set) {
                             let sq = qb.set(&t2, l, f64::NEG_INFINITY);
                             assert!(
-                                q <= sq && q <= tq && q <= pq,
+                                q <= sq && q <= tq && q <= pq && q <= qb.set(&t2, l, q),
                                 "{name} μ {mu} {set:?} Q {q} set {sq} triple {tq} pair {pq}"
                             );
                         }
