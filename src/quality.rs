@@ -374,6 +374,7 @@ mod tests {
                 ((seed >> 33) % n) as usize
             };
             let mut scratch = GrowScratch::default();
+            let mut hull = GrowingHull::default();
             let mut compared = 0;
             for _ in 0..400 {
                 let set = [next(), next(), next(), next()];
@@ -382,9 +383,9 @@ mod tests {
                 }
                 let faces = set.map(|f| &obj.faces[f].vertices[..]);
                 let (v, g) = all_points_hull(faces);
-                let Some(hull) = GrowingHull::new(&faces[..3]) else {
+                if !hull.rebuild(&faces[..3], &mut scratch) {
                     continue;
-                };
+                }
                 let Some((gv, gg)) = hull.with(faces[3], &mut scratch) else {
                     continue;
                 };

@@ -24,8 +24,10 @@ thread_local! {
 /// the sets that share them, so each set costs only the insertion of its fourth face.
 #[derive(Default)]
 pub struct TripleHulls {
-    /// The current triple and its faces' hull (`None`: flat).
-    triple: Option<([u32; 3], Option<GrowingHull>)>,
+    /// The current triple, and whether its faces' hull `hull` is solid (else flat).
+    triple: Option<([u32; 3], bool)>,
+    /// Rebuilt in place for each triple: fresh buffers cost a third of a triple's hull.
+    hull: GrowingHull,
     scratch: GrowScratch,
 }
 
@@ -39,11 +41,18 @@ impl TripleHulls {
     /// the points at once.
     pub(crate) fn grown(&mut self, ids: [u32; 4], faces: [&[Vec3]; 4]) -> Option<(f64, Vec3)> {
         let key = [ids[0], ids[1], ids[2]];
-        if self.triple.as_ref().is_none_or(|(t, _)| *t != key) {
-            self.triple = Some((key, GrowingHull::new(&faces[..3])));
+        let solid = match self.triple {
+            Some((t, solid)) if t == key => solid,
+            _ => {
+                let solid = self.hull.rebuild(&faces[..3], &mut self.scratch);
+                self.triple = Some((key, solid));
+                solid
+            }
+        };
+        if !solid {
+            return None;
         }
-        let (_, hull) = self.triple.as_ref()?;
-        hull.as_ref()?.with(faces[3], &mut self.scratch)
+        self.hull.with(faces[3], &mut self.scratch)
     }
 }
 
@@ -339,6 +348,7 @@ fn insert_points_adding(
 /// The hull of some faces' vertices, kept so that its hulls with one more face each cost only that
 /// face's insertion: how [`faces_hull`] builds every set's hull, and [`TripleHulls`] the many sets
 /// that share three faces.
+#[derive(Default)]
 pub(crate) struct GrowingHull {
     points: Vec<Vec3>,
     facets: Vec<Facet>,
@@ -354,7 +364,7 @@ pub(crate) struct GrowScratch {
 }
 
 impl GrowScratch {
-    /// [`GrowingHull::new`] of the first three faces, then [`GrowingHull::with`] the fourth, in these
+    /// [`GrowingHull::rebuild`] of the first three faces, then [`GrowingHull::with`] the fourth, in these
     /// buffers: the same arithmetic (so the same values), without the two copies.
     fn grown(&mut self, faces: [&[Vec3]; 4]) -> Option<(f64, Vec3)> {
         let GrowScratch { points, facets, edges } = self;
@@ -369,13 +379,17 @@ impl GrowScratch {
 }
 
 impl GrowingHull {
-    /// The hull of `faces`' vertices; `None` when they are flat.
-    pub fn new(faces: &[&[Vec3]]) -> Option<GrowingHull> {
-        let points: Vec<Vec3> = faces.iter().flat_map(|f| f.iter().copied()).collect();
-        let (first, inside) = first_tetrahedron(&points)?;
-        let mut facets = Vec::new();
-        hull_into(&points, first, &inside, &mut facets, &mut Edges::default());
-        Some(GrowingHull { points, facets, inside })
+    /// The hull of `faces`' vertices, in this hull's buffers (fresh ones cost a third of a small
+    /// hull); `false` when they are flat (the hull is then not to be used).
+    pub fn rebuild(&mut self, faces: &[&[Vec3]], scratch: &mut GrowScratch) -> bool {
+        self.points.clear();
+        self.points.extend(faces.iter().flat_map(|f| f.iter().copied()));
+        let Some((first, inside)) = first_tetrahedron(&self.points) else {
+            return false;
+        };
+        self.inside = inside;
+        hull_into(&self.points, first, &inside, &mut self.facets, &mut scratch.edges);
+        true
     }
 
     /// Volume and volume centroid of the hull of its points and `more`; `None` in the rare case that

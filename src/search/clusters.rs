@@ -94,27 +94,27 @@ impl ClusterVolumes {
         let widen = |v: f64| v.max(0.0) * (1.0 + HULL_BOUND_WIDENING) + slack;
         let per_triple: Vec<Vec<f64>> = triples
             .par_iter()
-            .map(|&[a, b, c]| {
-                if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                    return None;
-                }
-                let grown =
-                    GrowingHull::new(&[&points[a][..], &points[b][..], &points[c][..]]).map(|g| (g.volume(), g));
-                let mut scratch = GrowScratch::default();
-                let row = (c..m)
-                    .map(|d| {
-                        let pts = [a, b, c, d].map(|c| &points[c][..]);
-                        if pts.iter().any(|p| p.is_empty()) {
-                            return 0.0;
-                        }
-                        let fast = grown
-                            .as_ref()
-                            .and_then(|(own, g)| g.volume_with(*own, pts[3], &mut scratch));
-                        widen(fast.unwrap_or_else(|| faces_hull(pts).0))
-                    })
-                    .collect();
-                Some(row)
-            })
+            .map_init(
+                || (GrowingHull::default(), GrowScratch::default()),
+                |(hull, scratch), &[a, b, c]| {
+                    if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                        return None;
+                    }
+                    let solid = hull.rebuild(&[&points[a][..], &points[b][..], &points[c][..]], scratch);
+                    let own = if solid { hull.volume() } else { 0.0 };
+                    let row = (c..m)
+                        .map(|d| {
+                            let pts = [a, b, c, d].map(|c| &points[c][..]);
+                            if pts.iter().any(|p| p.is_empty()) {
+                                return 0.0;
+                            }
+                            let fast = solid.then(|| hull.volume_with(own, pts[3], scratch)).flatten();
+                            widen(fast.unwrap_or_else(|| faces_hull(pts).0))
+                        })
+                        .collect();
+                    Some(row)
+                },
+            )
             .collect::<Option<_>>()
             .ok_or(Stopped)?;
         // each multiset a ≤ b ≤ c ≤ d in the rows of its four sub-triples
