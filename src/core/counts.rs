@@ -25,8 +25,8 @@ pub struct SearchCounts {
     pub pruned_by_extent: u64,
     /// Clusters of the finest table of exact cluster hulls the V_c bound used in the last searches:
     /// the first table's (at most 48), or those of a finer one (at most 100, its bounds taken with the
-    /// first's minimum) built before the V_cmax search on objects of more than 150 faces, or after a
-    /// V_cmax search that grew at least a quarter of its hulls.
+    /// first's minimum) built before the V_cmax search on objects of more than 150 faces searched
+    /// without a budget, or after a V_cmax search that grew at least a quarter of its hulls.
     #[serde(default)]
     pub clusters: u64,
     /// Sets whose own bound was computed.

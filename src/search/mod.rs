@@ -130,11 +130,13 @@ fn find_normalizers(
 
     // Past `fine_first_faces` faces (objects that plan on approximate faces unless told not to) the
     // searches grow millions of hulls with the first table alone (panda collision hulls: 2.9–9.7 M),
-    // and the finer one cuts them most when the V_cmax search has it too (hand 5.4 M → 0.6 M).
+    // and the finer one cuts them most when the V_cmax search has it too (hand 5.4 M → 0.6 M). Not
+    // under a deadline: its seconds pay back over the whole search, and a budget that ends sooner
+    // should end with the best sets found, not in the build.
     let planner = ev.planner;
     let (n, diagonal) = (planner.faces().len(), planner.bbox_diagonal());
     let most = ClusterVolumes::size(n, tuning.fine_clusters);
-    if n > tuning.fine_first_faces && most > prep.cluster_count() {
+    if ctl.deadline.is_none() && n > tuning.fine_first_faces && most > prep.cluster_count() {
         prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, most, ctl.stop)?);
     }
     // 1. V_cmax, seeded with nothing; 2. d_cmax, seeded with the valid sets the first one met.
@@ -388,8 +390,8 @@ struct Tuning {
     /// sets to the exact tests).
     top: [usize; 2],
     /// The finer cluster table's clusters at most; the faces above which it is built before the
-    /// V_cmax search; below, the hulls it may cost per hull that search grew: the largest table
-    /// within both joins the first for the later searches.
+    /// V_cmax search (without a deadline); else the hulls it may cost per hull that search grew: the
+    /// largest table within both joins the first for the later searches.
     fine_clusters: usize,
     fine_first_faces: usize,
     fine_hulls_per_grown: u64,
