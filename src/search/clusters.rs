@@ -10,7 +10,6 @@
 //! `HULL_BOUND_WIDENING` (1e-6) and an absolute `REL_MARGIN`·diagonal³ (1e-9), far above the hull's
 //! own rounding (its tolerance is 1e-12 of the points' extent).
 
-use super::stream::Stopped;
 use crate::core::tolerance::{HULL_BOUND_WIDENING, REL_MARGIN};
 use crate::faces::Face;
 use crate::geom::Vec3;
@@ -50,20 +49,12 @@ pub(crate) struct ClusterVolumes {
 impl ClusterVolumes {
     /// The table of at most `most` clusters (two faces each where the faces are fewer).
     pub fn new(faces: &[Face], diagonal: f64, most: usize) -> ClusterVolumes {
-        match Self::build(faces, diagonal, most, None) {
-            Ok(table) => table,
-            Err(Stopped) => unreachable!("no stop flag"),
-        }
+        Self::build(faces, diagonal, most, None).expect("no stop flag")
     }
 
-    /// [`Self::new`], given up when `stop` is raised (a finer table costs seconds on 300 faces:
-    /// a search under a deadline must not overrun it by the build).
-    pub fn build(
-        faces: &[Face],
-        diagonal: f64,
-        most: usize,
-        stop: Option<&AtomicBool>,
-    ) -> Result<ClusterVolumes, Stopped> {
+    /// [`Self::new`], or `None` when `stop` is raised before it is built (a finer table costs
+    /// seconds on 300 faces: a search under a deadline must not overrun it by the build).
+    pub fn build(faces: &[Face], diagonal: f64, most: usize, stop: Option<&AtomicBool>) -> Option<ClusterVolumes> {
         let m = Self::size(faces.len(), most);
         let of = cluster(faces, m);
         let mut points: Vec<Vec<Vec3>> = vec![Vec::new(); m];
@@ -115,8 +106,7 @@ impl ClusterVolumes {
                     Some(row)
                 },
             )
-            .collect::<Option<_>>()
-            .ok_or(Stopped)?;
+            .collect::<Option<_>>()?;
         // each multiset a ≤ b ≤ c ≤ d in the rows of its four sub-triples
         let row = |x: usize, y: usize, z: usize| rank[(x * m + y) * m + z] as usize * m;
         let mut rows = vec![0.0f64; triples.len() * m];
@@ -132,7 +122,7 @@ impl ClusterVolumes {
         let pair: Vec<f64> = (0..m * m)
             .map(|ab| (0..m).map(|c| triple[rank[ab * m + c] as usize]).fold(0.0, f64::max))
             .collect();
-        Ok(ClusterVolumes {
+        Some(ClusterVolumes {
             m,
             of,
             rank,
@@ -261,10 +251,10 @@ mod tests {
         let object = Object::load(&path).unwrap();
         let stop = AtomicBool::new(true);
         let built = ClusterVolumes::build(&object.faces, object.mass.bbox_diagonal, COARSE_CLUSTERS, Some(&stop));
-        assert!(built.is_err());
+        assert!(built.is_none());
         stop.store(false, Ordering::Relaxed);
         let built = ClusterVolumes::build(&object.faces, object.mass.bbox_diagonal, COARSE_CLUSTERS, Some(&stop));
-        assert_eq!(built.map(|t| t.m()).ok(), Some(16));
+        assert_eq!(built.map(|t| t.m()), Some(16));
     }
 
     fn bounds_hold_in_every_order(faces: &[Face], table: &ClusterVolumes) {

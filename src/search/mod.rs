@@ -137,7 +137,7 @@ fn find_normalizers(
     let (n, diagonal) = (planner.faces().len(), planner.bbox_diagonal());
     let most = ClusterVolumes::size(n, tuning.fine_clusters);
     if ctl.deadline.is_none() && n > tuning.fine_first_faces && most > prep.cluster_count() {
-        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, most, ctl.stop)?);
+        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, most, ctl.stop).ok_or(Stopped)?);
     }
     // 1. V_cmax, seeded with nothing; 2. d_cmax, seeded with the valid sets the first one met.
     let volume = VolumeBound(prep);
@@ -167,7 +167,7 @@ fn find_normalizers(
         .take_while(|&m| ClusterVolumes::cost(m) <= budget)
         .last();
     if let Some(m) = fine {
-        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, m, ctl.stop)?);
+        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, m, ctl.stop).ok_or(Stopped)?);
     }
     counts.clusters = prep.cluster_count() as u64;
     let prep = &*prep;
