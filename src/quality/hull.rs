@@ -395,14 +395,8 @@ impl GrowingHull {
     /// Volume and volume centroid of the hull of its points and `more`; `None` in the rare case that
     /// the fast insertion meets a horizon that is no single loop.
     pub fn with(&self, more: &[Vec3], scratch: &mut GrowScratch) -> Option<(f64, Vec3)> {
-        let GrowScratch { points, facets, edges } = scratch;
-        points.clear();
-        points.extend_from_slice(&self.points);
-        points.extend_from_slice(more);
-        facets.clear();
-        facets.extend_from_slice(&self.facets);
-        let added = self.points.len()..points.len();
-        insert_points(points, facets, added, Sight::Sure, edges).then(|| volume_centroid(points, facets, &self.inside))
+        self.grow_into(more, scratch, &mut 0.0)
+            .then(|| volume_centroid(&scratch.points, &scratch.facets, &self.inside))
     }
 
     /// Its volume.
@@ -414,6 +408,13 @@ impl GrowingHull {
     /// plus the pyramids the new points add (no pass over the final facets, no centroid): within
     /// rounding of [`Self::with`]'s, for bounds widened far beyond it. `None` as for [`Self::with`].
     pub fn volume_with(&self, own: f64, more: &[Vec3], scratch: &mut GrowScratch) -> Option<f64> {
+        let mut volume = own;
+        self.grow_into(more, scratch, &mut volume).then_some(volume)
+    }
+
+    /// Its hull grown by `more` into `scratch`'s points and facets, the pyramids added to `volume`;
+    /// `false` as [`Self::with`] gives `None`.
+    fn grow_into(&self, more: &[Vec3], scratch: &mut GrowScratch, volume: &mut f64) -> bool {
         let GrowScratch { points, facets, edges } = scratch;
         points.clear();
         points.extend_from_slice(&self.points);
@@ -421,8 +422,7 @@ impl GrowingHull {
         facets.clear();
         facets.extend_from_slice(&self.facets);
         let added = self.points.len()..points.len();
-        let mut volume = own;
-        insert_points_adding(points, facets, added, Sight::Sure, edges, &mut volume).then_some(volume)
+        insert_points_adding(points, facets, added, Sight::Sure, edges, volume)
     }
 }
 
