@@ -15,6 +15,11 @@ pub use frame::{ConeFrame, WrenchFrame};
 pub use friction::{BadFriction, Friction, MAX_MU};
 pub use grasp::{ContactRule, GraspType, Optimize};
 
+/// Planar faces above which `Approximate::Auto` approximates: pybullet's random objects (up to ~130
+/// faces) plan exactly in seconds, round objects of 300 faces do not finish in minutes. (The search
+/// tunes itself for larger objects, which only `--approximate off` hands it.)
+pub const APPROXIMATE_ABOVE: usize = 150;
+
 /// A name that is not one of a choice's (`--backend`, `--position`, `--contacts`).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("unknown {what} '{got}' (expected {expected})")]

@@ -122,9 +122,7 @@ impl Approximate {
     }
 }
 
-/// Planar faces above which `Approximate::Auto` approximates: pybullet's random objects (up to ~130
-/// faces) plan exactly in seconds, round objects of 300 faces do not finish in minutes.
-pub const APPROXIMATE_ABOVE: usize = 150;
+pub use crate::core::APPROXIMATE_ABOVE;
 
 /// How an object is prepared for planning.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -471,8 +471,9 @@ impl Bound for DistanceBound<'_> {
         // Minkowski–Radon first: one square root and no table lookups, where the centroid
         // tetrahedron's bounds take a dozen roots
         let radon = p.frames(t, l, Side::Far).unwrap_or(f64::INFINITY);
-        if p.up_len(radon) < threshold {
-            return p.up_len(radon);
+        let hi = p.up_len(radon);
+        if hi < threshold {
+            return hi;
         }
         let range = p.centroid_distance_range(t, l, &p.tetra(t, l));
         p.up_len(range.1.min(radon))

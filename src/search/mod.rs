@@ -134,10 +134,15 @@ fn find_normalizers(
     // under a deadline: its seconds pay back over the whole search, and a budget that ends sooner
     // should end with the best sets found, not in the build.
     let planner = ev.planner;
-    let (n, diagonal) = (planner.faces().len(), planner.bbox_diagonal());
+    let n = planner.faces().len();
     let most = ClusterVolumes::size(n, tuning.fine_clusters);
+    let refine = |prep: &mut Prep, m: usize| -> Result<(), Stopped> {
+        let table = ClusterVolumes::build(planner.faces(), planner.bbox_diagonal(), m, ctl.stop).ok_or(Stopped)?;
+        prep.refine_clusters(table);
+        Ok(())
+    };
     if ctl.deadline.is_none() && n > tuning.fine_first_faces && most > prep.cluster_count() {
-        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, most, ctl.stop).ok_or(Stopped)?);
+        refine(prep, most)?;
     }
     // 1. V_cmax, seeded with nothing; 2. d_cmax, seeded with the valid sets the first one met.
     let volume = VolumeBound(prep);
@@ -167,7 +172,7 @@ fn find_normalizers(
         .take_while(|&m| ClusterVolumes::cost(m) <= budget)
         .last();
     if let Some(m) = fine {
-        prep.refine_clusters(ClusterVolumes::build(planner.faces(), diagonal, m, ctl.stop).ok_or(Stopped)?);
+        refine(prep, m)?;
     }
     counts.clusters = prep.cluster_count() as u64;
     let prep = &*prep;
@@ -401,7 +406,7 @@ const TUNING: Tuning = Tuning {
     distance: K_DISTANCE_MAX,
     top: [1024, 1 << 16],
     fine_clusters: FINE_CLUSTERS,
-    fine_first_faces: 150,
+    fine_first_faces: crate::core::APPROXIMATE_ABOVE,
     fine_hulls_per_grown: 4,
 };
 
